@@ -1,0 +1,9 @@
+//! robofish: teleoperate, simulate and study a three-link carangiform robotic fish.
+//!
+//! Layers, data flowing down: [`model`] (pure physics), [`control`] (pure gait control and
+//! navigation), [`sim`] (running the model over time and reporting), then the edges: [`config`]
+//! (files), [`recording`] (Rerun) and [`cli`].
+
+pub mod model;
+pub mod control;
+pub mod sim;

@@ -1,0 +1,156 @@
+//! The simulated fish as a pure function of its state: the derivative for RK4, one fixed step,
+//! and the diagnostics reported at each step (MODEL.md sections 3 to 6).
+
+use super::command::{JointCommand, joint_command};
+use super::dynamics::{self, Accelerations, ChainInvariants, MassConstants};
+use super::fish::Fish;
+use super::gait::GaitShape;
+use super::hydro::{self, DragConstants, ExternalLoads, HydroModel};
+use super::kinematics::{Chain, Pose};
+use super::servo::{ServoModel, lag_response};
+use super::state::{State, StateRate};
+use std::f64::consts::TAU;
+
+/// What the operator (or navigation) holds constant over one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInputs {
+    pub frequency_hz: f64,
+    /// `b_cmd`, what the bias follows.
+    pub bias_command_rad: f64,
+}
+
+/// Everything computed in one evaluation of the derivative.
+#[derive(Clone, Copy, Debug)]
+pub struct Evaluation {
+    pub rate: StateRate,
+    pub command: JointCommand,
+    /// Actual joint angles, rates and accelerations (for the ideal servo, the command's).
+    pub joint_rad: [f64; 2],
+    pub joint_rate_rad_s: [f64; 2],
+    pub joint_acceleration_rad_s2: [f64; 2],
+    pub chain: Chain,
+    pub loads: ExternalLoads,
+    pub accelerations: Accelerations,
+}
+
+/// The fish, its fluid model and its servo model, with the constants precomputed.
+#[derive(Clone, Debug)]
+pub struct FishModel {
+    pub fish: Fish,
+    pub hydro: HydroModel,
+    pub servo: ServoModel,
+    mass: MassConstants,
+    drag: DragConstants,
+}
+
+impl FishModel {
+    pub fn new(fish: Fish, hydro: HydroModel, servo: ServoModel) -> Self {
+        Self {
+            mass: MassConstants::new(&fish),
+            drag: DragConstants::new(&fish),
+            fish,
+            hydro,
+            servo,
+        }
+    }
+
+    pub fn mass_constants(&self) -> &MassConstants {
+        &self.mass
+    }
+
+    /// The state derivative and everything computed on the way.
+    #[inline]
+    pub fn evaluate(&self, shape: &GaitShape, s: &State, inputs: &StepInputs) -> Evaluation {
+        let tau_b = self.fish.steering.time_constant_s;
+        let bias_rate = (inputs.bias_command_rad - s.bias_rad) / tau_b;
+        let phase_rate = TAU * inputs.frequency_hz;
+        let command = joint_command(
+            shape,
+            s.phase_rad,
+            phase_rate,
+            [s.bias_rad, bias_rate, -bias_rate / tau_b],
+            self.fish.joint_limit_rad,
+        );
+        let (joint_rad, joint_rate, joint_acc) = match self.servo {
+            ServoModel::Ideal => (
+                command.angle_rad,
+                command.rate_rad_s,
+                command.acceleration_rad_s2,
+            ),
+            ServoModel::Lag => {
+                let r = [0, 1].map(|j| {
+                    lag_response(
+                        &self.fish.servo,
+                        s.joint_rad[j],
+                        command.angle_rad[j],
+                        command.rate_rad_s[j],
+                    )
+                });
+                (s.joint_rad, [r[0].0, r[1].0], [r[0].1, r[1].1])
+            }
+        };
+        let pose = Pose {
+            head_m: s.head_m,
+            heading_rad: s.heading_rad,
+            head_velocity_m_s: s.head_velocity_m_s,
+            heading_rate_rad_s: s.heading_rate_rad_s,
+            joint_rad,
+            joint_rate_rad_s: joint_rate,
+        };
+        let chain = Chain::new(self.mass.lengths_m, &pose);
+        let loads = hydro::external_loads(&self.drag, self.hydro, &chain);
+        let accelerations = dynamics::solve(&self.mass, &chain, joint_acc, &loads);
+        Evaluation {
+            rate: StateRate {
+                head_velocity_m_s: s.head_velocity_m_s,
+                heading_rate_rad_s: s.heading_rate_rad_s,
+                head_acceleration_m_s2: accelerations.head_m_s2,
+                heading_acceleration_rad_s2: accelerations.heading_rad_s2,
+                joint_rate_rad_s: joint_rate,
+                phase_rate_rad_s: phase_rate,
+                bias_rate_rad_s: bias_rate,
+            },
+            command,
+            joint_rad,
+            joint_rate_rad_s: joint_rate,
+            joint_acceleration_rad_s2: joint_acc,
+            chain,
+            loads,
+            accelerations,
+        }
+    }
+
+    /// One classical RK4 step of `dt_s`. Returns the new state and the evaluation at the start of
+    /// the step (its first stage), which is what the step's diagnostics report.
+    #[inline]
+    pub fn step(
+        &self,
+        shape: &GaitShape,
+        s: &State,
+        inputs: &StepInputs,
+        dt_s: f64,
+    ) -> (State, Evaluation) {
+        let e1 = self.evaluate(shape, s, inputs);
+        let k1 = e1.rate;
+        let k2 = self.evaluate(shape, &s.advanced(&k1, 0.5 * dt_s), inputs).rate;
+        let k3 = self.evaluate(shape, &s.advanced(&k2, 0.5 * dt_s), inputs).rate;
+        let k4 = self.evaluate(shape, &s.advanced(&k3, dt_s), inputs).rate;
+        let mut next = s.advanced(&(k1 + (k2 + k3) * 2.0 + k4), dt_s / 6.0);
+        if self.servo == ServoModel::Ideal {
+            // The ideal servo's joints are the command: keep the stored angles on it rather than
+            // let them drift by the integration error of their rate.
+            next.joint_rad = self.evaluate(shape, &next, inputs).joint_rad;
+        }
+        (next, e1)
+    }
+
+    /// Joint torques of an evaluation.
+    pub fn joint_torques_n_m(&self, e: &Evaluation) -> [f64; 2] {
+        dynamics::joint_torques(&self.mass, &e.chain, &e.accelerations, &e.loads)
+    }
+
+    /// Momentum, angular momentum, kinetic energy and centre of mass of an evaluation's chain.
+    pub fn invariants(&self, e: &Evaluation) -> ChainInvariants {
+        dynamics::invariants(&self.mass, &e.chain)
+    }
+}

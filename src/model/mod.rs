@@ -1,0 +1,24 @@
+//! The pure model of the fish: no I/O, no clock. Time is always a parameter.
+
+pub mod chord_fit;
+pub mod command;
+pub mod dynamics;
+pub mod fish;
+pub mod fish_model;
+pub mod gait;
+pub mod hydro;
+pub mod jet;
+pub mod kinematics;
+pub mod phase_table;
+pub mod scalar;
+pub mod servo;
+pub mod state;
+pub mod wave;
+
+pub use fish::{Fish, GaitParams};
+pub use fish_model::{Evaluation, FishModel, StepInputs};
+pub use gait::{GaitKind, GaitShape, ShapeParams};
+pub use hydro::HydroModel;
+pub use kinematics::Vec2;
+pub use servo::ServoModel;
+pub use state::State;

@@ -1,0 +1,10 @@
+//! Running the model over time: stepping, the report window, and whole headless runs.
+
+pub mod report;
+pub mod run;
+pub mod simulation;
+pub mod window;
+
+pub use report::SwimReport;
+pub use run::{RunOutcome, RunSpec, SimReport, SwimSettings, run, simulate};
+pub use simulation::{Simulation, StepSample};

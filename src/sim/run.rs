@@ -1,0 +1,289 @@
+//! A whole run of the simulated fish from rest, faster than real time: straight for a duration
+//! (lengthened until the report window exists) or toward a goal, and the report of MODEL.md
+//! section 6 with both gaits compared.
+
+use super::report::SwimReport;
+use super::simulation::{Simulation, StepSample};
+use super::window::{WindowSample, WindowTracker};
+use crate::control::navigation::{NavigationGains, Navigator};
+use crate::model::gait::GaitError;
+use crate::model::{
+    Fish, FishModel, GaitKind, HydroModel, ServoModel, ShapeParams, StepInputs, Vec2,
+};
+use serde::Serialize;
+
+/// The performance index compares displacements after this long.
+pub const COMPARISON_S: f64 = 30.0;
+/// A run that has not produced its window by this time stops without one.
+pub const MAX_RUN_S: f64 = 4000.0;
+
+/// The operator's parameters for a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SwimSettings {
+    pub frequency_hz: f64,
+    pub tail_amplitude_bl: f64,
+    pub wavelength_m: f64,
+    pub envelope_ratio: f64,
+    /// Steering command `b_cmd` (ignored when navigating).
+    pub steering_rad: f64,
+    pub gait: GaitKind,
+}
+
+impl SwimSettings {
+    /// The fish's default gait, straight.
+    pub fn defaults(fish: &Fish) -> Self {
+        let g = fish.default_gait;
+        Self {
+            frequency_hz: g.frequency_hz,
+            tail_amplitude_bl: g.tail_amplitude_bl,
+            wavelength_m: g.wavelength_m,
+            envelope_ratio: g.envelope_ratio,
+            steering_rad: 0.0,
+            gait: GaitKind::Lighthill,
+        }
+    }
+
+    pub fn shape(&self) -> ShapeParams {
+        ShapeParams {
+            tail_amplitude_bl: self.tail_amplitude_bl,
+            wavelength_m: self.wavelength_m,
+            envelope_ratio: self.envelope_ratio,
+            gait: self.gait,
+        }
+    }
+}
+
+/// Everything that defines a run.
+#[derive(Clone, Debug)]
+pub struct RunSpec {
+    pub fish: Fish,
+    pub settings: SwimSettings,
+    pub hydro: HydroModel,
+    pub servo: ServoModel,
+    pub dt_s: f64,
+    /// Run at least this long (lengthened until the report window exists).
+    pub duration_s: f64,
+    /// Navigate toward this point instead of swimming straight: the run ends on arrival or when
+    /// navigation gives up.
+    pub goal_m: Option<Vec2>,
+}
+
+impl RunSpec {
+    pub fn new(fish: Fish) -> Self {
+        Self {
+            settings: SwimSettings::defaults(&fish),
+            fish,
+            hydro: HydroModel::Lighthill,
+            servo: ServoModel::Lag,
+            dt_s: 1e-3,
+            duration_s: 40.0,
+            goal_m: None,
+        }
+    }
+
+    pub fn with_gait(&self, gait: GaitKind) -> Self {
+        let mut s = self.clone();
+        s.settings.gait = gait;
+        s
+    }
+
+    pub fn navigation_gains(&self) -> NavigationGains {
+        NavigationGains {
+            heading_gain: self.fish.steering.heading_gain,
+            max_bias_rad: self.fish.steering.max_bias_rad,
+            arrival_radius_m: 0.5 * self.fish.body_length_m(),
+            give_up_after_s: 120.0,
+        }
+    }
+}
+
+/// How a navigation run ended.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct NavigationReport {
+    pub goal_m: [f64; 2],
+    pub arrived: bool,
+    /// Time to come within the arrival radius.
+    pub time_to_arrive_s: Option<f64>,
+    pub final_distance_m: f64,
+    /// Length of the path of the centre of mass.
+    pub path_length_m: f64,
+    /// Straight-line distance from the start to the end of that path.
+    pub net_displacement_m: f64,
+}
+
+/// What one run produced.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RunOutcome {
+    pub duration_run_s: f64,
+    /// `None` when the run ended before its window (a navigation run that arrived early).
+    pub swim: Option<SwimReport>,
+    /// `|C(30 s) - C(0)|`, if the run lasted that long.
+    pub displacement_30s_m: Option<f64>,
+    pub navigation: Option<NavigationReport>,
+}
+
+/// Runs one simulation from rest, handing every step's sample to `observer`.
+pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunOutcome, GaitError> {
+    let model = FishModel::new(spec.fish.clone(), spec.hydro, spec.servo);
+    let mut sim = Simulation::new(model, spec.settings.shape(), spec.dt_s)?;
+    let mut tracker = WindowTracker::default();
+    let mut navigator = spec
+        .goal_m
+        .map(|g| Navigator::new(g, spec.navigation_gains()));
+    let mut inputs = StepInputs {
+        frequency_hz: spec.settings.frequency_hz,
+        bias_command_rad: spec.settings.steering_rad,
+    };
+    let mut previous: Option<StepSample> = None;
+    let mut start_centre = None;
+    let mut displacement_30s = None;
+    let mut path_length = 0.0;
+    let mut navigation = None;
+    loop {
+        let state = *sim.state();
+        let mut finished = false;
+        if let Some(nav) = navigator.as_mut() {
+            let centre = previous.map(|p| p.centre_of_mass_m).unwrap_or_default();
+            let c = nav.update(sim.time_s(), state.phase_rad, state.heading_rad, centre);
+            inputs.bias_command_rad = c.bias_command_rad;
+            if c.arrived || c.gave_up {
+                finished = true;
+                navigation = Some(NavigationReport {
+                    goal_m: [nav.goal_m.x, nav.goal_m.y],
+                    arrived: c.arrived,
+                    time_to_arrive_s: c.arrived.then(|| sim.time_s()),
+                    final_distance_m: c.distance_m,
+                    path_length_m: path_length,
+                    net_displacement_m: (centre - start_centre.unwrap_or(centre)).norm(),
+                });
+            }
+        } else {
+            finished = sim.time_s() >= spec.duration_s - 0.5 * spec.dt_s && tracker.ready();
+        }
+        finished |= sim.time_s() >= MAX_RUN_S;
+        let sample = if finished {
+            sim.observe(&inputs)
+        } else {
+            sim.step(&inputs)
+        };
+        let start = *start_centre.get_or_insert(sample.centre_of_mass_m);
+        if let Some(p) = &previous {
+            path_length += (sample.centre_of_mass_m - p.centre_of_mass_m).norm();
+            if p.time_s < COMPARISON_S && sample.time_s >= COMPARISON_S - 1e-9 {
+                let u = (COMPARISON_S - p.time_s) / (sample.time_s - p.time_s);
+                let c = p.centre_of_mass_m + u * (sample.centre_of_mass_m - p.centre_of_mass_m);
+                displacement_30s = Some((c - start).norm());
+            }
+        }
+        tracker.push(WindowSample::from(&sample));
+        observer(&sample);
+        previous = Some(sample);
+        if finished {
+            break;
+        }
+    }
+    Ok(RunOutcome {
+        duration_run_s: sim.time_s(),
+        swim: tracker
+            .window()
+            .map(|w| SwimReport::from_window(&w, &spec.fish, spec.settings.wavelength_m)),
+        displacement_30s_m: displacement_30s,
+        navigation,
+    })
+}
+
+/// The Lighthill gait against the sinusoid (MODEL.md eq. 7 of the paper).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct GaitComparison {
+    pub lighthill_displacement_30s_m: f64,
+    pub sinusoid_displacement_30s_m: f64,
+    /// `(D_LH - D_sin) / D_sin`.
+    pub performance_index: Option<f64>,
+    pub lighthill_speed_m_s: Option<f64>,
+    pub sinusoid_speed_m_s: Option<f64>,
+    pub lighthill_cost_of_transport_j_m: Option<f64>,
+    pub sinusoid_cost_of_transport_j_m: Option<f64>,
+}
+
+impl GaitComparison {
+    pub fn new(lighthill: &RunOutcome, sinusoid: &RunOutcome) -> Self {
+        let d_lh = lighthill.displacement_30s_m.unwrap_or(0.0);
+        let d_sin = sinusoid.displacement_30s_m.unwrap_or(0.0);
+        let swim = |o: &RunOutcome| o.swim.clone();
+        Self {
+            lighthill_displacement_30s_m: d_lh,
+            sinusoid_displacement_30s_m: d_sin,
+            performance_index: (d_sin > 0.0).then(|| (d_lh - d_sin) / d_sin),
+            lighthill_speed_m_s: swim(lighthill).map(|s| s.speed_m_s),
+            sinusoid_speed_m_s: swim(sinusoid).map(|s| s.speed_m_s),
+            lighthill_cost_of_transport_j_m: swim(lighthill).and_then(|s| s.cost_of_transport_j_m),
+            sinusoid_cost_of_transport_j_m: swim(sinusoid).and_then(|s| s.cost_of_transport_j_m),
+        }
+    }
+}
+
+/// The full report of `robofish sim --headless`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SimReport {
+    pub settings: SwimSettings,
+    pub hydro: HydroModel,
+    pub servo: ServoModel,
+    pub dt_s: f64,
+    pub duration_requested_s: f64,
+    pub duration_run_s: f64,
+    pub body_length_m: f64,
+    pub swim: Option<SwimReport>,
+    pub gaits: GaitComparison,
+    pub navigation: Option<NavigationReport>,
+}
+
+/// The requested run (observed step by step) and, in parallel, the straight runs of both gaits
+/// that the performance index needs.
+pub fn simulate(
+    spec: &RunSpec,
+    observer: &mut (dyn FnMut(&StepSample) + Send),
+) -> Result<SimReport, GaitError> {
+    // Validate both gaits up front so that no thread starts on a bad parameter set.
+    for gait in GaitKind::ALL {
+        crate::model::GaitShape::new(&spec.fish, spec.with_gait(gait).settings.shape())?;
+    }
+    let straight = |gait: GaitKind| {
+        let mut s = spec.with_gait(gait);
+        s.goal_m = None;
+        s.duration_s = s.duration_s.max(COMPARISON_S);
+        run(&s, &mut |_| {})
+    };
+    let (main, others) = std::thread::scope(|scope| {
+        let handles: Vec<_> = GaitKind::ALL
+            .into_iter()
+            .filter(|&g| spec.goal_m.is_some() || g != spec.settings.gait)
+            .map(|g| (g, scope.spawn(move || straight(g))))
+            .collect();
+        let main = run(spec, observer);
+        let others: Vec<_> = handles
+            .into_iter()
+            .map(|(g, h)| (g, h.join().expect("comparison run panicked")))
+            .collect();
+        (main, others)
+    });
+    let main = main?;
+    let by_gait = |gait: GaitKind| -> Result<RunOutcome, GaitError> {
+        match others.iter().find(|(g, _)| *g == gait) {
+            Some((_, r)) => r.clone(),
+            None => Ok(main.clone()),
+        }
+    };
+    let gaits = GaitComparison::new(&by_gait(GaitKind::Lighthill)?, &by_gait(GaitKind::Sinusoid)?);
+    Ok(SimReport {
+        settings: spec.settings,
+        hydro: spec.hydro,
+        servo: spec.servo,
+        dt_s: spec.dt_s,
+        duration_requested_s: spec.duration_s,
+        duration_run_s: main.duration_run_s,
+        body_length_m: spec.fish.body_length_m(),
+        swim: main.swim,
+        gaits,
+        navigation: main.navigation,
+    })
+}
