@@ -4,6 +4,9 @@
 //! navigation), [`sim`] (running the model over time and reporting), then the edges: [`config`]
 //! (files), [`recording`] (Rerun) and [`cli`].
 
-pub mod model;
+pub mod cli;
+pub mod config;
 pub mod control;
+pub mod model;
+pub mod recording;
 pub mod sim;

@@ -1,7 +1,18 @@
-fn main() {
-    let spec = robofish::sim::RunSpec::new(robofish::model::Fish::prototype());
-    let t = std::time::Instant::now();
-    let r = robofish::sim::simulate(&spec, &mut |_| {}).unwrap();
-    println!("{}", serde_json::to_string_pretty(&r).unwrap());
-    eprintln!("{:?}", t.elapsed());
+use clap::Parser;
+use robofish::cli::{Cli, UsageError, run};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("robofish: {e:#}");
+            if e.downcast_ref::<UsageError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
 }

@@ -62,7 +62,11 @@ impl PhaseAveragedHeading {
         }
         // Interpolate the integral at theta_now - 2 pi inside the first interval (psi linear).
         let (t1, _, p1) = self.samples[1];
-        let u = if t1 > t0 { (start - t0) / (t1 - t0) } else { 0.0 };
+        let u = if t1 > t0 {
+            (start - t0) / (t1 - t0)
+        } else {
+            0.0
+        };
         let psi_start = p0 + u * (p1 - p0);
         let i_start = i0 + 0.5 * (p0 + psi_start) * (start - t0);
         (integral - i_start) / TAU
@@ -149,7 +153,10 @@ mod tests {
         };
         let mut nav = Navigator::new(Vec2::new(0.0, 10.0), gains);
         let c = nav.update(0.0, 0.0, 0.0, Vec2::zeros());
-        assert!((c.bias_command_rad - gains.max_bias_rad).abs() < 1e-12, "goal on the left");
+        assert!(
+            (c.bias_command_rad - gains.max_bias_rad).abs() < 1e-12,
+            "goal on the left"
+        );
         assert!(!c.arrived && !c.gave_up);
         let mut nav = Navigator::new(Vec2::new(5.0, -0.1), gains);
         let c = nav.update(0.0, 0.0, 0.0, Vec2::zeros());

@@ -65,7 +65,7 @@ fn solve_chord(
             hi = s;
         }
         let mut next = s - g / dg;
-        if !(next > lo && next < hi) || !next.is_finite() {
+        if !(next > lo && next < hi && next.is_finite()) {
             next = 0.5 * (lo + hi);
         }
         let step = (next - s).abs();
@@ -175,8 +175,16 @@ mod tests {
             let h2 = w.lateral_m(e.s2_m, theta, 1.0);
             let d1 = (e.s1_m.powi(2) + h1.powi(2)).sqrt();
             let d2 = ((e.s2_m - e.s1_m).powi(2) + (h2 - h1).powi(2)).sqrt();
-            assert!((d1 - LINKS[0]).abs() < 1e-12, "link 1 length off by {}", d1 - LINKS[0]);
-            assert!((d2 - LINKS[1]).abs() < 1e-12, "link 2 length off by {}", d2 - LINKS[1]);
+            assert!(
+                (d1 - LINKS[0]).abs() < 1e-12,
+                "link 1 length off by {}",
+                d1 - LINKS[0]
+            );
+            assert!(
+                (d2 - LINKS[1]).abs() < 1e-12,
+                "link 2 length off by {}",
+                d2 - LINKS[1]
+            );
         }
     }
 
@@ -193,7 +201,11 @@ mod tests {
                 let d = (qp[j].v - qm[j].v) / (2.0 * h);
                 let dd = (qp[j].v - 2.0 * q[j].v + qm[j].v) / (h * h);
                 assert!((q[j].d - d).abs() < 1e-8, "joint {j} d: {} vs {d}", q[j].d);
-                assert!((q[j].dd - dd).abs() < 1e-5, "joint {j} dd: {} vs {dd}", q[j].dd);
+                assert!(
+                    (q[j].dd - dd).abs() < 1e-5,
+                    "joint {j} dd: {} vs {dd}",
+                    q[j].dd
+                );
             }
         }
     }

@@ -34,8 +34,7 @@ pub fn joint_command(
         } else {
             out.angle_rad[j] = angle;
             out.rate_rad_s[j] = q[j].d * theta_rate_rad_s - b_dot;
-            out.acceleration_rad_s2[j] =
-                q[j].dd * theta_rate_rad_s * theta_rate_rad_s - b_ddot;
+            out.acceleration_rad_s2[j] = q[j].dd * theta_rate_rad_s * theta_rate_rad_s - b_ddot;
         }
     }
     out

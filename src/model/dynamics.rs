@@ -76,14 +76,22 @@ pub fn solve(
     // a_0 - sum d_k (alpha_k n_k - w_k^2 e_k).
     let term = |k: usize, d: f64| {
         let link = &chain.links[k];
-        -d * (rel[k] * link.left
-            - link.angular_rate_rad_s * link.angular_rate_rad_s * link.forward)
+        -d * (rel[k] * link.left - link.angular_rate_rad_s * link.angular_rate_rad_s * link.forward)
     };
     let known_j1 = term(0, 0.5 * l0);
     let known_j2 = known_j1 + term(1, l1);
-    let known = [Vec2::zeros(), known_j1 + term(1, 0.5 * l1), known_j2 + term(2, 0.5 * l2)];
+    let known = [
+        Vec2::zeros(),
+        known_j1 + term(1, 0.5 * l1),
+        known_j2 + term(2, 0.5 * l2),
+    ];
 
-    let mut a = Matrix3::<f64>::zeros();
+    // The balance matrix is symmetric: with g_i = perp(r_i), the moment row of link i is
+    // r_i x (M_i w) = g_i . (M_i w) = (M_i g_i) . w, the transpose of its force column.
+    let total_mass: f64 = mass.mass_kg.iter().sum();
+    let (mut sxx, mut sxy, mut syy) = (total_mass, 0.0, total_mass);
+    let mut coupling = Vec2::zeros();
+    let mut rotational = 0.0;
     let force = loads.total_force_n();
     let mut rhs = Vector3::new(force.x, force.y, loads.total_moment_n_m());
     let mut fixed_part = [Vec2::zeros(); 3];
@@ -97,40 +105,55 @@ pub fn solve(
             link.centre_m,
         );
         let mu = mass.added_mass_kg[i];
-        let cols = [
-            mass.apply_mass(i, n, Vec2::x()),
-            mass.apply_mass(i, n, Vec2::y()),
-            mass.apply_mass(i, n, perp(r)),
-        ];
-        for (c, col) in cols.iter().enumerate() {
-            a[(0, c)] += col.x;
-            a[(1, c)] += col.y;
-            a[(2, c)] += cross(r, *col);
-        }
-        a[(2, 2)] += mass.inertia_kg_m2[i];
+        sxx += mu * n.x * n.x;
+        sxy += mu * n.x * n.y;
+        syy += mu * n.y * n.y;
+        let g = perp(r);
+        let mg = mass.apply_mass(i, n, g);
+        coupling += mg;
+        rotational += g.dot(&mg) + mass.inertia_kg_m2[i];
         // The part of P_i' that does not depend on the unknowns: M_i known_i plus
         // mu_i [(v . n') n + (v . n) n'] with n' = -w e.
-        let fixed = mass.apply_mass(i, n, known[i]) - mu * w * (v.dot(&e) * n + v.dot(&n) * e);
+        let vn = v.dot(&n);
+        let fixed = mass.apply_mass(i, n, known[i]) - mu * w * (v.dot(&e) * n + vn * e);
         fixed_part[i] = fixed;
-        let p = mass.apply_mass(i, n, v);
+        // v x P = v x (m v + mu (v . n) n) = mu (v . n) (v x n).
+        let munk = mu * vn * cross(v, n);
         rhs.x -= fixed.x;
         rhs.y -= fixed.y;
-        rhs.z -= cross(r, fixed) + cross(v, p) + mass.inertia_kg_m2[i] * rel[i];
+        rhs.z -= cross(r, fixed) + munk + mass.inertia_kg_m2[i] * rel[i];
     }
-    let u = a.lu().solve(&rhs).unwrap_or_else(Vector3::zeros);
+    let a = Matrix3::new(
+        sxx, sxy, coupling.x, //
+        sxy, syy, coupling.y, //
+        coupling.x, coupling.y, rotational,
+    );
+    let u = solve3(&a, &rhs);
     let head = Vec2::new(u.x, u.y);
     let psi_dd = u.z;
-    let momentum_rate_n = [0, 1, 2].map(|i| {
+    let mut momentum_rate_n = fixed_part;
+    for (i, p) in momentum_rate_n.iter_mut().enumerate() {
         let link = &chain.links[i];
-        let acc = head + psi_dd * perp(link.centre_m);
-        mass.apply_mass(i, link.left, acc) + fixed_part[i]
-    });
+        *p += mass.apply_mass(i, link.left, head + psi_dd * perp(link.centre_m));
+    }
     Accelerations {
         head_m_s2: head,
         heading_rad_s2: psi_dd,
         momentum_rate_n,
-        angular_rad_s2: rel.map(|r| psi_dd + r),
+        angular_rad_s2: [psi_dd, psi_dd + rel[1], psi_dd + rel[2]],
     }
+}
+
+/// `a u = rhs` by Cramer's rule: the matrix is the chain's fluid-augmented mass matrix,
+/// symmetric positive definite and well conditioned, so no pivoting is needed, and the closed
+/// form is several times cheaper than a general LU on the hot path.
+#[inline]
+fn solve3(a: &Matrix3<f64>, rhs: &Vector3<f64>) -> Vector3<f64> {
+    let c0 = a.column(1).cross(&a.column(2));
+    let c1 = a.column(2).cross(&a.column(0));
+    let c2 = a.column(0).cross(&a.column(1));
+    let det = a.column(0).dot(&c0);
+    Vector3::new(c0.dot(rhs), c1.dot(rhs), c2.dot(rhs)) / det
 }
 
 /// Joint torques `tau_1, tau_2` (front link on rear link, counter-clockwise positive): the rate of

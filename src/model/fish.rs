@@ -59,7 +59,7 @@ pub struct Steering {
 }
 
 /// Operator parameters of the gait.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct GaitParams {
     /// Tail-beat frequency `f`.
     pub frequency_hz: f64,

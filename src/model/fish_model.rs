@@ -58,8 +58,9 @@ impl FishModel {
         &self.mass
     }
 
-    /// The state derivative and everything computed on the way.
-    #[inline]
+    /// The state derivative and everything computed on the way. Inlined into [`Self::step`] so
+    /// that the three stages which only need the rate do not build the rest.
+    #[inline(always)]
     pub fn evaluate(&self, shape: &GaitShape, s: &State, inputs: &StepInputs) -> Evaluation {
         let tau_b = self.fish.steering.time_constant_s;
         let bias_rate = (inputs.bias_command_rad - s.bias_rad) / tau_b;
@@ -78,15 +79,20 @@ impl FishModel {
                 command.acceleration_rad_s2,
             ),
             ServoModel::Lag => {
-                let r = [0, 1].map(|j| {
-                    lag_response(
-                        &self.fish.servo,
-                        s.joint_rad[j],
-                        command.angle_rad[j],
-                        command.rate_rad_s[j],
-                    )
-                });
-                (s.joint_rad, [r[0].0, r[1].0], [r[0].1, r[1].1])
+                let servo = &self.fish.servo;
+                let (r0, a0) = lag_response(
+                    servo,
+                    s.joint_rad[0],
+                    command.angle_rad[0],
+                    command.rate_rad_s[0],
+                );
+                let (r1, a1) = lag_response(
+                    servo,
+                    s.joint_rad[1],
+                    command.angle_rad[1],
+                    command.rate_rad_s[1],
+                );
+                (s.joint_rad, [r0, r1], [a0, a1])
             }
         };
         let pose = Pose {
@@ -132,8 +138,12 @@ impl FishModel {
     ) -> (State, Evaluation) {
         let e1 = self.evaluate(shape, s, inputs);
         let k1 = e1.rate;
-        let k2 = self.evaluate(shape, &s.advanced(&k1, 0.5 * dt_s), inputs).rate;
-        let k3 = self.evaluate(shape, &s.advanced(&k2, 0.5 * dt_s), inputs).rate;
+        let k2 = self
+            .evaluate(shape, &s.advanced(&k1, 0.5 * dt_s), inputs)
+            .rate;
+        let k3 = self
+            .evaluate(shape, &s.advanced(&k2, 0.5 * dt_s), inputs)
+            .rate;
         let k4 = self.evaluate(shape, &s.advanced(&k3, dt_s), inputs).rate;
         let mut next = s.advanced(&(k1 + (k2 + k3) * 2.0 + k4), dt_s / 6.0);
         if self.servo == ServoModel::Ideal {

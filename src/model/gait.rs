@@ -12,7 +12,9 @@ use std::fmt;
 use std::str::FromStr;
 
 /// Which joint-command law the fish swims with.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum GaitKind {
     /// Chord fit of the Lighthill/Barrett travelling wave.
@@ -168,9 +170,8 @@ impl GaitShape {
             let q = lighthill.eval(t);
             tip([q[0].v, q[1].v]).abs()
         });
-        let sinusoid_tip = |kappa: f64| {
-            periodic_maximum(|t| tip(q_amp.map(|a| kappa * a * t.sin())).abs())
-        };
+        let sinusoid_tip =
+            |kappa: f64| periodic_maximum(|t| tip(q_amp.map(|a| kappa * a * t.sin())).abs());
         let sinusoid_scale = bisect_increasing(|k| sinusoid_tip(k) - tip_amp, 0.0, 1.0);
         Ok(Self {
             params,
@@ -297,6 +298,11 @@ mod tests {
     #[test]
     fn gait_names_parse_and_unknown_names_are_refused() {
         assert_eq!("Sinusoid".parse::<GaitKind>(), Ok(GaitKind::Sinusoid));
-        assert!("crawl".parse::<GaitKind>().unwrap_err().contains("lighthill or sinusoid"));
+        assert!(
+            "crawl"
+                .parse::<GaitKind>()
+                .unwrap_err()
+                .contains("lighthill or sinusoid")
+        );
     }
 }

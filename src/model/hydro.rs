@@ -4,7 +4,9 @@
 use super::fish::Fish;
 use super::kinematics::{Chain, Vec2, cross};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum HydroModel {
     /// Resistive drag plus the Lighthill tail force.
@@ -29,7 +31,9 @@ impl std::str::FromStr for HydroModel {
         match s.to_ascii_lowercase().as_str() {
             "lighthill" => Ok(HydroModel::Lighthill),
             "resistive" => Ok(HydroModel::Resistive),
-            _ => Err(format!("unknown hydro model '{s}': expected lighthill or resistive")),
+            _ => Err(format!(
+                "unknown hydro model '{s}': expected lighthill or resistive"
+            )),
         }
     }
 }

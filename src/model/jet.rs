@@ -128,6 +128,7 @@ impl Mul for Jet {
 impl Div for Jet {
     type Output = Jet;
     #[inline]
+    #[allow(clippy::suspicious_arithmetic_impl)] // a / b = a * (1 / b) in jet arithmetic
     fn div(self, o: Jet) -> Jet {
         self * o.recip()
     }
@@ -137,7 +138,10 @@ impl Add<f64> for Jet {
     type Output = Jet;
     #[inline]
     fn add(self, o: f64) -> Jet {
-        Jet { v: self.v + o, ..self }
+        Jet {
+            v: self.v + o,
+            ..self
+        }
     }
 }
 
@@ -145,7 +149,10 @@ impl Sub<f64> for Jet {
     type Output = Jet;
     #[inline]
     fn sub(self, o: f64) -> Jet {
-        Jet { v: self.v - o, ..self }
+        Jet {
+            v: self.v - o,
+            ..self
+        }
     }
 }
 

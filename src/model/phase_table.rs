@@ -43,23 +43,32 @@ impl<const CHANNELS: usize> PhaseTable<CHANNELS> {
     /// Each channel with its first and second derivative in `theta`, at any real `theta`.
     #[inline]
     pub fn eval(&self, theta_rad: f64) -> [Jet; CHANNELS] {
-        let x = theta_rad.rem_euclid(TAU) / self.step_rad;
-        // `rem_euclid` can return exactly TAU for tiny negative inputs: clamp the index.
+        let nodes = theta_rad / self.step_rad;
+        // Whole periods by truncation (cheaper than `floor` on baseline x86-64), one less for
+        // negative phases.
+        let periods = nodes / NODES as f64;
+        let mut whole = periods as i64 as f64;
+        if whole > periods {
+            whole -= 1.0;
+        }
+        let x = nodes - whole * NODES as f64;
+        // Rounding can put x at exactly NODES for inputs a hair below a period: clamp the index.
         let k = (x as usize).min(NODES - 1);
         let t = x - k as f64;
         let inv_h = 1.0 / self.step_rad;
         let row = &self.coefficients[k];
-        std::array::from_fn(|c| {
-            let [c0, c1, c2, c3, c4, c5] = row[c];
+        let mut out = [Jet::constant(0.0); CHANNELS];
+        for (o, &[c0, c1, c2, c3, c4, c5]) in out.iter_mut().zip(row.iter()) {
             let v = c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * c5))));
             let d = c1 + t * (2.0 * c2 + t * (3.0 * c3 + t * (4.0 * c4 + t * 5.0 * c5)));
             let dd = 2.0 * c2 + t * (6.0 * c3 + t * (12.0 * c4 + t * 20.0 * c5));
-            Jet {
+            *o = Jet {
                 v,
                 d: d * inv_h,
                 dd: dd * inv_h * inv_h,
-            }
-        })
+            };
+        }
+        out
     }
 }
 

@@ -3,7 +3,9 @@
 
 use super::fish::ServoSpec;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum ServoModel {
     /// `q' = w_max tanh((q_c - q) / (tau_s w_max))`.

@@ -273,7 +273,10 @@ pub fn simulate(
             None => Ok(main.clone()),
         }
     };
-    let gaits = GaitComparison::new(&by_gait(GaitKind::Lighthill)?, &by_gait(GaitKind::Sinusoid)?);
+    let gaits = GaitComparison::new(
+        &by_gait(GaitKind::Lighthill)?,
+        &by_gait(GaitKind::Sinusoid)?,
+    );
     Ok(SimReport {
         settings: spec.settings,
         hydro: spec.hydro,

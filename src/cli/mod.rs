@@ -1,0 +1,34 @@
+//! The command line: one subcommand per thing an operator or researcher does.
+
+pub mod args;
+pub mod report_table;
+pub mod sim_cmd;
+
+use clap::{Parser, Subcommand};
+
+/// Teleoperate, simulate and study a three-link carangiform robotic fish.
+#[derive(Debug, Parser)]
+#[command(name = "robofish", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Swim the simulated fish (the default command).
+    Sim(sim_cmd::SimArgs),
+}
+
+/// An error in what the user asked for: reported with exit code 2, like clap's own.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Some(Command::Sim(args)) => sim_cmd::run(args),
+        None => run(Cli::parse_from(["robofish", "sim"])),
+    }
+}

@@ -1,0 +1,171 @@
+//! `robofish sim`: the simulated fish. Headless, it runs faster than real time and prints the
+//! section-6 report.
+
+use super::UsageError;
+use super::args::{GaitArgs, parse_point};
+use super::report_table;
+use crate::config::FishFile;
+use crate::model::Vec2;
+use crate::recording::writer::Recorder;
+use crate::recording::{Record, RecordingTarget, StaticInfo, TickRecord, default_recording_path};
+use crate::sim::{RunSpec, StepSample, simulate};
+use clap::Args;
+use std::path::PathBuf;
+
+/// Rate at which a headless run writes its state to the recording.
+pub const RECORD_RATE_HZ: f64 = 50.0;
+
+#[derive(Clone, Debug, Args)]
+pub struct SimArgs {
+    /// Run without the terminal interface, as fast as possible, and print the report
+    #[arg(long)]
+    pub headless: bool,
+    /// Simulated seconds to run (lengthened until the report window exists)
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 40.0,
+        allow_negative_numbers = true
+    )]
+    pub duration: f64,
+    /// Navigate toward this point (metres, X,Y) instead of swimming straight
+    #[arg(long, value_name = "X,Y", value_parser = parse_point, allow_negative_numbers = true)]
+    pub goal: Option<Vec2>,
+    /// Print the report as one JSON object
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub gait: GaitArgs,
+    #[command(flatten)]
+    pub record: RecordArgs,
+}
+
+#[derive(Clone, Debug, Args)]
+pub struct RecordArgs {
+    /// Write the recording here [default: logs/YYYYmmdd-HHMMSS-<backend>.rrd]
+    #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
+    pub record: Option<PathBuf>,
+    /// Do not write a recording
+    #[arg(long)]
+    pub no_record: bool,
+}
+
+impl RecordArgs {
+    pub fn target(&self, backend: &str) -> RecordingTarget {
+        if self.no_record {
+            RecordingTarget::None
+        } else {
+            RecordingTarget::File(
+                self.record.clone().unwrap_or_else(|| {
+                    default_recording_path(std::path::Path::new("logs"), backend)
+                }),
+            )
+        }
+    }
+}
+
+pub fn static_info(file: &FishFile, backend: &str) -> StaticInfo {
+    StaticInfo {
+        version: env!("CARGO_PKG_VERSION").into(),
+        backend: backend.into(),
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        fish_file_text: std::fs::read_to_string(&file.path)
+            .unwrap_or_else(|_| crate::config::fish_file::PROTOTYPE_TOML.into()),
+        fish_file_path: file.path.display().to_string(),
+        body_length_m: file.fish.body_length_m(),
+        link_lengths_m: file.fish.links.map(|l| l.length_m),
+        joint_limit_rad: file.fish.joint_limit_rad,
+    }
+}
+
+/// The recorded state of one step.
+pub fn tick_record(tick: u64, s: &StepSample, spec: &RunSpec, file: &FishFile) -> TickRecord {
+    let set = &spec.settings;
+    TickRecord {
+        tick,
+        time_s: s.time_s,
+        frequency_hz: s.frequency_hz,
+        tail_amplitude_bl: set.tail_amplitude_bl,
+        wavelength_m: set.wavelength_m,
+        envelope_ratio: set.envelope_ratio,
+        steering_command_rad: s.bias_command_rad,
+        joint_command_rad: s.joint_command_rad,
+        joint_rad: s.joint_rad,
+        joint_rate_rad_s: s.joint_rate_rad_s,
+        joint_torque_n_m: s.joint_torque_n_m,
+        pulse_us: [0, 1].map(|j| file.calibration[j].pulse_us(s.joint_command_rad[j])),
+        head_m: s.chain.head_m,
+        heading_rad: s.heading_rad,
+        speed_m_s: s.head_velocity_m_s.norm(),
+        centre_of_mass_m: s.centre_of_mass_m,
+        tail_tip_m: s.tail_tip_m,
+        outline_m: s.chain.outline_world_m(spec.fish.links[0].length_m),
+    }
+}
+
+pub fn run(args: SimArgs) -> anyhow::Result<()> {
+    if !args.headless {
+        return Err(UsageError(
+            "the interactive view is not available in this build yet: add --headless to run the \
+             simulation and print its report"
+                .into(),
+        )
+        .into());
+    }
+    let file = args.gait.fish_file()?;
+    let settings = args.gait.settings(&file)?;
+    if !(args.duration > 0.0 && args.duration <= crate::sim::run::MAX_RUN_S) {
+        return Err(UsageError(format!(
+            "--duration {}: must be more than 0 and at most {} simulated seconds",
+            args.duration,
+            crate::sim::run::MAX_RUN_S
+        ))
+        .into());
+    }
+    let spec = RunSpec {
+        fish: file.fish.clone(),
+        settings,
+        hydro: args.gait.hydro.into(),
+        servo: args.gait.servo.into(),
+        dt_s: args.gait.dt_s(&file)?,
+        duration_s: args.duration,
+        goal_m: args.goal,
+    };
+    let recorder = Recorder::start(&args.record.target("sim"), static_info(&file, "sim"))?;
+    let log = recorder.handle();
+    let every = ((1.0 / RECORD_RATE_HZ) / spec.dt_s).round().max(1.0) as u64;
+    let mut step = 0u64;
+    let mut observer = |s: &StepSample| {
+        if step % every == 0 {
+            log.log(Record::Tick(Box::new(tick_record(
+                step / every,
+                s,
+                &spec,
+                &file,
+            ))));
+        }
+        step += 1;
+    };
+    let report = simulate(&spec, &mut observer)?;
+    if let Some(w) = &report.swim {
+        log.log(Record::Metrics {
+            tick: step / every,
+            time_s: report.duration_run_s,
+            report: Box::new(w.clone()),
+        });
+    }
+    let path = recorder.path.clone();
+    let dropped = recorder.finish();
+    if dropped > 0 {
+        eprintln!("recording: {dropped} records dropped because the writer fell behind");
+    }
+    if args.json {
+        let mut value = serde_json::to_value(&report)?;
+        value["recording"] = serde_json::json!(path.as_ref().map(|p| p.display().to_string()));
+        println!("{}", serde_json::to_string_pretty(&value)?);
+    } else {
+        let p = path.as_ref().map(|p| p.display().to_string());
+        print!("{}", report_table::render(&report, p.as_deref()));
+    }
+    Ok(())
+}

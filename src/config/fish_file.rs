@@ -1,0 +1,552 @@
+//! The fish description file (`profiles/fish-74cm.toml`): every constant of MODEL.md section 7,
+//! the servo calibration of each joint, the operator's limits and parameter presets.
+//!
+//! Every number is read with its position so that a value that fails validation is reported as
+//! `file:line:column: key = value is not allowed: what is`. Unknown keys are errors too: a typo
+//! must not silently fall back to a default.
+
+use super::error::FileError;
+use crate::model::fish::{Fluid, GaitParams, Link, ServoSpec, Steering};
+use crate::model::gait::GaitError;
+use crate::model::{Fish, GaitKind, GaitShape, ShapeParams};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+type Num = Spanned<f64>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFile {
+    name: Option<String>,
+    head: RawLink,
+    body: RawLink,
+    tail: RawLink,
+    fin: RawFin,
+    water: RawWater,
+    servo: RawServo,
+    joints: RawJoints,
+    steering: RawSteering,
+    gait: RawGait,
+    simulation: RawSimulation,
+    limits: RawLimits,
+    servo_calibration: Vec<RawCalibration>,
+    #[serde(default)]
+    presets: Vec<RawPreset>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLink {
+    length_m: Num,
+    mass_kg: Num,
+    depth_m: Num,
+    /// Optional: a uniform rod's `m l^2 / 12` when absent.
+    yaw_inertia_kg_m2: Option<Num>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFin {
+    span_m: Num,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWater {
+    density_kg_m3: Num,
+    tangential_drag_coefficient: Num,
+    normal_drag_coefficient: Num,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawServo {
+    model: Option<String>,
+    time_constant_s: Num,
+    max_rate_rad_s: Num,
+    stall_torque_n_m: Num,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoints {
+    limit_deg: Num,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSteering {
+    time_constant_s: Num,
+    heading_gain: Num,
+    max_bias_deg: Num,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGait {
+    frequency_hz: Num,
+    tail_amplitude_bl: Num,
+    wavelength_m: Num,
+    envelope_ratio: Num,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSimulation {
+    dt_s: Num,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLimits {
+    max_frequency_hz: Num,
+    max_tail_amplitude_bl: Num,
+    min_wavelength_m: Num,
+    max_wavelength_m: Num,
+    max_steering_deg: Num,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCalibration {
+    joint: Spanned<i64>,
+    center_us: Num,
+    us_per_rad: Num,
+    min_us: Num,
+    max_us: Num,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPreset {
+    name: String,
+    frequency_hz: Num,
+    tail_amplitude_bl: Num,
+    wavelength_m: Num,
+    envelope_ratio: Num,
+    gait: Option<Spanned<String>>,
+}
+
+/// How one joint's angle maps to the servo's pulse width.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ServoCalibration {
+    /// Pulse at `q = 0`.
+    pub center_us: f64,
+    /// Pulse change per radian (negative for a servo mounted the other way round).
+    pub us_per_rad: f64,
+    pub min_us: f64,
+    pub max_us: f64,
+}
+
+impl ServoCalibration {
+    /// The pulse for `angle_rad`, clamped to the calibrated limits.
+    pub fn pulse_us(&self, angle_rad: f64) -> f64 {
+        (self.center_us + self.us_per_rad * angle_rad).clamp(self.min_us, self.max_us)
+    }
+
+    /// The angle a pulse drives to.
+    pub fn angle_rad(&self, pulse_us: f64) -> f64 {
+        (pulse_us - self.center_us) / self.us_per_rad
+    }
+
+    /// The joint range the pulse limits allow, `(lowest, highest)` angle.
+    pub fn angle_range_rad(&self) -> (f64, f64) {
+        let (a, b) = (self.angle_rad(self.min_us), self.angle_rad(self.max_us));
+        (a.min(b), a.max(b))
+    }
+}
+
+/// What the operator may set, and how far.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct OperatorLimits {
+    pub max_frequency_hz: f64,
+    pub max_tail_amplitude_bl: f64,
+    pub min_wavelength_m: f64,
+    pub max_wavelength_m: f64,
+    pub max_steering_rad: f64,
+}
+
+/// A named parameter set the operator can jump to.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PresetParams {
+    pub name: String,
+    pub gait: GaitParams,
+    pub kind: GaitKind,
+}
+
+/// A loaded and validated fish file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FishFile {
+    pub path: PathBuf,
+    pub name: String,
+    pub servo_model: String,
+    pub fish: Fish,
+    pub dt_s: f64,
+    pub calibration: [ServoCalibration; 2],
+    pub limits: OperatorLimits,
+    pub presets: Vec<PresetParams>,
+}
+
+/// The fish file shipped with the project, built in so that `robofish` runs from any directory.
+pub const PROTOTYPE_TOML: &str = include_str!("../../profiles/fish-74cm.toml");
+pub const PROTOTYPE_PATH: &str = "profiles/fish-74cm.toml";
+
+/// Checks numbers against their rules, naming the key on failure.
+struct Checker<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+impl Checker<'_> {
+    fn num(
+        &self,
+        key: &str,
+        v: &Num,
+        ok: impl Fn(f64) -> bool,
+        allowed: &str,
+    ) -> Result<f64, FileError> {
+        let x = *v.get_ref();
+        if x.is_finite() && ok(x) {
+            Ok(x)
+        } else {
+            Err(FileError::invalid(
+                self.path,
+                self.text,
+                v.span(),
+                key,
+                x,
+                allowed,
+            ))
+        }
+    }
+
+    fn positive(&self, key: &str, v: &Num, unit: &str) -> Result<f64, FileError> {
+        self.num(
+            key,
+            v,
+            |x| x > 0.0,
+            &format!("it must be a positive number of {unit}"),
+        )
+    }
+
+    fn non_negative(&self, key: &str, v: &Num, what: &str) -> Result<f64, FileError> {
+        self.num(
+            key,
+            v,
+            |x| x >= 0.0,
+            &format!("it must be a number of at least 0 {what}"),
+        )
+    }
+
+    fn link(&self, name: &str, raw: &RawLink) -> Result<Link, FileError> {
+        let length = self.positive(&format!("{name}.length_m"), &raw.length_m, "metres")?;
+        let mass = self.positive(&format!("{name}.mass_kg"), &raw.mass_kg, "kilograms")?;
+        let depth = self.positive(&format!("{name}.depth_m"), &raw.depth_m, "metres")?;
+        let mut link = Link::rod(length, mass, depth);
+        if let Some(j) = &raw.yaw_inertia_kg_m2 {
+            link.inertia_kg_m2 =
+                self.positive(&format!("{name}.yaw_inertia_kg_m2"), j, "kg m^2")?;
+        }
+        Ok(link)
+    }
+
+    fn shape_error(&self, key_prefix: &str, raw: &RawGait, e: GaitError) -> FileError {
+        let (key, v) = match e {
+            GaitError::Wavelength(_) => ("wavelength_m", &raw.wavelength_m),
+            GaitError::EnvelopeRatio(_) => ("envelope_ratio", &raw.envelope_ratio),
+            _ => ("tail_amplitude_bl", &raw.tail_amplitude_bl),
+        };
+        FileError::invalid(
+            self.path,
+            self.text,
+            v.span(),
+            format!("{key_prefix}.{key}"),
+            v.get_ref(),
+            e.to_string(),
+        )
+    }
+}
+
+impl FishFile {
+    /// Reads and validates a fish file.
+    pub fn load(path: &Path) -> Result<Self, FileError> {
+        let text = std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))?;
+        Self::parse(path, &text)
+    }
+
+    /// The prototype's file as shipped.
+    pub fn prototype() -> Self {
+        Self::parse(Path::new(PROTOTYPE_PATH), PROTOTYPE_TOML)
+            .expect("the shipped fish file is valid (tested)")
+    }
+
+    /// Validates `text`, the content of `path` (used in messages only).
+    pub fn parse(path: &Path, text: &str) -> Result<Self, FileError> {
+        let raw: RawFile = toml::from_str(text).map_err(|e| FileError::syntax(path, text, &e))?;
+        let c = Checker { path, text };
+        let links = [
+            c.link("head", &raw.head)?,
+            c.link("body", &raw.body)?,
+            c.link("tail", &raw.tail)?,
+        ];
+        let w = &raw.water;
+        let fluid = Fluid {
+            density_kg_m3: c.non_negative("water.density_kg_m3", &w.density_kg_m3, "kg/m^3")?,
+            tangential_drag: c.non_negative(
+                "water.tangential_drag_coefficient",
+                &w.tangential_drag_coefficient,
+                "(dimensionless)",
+            )?,
+            normal_drag: c.non_negative(
+                "water.normal_drag_coefficient",
+                &w.normal_drag_coefficient,
+                "(dimensionless)",
+            )?,
+        };
+        let s = &raw.servo;
+        let servo = ServoSpec {
+            time_constant_s: c.positive("servo.time_constant_s", &s.time_constant_s, "seconds")?,
+            max_rate_rad_s: c.positive("servo.max_rate_rad_s", &s.max_rate_rad_s, "rad/s")?,
+            stall_torque_n_m: c.positive("servo.stall_torque_n_m", &s.stall_torque_n_m, "N m")?,
+        };
+        let limit_deg = c.num(
+            "joints.limit_deg",
+            &raw.joints.limit_deg,
+            |x| x > 0.0 && x <= 90.0,
+            "it must be more than 0 and at most 90 degrees",
+        )?;
+        let st = &raw.steering;
+        let steering = Steering {
+            time_constant_s: c.positive(
+                "steering.time_constant_s",
+                &st.time_constant_s,
+                "seconds",
+            )?,
+            heading_gain: c.non_negative("steering.heading_gain", &st.heading_gain, "rad/rad")?,
+            max_bias_rad: c
+                .num(
+                    "steering.max_bias_deg",
+                    &st.max_bias_deg,
+                    |x| (0.0..=limit_deg).contains(&x),
+                    &format!("it must be from 0 to the joint limit, {limit_deg} degrees"),
+                )?
+                .to_radians(),
+        };
+        let g = &raw.gait;
+        let default_gait = GaitParams {
+            frequency_hz: c.positive("gait.frequency_hz", &g.frequency_hz, "hertz")?,
+            tail_amplitude_bl: *g.tail_amplitude_bl.get_ref(),
+            wavelength_m: *g.wavelength_m.get_ref(),
+            envelope_ratio: *g.envelope_ratio.get_ref(),
+        };
+        let fish = Fish {
+            links,
+            fin_span_m: c.non_negative("fin.span_m", &raw.fin.span_m, "metres")?,
+            fluid,
+            servo,
+            joint_limit_rad: limit_deg.to_radians(),
+            steering,
+            default_gait,
+        };
+        let shape = |gait: GaitParams| ShapeParams {
+            tail_amplitude_bl: gait.tail_amplitude_bl,
+            wavelength_m: gait.wavelength_m,
+            envelope_ratio: gait.envelope_ratio,
+            gait: GaitKind::Lighthill,
+        };
+        GaitShape::new(&fish, shape(default_gait)).map_err(|e| c.shape_error("gait", g, e))?;
+        let dt_s = c.num(
+            "simulation.dt_s",
+            &raw.simulation.dt_s,
+            |x| x > 0.0 && x <= 0.01,
+            "it must be more than 0 and at most 0.01 seconds",
+        )?;
+        let l = &raw.limits;
+        let limits = OperatorLimits {
+            max_frequency_hz: c.positive(
+                "limits.max_frequency_hz",
+                &l.max_frequency_hz,
+                "hertz",
+            )?,
+            max_tail_amplitude_bl: c.num(
+                "limits.max_tail_amplitude_bl",
+                &l.max_tail_amplitude_bl,
+                |x| x > 0.0 && x < crate::model::gait::max_tail_amplitude_bl(&fish),
+                "it must be more than 0 and less than the fitted links' share of the body",
+            )?,
+            min_wavelength_m: c.positive(
+                "limits.min_wavelength_m",
+                &l.min_wavelength_m,
+                "metres",
+            )?,
+            max_wavelength_m: c.positive(
+                "limits.max_wavelength_m",
+                &l.max_wavelength_m,
+                "metres",
+            )?,
+            max_steering_rad: c
+                .num(
+                    "limits.max_steering_deg",
+                    &l.max_steering_deg,
+                    |x| x >= 0.0 && x <= limit_deg,
+                    &format!("it must be from 0 to the joint limit, {limit_deg} degrees"),
+                )?
+                .to_radians(),
+        };
+        if limits.min_wavelength_m > limits.max_wavelength_m {
+            return Err(FileError::invalid(
+                path,
+                text,
+                l.min_wavelength_m.span(),
+                "limits.min_wavelength_m",
+                limits.min_wavelength_m,
+                format!(
+                    "it must not exceed limits.max_wavelength_m = {}",
+                    limits.max_wavelength_m
+                ),
+            ));
+        }
+        let calibration = Self::calibration(&c, &raw.servo_calibration, text, path)?;
+        let presets = raw
+            .presets
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let key = format!("presets[{i}]");
+                let gait = GaitParams {
+                    frequency_hz: c.positive(
+                        &format!("{key}.frequency_hz"),
+                        &p.frequency_hz,
+                        "hertz",
+                    )?,
+                    tail_amplitude_bl: *p.tail_amplitude_bl.get_ref(),
+                    wavelength_m: *p.wavelength_m.get_ref(),
+                    envelope_ratio: *p.envelope_ratio.get_ref(),
+                };
+                let raw_gait = RawGait {
+                    frequency_hz: p.frequency_hz.clone(),
+                    tail_amplitude_bl: p.tail_amplitude_bl.clone(),
+                    wavelength_m: p.wavelength_m.clone(),
+                    envelope_ratio: p.envelope_ratio.clone(),
+                };
+                GaitShape::new(&fish, shape(gait))
+                    .map_err(|e| c.shape_error(&key, &raw_gait, e))?;
+                let kind = match &p.gait {
+                    None => GaitKind::Lighthill,
+                    Some(s) => s.get_ref().parse().map_err(|_| {
+                        FileError::invalid(
+                            path,
+                            text,
+                            s.span(),
+                            format!("{key}.gait"),
+                            format!("\"{}\"", s.get_ref()),
+                            "it must be \"lighthill\" or \"sinusoid\"",
+                        )
+                    })?,
+                };
+                Ok(PresetParams {
+                    name: p.name.clone(),
+                    gait,
+                    kind,
+                })
+            })
+            .collect::<Result<Vec<_>, FileError>>()?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            name: raw.name.unwrap_or_else(|| "unnamed fish".into()),
+            servo_model: raw
+                .servo
+                .model
+                .unwrap_or_else(|| "unspecified servo".into()),
+            fish,
+            dt_s,
+            calibration,
+            limits,
+            presets,
+        })
+    }
+
+    fn calibration(
+        c: &Checker<'_>,
+        raw: &[RawCalibration],
+        text: &str,
+        path: &Path,
+    ) -> Result<[ServoCalibration; 2], FileError> {
+        let mut out: [Option<ServoCalibration>; 2] = [None, None];
+        const PULSE_RANGE: std::ops::RangeInclusive<f64> = 500.0..=2500.0;
+        for (i, r) in raw.iter().enumerate() {
+            let key = |k: &str| format!("servo_calibration[{i}].{k}");
+            let joint = *r.joint.get_ref();
+            if !(1..=2).contains(&joint) || out[(joint - 1) as usize].is_some() {
+                return Err(FileError::invalid(
+                    path,
+                    text,
+                    r.joint.span(),
+                    key("joint"),
+                    joint,
+                    "it must be 1 (head-body) or 2 (body-tail), each given once",
+                ));
+            }
+            let pulse = |k: &str, v: &Num| {
+                c.num(
+                    &key(k),
+                    v,
+                    |x| PULSE_RANGE.contains(&x),
+                    "it must be from 500 to 2500 us",
+                )
+            };
+            let min = pulse("min_us", &r.min_us)?;
+            let max = pulse("max_us", &r.max_us)?;
+            if min >= max {
+                return Err(FileError::invalid(
+                    path,
+                    text,
+                    r.min_us.span(),
+                    key("min_us"),
+                    min,
+                    format!("it must be below max_us = {max}"),
+                ));
+            }
+            let center = c.num(
+                &key("center_us"),
+                &r.center_us,
+                |x| x > min && x < max,
+                &format!("it must lie strictly between min_us = {min} and max_us = {max}"),
+            )?;
+            let per_rad = c.num(
+                &key("us_per_rad"),
+                &r.us_per_rad,
+                |x| x.abs() >= 50.0 && x.abs() <= 5000.0,
+                "its size must be from 50 to 5000 us per radian (negative for a reversed servo)",
+            )?;
+            out[(joint - 1) as usize] = Some(ServoCalibration {
+                center_us: center,
+                us_per_rad: per_rad,
+                min_us: min,
+                max_us: max,
+            });
+        }
+        match out {
+            [Some(a), Some(b)] => Ok([a, b]),
+            _ => Err(FileError::Invalid {
+                path: path.to_path_buf(),
+                line: 1,
+                column: 1,
+                key: "servo_calibration".into(),
+                value: format!("{} entries", raw.len()),
+                allowed: "it needs one [[servo_calibration]] table for joint 1 and one for joint 2"
+                    .into(),
+            }),
+        }
+    }
+
+    /// The parameters the operator starts with, as a named preset.
+    pub fn default_preset(&self) -> PresetParams {
+        PresetParams {
+            name: "defaults".into(),
+            gait: self.fish.default_gait,
+            kind: GaitKind::Lighthill,
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! Files the operator edits: the fish description. Parsing is pure (text in, values or a precise
+//! error out); reading from disk is a thin wrapper.
+
+pub mod error;
+pub mod fish_file;
+
+pub use error::FileError;
+pub use fish_file::{FishFile, PresetParams, ServoCalibration};

@@ -1,0 +1,10 @@
+//! Rerun recordings. One thread owns the `RecordingStream`; everything else hands it records
+//! over a bounded channel and never waits: when the writer falls behind, records are dropped and
+//! counted instead of delaying the control loop.
+
+pub mod records;
+pub mod schema;
+pub mod writer;
+
+pub use records::{EventLevel, Record, StaticInfo, TickRecord};
+pub use writer::{RecorderHandle, RecordingError, RecordingTarget, default_recording_path};

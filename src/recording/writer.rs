@@ -1,0 +1,207 @@
+//! The recording thread and the handle the rest of the program logs through.
+
+use super::records::{Record, StaticInfo};
+use super::schema;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::thread::JoinHandle;
+
+/// Records waiting for the writer before new ones are dropped: a few seconds at the control rate.
+pub const QUEUE_CAPACITY: usize = 4096;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    #[error("cannot create the recording directory {}: {source}", path.display())]
+    Directory {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot open the recording {}: {source}", path.display())]
+    Open {
+        path: PathBuf,
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+}
+
+/// Where a recording goes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RecordingTarget {
+    File(PathBuf),
+    None,
+}
+
+/// `logs/YYYYmmdd-HHMMSS-<backend>.rrd`, the time in UTC so that names sort the same on every
+/// machine.
+pub fn default_recording_path(logs_dir: &Path, backend: &str) -> PathBuf {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    logs_dir.join(format!("{}-{backend}.rrd", utc_stamp(now)))
+}
+
+/// `YYYYmmdd-HHMMSS` of a Unix time, UTC (civil-from-days, Howard Hinnant's algorithm).
+pub fn utc_stamp(unix_s: i64) -> String {
+    let days = unix_s.div_euclid(86_400);
+    let secs = unix_s.rem_euclid(86_400);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
+        secs / 3600,
+        secs / 60 % 60,
+        secs % 60
+    )
+}
+
+/// What travels to the writer thread.
+enum Message {
+    Record(Record),
+    /// Write what is queued, close the file and stop, whatever handles are still alive.
+    Finish,
+}
+
+/// The sending side: cheap to clone, never blocks.
+#[derive(Clone)]
+pub struct RecorderHandle {
+    sender: Option<SyncSender<Message>>,
+    dropped: Arc<AtomicU64>,
+}
+
+impl RecorderHandle {
+    /// A handle that records nothing (`--no-record`).
+    pub fn disabled() -> Self {
+        Self {
+            sender: None,
+            dropped: Arc::new(AtomicU64::new(0)),
+        }
+    }
+
+    /// Queues a record; drops and counts it when the writer is behind.
+    pub fn log(&self, record: Record) {
+        if let Some(s) = &self.sender {
+            match s.try_send(Message::Record(record)) {
+                Ok(()) => {}
+                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
+                    self.dropped.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        }
+    }
+
+    pub fn is_enabled(&self) -> bool {
+        self.sender.is_some()
+    }
+
+    /// Records dropped so far because the writer was behind.
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(Ordering::Relaxed)
+    }
+}
+
+/// Owns the writer thread; finishing it writes everything queued and closes the file.
+pub struct Recorder {
+    handle: RecorderHandle,
+    thread: Option<JoinHandle<()>>,
+    pub path: Option<PathBuf>,
+}
+
+impl Recorder {
+    /// Opens the target and starts the writer thread.
+    pub fn start(target: &RecordingTarget, info: StaticInfo) -> Result<Self, RecordingError> {
+        let path = match target {
+            RecordingTarget::None => {
+                return Ok(Self {
+                    handle: RecorderHandle::disabled(),
+                    thread: None,
+                    path: None,
+                });
+            }
+            RecordingTarget::File(p) => p.clone(),
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| RecordingError::Directory {
+                path: dir.to_path_buf(),
+                source,
+            })?;
+        }
+        let rec = rerun::RecordingStreamBuilder::new("robofish")
+            .save(&path)
+            .map_err(|e| RecordingError::Open {
+                path: path.clone(),
+                source: Box::new(e),
+            })?;
+        let (sender, receiver) = sync_channel(QUEUE_CAPACITY);
+        let dropped = Arc::new(AtomicU64::new(0));
+        let thread = std::thread::Builder::new()
+            .name("rerun-writer".into())
+            .spawn(move || write_loop(rec, info, receiver))
+            .map_err(|e| RecordingError::Open {
+                path: path.clone(),
+                source: Box::new(e),
+            })?;
+        Ok(Self {
+            handle: RecorderHandle {
+                sender: Some(sender),
+                dropped,
+            },
+            thread: Some(thread),
+            path: Some(path),
+        })
+    }
+
+    pub fn handle(&self) -> RecorderHandle {
+        self.handle.clone()
+    }
+
+    /// Stops taking records, writes what is queued and closes the file. Returns how many records
+    /// were dropped over the whole recording.
+    pub fn finish(mut self) -> u64 {
+        if let Some(sender) = self.handle.sender.take() {
+            // Blocking is right here: the run is over and the queue must drain into the file.
+            let _ = sender.send(Message::Finish);
+        }
+        let dropped = self.handle.dropped();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        dropped
+    }
+}
+
+fn write_loop(rec: rerun::RecordingStream, info: StaticInfo, receiver: Receiver<Message>) {
+    if let Err(e) = schema::log_static(&rec, &info) {
+        eprintln!("recording: {e}");
+    }
+    // Runs until told to finish, or until every handle is gone.
+    for message in receiver {
+        let Message::Record(record) = message else {
+            break;
+        };
+        if let Err(e) = schema::log_record(&rec, &record) {
+            eprintln!("recording: {e}");
+        }
+    }
+    let _ = rec.flush_blocking();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_stamps_are_calendar_dates() {
+        assert_eq!(utc_stamp(0), "19700101-000000");
+        assert_eq!(utc_stamp(1_797_223_765), "20261214-044925");
+        assert_eq!(utc_stamp(951_782_400), "20000229-000000");
+    }
+}
