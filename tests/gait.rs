@@ -27,8 +27,12 @@ fn shape(a_t: f64, lambda: f64, r: f64, gait: GaitKind) -> GaitShape {
 #[test]
 fn chord_fit_link_ends_lie_on_the_wave() {
     let [l1, l2] = Fish::prototype().fitted_link_lengths_m();
-    for &(a_t, lambda, r) in &[(0.1, 1.0, 0.0868), (0.2, 0.6, 0.0868), (0.05, 2.0, 4.175)] {
-        let g = shape(a_t, lambda, r, GaitKind::Lighthill);
+    let cases = [(0.1, 1.0, 0.0868), (0.2, 0.6, 0.0868), (0.05, 2.0, 4.175)];
+    for (&(a_t, lambda, r), tabulated_start) in cases.iter().flat_map(|c| [(c, false), (c, true)]) {
+        let mut g = shape(a_t, lambda, r, GaitKind::Lighthill);
+        if tabulated_start {
+            g = g.with_soft_start_table();
+        }
         let mut worst = 0f64;
         for i in 0..4000 {
             let theta = i as f64 * 0.00731;

@@ -119,6 +119,9 @@ pub struct GaitShape {
     link_lengths_m: [f64; 2],
     /// The Lighthill joint angles at full amplitude over one period.
     lighthill: PhaseTable<2>,
+    /// The Lighthill joint angles through the soft start (the first two periods), where the
+    /// amplitude grows with the phase; built only for a fish that starts from rest.
+    soft_start: Option<PhaseTable<2>>,
     /// `Q_j`: the largest `|q_j|` of the Lighthill gait over a period.
     pub lighthill_joint_amplitude_rad: [f64; 2],
     /// Largest lateral offset of the tail tip in the head frame, both gaits sweep it.
@@ -178,10 +181,22 @@ impl GaitShape {
             wave,
             link_lengths_m: lengths,
             lighthill,
+            soft_start: None,
             lighthill_joint_amplitude_rad: q_amp,
             tail_tip_amplitude_m: tip_amp,
             sinusoid_scale,
         })
+    }
+
+    /// The same gait with the soft start tabulated too, for a fish that starts from rest (the
+    /// chord fit is otherwise solved at every evaluation of the first two periods).
+    pub fn with_soft_start_table(mut self) -> Self {
+        if self.params.gait == GaitKind::Lighthill {
+            self.soft_start = Some(PhaseTable::build_span(2, |theta| {
+                self.lighthill_exact(theta)
+            }));
+        }
+        self
     }
 
     /// Joint angles `[q_1, q_2]` without bias or clamp, as jets in `theta`, soft start included.
@@ -189,9 +204,10 @@ impl GaitShape {
     pub fn joint_angles(&self, theta_rad: f64) -> [Jet; 2] {
         let ramp = soft_start(theta_rad);
         match self.params.gait {
-            GaitKind::Lighthill if ramp.v < 1.0 => {
-                chord_fit::joint_angles(&self.wave, self.link_lengths_m, theta_rad, ramp)
-            }
+            GaitKind::Lighthill if ramp.v < 1.0 => match &self.soft_start {
+                Some(table) => table.eval(theta_rad),
+                None => chord_fit::joint_angles(&self.wave, self.link_lengths_m, theta_rad, ramp),
+            },
             GaitKind::Lighthill => self.lighthill.eval(theta_rad),
             GaitKind::Sinusoid => {
                 let wave = ramp * Jet::variable(theta_rad).sin() * self.sinusoid_scale;

@@ -20,6 +20,8 @@ pub struct PhaseTable<const CHANNELS: usize> {
     /// `t = (theta - theta_k) / h` in `[0, 1]`.
     coefficients: Vec<[[f64; 6]; CHANNELS]>,
     step_rad: f64,
+    /// Periodic over `2 pi`, or spanning `[0, NODES * step]` (ends clamped).
+    periodic: bool,
 }
 
 impl<const CHANNELS: usize> PhaseTable<CHANNELS> {
@@ -37,6 +39,24 @@ impl<const CHANNELS: usize> PhaseTable<CHANNELS> {
         Self {
             coefficients,
             step_rad: h,
+            periodic: true,
+        }
+    }
+
+    /// Tabulates a function that is not periodic over `[0, periods * 2 pi]`, with
+    /// `periods * NODES` intervals; outside that span the end intervals are extended.
+    pub fn build_span(periods: usize, f: impl Fn(f64) -> [Jet; CHANNELS]) -> Self {
+        let h = TAU / NODES as f64;
+        let intervals = periods * NODES;
+        let nodes: Vec<[Jet; CHANNELS]> = (0..=intervals).map(|k| f(k as f64 * h)).collect();
+        let coefficients = nodes
+            .windows(2)
+            .map(|w| std::array::from_fn(|c| quintic(w[0][c], w[1][c], h)))
+            .collect();
+        Self {
+            coefficients,
+            step_rad: h,
+            periodic: false,
         }
     }
 
@@ -44,17 +64,23 @@ impl<const CHANNELS: usize> PhaseTable<CHANNELS> {
     #[inline]
     pub fn eval(&self, theta_rad: f64) -> [Jet; CHANNELS] {
         let nodes = theta_rad / self.step_rad;
-        // Whole periods by truncation (cheaper than `floor` on baseline x86-64), one less for
-        // negative phases.
-        let periods = nodes / NODES as f64;
-        let mut whole = periods as i64 as f64;
-        if whole > periods {
-            whole -= 1.0;
-        }
-        let x = nodes - whole * NODES as f64;
-        // Rounding can put x at exactly NODES for inputs a hair below a period: clamp the index.
-        let k = (x as usize).min(NODES - 1);
-        let t = x - k as f64;
+        let intervals = self.coefficients.len();
+        let (k, t) = if self.periodic {
+            // Whole periods by truncation (cheaper than `floor` on baseline x86-64), one less
+            // for negative phases.
+            let periods = nodes / NODES as f64;
+            let mut whole = periods as i64 as f64;
+            if whole > periods {
+                whole -= 1.0;
+            }
+            let x = nodes - whole * NODES as f64;
+            // Rounding can put x at exactly NODES just below a period: clamp the index.
+            let k = (x as usize).min(NODES - 1);
+            (k, x - k as f64)
+        } else {
+            let k = (nodes.max(0.0) as usize).min(intervals - 1);
+            (k, nodes - k as f64)
+        };
         let inv_h = 1.0 / self.step_rad;
         let row = &self.coefficients[k];
         let mut out = [Jet::constant(0.0); CHANNELS];

@@ -49,7 +49,7 @@ pub struct Simulation {
 impl Simulation {
     /// A fish at rest at the origin.
     pub fn new(model: FishModel, params: ShapeParams, dt_s: f64) -> Result<Self, GaitError> {
-        let shape = GaitShape::new(&model.fish, params)?;
+        let shape = GaitShape::new(&model.fish, params)?.with_soft_start_table();
         Ok(Self {
             model,
             shape,
@@ -83,7 +83,13 @@ impl Simulation {
     /// kept, so the wave goes on where it was.
     pub fn set_shape(&mut self, params: ShapeParams) -> Result<(), GaitError> {
         if params != self.shape.params {
-            self.shape = GaitShape::new(&self.model.fish, params)?;
+            let shape = GaitShape::new(&self.model.fish, params)?;
+            let starting = self.state.phase_rad < 4.0 * std::f64::consts::PI;
+            self.shape = if starting {
+                shape.with_soft_start_table()
+            } else {
+                shape
+            };
         }
         Ok(())
     }
