@@ -4,9 +4,12 @@
 //! navigation), [`sim`] (running the model over time and reporting), then the edges: [`config`]
 //! (files), [`recording`] (Rerun) and [`cli`].
 
+pub mod backends;
 pub mod cli;
 pub mod config;
 pub mod control;
+pub mod live;
 pub mod model;
 pub mod recording;
 pub mod sim;
+pub mod tui;

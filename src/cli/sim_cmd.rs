@@ -6,6 +6,7 @@ use super::args::{GaitArgs, parse_point};
 use super::report_table;
 use crate::config::FishFile;
 use crate::model::Vec2;
+use crate::recording::records::PhysicsRecord;
 use crate::recording::writer::Recorder;
 use crate::recording::{Record, RecordingTarget, StaticInfo, TickRecord, default_recording_path};
 use crate::sim::{RunSpec, StepSample, simulate};
@@ -34,6 +35,9 @@ pub struct SimArgs {
     /// Print the report as one JSON object
     #[arg(long)]
     pub json: bool,
+    /// Control loop rate of the interactive view, in Hz
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    pub rate_hz: f64,
     #[command(flatten)]
     pub gait: GaitArgs,
     #[command(flatten)]
@@ -91,26 +95,14 @@ pub fn tick_record(tick: u64, s: &StepSample, spec: &RunSpec, file: &FishFile) -
         steering_command_rad: s.bias_command_rad,
         joint_command_rad: s.joint_command_rad,
         joint_rad: s.joint_rad,
-        joint_rate_rad_s: s.joint_rate_rad_s,
-        joint_torque_n_m: s.joint_torque_n_m,
         pulse_us: [0, 1].map(|j| file.calibration[j].pulse_us(s.joint_command_rad[j])),
-        head_m: s.chain.head_m,
-        heading_rad: s.heading_rad,
-        speed_m_s: s.head_velocity_m_s.norm(),
-        centre_of_mass_m: s.centre_of_mass_m,
-        tail_tip_m: s.tail_tip_m,
-        outline_m: s.chain.outline_world_m(spec.fish.links[0].length_m),
+        physics: Some(PhysicsRecord::from_sample(s, spec.fish.links[0].length_m)),
     }
 }
 
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
     if !args.headless {
-        return Err(UsageError(
-            "the interactive view is not available in this build yet: add --headless to run the \
-             simulation and print its report"
-                .into(),
-        )
-        .into());
+        return run_interactive(args);
     }
     let file = args.gait.fish_file()?;
     let settings = args.gait.settings(&file)?;
@@ -168,4 +160,38 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         print!("{}", report_table::render(&report, p.as_deref()));
     }
     Ok(())
+}
+
+/// The live view on the simulated fish, in real time.
+fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
+    let file = args.gait.fish_file()?;
+    let start = args.gait.settings(&file)?;
+    if !(args.rate_hz >= 1.0 && args.rate_hz <= 1000.0) {
+        return Err(UsageError(format!(
+            "--rate-hz {}: the control rate must be from 1 to 1000 Hz",
+            args.rate_hz
+        ))
+        .into());
+    }
+    if args.goal.is_some() || args.json {
+        return Err(UsageError("--goal and --json go with --headless".into()).into());
+    }
+    let hydro = args.gait.hydro.into();
+    let model = crate::model::FishModel::new(file.fish.clone(), hydro, args.gait.servo.into());
+    let backend = crate::backends::sim::SimBackend::new(
+        model,
+        &start,
+        args.gait.dt_s(&file)?,
+        file.calibration,
+    )?;
+    let info = static_info(&file, "sim");
+    crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
+        start,
+        hydro,
+        backend: Box::new(backend),
+        control_rate_hz: args.rate_hz,
+        recording: args.record.target("sim"),
+        info,
+        fish: file,
+    })
 }

@@ -1,3 +1,6 @@
 //! Pure control: what the fish is told to do, as a function of time and observations.
 
+pub mod controller;
 pub mod navigation;
+
+pub use controller::{ControlEvent, Controller, OperatorCommand, Param, Safety, TickCommand};

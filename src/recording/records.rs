@@ -18,6 +18,21 @@ pub struct StaticInfo {
     pub joint_limit_rad: f64,
 }
 
+impl PhysicsRecord {
+    pub fn from_sample(s: &crate::sim::StepSample, head_length_m: f64) -> Self {
+        Self {
+            joint_rate_rad_s: s.joint_rate_rad_s,
+            joint_torque_n_m: s.joint_torque_n_m,
+            head_m: s.chain.head_m,
+            heading_rad: s.heading_rad,
+            speed_m_s: s.head_velocity_m_s.norm(),
+            centre_of_mass_m: s.centre_of_mass_m,
+            tail_tip_m: s.tail_tip_m,
+            outline_m: s.chain.outline_world_m(head_length_m),
+        }
+    }
+}
+
 /// The state of one control tick.
 #[derive(Clone, Debug)]
 pub struct TickRecord {
@@ -30,10 +45,17 @@ pub struct TickRecord {
     pub steering_command_rad: f64,
     pub joint_command_rad: [f64; 2],
     pub joint_rad: [f64; 2],
-    pub joint_rate_rad_s: [f64; 2],
-    pub joint_torque_n_m: [f64; 2],
     /// Servo pulses driven (commanded at the tank, mapped through the calibration in simulation).
     pub pulse_us: [f64; 2],
+    /// What only the simulator knows: the fish's pose and loads.
+    pub physics: Option<PhysicsRecord>,
+}
+
+/// The simulated fish's state at a tick.
+#[derive(Clone, Debug)]
+pub struct PhysicsRecord {
+    pub joint_rate_rad_s: [f64; 2],
+    pub joint_torque_n_m: [f64; 2],
     pub head_m: Vec2,
     pub heading_rad: f64,
     pub speed_m_s: f64,

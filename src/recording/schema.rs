@@ -113,33 +113,39 @@ fn log_tick(rec: &RecordingStream, t: &TickRecord) -> Result {
             &format!("joints/q{n}/actual_deg"),
             t.joint_rad[j].to_degrees(),
         )?;
+        scalar(rec, &format!("joints/q{n}/pulse_us"), t.pulse_us[j])?;
+    }
+    let Some(p) = &t.physics else {
+        return Ok(());
+    };
+    for j in 0..2 {
+        let n = j + 1;
         scalar(
             rec,
             &format!("joints/q{n}/rate_rad_s"),
-            t.joint_rate_rad_s[j],
+            p.joint_rate_rad_s[j],
         )?;
         scalar(
             rec,
             &format!("joints/q{n}/torque_n_m"),
-            t.joint_torque_n_m[j],
+            p.joint_torque_n_m[j],
         )?;
-        scalar(rec, &format!("joints/q{n}/pulse_us"), t.pulse_us[j])?;
     }
-    scalar(rec, "state/speed_m_s", t.speed_m_s)?;
-    scalar(rec, "state/heading_deg", t.heading_rad.to_degrees())?;
-    scalar(rec, "state/x_m", t.centre_of_mass_m.x)?;
-    scalar(rec, "state/y_m", t.centre_of_mass_m.y)?;
+    scalar(rec, "state/speed_m_s", p.speed_m_s)?;
+    scalar(rec, "state/heading_deg", p.heading_rad.to_degrees())?;
+    scalar(rec, "state/x_m", p.centre_of_mass_m.x)?;
+    scalar(rec, "state/y_m", p.centre_of_mass_m.y)?;
     rec.log(
         "world/fish",
-        &rerun::LineStrips2D::new([t.outline_m.map(point)]),
+        &rerun::LineStrips2D::new([p.outline_m.map(point)]),
     )?;
     rec.log(
         "world/centre_of_mass",
-        &rerun::Points2D::new([point(t.centre_of_mass_m)]),
+        &rerun::Points2D::new([point(p.centre_of_mass_m)]),
     )?;
     rec.log(
         "world/tail_tip",
-        &rerun::Points2D::new([point(t.tail_tip_m)]),
+        &rerun::Points2D::new([point(p.tail_tip_m)]),
     )?;
     Ok(())
 }

@@ -1,0 +1,37 @@
+//! The fish the control loop talks to: one trait, a simulated fish here and the Arduino at the
+//! tank. The rest of the program cannot tell which one it has.
+
+pub mod sim;
+
+use crate::control::TickCommand;
+use crate::sim::StepSample;
+
+/// What a backend reports each control tick.
+#[derive(Clone, Copy, Debug)]
+pub struct Telemetry {
+    /// Backend time since start.
+    pub time_s: f64,
+    pub joint_command_rad: [f64; 2],
+    pub joint_command_rate_rad_s: [f64; 2],
+    pub joint_clamped: [bool; 2],
+    /// Joint angles: simulated, or reported by the servos' driver.
+    pub joint_rad: [f64; 2],
+    /// Servo pulses driven.
+    pub pulse_us: [f64; 2],
+    /// The simulator's full physical state (pose, torques, forces); `None` at the tank.
+    pub physics: Option<StepSample>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum BackendError {
+    #[error("the gait cannot be built: {0}")]
+    Gait(#[from] crate::model::gait::GaitError),
+}
+
+/// A fish that takes one tick's command and reports back.
+pub trait Backend: Send {
+    /// `sim` or `tank`: names recordings and the status bar.
+    fn name(&self) -> &'static str;
+    /// Drives the fish for one control tick of `dt_s` seconds.
+    fn tick(&mut self, command: &TickCommand, dt_s: f64) -> Result<Telemetry, BackendError>;
+}

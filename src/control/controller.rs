@@ -1,0 +1,490 @@
+//! The operator's side of the control loop: target parameters set from the keyboard (or a
+//! profile), the parameters actually applied (ramped toward the targets so nothing jumps), and
+//! the safety state. Pure: it takes commands and a time step and returns what the backend should
+//! do this tick.
+
+use crate::config::fish_file::{OperatorLimits, PresetParams};
+use crate::model::{Fish, GaitKind, GaitShape, HydroModel};
+use crate::sim::SwimSettings;
+
+/// How fast the applied parameters follow their targets.
+pub const FREQUENCY_RAMP_HZ_PER_S: f64 = 1.0;
+pub const AMPLITUDE_RAMP_BL_PER_S: f64 = 0.1;
+pub const WAVELENGTH_RAMP_M_PER_S: f64 = 2.0;
+pub const ENVELOPE_RAMP_PER_S: f64 = 2.0;
+/// Steering commands change this fast (the bias itself then follows with `tau_b`).
+pub const STEERING_RAMP_RAD_PER_S: f64 = 0.5;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum Safety {
+    /// Joints held at neutral; the wave does not move them.
+    Disarmed,
+    Armed,
+    /// Latched by Space until the operator arms again.
+    EStopped,
+}
+
+impl Safety {
+    pub fn label(self) -> &'static str {
+        match self {
+            Safety::Disarmed => "DISARMED",
+            Safety::Armed => "ARMED",
+            Safety::EStopped => "E-STOP",
+        }
+    }
+}
+
+/// The parameters the operator tunes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum Param {
+    Frequency,
+    Amplitude,
+    Wavelength,
+    EnvelopeRatio,
+    Steering,
+}
+
+impl Param {
+    pub const ALL: [Param; 5] = [
+        Param::Frequency,
+        Param::Amplitude,
+        Param::Wavelength,
+        Param::EnvelopeRatio,
+        Param::Steering,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::Frequency => "TBF",
+            Param::Amplitude => "tail amplitude",
+            Param::Wavelength => "wavelength",
+            Param::EnvelopeRatio => "envelope c2/c1",
+            Param::Steering => "steering",
+        }
+    }
+
+    /// The key used in profiles and recordings.
+    pub fn key(self) -> &'static str {
+        match self {
+            Param::Frequency => "frequency_hz",
+            Param::Amplitude => "tail_amplitude_bl",
+            Param::Wavelength => "wavelength_m",
+            Param::EnvelopeRatio => "envelope_ratio",
+            Param::Steering => "steering_deg",
+        }
+    }
+
+    /// The value in the unit shown to the operator (degrees for steering).
+    pub fn get(self, s: &SwimSettings) -> f64 {
+        match self {
+            Param::Frequency => s.frequency_hz,
+            Param::Amplitude => s.tail_amplitude_bl,
+            Param::Wavelength => s.wavelength_m,
+            Param::EnvelopeRatio => s.envelope_ratio,
+            Param::Steering => s.steering_rad.to_degrees(),
+        }
+    }
+
+    fn set(self, s: &mut SwimSettings, v: f64) {
+        match self {
+            Param::Frequency => s.frequency_hz = v,
+            Param::Amplitude => s.tail_amplitude_bl = v,
+            Param::Wavelength => s.wavelength_m = v,
+            Param::EnvelopeRatio => s.envelope_ratio = v,
+            Param::Steering => s.steering_rad = v.to_radians(),
+        }
+    }
+
+    /// `(low, high)` in the operator's unit.
+    pub fn range(self, limits: &OperatorLimits) -> (f64, f64) {
+        match self {
+            Param::Frequency => (0.0, limits.max_frequency_hz),
+            Param::Amplitude => (0.0, limits.max_tail_amplitude_bl),
+            Param::Wavelength => (limits.min_wavelength_m, limits.max_wavelength_m),
+            Param::EnvelopeRatio => (0.0, 10.0),
+            Param::Steering => {
+                let m = limits.max_steering_rad.to_degrees();
+                (-m, m)
+            }
+        }
+    }
+
+    pub fn unit(self) -> &'static str {
+        match self {
+            Param::Frequency => "Hz",
+            Param::Amplitude => "BL",
+            Param::Wavelength => "m",
+            Param::EnvelopeRatio => "",
+            Param::Steering => "deg",
+        }
+    }
+}
+
+/// What the operator (or a profile) asks of the controller.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OperatorCommand {
+    /// Change a parameter's target by `delta` (operator units), clamped to its range.
+    Adjust {
+        param: Param,
+        delta: f64,
+    },
+    /// Set a parameter's target (operator units), clamped to its range.
+    Set {
+        param: Param,
+        value: f64,
+    },
+    SwitchGait,
+    SetGait(GaitKind),
+    SetHydro(HydroModel),
+    Preset(PresetParams),
+    Arm,
+    Disarm,
+    EStop,
+}
+
+/// Something worth telling the operator and writing in the recording's event log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlEvent {
+    pub warning: bool,
+    pub text: String,
+}
+
+impl ControlEvent {
+    fn info(text: impl Into<String>) -> Self {
+        Self {
+            warning: false,
+            text: text.into(),
+        }
+    }
+    fn warn(text: impl Into<String>) -> Self {
+        Self {
+            warning: true,
+            text: text.into(),
+        }
+    }
+}
+
+/// What the backend does this tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickCommand {
+    /// The applied parameters, the amplitude already at zero unless armed.
+    pub settings: SwimSettings,
+    pub safety: Safety,
+    pub hydro: HydroModel,
+}
+
+#[derive(Clone, Debug)]
+pub struct Controller {
+    fish: Fish,
+    pub limits: OperatorLimits,
+    target: SwimSettings,
+    applied: SwimSettings,
+    safety: Safety,
+    hydro: HydroModel,
+    /// A gait switch waits for the amplitude to ramp to zero, so the commands never jump.
+    pending_gait: Option<GaitKind>,
+}
+
+fn approach(current: f64, target: f64, max_step: f64) -> f64 {
+    current + (target - current).clamp(-max_step, max_step)
+}
+
+impl Controller {
+    pub fn new(fish: Fish, limits: OperatorLimits, start: SwimSettings, hydro: HydroModel) -> Self {
+        let mut applied = start;
+        applied.tail_amplitude_bl = 0.0;
+        applied.steering_rad = 0.0;
+        Self {
+            fish,
+            limits,
+            target: start,
+            applied,
+            safety: Safety::Disarmed,
+            hydro,
+            pending_gait: None,
+        }
+    }
+
+    pub fn target(&self) -> &SwimSettings {
+        &self.target
+    }
+
+    pub fn applied(&self) -> &SwimSettings {
+        &self.applied
+    }
+
+    pub fn safety(&self) -> Safety {
+        self.safety
+    }
+
+    pub fn hydro(&self) -> HydroModel {
+        self.hydro
+    }
+
+    /// Whether `settings` give a gait the chord fit can follow.
+    fn reachable(&self, settings: &SwimSettings) -> Result<(), String> {
+        GaitShape::new(&self.fish, settings.shape())
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+
+    fn set_target(&mut self, param: Param, value: f64) -> Vec<ControlEvent> {
+        let (lo, hi) = param.range(&self.limits);
+        let value = value.clamp(lo, hi);
+        let old = param.get(&self.target);
+        if !value.is_finite() || (value - old).abs() < 1e-12 {
+            return vec![];
+        }
+        let mut next = self.target;
+        param.set(&mut next, value);
+        if let Err(e) = self.reachable(&next) {
+            return vec![ControlEvent::warn(format!(
+                "{} {value:.3} {} refused: {e}",
+                param.name(),
+                param.unit()
+            ))];
+        }
+        self.target = next;
+        vec![ControlEvent::info(format!(
+            "{} {old:.3} -> {value:.3} {}",
+            param.name(),
+            param.unit()
+        ))]
+    }
+
+    pub fn apply(&mut self, command: OperatorCommand) -> Vec<ControlEvent> {
+        match command {
+            OperatorCommand::Adjust { param, delta } => {
+                let v = param.get(&self.target) + delta;
+                self.set_target(param, v)
+            }
+            OperatorCommand::Set { param, value } => self.set_target(param, value),
+            OperatorCommand::SwitchGait => {
+                let next = self.pending_gait.unwrap_or(self.target.gait).other();
+                self.apply(OperatorCommand::SetGait(next))
+            }
+            OperatorCommand::SetGait(gait) => {
+                if gait == self.target.gait && self.pending_gait.is_none() {
+                    return vec![];
+                }
+                self.target.gait = gait;
+                self.pending_gait = (gait != self.applied.gait).then_some(gait);
+                vec![ControlEvent::info(format!(
+                    "gait -> {gait} (amplitude ramps through zero)"
+                ))]
+            }
+            OperatorCommand::SetHydro(h) => {
+                if h == self.hydro {
+                    return vec![];
+                }
+                self.hydro = h;
+                vec![ControlEvent::info(format!("hydro model -> {}", h.name()))]
+            }
+            OperatorCommand::Preset(p) => {
+                let mut next = self.target;
+                next.frequency_hz = p.gait.frequency_hz.min(self.limits.max_frequency_hz);
+                next.tail_amplitude_bl = p
+                    .gait
+                    .tail_amplitude_bl
+                    .min(self.limits.max_tail_amplitude_bl);
+                next.wavelength_m = p
+                    .gait
+                    .wavelength_m
+                    .clamp(self.limits.min_wavelength_m, self.limits.max_wavelength_m);
+                next.envelope_ratio = p.gait.envelope_ratio;
+                if let Err(e) = self.reachable(&next) {
+                    return vec![ControlEvent::warn(format!(
+                        "preset '{}' refused: {e}",
+                        p.name
+                    ))];
+                }
+                self.target = next;
+                let mut events = vec![ControlEvent::info(format!("preset '{}'", p.name))];
+                events.extend(self.apply(OperatorCommand::SetGait(p.kind)));
+                events
+            }
+            OperatorCommand::Arm => {
+                if self.safety == Safety::Armed {
+                    return vec![];
+                }
+                self.safety = Safety::Armed;
+                vec![ControlEvent::info("armed")]
+            }
+            OperatorCommand::Disarm => {
+                if self.safety != Safety::Armed {
+                    return vec![];
+                }
+                self.safety = Safety::Disarmed;
+                vec![ControlEvent::info("disarmed: joints ramp to neutral")]
+            }
+            OperatorCommand::EStop => {
+                self.safety = Safety::EStopped;
+                self.applied.tail_amplitude_bl = 0.0;
+                self.applied.steering_rad = 0.0;
+                vec![ControlEvent::warn(
+                    "E-STOP: amplitude to zero, joints to neutral, disarmed",
+                )]
+            }
+        }
+    }
+
+    /// Advances the ramps by `dt_s` and returns this tick's command.
+    pub fn tick(&mut self, dt_s: f64) -> (TickCommand, Vec<ControlEvent>) {
+        let mut events = vec![];
+        let armed = self.safety == Safety::Armed;
+        let mut goal = self.target;
+        if !armed || self.pending_gait.is_some() {
+            goal.tail_amplitude_bl = 0.0;
+        }
+        if !armed {
+            goal.steering_rad = 0.0;
+        }
+        let a = &mut self.applied;
+        a.frequency_hz = approach(
+            a.frequency_hz,
+            goal.frequency_hz,
+            FREQUENCY_RAMP_HZ_PER_S * dt_s,
+        );
+        a.tail_amplitude_bl = approach(
+            a.tail_amplitude_bl,
+            goal.tail_amplitude_bl,
+            AMPLITUDE_RAMP_BL_PER_S * dt_s,
+        );
+        a.wavelength_m = approach(
+            a.wavelength_m,
+            goal.wavelength_m,
+            WAVELENGTH_RAMP_M_PER_S * dt_s,
+        );
+        a.envelope_ratio = approach(
+            a.envelope_ratio,
+            goal.envelope_ratio,
+            ENVELOPE_RAMP_PER_S * dt_s,
+        );
+        a.steering_rad = approach(
+            a.steering_rad,
+            goal.steering_rad,
+            STEERING_RAMP_RAD_PER_S * dt_s,
+        );
+        if let Some(g) = self.pending_gait
+            && a.tail_amplitude_bl == 0.0
+        {
+            a.gait = g;
+            self.pending_gait = None;
+            events.push(ControlEvent::info(format!("gait switched to {g}")));
+        }
+        (
+            TickCommand {
+                settings: self.applied,
+                safety: self.safety,
+                hydro: self.hydro,
+            },
+            events,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::FishFile;
+
+    fn controller() -> Controller {
+        let file = FishFile::prototype();
+        let start = SwimSettings::defaults(&file.fish);
+        Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill)
+    }
+
+    fn run(c: &mut Controller, seconds: f64) -> TickCommand {
+        let mut last = c.tick(0.02).0;
+        for _ in 0..(seconds / 0.02) as usize {
+            last = c.tick(0.02).0;
+        }
+        last
+    }
+
+    #[test]
+    fn starts_disarmed_with_the_joints_at_rest() {
+        let mut c = controller();
+        assert_eq!(c.safety(), Safety::Disarmed);
+        let t = run(&mut c, 5.0);
+        assert_eq!(t.settings.tail_amplitude_bl, 0.0);
+    }
+
+    #[test]
+    fn arming_ramps_the_amplitude_up_without_a_jump() {
+        let mut c = controller();
+        c.apply(OperatorCommand::Arm);
+        let mut previous = 0.0;
+        for _ in 0..100 {
+            let a = c.tick(0.02).0.settings.tail_amplitude_bl;
+            assert!(a - previous <= AMPLITUDE_RAMP_BL_PER_S * 0.02 + 1e-12);
+            previous = a;
+        }
+        assert_eq!(previous, 0.1);
+    }
+
+    #[test]
+    fn targets_are_clamped_to_the_limits() {
+        let mut c = controller();
+        c.apply(OperatorCommand::Adjust {
+            param: Param::Frequency,
+            delta: 100.0,
+        });
+        assert_eq!(c.target().frequency_hz, c.limits.max_frequency_hz);
+        c.apply(OperatorCommand::Set {
+            param: Param::Steering,
+            value: -90.0,
+        });
+        assert_eq!(c.target().steering_rad, -c.limits.max_steering_rad);
+    }
+
+    #[test]
+    fn estop_zeroes_the_amplitude_at_once_and_latches() {
+        let mut c = controller();
+        c.apply(OperatorCommand::Arm);
+        run(&mut c, 3.0);
+        c.apply(OperatorCommand::EStop);
+        let t = c.tick(0.02).0;
+        assert_eq!(t.settings.tail_amplitude_bl, 0.0);
+        assert_eq!(t.safety, Safety::EStopped);
+        // Disarm does not clear the latch; only arming does.
+        c.apply(OperatorCommand::Disarm);
+        assert_eq!(c.safety(), Safety::EStopped);
+        assert_eq!(run(&mut c, 2.0).settings.tail_amplitude_bl, 0.0);
+        c.apply(OperatorCommand::Arm);
+        assert!(run(&mut c, 0.5).settings.tail_amplitude_bl > 0.0);
+    }
+
+    #[test]
+    fn a_gait_switch_goes_through_zero_amplitude() {
+        let mut c = controller();
+        c.apply(OperatorCommand::Arm);
+        run(&mut c, 2.0);
+        c.apply(OperatorCommand::SwitchGait);
+        let mut saw_zero = false;
+        for _ in 0..200 {
+            let t = c.tick(0.02).0.settings;
+            if t.gait == GaitKind::Sinusoid && !saw_zero {
+                panic!("switched before the amplitude reached zero");
+            }
+            saw_zero |= t.tail_amplitude_bl == 0.0;
+        }
+        assert_eq!(c.applied().gait, GaitKind::Sinusoid);
+        assert_eq!(c.applied().tail_amplitude_bl, 0.1);
+    }
+
+    #[test]
+    fn an_unreachable_target_is_refused_and_the_old_one_kept() {
+        let mut c = controller();
+        c.apply(OperatorCommand::Set {
+            param: Param::Wavelength,
+            value: 0.3,
+        });
+        let events = c.apply(OperatorCommand::Set {
+            param: Param::Amplitude,
+            value: 0.25,
+        });
+        assert!(events[0].warning, "{events:?}");
+        assert_eq!(c.target().tail_amplitude_bl, 0.1);
+    }
+}

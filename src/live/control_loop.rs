@@ -1,0 +1,286 @@
+//! The control loop: a thread of its own that wakes at a fixed rate, applies whatever the
+//! operator asked since the last tick, steps the controller's ramps, drives the backend, and
+//! hands the result to the interface and the recording without ever waiting on either.
+
+use super::timing::{Percentiles, sleep_until};
+use crate::backends::{Backend, Telemetry};
+use crate::control::{ControlEvent, Controller, OperatorCommand, Safety};
+use crate::model::HydroModel;
+use crate::recording::records::PhysicsRecord;
+use crate::recording::{EventLevel, Record, RecorderHandle, TickRecord};
+use crate::sim::SwimSettings;
+use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// What the control loop publishes after each tick.
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    pub tick: u64,
+    /// Time since the loop started (the backend's clock: simulated time in simulation).
+    pub time_s: f64,
+    pub target: SwimSettings,
+    pub applied: SwimSettings,
+    pub safety: Safety,
+    pub hydro: HydroModel,
+    pub telemetry: Telemetry,
+    pub events: Vec<ControlEvent>,
+    /// How late this tick started against its deadline.
+    pub lateness_us: f64,
+    /// From the key press to the tick that carried its command, for the commands of this tick.
+    pub command_latency_us: Vec<f64>,
+    pub dropped_records: u64,
+}
+
+pub enum LoopMessage {
+    /// A command, with the instant its key was pressed.
+    Command(OperatorCommand, Instant),
+    /// E-stop, one last tick so the fish is told, then stop.
+    Stop,
+}
+
+/// What the loop measured over its life.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct LoopSummary {
+    pub ticks: u64,
+    pub lateness: Percentiles,
+    pub command_latency: Percentiles,
+    /// Deadlines missed by more than a whole period (ticks skipped).
+    pub overruns: u64,
+    pub backend_errors: u64,
+}
+
+pub struct LoopHandle {
+    pub commands: Sender<LoopMessage>,
+    pub thread: JoinHandle<LoopSummary>,
+}
+
+impl LoopHandle {
+    pub fn send(&self, command: OperatorCommand) {
+        let _ = self
+            .commands
+            .send(LoopMessage::Command(command, Instant::now()));
+    }
+
+    /// Stops the loop (after an e-stop tick) and returns its statistics.
+    pub fn stop(self) -> LoopSummary {
+        let _ = self.commands.send(LoopMessage::Stop);
+        self.thread.join().unwrap_or_default()
+    }
+}
+
+/// Where snapshots go: never blocks; a full queue drops the snapshot (the next one follows).
+pub trait SnapshotSink: Send + 'static {
+    fn offer(&mut self, snapshot: Snapshot);
+}
+
+impl SnapshotSink for tokio::sync::mpsc::Sender<Snapshot> {
+    fn offer(&mut self, snapshot: Snapshot) {
+        let _ = self.try_send(snapshot);
+    }
+}
+
+impl SnapshotSink for std::sync::mpsc::SyncSender<Snapshot> {
+    fn offer(&mut self, snapshot: Snapshot) {
+        let _ = self.try_send(snapshot);
+    }
+}
+
+pub fn tick_record(
+    tick: u64,
+    time_s: f64,
+    cmd: &SwimSettings,
+    t: &Telemetry,
+    head_m: f64,
+) -> TickRecord {
+    TickRecord {
+        tick,
+        time_s,
+        frequency_hz: cmd.frequency_hz,
+        tail_amplitude_bl: cmd.tail_amplitude_bl,
+        wavelength_m: cmd.wavelength_m,
+        envelope_ratio: cmd.envelope_ratio,
+        steering_command_rad: cmd.steering_rad,
+        joint_command_rad: t.joint_command_rad,
+        joint_rad: t.joint_rad,
+        pulse_us: t.pulse_us,
+        physics: t
+            .physics
+            .as_ref()
+            .map(|p| PhysicsRecord::from_sample(p, head_m)),
+    }
+}
+
+/// One tick without the clock: the controller's ramps, the backend, and the snapshot (with no
+/// timing figures). `events` are those of the commands applied since the last tick.
+pub fn advance(
+    controller: &mut Controller,
+    backend: &mut dyn Backend,
+    mut events: Vec<ControlEvent>,
+    tick: u64,
+    dt_s: f64,
+) -> Result<Snapshot, crate::backends::BackendError> {
+    let (command, ramp_events) = controller.tick(dt_s);
+    events.extend(ramp_events);
+    let telemetry = backend.tick(&command, dt_s)?;
+    Ok(Snapshot {
+        tick,
+        time_s: telemetry.time_s,
+        target: *controller.target(),
+        applied: command.settings,
+        safety: command.safety,
+        hydro: command.hydro,
+        telemetry,
+        events,
+        lateness_us: 0.0,
+        command_latency_us: vec![],
+        dropped_records: 0,
+    })
+}
+
+/// Starts the loop at `rate_hz`.
+pub fn spawn(
+    mut controller: Controller,
+    mut backend: Box<dyn Backend>,
+    recorder: RecorderHandle,
+    rate_hz: f64,
+    head_length_m: f64,
+    mut sink: impl SnapshotSink,
+) -> LoopHandle {
+    let (sender, receiver) = channel();
+    let thread = std::thread::Builder::new()
+        .name("control-loop".into())
+        .spawn(move || {
+            run(
+                &mut controller,
+                backend.as_mut(),
+                &recorder,
+                rate_hz,
+                head_length_m,
+                &mut sink,
+                receiver,
+            )
+        })
+        .expect("spawn the control loop thread");
+    LoopHandle {
+        commands: sender,
+        thread,
+    }
+}
+
+fn log_events(recorder: &RecorderHandle, tick: u64, time_s: f64, events: &[ControlEvent]) {
+    for e in events {
+        recorder.log(Record::Event {
+            tick,
+            time_s,
+            level: if e.warning {
+                EventLevel::Warn
+            } else {
+                EventLevel::Info
+            },
+            text: e.text.clone(),
+        });
+    }
+}
+
+fn run(
+    controller: &mut Controller,
+    backend: &mut dyn Backend,
+    recorder: &RecorderHandle,
+    rate_hz: f64,
+    head_length_m: f64,
+    sink: &mut dyn SnapshotSink,
+    receiver: Receiver<LoopMessage>,
+) -> LoopSummary {
+    let period = Duration::from_secs_f64(1.0 / rate_hz);
+    let dt_s = period.as_secs_f64();
+    let start = Instant::now();
+    let mut deadline = start;
+    let mut summary = LoopSummary::default();
+    let mut lateness_all = Vec::new();
+    let mut latency_all = Vec::new();
+    let mut reported_drops = 0;
+    let mut stopping = false;
+    for tick in 0u64.. {
+        sleep_until(deadline);
+        let woke = Instant::now();
+        let lateness_us = (woke - deadline).as_secs_f64() * 1e6;
+        let mut events = vec![];
+        let mut pressed = vec![];
+        loop {
+            match receiver.try_recv() {
+                Ok(LoopMessage::Command(c, at)) => {
+                    events.extend(controller.apply(c));
+                    pressed.push(at);
+                }
+                Ok(LoopMessage::Stop) | Err(TryRecvError::Disconnected) => {
+                    events.extend(controller.apply(OperatorCommand::EStop));
+                    stopping = true;
+                    break;
+                }
+                Err(TryRecvError::Empty) => break,
+            }
+        }
+        let mut snapshot = match advance(controller, backend, events, tick, dt_s) {
+            Ok(s) => s,
+            Err(e) => {
+                summary.backend_errors += 1;
+                let text = format!("backend: {e}");
+                log_events(
+                    recorder,
+                    tick,
+                    0.0,
+                    &[ControlEvent {
+                        warning: true,
+                        text,
+                    }],
+                );
+                deadline += period;
+                continue;
+            }
+        };
+        let sent = Instant::now();
+        let command_latency_us: Vec<f64> = pressed
+            .iter()
+            .map(|at| (sent - *at).as_secs_f64() * 1e6)
+            .collect();
+        let time_s = snapshot.time_s;
+        let dropped = recorder.dropped();
+        if dropped > reported_drops {
+            snapshot.events.push(ControlEvent {
+                warning: true,
+                text: format!("recording fell behind: {} records dropped so far", dropped),
+            });
+            reported_drops = dropped;
+        }
+        log_events(recorder, tick, time_s, &snapshot.events);
+        recorder.log(Record::Tick(Box::new(tick_record(
+            tick,
+            time_s,
+            &snapshot.applied,
+            &snapshot.telemetry,
+            head_length_m,
+        ))));
+        lateness_all.push(lateness_us);
+        latency_all.extend_from_slice(&command_latency_us);
+        snapshot.lateness_us = lateness_us;
+        snapshot.command_latency_us = command_latency_us;
+        snapshot.dropped_records = dropped;
+        sink.offer(snapshot);
+        summary.ticks = tick + 1;
+        if stopping {
+            break;
+        }
+        deadline += period;
+        let now = Instant::now();
+        if now > deadline + period {
+            // Far behind (the machine stalled): skip the missed ticks rather than burst.
+            let missed = ((now - deadline).as_secs_f64() / dt_s).floor() as u32;
+            summary.overruns += u64::from(missed);
+            deadline += period * missed;
+        }
+    }
+    summary.lateness = Percentiles::of(&lateness_all);
+    summary.command_latency = Percentiles::of(&latency_all);
+    summary
+}

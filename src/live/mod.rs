@@ -1,0 +1,7 @@
+//! The real-time side: the control loop thread that drives a backend at a fixed rate, fed by
+//! operator commands and feeding the interface and the recording.
+
+pub mod control_loop;
+pub mod timing;
+
+pub use control_loop::{LoopHandle, LoopMessage, LoopSummary, Snapshot, spawn};

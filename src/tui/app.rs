@@ -1,0 +1,326 @@
+//! The interface's state and its update function: no terminal, no clock, no I/O. Everything the
+//! view draws is here, and every key's effect is a testable change of it.
+
+use super::live_metrics::LiveMetrics;
+use crate::config::FishFile;
+use crate::control::{OperatorCommand, Param, Safety};
+use crate::live::Snapshot;
+use crate::model::{HydroModel, Vec2};
+use std::collections::VecDeque;
+use std::path::PathBuf;
+
+/// Fine and coarse steps per parameter, in the operator's units.
+pub fn steps(param: Param) -> (f64, f64) {
+    match param {
+        Param::Frequency => (0.05, 0.25),
+        Param::Amplitude => (0.005, 0.02),
+        Param::Wavelength => (0.05, 0.25),
+        Param::EnvelopeRatio => (0.02, 0.1),
+        Param::Steering => (1.0, 5.0),
+    }
+}
+
+/// Seconds of history the charts show.
+pub const CHART_SECONDS: f64 = 15.0;
+/// Seconds of tail-tip trail in the top view.
+pub const TRAIL_SECONDS: f64 = 2.0;
+const EVENT_LINES: usize = 200;
+const PATH_POINTS: usize = 4000;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    Normal,
+    Help,
+    ConfirmArm,
+    ConfirmQuit,
+}
+
+/// What a key means.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Action {
+    Adjust(Param, f64),
+    CentreSteering,
+    SwitchGait,
+    ToggleHydro,
+    Preset(usize),
+    RequestArm,
+    Disarm,
+    EStop,
+    ToggleHelp,
+    RequestQuit,
+    Confirm,
+    Cancel,
+}
+
+/// What the runtime must do after an update.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Effect {
+    Send(OperatorCommand),
+    Quit,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogLine {
+    pub time_s: f64,
+    pub warning: bool,
+    pub text: String,
+}
+
+/// Rolling series for the charts, as `(time, value)`.
+#[derive(Clone, Debug, Default)]
+pub struct History {
+    pub speed_m_s: VecDeque<(f64, f64)>,
+    pub yaw_deg: VecDeque<(f64, f64)>,
+    pub command_deg: [VecDeque<(f64, f64)>; 2],
+    pub actual_deg: [VecDeque<(f64, f64)>; 2],
+    /// Tail-tip positions of the last seconds (world frame).
+    pub trail_m: VecDeque<(f64, Vec2)>,
+    /// Centre of mass, decimated, since the start.
+    pub path_m: Vec<Vec2>,
+}
+
+fn push_window<T>(q: &mut VecDeque<(f64, T)>, t: f64, v: T, seconds: f64) {
+    q.push_back((t, v));
+    while q.front().is_some_and(|(t0, _)| *t0 < t - seconds) {
+        q.pop_front();
+    }
+}
+
+pub struct App {
+    pub backend: String,
+    pub fish: FishFile,
+    pub recording: Option<PathBuf>,
+    pub recording_bytes: Option<u64>,
+    pub mode: Mode,
+    pub latest: Option<Snapshot>,
+    pub history: History,
+    pub live: LiveMetrics,
+    pub events: VecDeque<LogLine>,
+    /// Worst tick lateness over the last second, for the status bar.
+    pub recent_lateness_us: VecDeque<f64>,
+    pub should_quit: bool,
+}
+
+impl App {
+    pub fn new(backend: &str, fish: FishFile, recording: Option<PathBuf>) -> Self {
+        Self {
+            backend: backend.into(),
+            fish,
+            recording,
+            recording_bytes: None,
+            mode: Mode::Normal,
+            latest: None,
+            history: History::default(),
+            live: LiveMetrics::default(),
+            events: VecDeque::new(),
+            recent_lateness_us: VecDeque::new(),
+            should_quit: false,
+        }
+    }
+
+    pub fn safety(&self) -> Safety {
+        self.latest.as_ref().map_or(Safety::Disarmed, |s| s.safety)
+    }
+
+    pub fn hydro(&self) -> HydroModel {
+        self.latest
+            .as_ref()
+            .map_or(HydroModel::Lighthill, |s| s.hydro)
+    }
+
+    pub fn log(&mut self, warning: bool, text: impl Into<String>) {
+        let time_s = self.latest.as_ref().map_or(0.0, |s| s.time_s);
+        self.events.push_back(LogLine {
+            time_s,
+            warning,
+            text: text.into(),
+        });
+        while self.events.len() > EVENT_LINES {
+            self.events.pop_front();
+        }
+    }
+
+    /// Applies one action; returns what the runtime must do.
+    pub fn update(&mut self, action: Action) -> Vec<Effect> {
+        let send = |c| vec![Effect::Send(c)];
+        match (self.mode, action) {
+            // Space stops everything, in every mode.
+            (_, Action::EStop) => {
+                self.mode = if self.mode == Mode::Help {
+                    Mode::Help
+                } else {
+                    Mode::Normal
+                };
+                send(OperatorCommand::EStop)
+            }
+            (Mode::ConfirmArm, Action::Confirm) => {
+                self.mode = Mode::Normal;
+                send(OperatorCommand::Arm)
+            }
+            (Mode::ConfirmQuit, Action::Confirm) => {
+                self.should_quit = true;
+                vec![Effect::Quit]
+            }
+            (Mode::ConfirmArm | Mode::ConfirmQuit, Action::Cancel) => {
+                self.mode = Mode::Normal;
+                vec![]
+            }
+            (Mode::ConfirmQuit, Action::RequestQuit) => {
+                // Ctrl-C twice quits without waiting for the answer.
+                self.should_quit = true;
+                vec![Effect::Quit]
+            }
+            (Mode::ConfirmArm | Mode::ConfirmQuit, _) => vec![],
+            (Mode::Help, Action::ToggleHelp | Action::Cancel) => {
+                self.mode = Mode::Normal;
+                vec![]
+            }
+            (_, Action::ToggleHelp) => {
+                self.mode = Mode::Help;
+                vec![]
+            }
+            (_, Action::RequestQuit) => {
+                if self.safety() == Safety::Armed {
+                    self.mode = Mode::ConfirmQuit;
+                    vec![]
+                } else {
+                    self.should_quit = true;
+                    vec![Effect::Quit]
+                }
+            }
+            (Mode::Help, _) => vec![],
+            (Mode::Normal, a) => self.normal(a),
+        }
+    }
+
+    fn normal(&mut self, action: Action) -> Vec<Effect> {
+        let send = |c| vec![Effect::Send(c)];
+        match action {
+            Action::Adjust(param, delta) => send(OperatorCommand::Adjust { param, delta }),
+            Action::CentreSteering => send(OperatorCommand::Set {
+                param: Param::Steering,
+                value: 0.0,
+            }),
+            Action::SwitchGait => send(OperatorCommand::SwitchGait),
+            Action::ToggleHydro => send(OperatorCommand::SetHydro(match self.hydro() {
+                HydroModel::Lighthill => HydroModel::Resistive,
+                HydroModel::Resistive => HydroModel::Lighthill,
+            })),
+            Action::Preset(i) => match self.fish.presets.get(i) {
+                Some(p) => send(OperatorCommand::Preset(p.clone())),
+                None => {
+                    self.log(
+                        true,
+                        format!("no preset {} in {}", i + 1, self.fish.path.display()),
+                    );
+                    vec![]
+                }
+            },
+            Action::RequestArm => {
+                if self.safety() != Safety::Armed {
+                    self.mode = Mode::ConfirmArm;
+                }
+                vec![]
+            }
+            Action::Disarm => send(OperatorCommand::Disarm),
+            Action::Confirm | Action::Cancel => vec![],
+            Action::EStop | Action::ToggleHelp | Action::RequestQuit => unreachable!("handled"),
+        }
+    }
+
+    /// Takes in one snapshot from the control loop.
+    pub fn on_snapshot(&mut self, snapshot: Snapshot) {
+        let t = snapshot.time_s;
+        for e in &snapshot.events {
+            self.events.push_back(LogLine {
+                time_s: t,
+                warning: e.warning,
+                text: e.text.clone(),
+            });
+        }
+        while self.events.len() > EVENT_LINES {
+            self.events.pop_front();
+        }
+        let h = &mut self.history;
+        let tel = &snapshot.telemetry;
+        for j in 0..2 {
+            push_window(
+                &mut h.command_deg[j],
+                t,
+                tel.joint_command_rad[j].to_degrees(),
+                CHART_SECONDS,
+            );
+            push_window(
+                &mut h.actual_deg[j],
+                t,
+                tel.joint_rad[j].to_degrees(),
+                CHART_SECONDS,
+            );
+        }
+        if let Some(p) = &tel.physics {
+            push_window(
+                &mut h.speed_m_s,
+                t,
+                p.head_velocity_m_s.norm(),
+                CHART_SECONDS,
+            );
+            push_window(&mut h.yaw_deg, t, p.heading_rad.to_degrees(), CHART_SECONDS);
+            push_window(&mut h.trail_m, t, p.tail_tip_m, TRAIL_SECONDS);
+            if snapshot.tick % 10 == 0 {
+                h.path_m.push(p.centre_of_mass_m);
+                if h.path_m.len() > PATH_POINTS {
+                    // Keep the whole path at half the resolution.
+                    h.path_m = h.path_m.iter().step_by(2).copied().collect();
+                }
+            }
+            self.live.push(
+                p,
+                self.fish.fish.body_length_m(),
+                snapshot.applied.wavelength_m,
+            );
+        }
+        self.recent_lateness_us.push_back(snapshot.lateness_us);
+        while self.recent_lateness_us.len() > 50 {
+            self.recent_lateness_us.pop_front();
+        }
+        self.latest = Some(snapshot);
+    }
+
+    /// Feasibility warnings for the operator: what the real servos would complain about.
+    pub fn warnings(&self) -> Vec<String> {
+        let Some(s) = &self.latest else {
+            return vec![];
+        };
+        let fish = &self.fish.fish;
+        let mut out = vec![];
+        let tel = &s.telemetry;
+        for j in 0..2 {
+            let rate = tel.joint_command_rate_rad_s[j].abs();
+            if rate > fish.servo.max_rate_rad_s {
+                out.push(format!(
+                    "joint {}: commanded {rate:.1} rad/s, servo max {:.2}",
+                    j + 1,
+                    fish.servo.max_rate_rad_s
+                ));
+            }
+            if tel.joint_clamped[j] {
+                out.push(format!(
+                    "joint {}: at its limit of {:.0} deg",
+                    j + 1,
+                    fish.joint_limit_rad.to_degrees()
+                ));
+            }
+            if let Some(p) = &tel.physics {
+                let torque = p.joint_torque_n_m[j].abs();
+                if torque > fish.servo.stall_torque_n_m {
+                    out.push(format!(
+                        "joint {}: torque {torque:.2} N m over stall {:.2}",
+                        j + 1,
+                        fish.servo.stall_torque_n_m
+                    ));
+                }
+            }
+        }
+        out
+    }
+}

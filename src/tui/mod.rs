@@ -1,0 +1,9 @@
+//! The terminal interface: state + update + view. Key events become [`app::Action`]s,
+//! [`app::App::update`] changes the state without I/O, [`view::draw`] draws it. The runtime
+//! wires them to the terminal, the clock and the control loop.
+
+pub mod app;
+pub mod keys;
+pub mod live_metrics;
+pub mod runtime;
+pub mod view;

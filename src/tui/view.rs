@@ -1,0 +1,477 @@
+//! Drawing the state: pure function of [`App`] onto a ratatui frame.
+
+use super::app::{App, CHART_SECONDS, Mode};
+use super::keys::HELP;
+use crate::control::{Param, Safety};
+use crate::model::Vec2;
+use crate::model::wave::BodyWave;
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style, Stylize};
+use ratatui::symbols::Marker;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::canvas::{Canvas, Line as CanvasLine, Points};
+use ratatui::widgets::{Axis, Block, Chart, Clear, Dataset, GraphType, Paragraph, Wrap};
+
+/// The smallest terminal the layout is drawn in.
+pub const MIN_WIDTH: u16 = 80;
+pub const MIN_HEIGHT: u16 = 24;
+
+pub fn draw(frame: &mut Frame, app: &App) {
+    let area = frame.area();
+    if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+        let msg = format!(
+            "The terminal is {}x{}: robofish needs at least {MIN_WIDTH}x{MIN_HEIGHT}.\n\
+             Enlarge it, or press Space for E-STOP / q to quit.",
+            area.width, area.height
+        );
+        frame.render_widget(Paragraph::new(msg).wrap(Wrap { trim: true }), area);
+        return;
+    }
+    let [status, body, charts, events, footer] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Min(10),
+        Constraint::Length(if area.height >= 36 { 10 } else { 6 }),
+        Constraint::Length(if area.height >= 36 { 7 } else { 4 }),
+        Constraint::Length(1),
+    ])
+    .areas(area);
+    draw_status(frame, app, status);
+    let [left, view, map] = Layout::horizontal([
+        Constraint::Length(40),
+        Constraint::Min(24),
+        Constraint::Percentage(28),
+    ])
+    .areas(body);
+    let [params, metrics] =
+        Layout::vertical([Constraint::Length(9), Constraint::Min(4)]).areas(left);
+    draw_params(frame, app, params);
+    draw_metrics(frame, app, metrics);
+    draw_top_view(frame, app, view);
+    draw_path(frame, app, map);
+    draw_charts(frame, app, charts);
+    draw_events(frame, app, events);
+    frame.render_widget(
+        Paragraph::new(Line::from(vec![
+            " Space ".black().on_red().bold(),
+            " E-STOP  ".into(),
+            " a ".black().on_gray(),
+            " arm  ".into(),
+            " Up/Down ".black().on_gray(),
+            " TBF  ".into(),
+            " [ ] ".black().on_gray(),
+            " amplitude  ".into(),
+            " , . ".black().on_gray(),
+            " wavelength  ".into(),
+            " Left/Right ".black().on_gray(),
+            " steer  ".into(),
+            " ? ".black().on_gray(),
+            " help  ".into(),
+            " q ".black().on_gray(),
+            " quit".into(),
+        ])),
+        footer,
+    );
+    match app.mode {
+        Mode::Help => draw_help(frame, area),
+        Mode::ConfirmArm => draw_confirm(
+            frame,
+            area,
+            "Arm the fish? The joints will start to move.  y / n",
+        ),
+        Mode::ConfirmQuit => {
+            draw_confirm(frame, area, "The fish is armed. E-stop and quit?  y / n")
+        }
+        Mode::Normal => {}
+    }
+}
+
+fn safety_span(s: Safety) -> Span<'static> {
+    let label = format!(" {} ", s.label());
+    match s {
+        Safety::Armed => label.black().on_green().bold(),
+        Safety::Disarmed => label.black().on_yellow().bold(),
+        Safety::EStopped => label.white().on_red().bold(),
+    }
+}
+
+fn human_bytes(b: u64) -> String {
+    match b {
+        0..1_000 => format!("{b} B"),
+        1_000..1_000_000 => format!("{:.1} kB", b as f64 / 1e3),
+        _ => format!("{:.1} MB", b as f64 / 1e6),
+    }
+}
+
+fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
+    let time = app.latest.as_ref().map_or(0.0, |s| s.time_s);
+    let recording = match (&app.recording, app.recording_bytes) {
+        (Some(p), Some(b)) => format!("rec {} ({})", p.display(), human_bytes(b)),
+        (Some(p), None) => format!("rec {}", p.display()),
+        (None, _) => "not recording".into(),
+    };
+    let late = app.recent_lateness_us.iter().copied().fold(0.0, f64::max);
+    let mut spans = vec![
+        " robofish ".bold().cyan(),
+        format!("| {} ", app.backend).into(),
+        safety_span(app.safety()),
+        format!(
+            " | t {time:7.2} s | {recording} | tick late max {:.2} ms",
+            late / 1e3
+        )
+        .into(),
+    ];
+    if let Some(s) = &app.latest
+        && s.dropped_records > 0
+    {
+        spans.push(format!(" | {} records dropped", s.dropped_records).yellow());
+    }
+    frame.render_widget(Paragraph::new(Line::from(spans)), area);
+}
+
+fn draw_params(frame: &mut Frame, app: &App, area: Rect) {
+    let limits = &app.fish.limits;
+    let mut lines = vec![];
+    if let Some(s) = &app.latest {
+        for p in Param::ALL {
+            let (target, applied) = (p.get(&s.target), p.get(&s.applied));
+            let (lo, hi) = p.range(limits);
+            let ramp = if (target - applied).abs() > 1e-9 && s.safety == Safety::Armed {
+                format!(" (now {applied:.3})")
+            } else {
+                String::new()
+            };
+            lines.push(Line::from(vec![
+                format!("{:<15}", p.name()).into(),
+                format!("{target:>7.3} {:<3}", p.unit()).bold(),
+                format!(" [{lo}, {hi}]").dark_gray(),
+                ramp.yellow(),
+            ]));
+        }
+        lines.push(Line::from(vec![
+            format!("{:<15}", "gait").into(),
+            s.target.gait.name().bold(),
+            if s.target.gait != s.applied.gait {
+                " (switching)".yellow()
+            } else {
+                "".into()
+            },
+        ]));
+        lines.push(Line::from(vec![
+            format!("{:<15}", "hydro model").into(),
+            s.hydro.name().bold(),
+        ]));
+    } else {
+        lines.push("waiting for the control loop...".into());
+    }
+    frame.render_widget(
+        Paragraph::new(lines).block(Block::bordered().title(" Parameters ")),
+        area,
+    );
+}
+
+fn fmt_opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("n/a".into(), |x| format!("{x:.digits$}"))
+}
+
+fn draw_metrics(frame: &mut Frame, app: &App, area: Rect) {
+    let mut lines = vec![];
+    match &app.live.current {
+        Some(m) => {
+            lines.push(Line::from(vec![
+                "speed      ".into(),
+                format!("{:.3} m/s  {:.2} BL/s", m.speed_m_s, m.speed_bl_s).bold(),
+            ]));
+            lines.push(format!("Strouhal   {}", fmt_opt(m.strouhal, 3)).into());
+            lines.push(format!("yaw ampl.  {:.2} deg", m.yaw_amplitude_deg).into());
+            lines.push(
+                format!(
+                    "eff. LH {}  Froude {}",
+                    fmt_opt(m.lighthill_efficiency, 3),
+                    fmt_opt(m.froude_efficiency, 3)
+                )
+                .into(),
+            );
+            lines.push(
+                format!(
+                    "power {:.3} W  CoT {} J/m",
+                    m.mean_power_w,
+                    fmt_opt(m.cost_of_transport_j_m, 2)
+                )
+                .into(),
+            );
+        }
+        None => lines.push("metrics after one full tail beat".dark_gray().into()),
+    }
+    let warnings = app.warnings();
+    if warnings.is_empty() {
+        lines.push("no feasibility warnings".green().into());
+    }
+    for w in warnings {
+        lines.push(Line::from(format!("! {w}")).style(Style::new().fg(Color::Yellow)));
+    }
+    frame.render_widget(
+        Paragraph::new(lines)
+            .wrap(Wrap { trim: true })
+            .block(Block::bordered().title(" Live (last tail beat) ")),
+        area,
+    );
+}
+
+/// The fish, its target wave and the tail-tip trail, centred on the head.
+fn draw_top_view(frame: &mut Frame, app: &App, area: Rect) {
+    let fish = &app.fish.fish;
+    let bl = fish.body_length_m();
+    let latest = app.latest.as_ref();
+    let physics = latest.and_then(|s| s.telemetry.physics);
+    let centre = physics.map_or(Vec2::zeros(), |p| p.chain.head_m + p.chain.joints_m[0]);
+    // Keep the aspect ratio: a terminal cell is about twice as tall as wide.
+    let half_w = 0.75 * bl;
+    let half_h = half_w * f64::from(area.height.saturating_sub(2)) * 2.0
+        / f64::from(area.width.saturating_sub(2).max(1));
+    let outline: Option<[Vec2; 4]> =
+        physics.map(|p| p.chain.outline_world_m(fish.links[0].length_m));
+    let wave: Vec<(f64, f64)> = match (physics, latest) {
+        (Some(p), Some(s)) => {
+            let set = &s.applied;
+            let [l1, l2] = fish.fitted_link_lengths_m();
+            let w = BodyWave::new(
+                bl,
+                l1 + l2,
+                set.tail_amplitude_bl,
+                set.envelope_ratio,
+                set.wavelength_m,
+            );
+            let scale = crate::model::gait::soft_start(p.phase_rad).v;
+            let (e0, n0) = (p.chain.links[0].forward, p.chain.links[0].left);
+            let j1 = p.chain.head_m + p.chain.joints_m[0];
+            (0..=40)
+                .map(|k| {
+                    let s_m = (l1 + l2) * f64::from(k) / 40.0;
+                    let pt = j1 - s_m * e0 + w.lateral_m(s_m, p.phase_rad, scale) * n0;
+                    (pt.x, pt.y)
+                })
+                .collect()
+        }
+        _ => vec![],
+    };
+    let trail: Vec<(f64, f64)> = app
+        .history
+        .trail_m
+        .iter()
+        .map(|(_, v)| (v.x, v.y))
+        .collect();
+    let canvas = Canvas::default()
+        .block(Block::bordered().title(" Top view: links, target wave (blue), tail trail "))
+        .marker(Marker::Braille)
+        .x_bounds([centre.x - half_w, centre.x + half_w])
+        .y_bounds([centre.y - half_h, centre.y + half_h])
+        .paint(move |ctx| {
+            ctx.draw(&Points {
+                coords: &trail,
+                color: Color::DarkGray,
+            });
+            for w in wave.windows(2) {
+                ctx.draw(&CanvasLine::new(
+                    w[0].0,
+                    w[0].1,
+                    w[1].0,
+                    w[1].1,
+                    Color::Blue,
+                ));
+            }
+            if let Some(o) = outline {
+                let colours = [Color::White, Color::Cyan, Color::Green];
+                for (i, seg) in o.windows(2).enumerate() {
+                    ctx.draw(&CanvasLine::new(
+                        seg[0].x, seg[0].y, seg[1].x, seg[1].y, colours[i],
+                    ));
+                }
+            }
+        });
+    frame.render_widget(canvas, area);
+}
+
+fn draw_path(frame: &mut Frame, app: &App, area: Rect) {
+    let path: Vec<(f64, f64)> = app.history.path_m.iter().map(|v| (v.x, v.y)).collect();
+    let (mut x0, mut x1, mut y0, mut y1) = (-1.0f64, 1.0f64, -1.0f64, 1.0f64);
+    for &(x, y) in &path {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let span = (x1 - x0).max(y1 - y0) * 0.55 + 0.5;
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let aspect = f64::from(area.height.saturating_sub(2)) * 2.0
+        / f64::from(area.width.saturating_sub(2).max(1));
+    let here = path.last().copied();
+    let canvas = Canvas::default()
+        .block(Block::bordered().title(format!(" Path (+-{span:.0} m) ")))
+        .marker(Marker::Braille)
+        .x_bounds([cx - span, cx + span])
+        .y_bounds([cy - span * aspect, cy + span * aspect])
+        .paint(move |ctx| {
+            ctx.draw(&Points {
+                coords: &path,
+                color: Color::Cyan,
+            });
+            if let Some(h) = here {
+                ctx.draw(&Points {
+                    coords: &[h],
+                    color: Color::White,
+                });
+            }
+        });
+    frame.render_widget(canvas, area);
+}
+
+/// A chart line: its name, colour and `(time, value)` points.
+type Series<'a> = (&'a str, Color, &'a [(f64, f64)]);
+
+fn series(q: &std::collections::VecDeque<(f64, f64)>) -> Vec<(f64, f64)> {
+    q.iter().copied().collect()
+}
+
+fn chart<'a>(
+    title: &'a str,
+    data: Vec<Series<'a>>,
+    t: f64,
+    unit: &'a str,
+) -> Chart<'a> {
+    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+    for (_, _, d) in &data {
+        for &(_, y) in d.iter() {
+            lo = lo.min(y);
+            hi = hi.max(y);
+        }
+    }
+    if lo > hi {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.1).max(1e-3);
+    let datasets = data
+        .into_iter()
+        .map(|(name, color, d)| {
+            Dataset::default()
+                .name(name)
+                .marker(Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(Style::new().fg(color))
+                .data(d)
+        })
+        .collect();
+    Chart::new(datasets)
+        .block(Block::bordered().title(title))
+        .x_axis(Axis::default().bounds([t - CHART_SECONDS, t]))
+        .y_axis(
+            Axis::default()
+                .bounds([lo - pad, hi + pad])
+                .labels([format!("{:.2}", lo - pad), format!("{:.2}{unit}", hi + pad)]),
+        )
+        .legend_position(None)
+}
+
+fn draw_charts(frame: &mut Frame, app: &App, area: Rect) {
+    let t = app.latest.as_ref().map_or(0.0, |s| s.time_s);
+    let [a, b, c] = Layout::horizontal([
+        Constraint::Percentage(30),
+        Constraint::Percentage(30),
+        Constraint::Percentage(40),
+    ])
+    .areas(area);
+    let h = &app.history;
+    let speed = series(&h.speed_m_s);
+    let yaw = series(&h.yaw_deg);
+    let c1 = series(&h.command_deg[0]);
+    let a1 = series(&h.actual_deg[0]);
+    let c2 = series(&h.command_deg[1]);
+    let a2 = series(&h.actual_deg[1]);
+    frame.render_widget(
+        chart(
+            " Head speed m/s ",
+            vec![("speed", Color::Cyan, &speed)],
+            t,
+            "",
+        ),
+        a,
+    );
+    frame.render_widget(
+        chart(" Heading deg ", vec![("yaw", Color::Magenta, &yaw)], t, ""),
+        b,
+    );
+    frame.render_widget(
+        chart(
+            " Joints deg: command (dim) vs actual ",
+            vec![
+                ("q1 cmd", Color::DarkGray, &c1),
+                ("q2 cmd", Color::Gray, &c2),
+                ("q1", Color::Cyan, &a1),
+                ("q2", Color::Green, &a2),
+            ],
+            t,
+            "",
+        ),
+        c,
+    );
+}
+
+fn draw_events(frame: &mut Frame, app: &App, area: Rect) {
+    let rows = area.height.saturating_sub(2) as usize;
+    let lines: Vec<Line> = app
+        .events
+        .iter()
+        .rev()
+        .take(rows)
+        .rev()
+        .map(|e| {
+            let text = format!("{:8.2} s  {}", e.time_s, e.text);
+            if e.warning {
+                Line::from(text).yellow()
+            } else {
+                Line::from(text)
+            }
+        })
+        .collect();
+    frame.render_widget(
+        Paragraph::new(lines).block(Block::bordered().title(" Events ")),
+        area,
+    );
+}
+
+fn centred(area: Rect, width: u16, height: u16) -> Rect {
+    let w = width.min(area.width);
+    let h = height.min(area.height);
+    Rect::new(
+        area.x + (area.width - w) / 2,
+        area.y + (area.height - h) / 2,
+        w,
+        h,
+    )
+}
+
+fn draw_help(frame: &mut Frame, area: Rect) {
+    let popup = centred(area, 86, HELP.len() as u16 + 2);
+    let lines: Vec<Line> = HELP
+        .iter()
+        .map(|(k, v)| Line::from(vec![format!(" {k:<18}").bold().cyan(), (*v).into()]))
+        .collect();
+    frame.render_widget(Clear, popup);
+    frame.render_widget(
+        Paragraph::new(lines).block(
+            Block::bordered()
+                .title(" Keys (? or Esc to close) ")
+                .style(Style::new().add_modifier(Modifier::empty())),
+        ),
+        popup,
+    );
+}
+
+fn draw_confirm(frame: &mut Frame, area: Rect, text: &str) {
+    let popup = centred(area, text.len() as u16 + 6, 3);
+    frame.render_widget(Clear, popup);
+    frame.render_widget(
+        Paragraph::new(text.bold()).block(Block::bordered().title(" Confirm ")),
+        popup,
+    );
+}

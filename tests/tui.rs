@@ -1,0 +1,381 @@
+//! The interface without a terminal: every key's action and effect on the state, and snapshots
+//! of the screen drawn on ratatui's `TestBackend`.
+
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use robofish::backends::sim::SimBackend;
+use robofish::config::FishFile;
+use robofish::control::{Controller, OperatorCommand, Param, Safety};
+use robofish::live::control_loop::advance;
+use robofish::model::{FishModel, GaitKind, HydroModel, ServoModel};
+use robofish::sim::SwimSettings;
+use robofish::tui::app::{Action, App, Effect, Mode};
+use robofish::tui::keys::action_for;
+use robofish::tui::view;
+use std::path::PathBuf;
+
+/// The interface wired to a controller and a simulated fish, stepped by hand.
+struct Harness {
+    app: App,
+    controller: Controller,
+    backend: SimBackend,
+    tick: u64,
+    pending: Vec<OperatorCommand>,
+}
+
+impl Harness {
+    fn new() -> Self {
+        let file = FishFile::prototype();
+        let start = SwimSettings::defaults(&file.fish);
+        let model = FishModel::new(file.fish.clone(), HydroModel::Lighthill, ServoModel::Lag);
+        let backend = SimBackend::new(model, &start, file.dt_s, file.calibration).unwrap();
+        let controller =
+            Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
+        let app = App::new(
+            "sim",
+            file,
+            Some(PathBuf::from("logs/20261214-120000-sim.rrd")),
+        );
+        let mut h = Self {
+            app,
+            controller,
+            backend,
+            tick: 0,
+            pending: vec![],
+        };
+        h.run(1);
+        h
+    }
+
+    fn key(&mut self, code: KeyCode, modifiers: KeyModifiers) -> Vec<Effect> {
+        let Some(action) = action_for(self.app.mode, KeyEvent::new(code, modifiers)) else {
+            return vec![];
+        };
+        let effects = self.app.update(action);
+        for e in &effects {
+            if let Effect::Send(c) = e {
+                self.pending.push(c.clone());
+            }
+        }
+        effects
+    }
+
+    fn press(&mut self, c: char) -> Vec<Effect> {
+        self.key(KeyCode::Char(c), KeyModifiers::NONE)
+    }
+
+    /// Runs control ticks of 20 ms, applying the keys' commands at the first.
+    fn run(&mut self, ticks: usize) {
+        for _ in 0..ticks {
+            let events: Vec<_> = self
+                .pending
+                .drain(..)
+                .flat_map(|c| self.controller.apply(c))
+                .collect();
+            let s = advance(
+                &mut self.controller,
+                &mut self.backend,
+                events,
+                self.tick,
+                0.02,
+            )
+            .unwrap();
+            self.app.on_snapshot(s);
+            self.tick += 1;
+        }
+    }
+
+    fn screen(&self, width: u16, height: u16) -> String {
+        let mut t = Terminal::new(TestBackend::new(width, height)).unwrap();
+        t.draw(|f| view::draw(f, &self.app)).unwrap();
+        t.backend().to_string()
+    }
+}
+
+fn sent(effects: &[Effect]) -> Vec<OperatorCommand> {
+    effects
+        .iter()
+        .filter_map(|e| match e {
+            Effect::Send(c) => Some(c.clone()),
+            Effect::Quit => None,
+        })
+        .collect()
+}
+
+#[test]
+fn every_parameter_key_adjusts_its_parameter() {
+    let cases: &[(KeyCode, KeyModifiers, Param, f64)] = &[
+        (KeyCode::Up, KeyModifiers::NONE, Param::Frequency, 0.05),
+        (KeyCode::Down, KeyModifiers::NONE, Param::Frequency, -0.05),
+        (KeyCode::PageUp, KeyModifiers::NONE, Param::Frequency, 0.25),
+        (
+            KeyCode::PageDown,
+            KeyModifiers::NONE,
+            Param::Frequency,
+            -0.25,
+        ),
+        (
+            KeyCode::Char(']'),
+            KeyModifiers::NONE,
+            Param::Amplitude,
+            0.005,
+        ),
+        (
+            KeyCode::Char('['),
+            KeyModifiers::NONE,
+            Param::Amplitude,
+            -0.005,
+        ),
+        (
+            KeyCode::Char('}'),
+            KeyModifiers::NONE,
+            Param::Amplitude,
+            0.02,
+        ),
+        (
+            KeyCode::Char('{'),
+            KeyModifiers::NONE,
+            Param::Amplitude,
+            -0.02,
+        ),
+        (
+            KeyCode::Char('.'),
+            KeyModifiers::NONE,
+            Param::Wavelength,
+            0.05,
+        ),
+        (
+            KeyCode::Char(','),
+            KeyModifiers::NONE,
+            Param::Wavelength,
+            -0.05,
+        ),
+        (
+            KeyCode::Char('>'),
+            KeyModifiers::NONE,
+            Param::Wavelength,
+            0.25,
+        ),
+        (
+            KeyCode::Char('<'),
+            KeyModifiers::NONE,
+            Param::Wavelength,
+            -0.25,
+        ),
+        (
+            KeyCode::Char('E'),
+            KeyModifiers::NONE,
+            Param::EnvelopeRatio,
+            0.02,
+        ),
+        (
+            KeyCode::Char('e'),
+            KeyModifiers::NONE,
+            Param::EnvelopeRatio,
+            -0.02,
+        ),
+        (KeyCode::Left, KeyModifiers::NONE, Param::Steering, 1.0),
+        (KeyCode::Right, KeyModifiers::NONE, Param::Steering, -1.0),
+        (KeyCode::Left, KeyModifiers::SHIFT, Param::Steering, 5.0),
+        (KeyCode::Right, KeyModifiers::SHIFT, Param::Steering, -5.0),
+    ];
+    for &(code, modifiers, param, delta) in cases {
+        let mut h = Harness::new();
+        // Move away from the lower limits first so that every step can be seen.
+        h.controller.apply(OperatorCommand::Set {
+            param: Param::EnvelopeRatio,
+            value: 0.5,
+        });
+        h.run(1);
+        let before = param.get(h.controller.target());
+        let effects = h.key(code, modifiers);
+        assert_eq!(
+            sent(&effects),
+            vec![OperatorCommand::Adjust { param, delta }],
+            "{code:?}"
+        );
+        h.run(1);
+        let after = param.get(h.controller.target());
+        assert!(
+            (after - before - delta).abs() < 1e-9,
+            "{code:?}: {before} -> {after}"
+        );
+        assert!(h.app.events.back().unwrap().text.contains(param.name()));
+    }
+}
+
+#[test]
+fn centre_gait_hydro_and_presets() {
+    let mut h = Harness::new();
+    h.key(KeyCode::Left, KeyModifiers::SHIFT);
+    h.run(1);
+    assert_eq!(h.controller.target().steering_rad.to_degrees().round(), 5.0);
+    h.press('c');
+    h.run(1);
+    assert_eq!(h.controller.target().steering_rad, 0.0);
+    assert_eq!(sent(&h.press('g')), vec![OperatorCommand::SwitchGait]);
+    h.run(1);
+    assert_eq!(h.controller.target().gait, GaitKind::Sinusoid);
+    assert_eq!(
+        sent(&h.press('h')),
+        vec![OperatorCommand::SetHydro(HydroModel::Resistive)]
+    );
+    h.run(1);
+    assert_eq!(h.app.hydro(), HydroModel::Resistive);
+    // Preset 3 is "sprint" in the shipped fish file.
+    let effects = h.press('3');
+    assert!(matches!(&sent(&effects)[0], OperatorCommand::Preset(p) if p.name == "sprint"));
+    h.run(1);
+    assert_eq!(h.controller.target().frequency_hz, 1.6);
+    // A preset that does not exist says so.
+    assert!(h.press('9').is_empty());
+    assert!(h.app.events.back().unwrap().text.contains("no preset 9"));
+}
+
+#[test]
+fn arming_asks_first_and_disarming_does_not() {
+    let mut h = Harness::new();
+    assert!(h.press('a').is_empty());
+    assert_eq!(h.app.mode, Mode::ConfirmArm);
+    // Other keys do nothing while the question is open.
+    assert!(h.key(KeyCode::Up, KeyModifiers::NONE).is_empty());
+    assert!(h.press('n').is_empty());
+    assert_eq!(h.app.mode, Mode::Normal);
+    h.press('a');
+    assert_eq!(sent(&h.press('y')), vec![OperatorCommand::Arm]);
+    h.run(1);
+    assert_eq!(h.app.safety(), Safety::Armed);
+    assert_eq!(sent(&h.press('d')), vec![OperatorCommand::Disarm]);
+    h.run(1);
+    assert_eq!(h.app.safety(), Safety::Disarmed);
+}
+
+#[test]
+fn space_stops_everything_in_every_mode() {
+    for setup in ["normal", "help", "confirm-arm", "confirm-quit"] {
+        let mut h = Harness::new();
+        h.press('a');
+        h.press('y');
+        h.run(100);
+        match setup {
+            "help" => {
+                h.press('?');
+            }
+            "confirm-arm" => {
+                h.controller.apply(OperatorCommand::Disarm);
+                h.run(1);
+                h.press('a');
+            }
+            "confirm-quit" => {
+                h.press('q');
+            }
+            _ => {}
+        }
+        let effects = h.press(' ');
+        assert_eq!(sent(&effects), vec![OperatorCommand::EStop], "{setup}");
+        h.run(1);
+        assert_eq!(h.app.safety(), Safety::EStopped, "{setup}");
+        let s = h.app.latest.as_ref().unwrap();
+        assert_eq!(s.applied.tail_amplitude_bl, 0.0, "{setup}");
+        assert!(h.app.events.iter().any(|e| e.text.starts_with("E-STOP")));
+    }
+}
+
+#[test]
+fn quitting_asks_only_when_armed() {
+    let mut h = Harness::new();
+    assert_eq!(h.press('q'), vec![Effect::Quit]);
+    let mut h = Harness::new();
+    h.press('a');
+    h.press('y');
+    h.run(1);
+    assert!(h.press('q').is_empty());
+    assert_eq!(h.app.mode, Mode::ConfirmQuit);
+    assert!(h.key(KeyCode::Esc, KeyModifiers::NONE).is_empty());
+    assert_eq!(h.app.mode, Mode::Normal);
+    h.press('q');
+    assert_eq!(h.press('y'), vec![Effect::Quit]);
+    // Ctrl-C twice quits without an answer.
+    let mut h = Harness::new();
+    h.press('a');
+    h.press('y');
+    h.run(1);
+    assert!(h.key(KeyCode::Char('c'), KeyModifiers::CONTROL).is_empty());
+    assert_eq!(
+        h.key(KeyCode::Char('c'), KeyModifiers::CONTROL),
+        vec![Effect::Quit]
+    );
+}
+
+#[test]
+fn help_opens_and_closes() {
+    let mut h = Harness::new();
+    h.press('?');
+    assert_eq!(h.app.mode, Mode::Help);
+    assert!(
+        h.key(KeyCode::Up, KeyModifiers::NONE).is_empty(),
+        "keys are inert under help"
+    );
+    h.press('?');
+    assert_eq!(h.app.mode, Mode::Normal);
+    h.press('?');
+    h.key(KeyCode::Esc, KeyModifiers::NONE);
+    assert_eq!(h.app.mode, Mode::Normal);
+}
+
+#[test]
+fn feasibility_warnings_show_a_servo_pushed_past_its_speed() {
+    let mut h = Harness::new();
+    h.press('a');
+    h.press('y');
+    for _ in 0..8 {
+        h.key(KeyCode::PageUp, KeyModifiers::NONE);
+    }
+    for _ in 0..5 {
+        h.press('}');
+    }
+    h.run(400);
+    let w = h.app.warnings();
+    assert!(w.iter().any(|w| w.contains("servo max")), "{w:?}");
+}
+
+/// An armed fish four seconds into swimming, for the snapshots.
+fn swimming() -> Harness {
+    let mut h = Harness::new();
+    h.press('a');
+    h.press('y');
+    h.key(KeyCode::Up, KeyModifiers::NONE);
+    h.run(200);
+    h
+}
+
+#[test]
+fn main_screen_120x40() {
+    insta::assert_snapshot!(swimming().screen(120, 40));
+}
+
+#[test]
+fn main_screen_80x24() {
+    insta::assert_snapshot!(swimming().screen(80, 24));
+}
+
+#[test]
+fn help_overlay_120x40() {
+    let mut h = swimming();
+    h.press('?');
+    insta::assert_snapshot!(h.screen(120, 40));
+}
+
+#[test]
+fn help_overlay_80x24() {
+    let mut h = swimming();
+    h.press('?');
+    insta::assert_snapshot!(h.screen(80, 24));
+}
+
+#[test]
+fn a_terminal_too_small_gets_a_message() {
+    let screen = swimming().screen(60, 20);
+    assert!(screen.contains("needs at least 80x24"), "{screen}");
+}
