@@ -10,7 +10,7 @@ use robofish::control::{Controller, OperatorCommand, Param, Safety};
 use robofish::live::control_loop::advance;
 use robofish::model::{FishModel, GaitKind, HydroModel, ServoModel};
 use robofish::sim::SwimSettings;
-use robofish::tui::app::{Action, App, Effect, Mode};
+use robofish::tui::app::{App, Effect, Mode};
 use robofish::tui::keys::action_for;
 use robofish::tui::view;
 use std::path::PathBuf;
