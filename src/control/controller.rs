@@ -237,7 +237,10 @@ impl Controller {
         }
         let mut next = self.target;
         param.set(&mut next, value);
-        if let Err(e) = self.reachable(&next) {
+        // Frequency and steering do not change the wave's shape: only the others can make it
+        // unreachable, and only they pay for the check.
+        let shape_changed = !matches!(param, Param::Frequency | Param::Steering);
+        if shape_changed && let Err(e) = self.reachable(&next) {
             return vec![ControlEvent::warn(format!(
                 "{} {value:.3} {} refused: {e}",
                 param.name(),
@@ -464,10 +467,11 @@ mod tests {
         let mut saw_zero = false;
         for _ in 0..200 {
             let t = c.tick(0.02).0.settings;
-            if t.gait == GaitKind::Sinusoid && !saw_zero {
-                panic!("switched before the amplitude reached zero");
-            }
             saw_zero |= t.tail_amplitude_bl == 0.0;
+            assert!(
+                t.gait == GaitKind::Lighthill || saw_zero,
+                "switched before the amplitude reached zero"
+            );
         }
         assert_eq!(c.applied().gait, GaitKind::Sinusoid);
         assert_eq!(c.applied().tail_amplitude_bl, 0.1);

@@ -126,7 +126,8 @@ pub struct GaitShape {
     pub lighthill_joint_amplitude_rad: [f64; 2],
     /// Largest lateral offset of the tail tip in the head frame, both gaits sweep it.
     pub tail_tip_amplitude_m: f64,
-    /// `kappa`: the sinusoid gait's joint amplitudes are `kappa Q_j`.
+    /// `kappa`: the sinusoid gait's joint amplitudes are `kappa Q_j` (1 for the Lighthill gait,
+    /// which does not use it).
     pub sinusoid_scale: f64,
 }
 
@@ -175,7 +176,12 @@ impl GaitShape {
         });
         let sinusoid_tip =
             |kappa: f64| periodic_maximum(|t| tip(q_amp.map(|a| kappa * a * t.sin())).abs());
-        let sinusoid_scale = bisect_increasing(|k| sinusoid_tip(k) - tip_amp, 0.0, 1.0);
+        // Only the sinusoid gait needs kappa (a bisection of periodic maxima, the costliest part
+        // of building a gait), so the Lighthill gait skips it.
+        let sinusoid_scale = match params.gait {
+            GaitKind::Sinusoid => bisect_increasing(|k| sinusoid_tip(k) - tip_amp, 0.0, 1.0),
+            GaitKind::Lighthill => 1.0,
+        };
         Ok(Self {
             params,
             wave,

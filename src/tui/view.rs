@@ -333,12 +333,7 @@ fn series(q: &std::collections::VecDeque<(f64, f64)>) -> Vec<(f64, f64)> {
     q.iter().copied().collect()
 }
 
-fn chart<'a>(
-    title: &'a str,
-    data: Vec<Series<'a>>,
-    t: f64,
-    unit: &'a str,
-) -> Chart<'a> {
+fn chart<'a>(title: &'a str, data: Vec<Series<'a>>, t: f64, unit: &'a str) -> Chart<'a> {
     let (mut lo, mut hi) = (f64::MAX, f64::MIN);
     for (_, _, d) in &data {
         for &(_, y) in d.iter() {

@@ -1,0 +1,143 @@
+//! The live interface's costs: the time to draw one frame (120x40, a swimming fish), and, with
+//! the real control loop, recording and 30 fps drawing all running, the control loop's tick
+//! lateness (p50, p99) and the delay from a key press to the tick that carries its command.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use robofish::backends::sim::SimBackend;
+use robofish::cli::sim_cmd::static_info;
+use robofish::config::FishFile;
+use robofish::control::{Controller, OperatorCommand, Param};
+use robofish::live::control_loop::{Snapshot, advance, spawn};
+use robofish::live::timing::Percentiles;
+use robofish::model::{FishModel, HydroModel, ServoModel};
+use robofish::recording::RecordingTarget;
+use robofish::recording::writer::Recorder;
+use robofish::sim::SwimSettings;
+use robofish::tui::app::App;
+use robofish::tui::view;
+use std::time::{Duration, Instant};
+
+fn parts() -> (FishFile, Controller, SimBackend) {
+    let file = FishFile::prototype();
+    let start = SwimSettings::defaults(&file.fish);
+    let model = FishModel::new(file.fish.clone(), HydroModel::Lighthill, ServoModel::Lag);
+    let backend = SimBackend::new(model, &start, file.dt_s, file.calibration).unwrap();
+    let controller = Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
+    (file, controller, backend)
+}
+
+fn swimming_app() -> App {
+    let (file, mut controller, mut backend) = parts();
+    let mut app = App::new("sim", file, None);
+    let events = controller.apply(OperatorCommand::Arm);
+    for tick in 0..500 {
+        let ev = if tick == 0 { events.clone() } else { vec![] };
+        app.on_snapshot(advance(&mut controller, &mut backend, ev, tick, 0.02).unwrap());
+    }
+    app
+}
+
+fn draw_time(c: &mut Criterion) {
+    let app = swimming_app();
+    let mut terminal = Terminal::new(TestBackend::new(120, 40)).unwrap();
+    c.bench_function("draw one frame 120x40", |b| {
+        b.iter(|| {
+            terminal.draw(|f| view::draw(f, &app)).unwrap();
+        })
+    });
+}
+
+/// Ten seconds of the real loop at 50 Hz with recording on, the interface drawing at 30 fps
+/// and a key press every 70 to 130 ms.
+fn live_loop_figures() {
+    let (file, mut controller, backend) = parts();
+    controller.apply(OperatorCommand::Arm);
+    let rrd = std::env::temp_dir().join(format!("robofish-bench-{}.rrd", std::process::id()));
+    let recorder = Recorder::start(
+        &RecordingTarget::File(rrd.clone()),
+        static_info(&file, "sim"),
+    )
+    .unwrap();
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Snapshot>(256);
+    let control = spawn(
+        controller,
+        Box::new(backend),
+        recorder.handle(),
+        50.0,
+        file.fish.links[0].length_m,
+        tx,
+    );
+    let mut app = App::new("sim", file, Some(rrd.clone()));
+    let mut terminal = Terminal::new(TestBackend::new(120, 40)).unwrap();
+    let start = Instant::now();
+    let mut next_frame = start;
+    let mut next_key = start;
+    let mut draws = vec![];
+    let mut up = true;
+    // Key presses at irregular times (a small LCG), so they do not lock onto the tick phase.
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut jitter = move || {
+        seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        Duration::from_micros(70_000 + (seed >> 33) % 60_000)
+    };
+    while start.elapsed() < Duration::from_secs(10) {
+        while let Ok(s) = rx.try_recv() {
+            app.on_snapshot(s);
+        }
+        let now = Instant::now();
+        if now >= next_key {
+            let delta = if up { 0.05 } else { -0.05 };
+            up = !up;
+            control.send(OperatorCommand::Adjust {
+                param: Param::Frequency,
+                delta,
+            });
+            next_key += jitter();
+        }
+        if now >= next_frame {
+            let t = Instant::now();
+            terminal.draw(|f| view::draw(f, &app)).unwrap();
+            draws.push(t.elapsed().as_secs_f64() * 1e6);
+            next_frame += Duration::from_secs_f64(1.0 / 30.0);
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let summary = control.stop();
+    let dropped = recorder.finish();
+    let size = std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0);
+    let _ = std::fs::remove_file(&rrd);
+    let d = Percentiles::of(&draws);
+    println!(
+        "live loop, 10 s at 50 Hz with recording and 30 fps drawing: {} ticks, tick lateness p50 {:.3} ms p99 {:.3} ms max {:.3} ms, overruns {}",
+        summary.ticks,
+        summary.lateness.p50_us / 1e3,
+        summary.lateness.p99_us / 1e3,
+        summary.lateness.max_us / 1e3,
+        summary.overruns
+    );
+    println!(
+        "key press to the tick that sends its command: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms over {} presses (one tick is 20 ms)",
+        summary.command_latency.p50_us / 1e3,
+        summary.command_latency.p99_us / 1e3,
+        summary.command_latency.max_us / 1e3,
+        summary.command_latency.count
+    );
+    println!(
+        "frame draw while live: p50 {:.3} ms, p99 {:.3} ms over {} frames; recording {} bytes, {} records dropped",
+        d.p50_us / 1e3,
+        d.p99_us / 1e3,
+        d.count,
+        size,
+        dropped
+    );
+}
+
+fn bench(c: &mut Criterion) {
+    draw_time(c);
+    live_loop_figures();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
