@@ -57,7 +57,7 @@ fn live_loop_figures() {
     let rrd = std::env::temp_dir().join(format!("robofish-bench-{}.rrd", std::process::id()));
     let recorder = Recorder::start(
         &RecordingTarget::File(rrd.clone()),
-        static_info(&file, "sim"),
+        static_info(&file, "sim", 50.0),
     )
     .unwrap();
     let (tx, rx) = std::sync::mpsc::sync_channel::<Snapshot>(256);

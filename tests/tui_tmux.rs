@@ -123,5 +123,10 @@ fn operator_session_in_tmux_is_recorded() {
         f.iter().any(|(_, v)| (v - 1.1).abs() < 1e-9),
         "frequency never reached 1.1 Hz"
     );
+    // The live metrics are recorded as they update.
+    assert!(
+        !data.scalars("/metrics/speed_m_s", "time").is_empty(),
+        "no live metrics recorded"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }

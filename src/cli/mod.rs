@@ -1,6 +1,7 @@
 //! The command line: one subcommand per thing an operator or researcher does.
 
 pub mod args;
+pub mod recording_cmds;
 pub mod report_table;
 pub mod sim_cmd;
 
@@ -18,6 +19,10 @@ pub struct Cli {
 pub enum Command {
     /// Swim the simulated fish (the default command).
     Sim(sim_cmd::SimArgs),
+    /// Open a recording in the Rerun viewer.
+    Replay(recording_cmds::ReplayArgs),
+    /// Summarise a recording without a viewer.
+    Inspect(recording_cmds::InspectArgs),
 }
 
 /// An error in what the user asked for: reported with exit code 2, like clap's own.
@@ -29,6 +34,8 @@ pub struct UsageError(pub String);
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Some(Command::Sim(args)) => sim_cmd::run(args),
+        Some(Command::Replay(args)) => recording_cmds::replay(args),
+        Some(Command::Inspect(args)) => recording_cmds::inspect(args),
         None => run(Cli::parse_from(["robofish", "sim"])),
     }
 }

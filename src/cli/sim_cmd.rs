@@ -6,12 +6,14 @@ use super::args::{GaitArgs, parse_point};
 use super::report_table;
 use crate::config::FishFile;
 use crate::model::Vec2;
-use crate::recording::records::PhysicsRecord;
+use crate::recording::records::{ParamValues, PhysicsRecord};
 use crate::recording::writer::Recorder;
 use crate::recording::{Record, RecordingTarget, StaticInfo, TickRecord, default_recording_path};
 use crate::sim::{RunSpec, StepSample, simulate};
 use clap::Args;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Rate at which a headless run writes its state to the recording.
 pub const RECORD_RATE_HZ: f64 = 50.0;
@@ -52,6 +54,9 @@ pub struct RecordArgs {
     /// Do not write a recording
     #[arg(long)]
     pub no_record: bool,
+    /// Also stream the recording live to a running Rerun viewer (start it with `rerun`)
+    #[arg(long, conflicts_with = "no_record")]
+    pub connect: bool,
 }
 
 impl RecordArgs {
@@ -68,7 +73,7 @@ impl RecordArgs {
     }
 }
 
-pub fn static_info(file: &FishFile, backend: &str) -> StaticInfo {
+pub fn static_info(file: &FishFile, backend: &str, tick_rate_hz: f64) -> StaticInfo {
     StaticInfo {
         version: env!("CARGO_PKG_VERSION").into(),
         backend: backend.into(),
@@ -79,20 +84,21 @@ pub fn static_info(file: &FishFile, backend: &str) -> StaticInfo {
         body_length_m: file.fish.body_length_m(),
         link_lengths_m: file.fish.links.map(|l| l.length_m),
         joint_limit_rad: file.fish.joint_limit_rad,
+        tick_rate_hz,
     }
 }
 
-/// The recorded state of one step.
+/// The recorded state of one step of a headless run.
 pub fn tick_record(tick: u64, s: &StepSample, spec: &RunSpec, file: &FishFile) -> TickRecord {
-    let set = &spec.settings;
+    let mut params = ParamValues::from(&spec.settings);
+    params.steering_rad = s.bias_command_rad;
     TickRecord {
         tick,
         time_s: s.time_s,
-        frequency_hz: s.frequency_hz,
-        tail_amplitude_bl: set.tail_amplitude_bl,
-        wavelength_m: set.wavelength_m,
-        envelope_ratio: set.envelope_ratio,
-        steering_command_rad: s.bias_command_rad,
+        unix_time_s: None,
+        target: params,
+        applied: params,
+        safety_code: 1,
         joint_command_rad: s.joint_command_rad,
         joint_rad: s.joint_rad,
         pulse_us: [0, 1].map(|j| file.calibration[j].pulse_us(s.joint_command_rad[j])),
@@ -114,6 +120,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
+    // Ctrl-C or SIGTERM ends the run early; the report covers what was run and the recording is
+    // finalized.
+    let interrupted = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, interrupted.clone())?;
+    }
     let spec = RunSpec {
         fish: file.fish.clone(),
         settings,
@@ -122,8 +134,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         dt_s: args.gait.dt_s(&file)?,
         duration_s: args.duration,
         goal_m: args.goal,
+        cancel: Some(interrupted.clone()),
     };
-    let recorder = Recorder::start(&args.record.target("sim"), static_info(&file, "sim"))?;
+    let recorder = Recorder::start(
+        &args.record.target("sim"),
+        static_info(&file, "sim", RECORD_RATE_HZ),
+    )?;
     let log = recorder.handle();
     let every = ((1.0 / RECORD_RATE_HZ) / spec.dt_s).round().max(1.0) as u64;
     let mut step = 0u64;
@@ -139,6 +155,18 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         step += 1;
     };
     let report = simulate(&spec, &mut observer)?;
+    if interrupted.load(Ordering::Relaxed) {
+        log.log(Record::Event {
+            tick: step / every,
+            time_s: report.duration_run_s,
+            level: crate::recording::EventLevel::Warn,
+            text: "interrupted: the run ended early".into(),
+        });
+        eprintln!(
+            "robofish: interrupted after {:.2} simulated seconds",
+            report.duration_run_s
+        );
+    }
     if let Some(w) = &report.swim {
         log.log(Record::Metrics {
             tick: step / every,
@@ -146,6 +174,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             report: Box::new(w.clone()),
         });
     }
+    log.log(Record::Dropped {
+        tick: step / every,
+        time_s: report.duration_run_s,
+        count: log.dropped(),
+    });
+    drop(log);
     let path = recorder.path.clone();
     let dropped = recorder.finish();
     if dropped > 0 {
@@ -184,7 +218,7 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
         args.gait.dt_s(&file)?,
         file.calibration,
     )?;
-    let info = static_info(&file, "sim");
+    let info = static_info(&file, "sim", args.rate_hz);
     crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
         start,
         hydro,

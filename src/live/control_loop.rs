@@ -6,7 +6,7 @@ use super::timing::{Percentiles, sleep_until};
 use crate::backends::{Backend, Telemetry};
 use crate::control::{ControlEvent, Controller, OperatorCommand, Safety};
 use crate::model::HydroModel;
-use crate::recording::records::PhysicsRecord;
+use crate::recording::records::{ParamValues, PhysicsRecord};
 use crate::recording::{EventLevel, Record, RecorderHandle, TickRecord};
 use crate::sim::SwimSettings;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
@@ -86,28 +86,29 @@ impl SnapshotSink for std::sync::mpsc::SyncSender<Snapshot> {
     }
 }
 
-pub fn tick_record(
-    tick: u64,
-    time_s: f64,
-    cmd: &SwimSettings,
-    t: &Telemetry,
-    head_m: f64,
-) -> TickRecord {
+pub fn tick_record(snapshot: &Snapshot, head_length_m: f64) -> TickRecord {
+    let t = &snapshot.telemetry;
     TickRecord {
-        tick,
-        time_s,
-        frequency_hz: cmd.frequency_hz,
-        tail_amplitude_bl: cmd.tail_amplitude_bl,
-        wavelength_m: cmd.wavelength_m,
-        envelope_ratio: cmd.envelope_ratio,
-        steering_command_rad: cmd.steering_rad,
+        tick: snapshot.tick,
+        time_s: snapshot.time_s,
+        unix_time_s: std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .ok()
+            .map(|d| d.as_secs_f64()),
+        target: ParamValues::from(&snapshot.target),
+        applied: ParamValues::from(&snapshot.applied),
+        safety_code: match snapshot.safety {
+            Safety::Disarmed => 0,
+            Safety::Armed => 1,
+            Safety::EStopped => 2,
+        },
         joint_command_rad: t.joint_command_rad,
         joint_rad: t.joint_rad,
         pulse_us: t.pulse_us,
         physics: t
             .physics
             .as_ref()
-            .map(|p| PhysicsRecord::from_sample(p, head_m)),
+            .map(|p| PhysicsRecord::from_sample(p, head_length_m)),
     }
 }
 
@@ -255,10 +256,7 @@ fn run(
         }
         log_events(recorder, tick, time_s, &snapshot.events);
         recorder.log(Record::Tick(Box::new(tick_record(
-            tick,
-            time_s,
-            &snapshot.applied,
-            &snapshot.telemetry,
+            &snapshot,
             head_length_m,
         ))));
         lateness_all.push(lateness_us);
@@ -280,6 +278,11 @@ fn run(
             deadline += period * missed;
         }
     }
+    recorder.log(Record::Dropped {
+        tick: summary.ticks,
+        time_s: summary.ticks as f64 * dt_s,
+        count: recorder.dropped(),
+    });
     summary.lateness = Percentiles::of(&lateness_all);
     summary.command_latency = Percentiles::of(&latency_all);
     summary

@@ -1,9 +1,12 @@
 //! Reading recordings back through Rerun's own decoder and store (`ChunkStore`), so a file is
 //! read the way the viewer reads it, whoever wrote it.
 
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
 use rerun::{ChunkStore, ChunkStoreConfig, ComponentIdentifier, StoreKind, TimelineName};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
@@ -21,6 +24,9 @@ pub enum ReadError {
 /// One recording's data.
 pub struct RecordingData {
     store: ChunkStore,
+    /// Why reading stopped early: a file cut short (a crash, `kill -9`, a full disk) is read up
+    /// to its last whole message, and this says what was wrong after it.
+    pub truncated: Option<String>,
 }
 
 fn component(name: &'static str) -> ComponentIdentifier {
@@ -28,16 +34,49 @@ fn component(name: &'static str) -> ComponentIdentifier {
 }
 
 impl RecordingData {
+    /// Reads a recording with Rerun's decoder into Rerun's store. Messages are inserted one by
+    /// one, so a file that ends in the middle of a message keeps everything before it.
     pub fn read(path: &Path) -> Result<Self, ReadError> {
-        let mut file = std::fs::File::open(path).map_err(|source| ReadError::Open {
+        let file = std::fs::File::open(path).map_err(|source| ReadError::Open {
             path: path.to_path_buf(),
             source,
         })?;
-        let stores = ChunkStore::from_rrd_reader(&ChunkStoreConfig::ALL_DISABLED, &mut file)
-            .map_err(|e| ReadError::Decode {
-                path: path.to_path_buf(),
-                message: format!("{e:#}"),
-            })?;
+        let decode_error = |message: String| ReadError::Decode {
+            path: path.to_path_buf(),
+            message,
+        };
+        let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file))
+            .map_err(|e| decode_error(e.to_string()))?;
+        let mut stores: BTreeMap<_, ChunkStore> = BTreeMap::new();
+        let mut truncated = None;
+        for message in decoder {
+            let message = match message {
+                Ok(m) => m,
+                Err(e) => {
+                    truncated = Some(e.to_string());
+                    break;
+                }
+            };
+            match message {
+                LogMsg::SetStoreInfo(info) => {
+                    let id = info.info.store_id.clone();
+                    stores
+                        .entry(id.clone())
+                        .or_insert_with(|| ChunkStore::new(id, ChunkStoreConfig::ALL_DISABLED));
+                }
+                LogMsg::ArrowMsg(id, arrow) => {
+                    let Some(store) = stores.get_mut(&id) else {
+                        continue;
+                    };
+                    let chunk =
+                        Chunk::from_arrow_msg(&arrow).map_err(|e| decode_error(e.to_string()))?;
+                    store
+                        .insert_chunk(&Arc::new(chunk))
+                        .map_err(|e| decode_error(e.to_string()))?;
+                }
+                LogMsg::BlueprintActivationCommand(_) => {}
+            }
+        }
         let store = stores
             .into_iter()
             .find(|(id, _)| id.kind() == StoreKind::Recording)
@@ -45,7 +84,17 @@ impl RecordingData {
             .ok_or_else(|| ReadError::Empty {
                 path: path.to_path_buf(),
             })?;
-        Ok(Self { store })
+        Ok(Self { store, truncated })
+    }
+
+    /// The text of a static `TextDocument` entity.
+    pub fn text_document(&self, entity: &str) -> Option<String> {
+        let c = component("TextDocument:text");
+        self.store
+            .iter_physical_chunks()
+            .filter(|chunk| chunk.entity_path().to_string() == entity)
+            .flat_map(|chunk| chunk.iter_slices::<String>(c).collect::<Vec<_>>())
+            .find_map(|v| v.first().map(|s| s.to_string()))
     }
 
     pub fn entities(&self) -> BTreeSet<String> {

@@ -1,7 +1,7 @@
 //! What the rest of the program hands the recording thread: plain data, no Rerun types.
 
-use crate::model::Vec2;
-use crate::sim::SwimReport;
+use crate::model::{GaitKind, Vec2};
+use crate::sim::{StepSample, SwimReport, SwimSettings};
 
 /// Written once at the start of a recording.
 #[derive(Clone, Debug)]
@@ -10,25 +10,36 @@ pub struct StaticInfo {
     /// `sim` or `tank`.
     pub backend: String,
     pub command_line: String,
-    /// The fish file as read, verbatim.
+    /// The fish file as read, verbatim (it holds the servo calibration too).
     pub fish_file_text: String,
     pub fish_file_path: String,
     pub body_length_m: f64,
     pub link_lengths_m: [f64; 3],
     pub joint_limit_rad: f64,
+    /// Control ticks per second (the rate of the per-tick entities).
+    pub tick_rate_hz: f64,
 }
 
-impl PhysicsRecord {
-    pub fn from_sample(s: &crate::sim::StepSample, head_length_m: f64) -> Self {
+/// The operator parameters at one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamValues {
+    pub frequency_hz: f64,
+    pub tail_amplitude_bl: f64,
+    pub wavelength_m: f64,
+    pub envelope_ratio: f64,
+    pub steering_rad: f64,
+    pub gait: GaitKind,
+}
+
+impl From<&SwimSettings> for ParamValues {
+    fn from(s: &SwimSettings) -> Self {
         Self {
-            joint_rate_rad_s: s.joint_rate_rad_s,
-            joint_torque_n_m: s.joint_torque_n_m,
-            head_m: s.chain.head_m,
-            heading_rad: s.heading_rad,
-            speed_m_s: s.head_velocity_m_s.norm(),
-            centre_of_mass_m: s.centre_of_mass_m,
-            tail_tip_m: s.tail_tip_m,
-            outline_m: s.chain.outline_world_m(head_length_m),
+            frequency_hz: s.frequency_hz,
+            tail_amplitude_bl: s.tail_amplitude_bl,
+            wavelength_m: s.wavelength_m,
+            envelope_ratio: s.envelope_ratio,
+            steering_rad: s.steering_rad,
+            gait: s.gait,
         }
     }
 }
@@ -37,12 +48,16 @@ impl PhysicsRecord {
 #[derive(Clone, Debug)]
 pub struct TickRecord {
     pub tick: u64,
+    /// Since the start of the run (simulated time in simulation).
     pub time_s: f64,
-    pub frequency_hz: f64,
-    pub tail_amplitude_bl: f64,
-    pub wavelength_m: f64,
-    pub envelope_ratio: f64,
-    pub steering_command_rad: f64,
+    /// Wall-clock time, for runs in real time.
+    pub unix_time_s: Option<f64>,
+    /// What the operator (or profile) asked for.
+    pub target: ParamValues,
+    /// What was applied this tick (ramped; amplitude zero unless armed).
+    pub applied: ParamValues,
+    /// 0 disarmed, 1 armed, 2 e-stopped.
+    pub safety_code: u8,
     pub joint_command_rad: [f64; 2],
     pub joint_rad: [f64; 2],
     /// Servo pulses driven (commanded at the tank, mapped through the calibration in simulation).
@@ -54,15 +69,39 @@ pub struct TickRecord {
 /// The simulated fish's state at a tick.
 #[derive(Clone, Debug)]
 pub struct PhysicsRecord {
+    pub phase_rad: f64,
     pub joint_rate_rad_s: [f64; 2],
     pub joint_torque_n_m: [f64; 2],
     pub head_m: Vec2,
     pub heading_rad: f64,
-    pub speed_m_s: f64,
+    pub head_velocity_m_s: Vec2,
     pub centre_of_mass_m: Vec2,
     pub tail_tip_m: Vec2,
     /// Nose, joint 1, joint 2, tail tip, in the world frame.
     pub outline_m: [Vec2; 4],
+    /// Joint 1 and the head's forward and left unit vectors, to draw the target wave.
+    pub joint1_m: Vec2,
+    pub head_forward: Vec2,
+    pub head_left: Vec2,
+}
+
+impl PhysicsRecord {
+    pub fn from_sample(s: &StepSample, head_length_m: f64) -> Self {
+        Self {
+            phase_rad: s.phase_rad,
+            joint_rate_rad_s: s.joint_rate_rad_s,
+            joint_torque_n_m: s.joint_torque_n_m,
+            head_m: s.chain.head_m,
+            heading_rad: s.heading_rad,
+            head_velocity_m_s: s.head_velocity_m_s,
+            centre_of_mass_m: s.centre_of_mass_m,
+            tail_tip_m: s.tail_tip_m,
+            outline_m: s.chain.outline_world_m(head_length_m),
+            joint1_m: s.chain.head_m + s.chain.joints_m[0],
+            head_forward: s.chain.links[0].forward,
+            head_left: s.chain.links[0].left,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -87,4 +126,29 @@ pub enum Record {
         level: EventLevel,
         text: String,
     },
+    /// The live interface's figures over the last tail beat (once a second).
+    LiveMetrics {
+        tick: u64,
+        time_s: f64,
+        values: LiveMetricsRecord,
+    },
+    /// Records dropped so far because the writer fell behind (written at the end of a run).
+    Dropped {
+        tick: u64,
+        time_s: f64,
+        count: u64,
+    },
+}
+
+/// Section-6 figures over the last tail beat, as the live interface shows them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LiveMetricsRecord {
+    pub speed_m_s: f64,
+    pub speed_bl_s: f64,
+    pub yaw_amplitude_deg: f64,
+    pub strouhal: Option<f64>,
+    pub lighthill_efficiency: Option<f64>,
+    pub froude_efficiency: Option<f64>,
+    pub cost_of_transport_j_m: Option<f64>,
+    pub mean_joint_power_w: f64,
 }

@@ -1,16 +1,26 @@
-//! Where each record goes in the Rerun data model: entity paths and timelines. Documented for
-//! users in `docs/recording.md`.
+//! Where each record goes in the Rerun data model: entity paths, timelines and the blueprint.
+//! Documented for users in `docs/recording.md`; change both together.
 
-use super::records::{EventLevel, Record, StaticInfo, TickRecord};
+use super::records::{EventLevel, ParamValues, PhysicsRecord, Record, StaticInfo, TickRecord};
 use crate::model::Vec2;
+use crate::model::wave::BodyWave;
 use rerun::RecordingStream;
+use rerun::blueprint::{
+    Blueprint, BlueprintActivation, BlueprintOpts, Horizontal, Spatial2DView, TextLogView,
+    TimeSeriesView, Vertical,
+};
+use std::collections::VecDeque;
 
 /// Time since the start of the run (simulated time in simulation).
 pub const TIMELINE_TIME: &str = "time";
 /// Control tick number.
 pub const TIMELINE_TICK: &str = "tick";
+/// Wall-clock time, for runs in real time.
+pub const TIMELINE_WALL: &str = "wall_time";
 
 pub const EVENTS: &str = "events";
+/// Seconds of tail-tip trail drawn behind the fish.
+pub const TRAIL_S: f64 = 2.0;
 
 type Result = std::result::Result<(), rerun::RecordingStreamError>;
 
@@ -27,125 +37,279 @@ fn set_time(rec: &RecordingStream, tick: u64, time_s: f64) {
     rec.set_duration_secs(TIMELINE_TIME, time_s);
 }
 
-pub fn log_static(rec: &RecordingStream, info: &StaticInfo) -> Result {
-    rec.log_static(
-        "meta/robofish",
-        &rerun::TextDocument::new(format!(
-            "robofish {}\nbackend: {}\ncommand line: {}\nfish file: {}",
-            info.version, info.backend, info.command_line, info.fish_file_path
-        )),
-    )?;
-    rec.log_static(
-        "meta/fish_file",
-        &rerun::TextDocument::from_markdown(format!("```toml\n{}\n```", info.fish_file_text)),
-    )?;
-    Ok(())
+/// The layout the viewer opens on.
+pub fn blueprint() -> Blueprint {
+    Blueprint::new(Vertical::new([
+        Horizontal::new([
+            Spatial2DView::new("Top view: fish, target wave, trail and path")
+                .with_origin("/world")
+                .into(),
+            Vertical::new([
+                TimeSeriesView::new("Speed (m/s)")
+                    .with_origin("/state/speed_m_s")
+                    .into(),
+                TimeSeriesView::new("Heading (deg)")
+                    .with_origin("/state/heading_deg")
+                    .into(),
+            ])
+            .into(),
+        ])
+        .into(),
+        Horizontal::new([
+            TimeSeriesView::new("Operator parameters")
+                .with_origin("/params")
+                .into(),
+            TimeSeriesView::new("Joints: command vs actual (deg)")
+                .with_origin("/joints")
+                .with_contents(["+ /joints/*/command_deg", "+ /joints/*/actual_deg"])
+                .into(),
+            TextLogView::new("Events").with_origin("/events").into(),
+        ])
+        .into(),
+    ]))
 }
 
-pub fn log_record(rec: &RecordingStream, record: &Record) -> Result {
-    match record {
-        Record::Tick(t) => log_tick(rec, t),
-        Record::Metrics {
-            tick,
-            time_s,
-            report,
-        } => {
-            set_time(rec, *tick, *time_s);
-            scalar(rec, "metrics/speed_m_s", report.speed_m_s)?;
-            scalar(rec, "metrics/speed_bl_s", report.speed_bl_s)?;
-            scalar(rec, "metrics/yaw_amplitude_deg", report.yaw_amplitude_deg)?;
+/// Turns records into Rerun calls; keeps the little state that drawing needs (the trail).
+pub struct SchemaWriter {
+    info: StaticInfo,
+    trail: VecDeque<(f64, Vec2)>,
+}
+
+impl SchemaWriter {
+    pub fn new(info: StaticInfo) -> Self {
+        Self {
+            info,
+            trail: VecDeque::new(),
+        }
+    }
+
+    pub fn log_static(&self, rec: &RecordingStream) -> Result {
+        let info = &self.info;
+        rec.send_blueprint_opts(&BlueprintOpts {
+            blueprint: blueprint(),
+            activation: BlueprintActivation::default(),
+        })?;
+        rec.log_static(
+            "meta/robofish",
+            &rerun::TextDocument::new(format!(
+                "robofish {}\nbackend: {}\ncommand line: {}\nfish file: {}\ntick rate: {} Hz",
+                info.version,
+                info.backend,
+                info.command_line,
+                info.fish_file_path,
+                info.tick_rate_hz
+            )),
+        )?;
+        rec.log_static(
+            "meta/fish_file",
+            &rerun::TextDocument::from_markdown(format!("```toml\n{}\n```", info.fish_file_text)),
+        )?;
+        Ok(())
+    }
+
+    pub fn log(&mut self, rec: &RecordingStream, record: &Record) -> Result {
+        match record {
+            Record::Tick(t) => self.log_tick(rec, t),
+            Record::Metrics {
+                tick,
+                time_s,
+                report,
+            } => {
+                set_time(rec, *tick, *time_s);
+                let r = report;
+                scalar(rec, "metrics/speed_m_s", r.speed_m_s)?;
+                scalar(rec, "metrics/speed_bl_s", r.speed_bl_s)?;
+                scalar(rec, "metrics/yaw_amplitude_deg", r.yaw_amplitude_deg)?;
+                scalar(rec, "metrics/lighthill_efficiency", r.lighthill_efficiency)?;
+                scalar(rec, "metrics/mean_joint_power_w", r.mean_joint_power_w)?;
+                scalar(
+                    rec,
+                    "metrics/peak_joint_torque_n_m",
+                    r.peak_joint_torque_n_m,
+                )?;
+                for (path, v) in [
+                    ("metrics/strouhal", r.strouhal),
+                    ("metrics/froude_efficiency", r.froude_efficiency),
+                    ("metrics/cost_of_transport_j_m", r.cost_of_transport_j_m),
+                ] {
+                    if let Some(v) = v {
+                        scalar(rec, path, v)?;
+                    }
+                }
+                Ok(())
+            }
+            Record::Event {
+                tick,
+                time_s,
+                level,
+                text,
+            } => {
+                set_time(rec, *tick, *time_s);
+                let level = match level {
+                    EventLevel::Info => rerun::TextLogLevel::INFO,
+                    EventLevel::Warn => rerun::TextLogLevel::WARN,
+                    EventLevel::Error => rerun::TextLogLevel::ERROR,
+                };
+                rec.log(
+                    EVENTS,
+                    &rerun::TextLog::new(text.as_str()).with_level(level),
+                )
+            }
+            Record::LiveMetrics {
+                tick,
+                time_s,
+                values: v,
+            } => {
+                set_time(rec, *tick, *time_s);
+                scalar(rec, "metrics/speed_m_s", v.speed_m_s)?;
+                scalar(rec, "metrics/speed_bl_s", v.speed_bl_s)?;
+                scalar(rec, "metrics/yaw_amplitude_deg", v.yaw_amplitude_deg)?;
+                scalar(rec, "metrics/mean_joint_power_w", v.mean_joint_power_w)?;
+                for (path, x) in [
+                    ("metrics/strouhal", v.strouhal),
+                    ("metrics/lighthill_efficiency", v.lighthill_efficiency),
+                    ("metrics/froude_efficiency", v.froude_efficiency),
+                    ("metrics/cost_of_transport_j_m", v.cost_of_transport_j_m),
+                ] {
+                    if let Some(x) = x {
+                        scalar(rec, path, x)?;
+                    }
+                }
+                Ok(())
+            }
+            Record::Dropped {
+                tick,
+                time_s,
+                count,
+            } => {
+                set_time(rec, *tick, *time_s);
+                scalar(rec, "recording/dropped_records", *count as f64)
+            }
+        }
+    }
+
+    fn log_params(rec: &RecordingStream, prefix: &str, p: &ParamValues) -> Result {
+        scalar(rec, &format!("{prefix}/frequency_hz"), p.frequency_hz)?;
+        scalar(
+            rec,
+            &format!("{prefix}/tail_amplitude_bl"),
+            p.tail_amplitude_bl,
+        )?;
+        scalar(rec, &format!("{prefix}/wavelength_m"), p.wavelength_m)?;
+        scalar(rec, &format!("{prefix}/envelope_ratio"), p.envelope_ratio)?;
+        scalar(
+            rec,
+            &format!("{prefix}/steering_deg"),
+            p.steering_rad.to_degrees(),
+        )?;
+        // 0 Lighthill, 1 sinusoid.
+        scalar(rec, &format!("{prefix}/gait"), f64::from(p.gait as u8))
+    }
+
+    fn log_tick(&mut self, rec: &RecordingStream, t: &TickRecord) -> Result {
+        set_time(rec, t.tick, t.time_s);
+        if let Some(wall) = t.unix_time_s {
+            rec.set_timestamp_secs_since_epoch(TIMELINE_WALL, wall);
+        }
+        Self::log_params(rec, "params", &t.target)?;
+        Self::log_params(rec, "applied", &t.applied)?;
+        scalar(rec, "state/safety", f64::from(t.safety_code))?;
+        for j in 0..2 {
+            let n = j + 1;
             scalar(
                 rec,
-                "metrics/lighthill_efficiency",
-                report.lighthill_efficiency,
+                &format!("joints/q{n}/command_deg"),
+                t.joint_command_rad[j].to_degrees(),
             )?;
-            if let Some(st) = report.strouhal {
-                scalar(rec, "metrics/strouhal", st)?;
-            }
-            if let Some(eta) = report.froude_efficiency {
-                scalar(rec, "metrics/froude_efficiency", eta)?;
-            }
-            if let Some(cot) = report.cost_of_transport_j_m {
-                scalar(rec, "metrics/cost_of_transport_j_m", cot)?;
-            }
-            Ok(())
+            scalar(
+                rec,
+                &format!("joints/q{n}/actual_deg"),
+                t.joint_rad[j].to_degrees(),
+            )?;
+            scalar(rec, &format!("joints/q{n}/pulse_us"), t.pulse_us[j])?;
         }
-        Record::Event {
-            tick,
-            time_s,
-            level,
-            text,
-        } => {
-            set_time(rec, *tick, *time_s);
-            let level = match level {
-                EventLevel::Info => rerun::TextLogLevel::INFO,
-                EventLevel::Warn => rerun::TextLogLevel::WARN,
-                EventLevel::Error => rerun::TextLogLevel::ERROR,
-            };
-            rec.log(
-                EVENTS,
-                &rerun::TextLog::new(text.as_str()).with_level(level),
-            )
+        match &t.physics {
+            Some(p) => self.log_physics(rec, t, p),
+            None => Ok(()),
         }
     }
-}
 
-fn log_tick(rec: &RecordingStream, t: &TickRecord) -> Result {
-    set_time(rec, t.tick, t.time_s);
-    scalar(rec, "params/frequency_hz", t.frequency_hz)?;
-    scalar(rec, "params/tail_amplitude_bl", t.tail_amplitude_bl)?;
-    scalar(rec, "params/wavelength_m", t.wavelength_m)?;
-    scalar(rec, "params/envelope_ratio", t.envelope_ratio)?;
-    scalar(
-        rec,
-        "params/steering_deg",
-        t.steering_command_rad.to_degrees(),
-    )?;
-    for j in 0..2 {
-        let n = j + 1;
-        scalar(
-            rec,
-            &format!("joints/q{n}/command_deg"),
-            t.joint_command_rad[j].to_degrees(),
+    fn log_physics(&mut self, rec: &RecordingStream, t: &TickRecord, p: &PhysicsRecord) -> Result {
+        for j in 0..2 {
+            let n = j + 1;
+            scalar(
+                rec,
+                &format!("joints/q{n}/rate_rad_s"),
+                p.joint_rate_rad_s[j],
+            )?;
+            scalar(
+                rec,
+                &format!("joints/q{n}/torque_n_m"),
+                p.joint_torque_n_m[j],
+            )?;
+        }
+        scalar(rec, "state/speed_m_s", p.head_velocity_m_s.norm())?;
+        scalar(rec, "state/heading_deg", p.heading_rad.to_degrees())?;
+        scalar(rec, "state/x_m", p.centre_of_mass_m.x)?;
+        scalar(rec, "state/y_m", p.centre_of_mass_m.y)?;
+        scalar(rec, "state/vx_m_s", p.head_velocity_m_s.x)?;
+        scalar(rec, "state/vy_m_s", p.head_velocity_m_s.y)?;
+        let o = p.outline_m;
+        rec.log(
+            "world/fish/links",
+            &rerun::LineStrips2D::new([
+                [point(o[0]), point(o[1])],
+                [point(o[1]), point(o[2])],
+                [point(o[2]), point(o[3])],
+            ])
+            .with_colors([0xE0E0E0FF, 0x40C0E0FF, 0x40E080FF])
+            .with_labels(["head", "body", "tail"]),
         )?;
-        scalar(
-            rec,
-            &format!("joints/q{n}/actual_deg"),
-            t.joint_rad[j].to_degrees(),
+        let info = &self.info;
+        let [_, l1, l2] = info.link_lengths_m;
+        let a = &t.applied;
+        let wave = BodyWave::new(
+            info.body_length_m,
+            l1 + l2,
+            a.tail_amplitude_bl,
+            a.envelope_ratio,
+            a.wavelength_m,
+        );
+        let scale = crate::model::gait::soft_start(p.phase_rad).v;
+        let strip: Vec<[f32; 2]> = (0..=32)
+            .map(|k| {
+                let s = (l1 + l2) * f64::from(k) / 32.0;
+                point(
+                    p.joint1_m - s * p.head_forward
+                        + wave.lateral_m(s, p.phase_rad, scale) * p.head_left,
+                )
+            })
+            .collect();
+        rec.log(
+            "world/fish/target_wave",
+            &rerun::LineStrips2D::new([strip]).with_colors([0x4060FFFF]),
         )?;
-        scalar(rec, &format!("joints/q{n}/pulse_us"), t.pulse_us[j])?;
+        self.trail.push_back((t.time_s, p.tail_tip_m));
+        while self
+            .trail
+            .front()
+            .is_some_and(|(t0, _)| *t0 < t.time_s - TRAIL_S)
+        {
+            self.trail.pop_front();
+        }
+        rec.log(
+            "world/fish/tail_trail",
+            &rerun::LineStrips2D::new([self
+                .trail
+                .iter()
+                .map(|(_, v)| point(*v))
+                .collect::<Vec<_>>()])
+            .with_colors([0x808080FF]),
+        )?;
+        rec.log(
+            "world/path",
+            &rerun::Points2D::new([point(p.centre_of_mass_m)]).with_radii([0.01]),
+        )?;
+        Ok(())
     }
-    let Some(p) = &t.physics else {
-        return Ok(());
-    };
-    for j in 0..2 {
-        let n = j + 1;
-        scalar(
-            rec,
-            &format!("joints/q{n}/rate_rad_s"),
-            p.joint_rate_rad_s[j],
-        )?;
-        scalar(
-            rec,
-            &format!("joints/q{n}/torque_n_m"),
-            p.joint_torque_n_m[j],
-        )?;
-    }
-    scalar(rec, "state/speed_m_s", p.speed_m_s)?;
-    scalar(rec, "state/heading_deg", p.heading_rad.to_degrees())?;
-    scalar(rec, "state/x_m", p.centre_of_mass_m.x)?;
-    scalar(rec, "state/y_m", p.centre_of_mass_m.y)?;
-    rec.log(
-        "world/fish",
-        &rerun::LineStrips2D::new([p.outline_m.map(point)]),
-    )?;
-    rec.log(
-        "world/centre_of_mass",
-        &rerun::Points2D::new([point(p.centre_of_mass_m)]),
-    )?;
-    rec.log(
-        "world/tail_tip",
-        &rerun::Points2D::new([point(p.tail_tip_m)]),
-    )?;
-    Ok(())
 }

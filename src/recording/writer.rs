@@ -5,7 +5,7 @@ use super::schema;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
 /// Records waiting for the writer before new ones are dropped: a few seconds at the control rate.
@@ -29,6 +29,8 @@ pub enum RecordingError {
 #[derive(Clone, Debug, PartialEq)]
 pub enum RecordingTarget {
     File(PathBuf),
+    /// A file, and live to a Rerun viewer already running on this machine (`rerun`).
+    FileAndViewer(PathBuf),
     None,
 }
 
@@ -126,7 +128,7 @@ impl Recorder {
                     path: None,
                 });
             }
-            RecordingTarget::File(p) => p.clone(),
+            RecordingTarget::File(p) | RecordingTarget::FileAndViewer(p) => p.clone(),
         };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| RecordingError::Directory {
@@ -134,12 +136,18 @@ impl Recorder {
                 source,
             })?;
         }
-        let rec = rerun::RecordingStreamBuilder::new("robofish")
-            .save(&path)
-            .map_err(|e| RecordingError::Open {
-                path: path.clone(),
-                source: Box::new(e),
-            })?;
+        let open_error = |e: Box<dyn std::error::Error + Send + Sync>| RecordingError::Open {
+            path: path.clone(),
+            source: e,
+        };
+        let builder = rerun::RecordingStreamBuilder::new("robofish");
+        let rec = if matches!(target, RecordingTarget::FileAndViewer(_)) {
+            let file = rerun::sink::FileSink::new(&path).map_err(|e| open_error(Box::new(e)))?;
+            builder.set_sinks((file, rerun::sink::GrpcSink::default()))
+        } else {
+            builder.save(&path)
+        }
+        .map_err(|e| open_error(Box::new(e)))?;
         let (sender, receiver) = sync_channel(QUEUE_CAPACITY);
         let dropped = Arc::new(AtomicU64::new(0));
         let thread = std::thread::Builder::new()
@@ -166,29 +174,52 @@ impl Recorder {
     /// Stops taking records, writes what is queued and closes the file. Returns how many records
     /// were dropped over the whole recording.
     pub fn finish(mut self) -> u64 {
+        self.close()
+    }
+
+    fn close(&mut self) -> u64 {
         if let Some(sender) = self.handle.sender.take() {
             // Blocking is right here: the run is over and the queue must drain into the file.
             let _ = sender.send(Message::Finish);
         }
-        let dropped = self.handle.dropped();
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
-        dropped
+        self.handle.dropped()
+    }
+}
+
+/// How old the newest data on disk may be: after a `kill -9` the file is readable up to the
+/// last flush.
+pub const FLUSH_INTERVAL: std::time::Duration = std::time::Duration::from_millis(500);
+
+impl Drop for Recorder {
+    /// A recorder dropped by an error return or a panic's unwinding still finalizes its file.
+    fn drop(&mut self) {
+        self.close();
     }
 }
 
 fn write_loop(rec: rerun::RecordingStream, info: StaticInfo, receiver: Receiver<Message>) {
-    if let Err(e) = schema::log_static(&rec, &info) {
+    let mut writer = schema::SchemaWriter::new(info);
+    if let Err(e) = writer.log_static(&rec) {
         eprintln!("recording: {e}");
     }
+    let mut last_flush = std::time::Instant::now();
     // Runs until told to finish, or until every handle is gone.
-    for message in receiver {
-        let Message::Record(record) = message else {
-            break;
-        };
-        if let Err(e) = schema::log_record(&rec, &record) {
-            eprintln!("recording: {e}");
+    loop {
+        match receiver.recv_timeout(FLUSH_INTERVAL) {
+            Ok(Message::Record(record)) => {
+                if let Err(e) = writer.log(&rec, &record) {
+                    eprintln!("recording: {e}");
+                }
+            }
+            Ok(Message::Finish) | Err(RecvTimeoutError::Disconnected) => break,
+            Err(RecvTimeoutError::Timeout) => {}
+        }
+        if last_flush.elapsed() >= FLUSH_INTERVAL {
+            let _ = rec.flush_with_timeout(FLUSH_INTERVAL);
+            last_flush = std::time::Instant::now();
         }
     }
     let _ = rec.flush_blocking();

@@ -11,6 +11,8 @@ use crate::model::{
     Fish, FishModel, GaitKind, HydroModel, ServoModel, ShapeParams, StepInputs, Vec2,
 };
 use serde::Serialize;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The performance index compares displacements after this long.
 pub const COMPARISON_S: f64 = 30.0;
@@ -66,6 +68,8 @@ pub struct RunSpec {
     /// Navigate toward this point instead of swimming straight: the run ends on arrival or when
     /// navigation gives up.
     pub goal_m: Option<Vec2>,
+    /// Set from outside (Ctrl-C) to end the run early; what was run is still reported.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl RunSpec {
@@ -78,6 +82,7 @@ impl RunSpec {
             dt_s: 1e-3,
             duration_s: 40.0,
             goal_m: None,
+            cancel: None,
         }
     }
 
@@ -161,6 +166,11 @@ pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunO
             finished = sim.time_s() >= spec.duration_s - 0.5 * spec.dt_s && tracker.ready();
         }
         finished |= sim.time_s() >= MAX_RUN_S;
+        if sim.steps() % 1024 == 0
+            && let Some(c) = &spec.cancel
+        {
+            finished |= c.load(Ordering::Relaxed);
+        }
         let sample = if finished {
             sim.observe(&inputs)
         } else {

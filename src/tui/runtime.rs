@@ -9,8 +9,9 @@ use crate::config::FishFile;
 use crate::control::Controller;
 use crate::live::{self, Snapshot};
 use crate::model::HydroModel;
+use crate::recording::records::LiveMetricsRecord;
 use crate::recording::writer::Recorder;
-use crate::recording::{RecordingTarget, StaticInfo};
+use crate::recording::{Record, RecordingTarget, StaticInfo};
 use crate::sim::SwimSettings;
 use crossterm::event::{Event, EventStream};
 use futures::StreamExt;
@@ -56,6 +57,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
         config.fish.fish.links[0].length_m,
         snap_tx,
     );
+    let log = recorder.handle();
     let mut app = App::new(backend_name, config.fish, recorder.path.clone());
     app.log(
         false,
@@ -96,6 +98,22 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
                 }
             }
             _ = size_check.tick() => {
+                if let (Some(m), Some(s)) = (app.live.current, app.latest.as_ref()) {
+                    log.log(Record::LiveMetrics {
+                        tick: s.tick,
+                        time_s: s.time_s,
+                        values: LiveMetricsRecord {
+                            speed_m_s: m.speed_m_s,
+                            speed_bl_s: m.speed_bl_s,
+                            yaw_amplitude_deg: m.yaw_amplitude_deg,
+                            strouhal: m.strouhal,
+                            lighthill_efficiency: m.lighthill_efficiency,
+                            froude_efficiency: m.froude_efficiency,
+                            cost_of_transport_j_m: m.cost_of_transport_j_m,
+                            mean_joint_power_w: m.mean_power_w,
+                        },
+                    });
+                }
                 app.recording_bytes = app
                     .recording
                     .as_ref()
@@ -112,6 +130,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
         }
     };
     let summary = control.stop();
+    drop(log);
     let dropped = recorder.finish();
     ratatui::restore();
     if let Some(p) = &app.recording {

@@ -1,0 +1,170 @@
+//! `robofish inspect`: a recording summarised without a viewer.
+
+use super::reader::{ReadError, RecordingData};
+use super::schema::{EVENTS, TIMELINE_TIME};
+use serde::Serialize;
+use std::fmt::Write;
+use std::path::Path;
+
+/// The operator parameters as they appear under `/params`.
+pub const PARAM_KEYS: [&str; 6] = [
+    "frequency_hz",
+    "tail_amplitude_bl",
+    "wavelength_m",
+    "envelope_ratio",
+    "steering_deg",
+    "gait",
+];
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ParamChange {
+    pub time_s: f64,
+    pub key: String,
+    pub from: f64,
+    pub to: f64,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SpeedStats {
+    pub mean_m_s: f64,
+    pub min_m_s: f64,
+    pub max_m_s: f64,
+    /// Straight-line distance from the first to the last centre of mass.
+    pub net_displacement_m: f64,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Inspection {
+    pub path: String,
+    /// The `meta/robofish` document: version, backend, command line.
+    pub about: Option<String>,
+    pub backend: Option<String>,
+    pub duration_s: f64,
+    pub ticks: usize,
+    pub parameter_changes: Vec<ParamChange>,
+    pub events: Vec<(f64, String)>,
+    pub speed: Option<SpeedStats>,
+    pub dropped_records: u64,
+    /// Set when the file ends in the middle of a message (read up to there).
+    pub truncated: Option<String>,
+}
+
+fn seconds(ns: i64) -> f64 {
+    ns as f64 * 1e-9
+}
+
+impl Inspection {
+    pub fn of(path: &Path) -> Result<Self, ReadError> {
+        let data = RecordingData::read(path)?;
+        Ok(Self::from_data(path, &data))
+    }
+
+    pub fn from_data(path: &Path, data: &RecordingData) -> Self {
+        let about = data.text_document("/meta/robofish");
+        let backend = about.as_ref().and_then(|a| {
+            a.lines()
+                .find_map(|l| l.strip_prefix("backend: ").map(str::to_string))
+        });
+        let mut parameter_changes = vec![];
+        let mut duration_s: f64 = 0.0;
+        let mut ticks = 0;
+        for key in PARAM_KEYS {
+            let series = data.scalars(&format!("/params/{key}"), TIMELINE_TIME);
+            ticks = ticks.max(series.len());
+            if let Some((t, _)) = series.last() {
+                duration_s = duration_s.max(seconds(*t));
+            }
+            for w in series.windows(2) {
+                if (w[1].1 - w[0].1).abs() > 1e-12 {
+                    parameter_changes.push(ParamChange {
+                        time_s: seconds(w[1].0),
+                        key: key.into(),
+                        from: w[0].1,
+                        to: w[1].1,
+                    });
+                }
+            }
+        }
+        parameter_changes.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        let events: Vec<(f64, String)> = data
+            .text_log(&format!("/{EVENTS}"), TIMELINE_TIME)
+            .into_iter()
+            .map(|(t, s)| (seconds(t), s))
+            .collect();
+        let speed_series = data.scalars("/state/speed_m_s", TIMELINE_TIME);
+        let xs = data.scalars("/state/x_m", TIMELINE_TIME);
+        let ys = data.scalars("/state/y_m", TIMELINE_TIME);
+        let speed = (!speed_series.is_empty()).then(|| {
+            let v: Vec<f64> = speed_series.iter().map(|(_, v)| *v).collect();
+            let net = match (xs.first(), xs.last(), ys.first(), ys.last()) {
+                (Some(x0), Some(x1), Some(y0), Some(y1)) => (x1.1 - x0.1).hypot(y1.1 - y0.1),
+                _ => 0.0,
+            };
+            SpeedStats {
+                mean_m_s: v.iter().sum::<f64>() / v.len() as f64,
+                min_m_s: v.iter().copied().fold(f64::INFINITY, f64::min),
+                max_m_s: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                net_displacement_m: net,
+            }
+        });
+        let dropped_records = data
+            .scalars("/recording/dropped_records", TIMELINE_TIME)
+            .last()
+            .map_or(0, |(_, v)| *v as u64);
+        Self {
+            path: path.display().to_string(),
+            about,
+            backend,
+            duration_s,
+            ticks,
+            parameter_changes,
+            events,
+            speed,
+            dropped_records,
+            truncated: data.truncated.clone(),
+        }
+    }
+
+    pub fn render(&self) -> String {
+        let mut o = String::new();
+        let _ = writeln!(o, "recording {}", self.path);
+        if let Some(a) = &self.about {
+            for l in a.lines() {
+                let _ = writeln!(o, "  {l}");
+            }
+        }
+        let _ = writeln!(
+            o,
+            "  duration {:.2} s, {} ticks",
+            self.duration_s, self.ticks
+        );
+        if let Some(t) = &self.truncated {
+            let _ = writeln!(o, "  CUT SHORT: read up to the last whole message ({t})");
+        }
+        let _ = writeln!(o, "  dropped records: {}", self.dropped_records);
+        if let Some(s) = &self.speed {
+            let _ = writeln!(
+                o,
+                "  head speed: mean {:.3} m/s, min {:.3}, max {:.3}; net displacement {:.2} m",
+                s.mean_m_s, s.min_m_s, s.max_m_s, s.net_displacement_m
+            );
+        }
+        let _ = writeln!(
+            o,
+            "\n  parameter changes ({}):",
+            self.parameter_changes.len()
+        );
+        for c in &self.parameter_changes {
+            let _ = writeln!(
+                o,
+                "    {:9.2} s  {:<18} {} -> {}",
+                c.time_s, c.key, c.from, c.to
+            );
+        }
+        let _ = writeln!(o, "\n  events ({}):", self.events.len());
+        for (t, e) in &self.events {
+            let _ = writeln!(o, "    {t:9.2} s  {e}");
+        }
+        o
+    }
+}

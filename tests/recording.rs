@@ -1,0 +1,248 @@
+//! Recordings read back through Rerun's own decoder and store: the schema's entities and
+//! timelines are there, the rows match the ticks run, the values come back equal; a process
+//! killed with SIGKILL leaves a readable file; `inspect` finds the parameter changes.
+
+use robofish::backends::sim::SimBackend;
+use robofish::cli::sim_cmd::{static_info, tick_record};
+use robofish::config::FishFile;
+use robofish::control::{Controller, OperatorCommand, Param};
+use robofish::live::control_loop::{advance, tick_record as live_tick_record};
+use robofish::model::{FishModel, HydroModel, ServoModel};
+use robofish::recording::reader::RecordingData;
+use robofish::recording::writer::Recorder;
+use robofish::recording::{Record, RecordingTarget};
+use robofish::sim::{RunSpec, SwimSettings, run};
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("robofish-rec-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(format!("{name}.rrd"))
+}
+
+#[test]
+fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
+    let file = FishFile::prototype();
+    let mut spec = RunSpec::new(file.fish.clone());
+    spec.duration_s = 35.0;
+    let path = temp("headless");
+    let recorder = Recorder::start(
+        &RecordingTarget::File(path.clone()),
+        static_info(&file, "sim", 50.0),
+    )
+    .unwrap();
+    let log = recorder.handle();
+    let mut xs = vec![];
+    let mut step = 0u64;
+    run(&spec, &mut |s| {
+        if step % 20 == 0 {
+            let r = tick_record(step / 20, s, &spec, &file);
+            xs.push(r.physics.as_ref().unwrap().centre_of_mass_m.x);
+            log.log(Record::Tick(Box::new(r)));
+        }
+        step += 1;
+    })
+    .unwrap();
+    drop(log);
+    assert_eq!(recorder.finish(), 0);
+
+    let data = RecordingData::read(&path).unwrap();
+    assert!(data.truncated.is_none());
+    let entities = data.entities();
+    for e in [
+        "/params/frequency_hz",
+        "/params/tail_amplitude_bl",
+        "/params/wavelength_m",
+        "/params/steering_deg",
+        "/applied/frequency_hz",
+        "/joints/q1/command_deg",
+        "/joints/q2/actual_deg",
+        "/joints/q1/pulse_us",
+        "/joints/q2/torque_n_m",
+        "/state/speed_m_s",
+        "/state/heading_deg",
+        "/state/x_m",
+        "/world/fish/links",
+        "/world/fish/target_wave",
+        "/world/fish/tail_trail",
+        "/world/path",
+        "/meta/robofish",
+        "/meta/fish_file",
+    ] {
+        assert!(entities.contains(e), "no {e} in {entities:?}");
+    }
+    let timelines = data.timelines();
+    assert!(
+        timelines.contains("time") && timelines.contains("tick"),
+        "{timelines:?}"
+    );
+    let recorded = data.scalars("/state/x_m", "tick");
+    assert_eq!(recorded.len(), xs.len(), "one row per recorded tick");
+    for (k, ((tick, x), expected)) in recorded.iter().zip(&xs).enumerate() {
+        assert_eq!(*tick, k as i64);
+        assert_eq!(x, expected, "x at tick {k}");
+    }
+    let f = data.scalars("/params/frequency_hz", "time");
+    assert_eq!(
+        f.last().unwrap().0,
+        35_000_000_000,
+        "the time timeline is in nanoseconds"
+    );
+    assert!(
+        data.text_document("/meta/fish_file")
+            .unwrap()
+            .contains("[[servo_calibration]]")
+    );
+    let _ = std::fs::remove_file(path);
+}
+
+/// A 60 s simulated session with parameter changes, driven through the controller as the
+/// interface drives it.
+fn session_with_changes(path: &std::path::Path) {
+    let file = FishFile::prototype();
+    let start = SwimSettings::defaults(&file.fish);
+    let model = FishModel::new(file.fish.clone(), HydroModel::Lighthill, ServoModel::Lag);
+    let mut backend = SimBackend::new(model, &start, file.dt_s, file.calibration).unwrap();
+    let mut controller =
+        Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
+    let recorder = Recorder::start(
+        &RecordingTarget::File(path.to_path_buf()),
+        static_info(&file, "sim", 50.0),
+    )
+    .unwrap();
+    let log = recorder.handle();
+    let changes: &[(u64, OperatorCommand)] = &[
+        (1, OperatorCommand::Arm),
+        (
+            500,
+            OperatorCommand::Adjust {
+                param: Param::Frequency,
+                delta: 0.25,
+            },
+        ),
+        (
+            1500,
+            OperatorCommand::Set {
+                param: Param::Amplitude,
+                value: 0.12,
+            },
+        ),
+        (
+            2500,
+            OperatorCommand::Set {
+                param: Param::Steering,
+                value: 5.0,
+            },
+        ),
+    ];
+    for tick in 0..3000u64 {
+        let mut events = vec![];
+        for (_, c) in changes.iter().filter(|(t, _)| *t == tick) {
+            events.extend(controller.apply(c.clone()));
+        }
+        let s = advance(&mut controller, &mut backend, events, tick, 0.02).unwrap();
+        for e in &s.events {
+            log.log(Record::Event {
+                tick,
+                time_s: s.time_s,
+                level: robofish::recording::EventLevel::Info,
+                text: e.text.clone(),
+            });
+        }
+        log.log(Record::Tick(Box::new(live_tick_record(&s, 0.27))));
+    }
+    drop(log);
+    recorder.finish();
+}
+
+#[test]
+fn inspect_lists_the_parameter_changes_of_a_60_s_run() {
+    let path = temp("inspect");
+    session_with_changes(&path);
+    let o = Command::new(env!("CARGO_BIN_EXE_robofish"))
+        .args(["inspect", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("duration 60.00 s, 3000 ticks"), "{out}");
+    assert!(out.contains("parameter changes (3):"), "{out}");
+    for line in [
+        "10.02 s  frequency_hz       1 -> 1.25",
+        "30.02 s  tail_amplitude_bl  0.1 -> 0.12",
+        "50.02 s  steering_deg       0 -> 5",
+    ] {
+        assert!(out.contains(line), "no '{line}' in\n{out}");
+    }
+    assert!(out.contains("TBF 1.000 -> 1.250 Hz"), "{out}");
+    assert!(out.contains("head speed: mean"), "{out}");
+    let _ = std::fs::remove_file(path);
+}
+
+#[test]
+fn inspect_refuses_what_is_not_a_recording() {
+    let path = temp("garbage");
+    std::fs::write(&path, b"this is not a recording at all").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_robofish"))
+        .args(["inspect", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("not a readable Rerun recording"), "{err}");
+}
+
+#[test]
+fn a_recording_killed_with_sigkill_is_readable_up_to_its_last_second() {
+    let version = Command::new("tmux").arg("-V").output();
+    assert!(
+        version.is_ok_and(|o| o.status.success()),
+        "this test needs tmux"
+    );
+    let path = temp("sigkill");
+    let session = format!("robofish-kill-{}", std::process::id());
+    let status = Command::new("tmux")
+        .args(["new-session", "-d", "-s", &session, "-x", "120", "-y", "40"])
+        .arg(format!(
+            "exec {} sim --record {}",
+            env!("CARGO_BIN_EXE_robofish"),
+            path.display()
+        ))
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let pid_out = Command::new("tmux")
+        .args(["list-panes", "-t", &session, "-F", "#{pane_pid}"])
+        .output()
+        .unwrap();
+    let pid = String::from_utf8_lossy(&pid_out.stdout).trim().to_string();
+    let start = Instant::now();
+    std::thread::sleep(Duration::from_secs(4));
+    let killed_at = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64();
+    let ok = Command::new("kill").args(["-9", &pid]).status().unwrap();
+    assert!(ok.success(), "kill -9 {pid}");
+    let _ = Command::new("tmux")
+        .args(["kill-session", "-t", &session])
+        .status();
+    assert!(start.elapsed() < Duration::from_secs(10));
+
+    let data = RecordingData::read(&path).expect("readable after SIGKILL");
+    let wall = data.scalars("/params/frequency_hz", "wall_time");
+    let last = wall.last().expect("some ticks were written").0 as f64 * 1e-9;
+    assert!(
+        killed_at - last <= 1.0,
+        "the newest tick on disk is {:.3} s older than the kill",
+        killed_at - last
+    );
+    assert!(
+        wall.len() > 100,
+        "only {} ticks recorded in 4 s",
+        wall.len()
+    );
+    let _ = std::fs::remove_file(path);
+}
