@@ -12,4 +12,5 @@ pub mod live;
 pub mod model;
 pub mod recording;
 pub mod sim;
+pub mod study;
 pub mod tui;

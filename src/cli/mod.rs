@@ -4,6 +4,7 @@ pub mod args;
 pub mod recording_cmds;
 pub mod report_table;
 pub mod sim_cmd;
+pub mod study_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -23,6 +24,8 @@ pub enum Command {
     Replay(recording_cmds::ReplayArgs),
     /// Summarise a recording without a viewer.
     Inspect(recording_cmds::InspectArgs),
+    /// The paper's kinematic studies on the simulator.
+    Study(study_cmd::StudyArgs),
 }
 
 /// An error in what the user asked for: reported with exit code 2, like clap's own.
@@ -36,6 +39,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Sim(args)) => sim_cmd::run(args),
         Some(Command::Replay(args)) => recording_cmds::replay(args),
         Some(Command::Inspect(args)) => recording_cmds::inspect(args),
+        Some(Command::Study(args)) => study_cmd::run(args),
         None => run(Cli::parse_from(["robofish", "sim"])),
     }
 }

@@ -1,0 +1,71 @@
+//! `robofish study`: the paper's parameter studies on the simulator.
+
+use super::UsageError;
+use crate::config::FishFile;
+use crate::recording::writer::utc_stamp;
+use crate::study::{Grid, StudyName, claims, output, run_studies};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Clone, Debug, Args)]
+pub struct StudyArgs {
+    /// Studies to run: gaits, tbf, amplitude, yaw, wavelength, efficiency [default: all]
+    #[arg(value_name = "NAME", value_parser = |s: &str| s.parse::<StudyName>())]
+    pub names: Vec<StudyName>,
+    /// Where the CSVs, plots, recording and summary go [default: logs/study-YYYYmmdd-HHMMSS]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Fish description file [default: the built-in profiles/fish-74cm.toml]
+    #[arg(long, value_name = "FILE")]
+    pub fish: Option<PathBuf>,
+    /// A reduced grid: the same shapes at a fraction of the runs
+    #[arg(long)]
+    pub quick: bool,
+}
+
+pub fn run(args: StudyArgs) -> anyhow::Result<()> {
+    let file = match &args.fish {
+        Some(p) => FishFile::load(p).map_err(|e| UsageError(e.to_string()))?,
+        None => FishFile::prototype(),
+    };
+    let mut names = if args.names.is_empty() {
+        StudyName::ALL.to_vec()
+    } else {
+        args.names.clone()
+    };
+    names.sort();
+    names.dedup();
+    let grid = if args.quick {
+        Grid::reduced()
+    } else {
+        Grid::full()
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs() as i64);
+        PathBuf::from("logs").join(format!("study-{}", utc_stamp(now)))
+    });
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {bar:40} {pos} runs  {elapsed_precise}")
+            .expect("a valid template"),
+    );
+    let started = std::time::Instant::now();
+    let results = run_studies(&file.fish, &names, &grid, &|n| {
+        bar.set_length(bar.length().unwrap_or(0).max(n as u64));
+        bar.set_position(n as u64);
+    });
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let claims = claims::evaluate(&results);
+    let written = output::write_all(&results, &claims, &out)?;
+    print!("{}", output::summary(&results, &claims));
+    println!(
+        "\n  wall time {wall:.2} s on {} threads; {} files in {}",
+        rayon::current_num_threads(),
+        written.len(),
+        out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,11 @@
+//! The paper's kinematic studies on the simulator (MODEL.md section 6 for every quantity):
+//! speed against tail-beat frequency, amplitude and wavelength, yaw, efficiency, and the
+//! Lighthill gait against the plain sinusoid. Every run is independent, so they run in parallel.
+
+pub mod claims;
+pub mod grid;
+pub mod output;
+pub mod runner;
+
+pub use grid::{Grid, StudyName};
+pub use runner::{StudyResults, run_studies};
