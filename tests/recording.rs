@@ -151,7 +151,7 @@ fn session_with_changes(path: &std::path::Path) {
                 text: e.text.clone(),
             });
         }
-        log.log(Record::Tick(Box::new(live_tick_record(&s, 0.27))));
+        log.log(Record::Tick(Box::new(live_tick_record(&s, 0.27, false))));
     }
     drop(log);
     recorder.finish();

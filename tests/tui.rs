@@ -1,104 +1,20 @@
 //! The interface without a terminal: every key's action and effect on the state, and snapshots
 //! of the screen drawn on ratatui's `TestBackend`.
 
-use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
-use ratatui::Terminal;
-use ratatui::backend::TestBackend;
-use robofish::backends::sim::SimBackend;
-use robofish::config::FishFile;
-use robofish::control::{Controller, OperatorCommand, Param, Safety};
-use robofish::live::control_loop::advance;
-use robofish::model::{FishModel, GaitKind, HydroModel, ServoModel};
-use robofish::sim::SwimSettings;
-use robofish::tui::app::{App, Effect, Mode};
-use robofish::tui::keys::action_for;
-use robofish::tui::view;
-use std::path::PathBuf;
+use crossterm::event::{KeyCode, KeyModifiers};
+use robofish::control::{OperatorCommand, Param, Safety};
+use robofish::model::{GaitKind, HydroModel};
+use robofish::tui::app::{Effect, Mode};
 
-/// The interface wired to a controller and a simulated fish, stepped by hand.
-struct Harness {
-    app: App,
-    controller: Controller,
-    backend: SimBackend,
-    tick: u64,
-    pending: Vec<OperatorCommand>,
-}
-
-impl Harness {
-    fn new() -> Self {
-        let file = FishFile::prototype();
-        let start = SwimSettings::defaults(&file.fish);
-        let model = FishModel::new(file.fish.clone(), HydroModel::Lighthill, ServoModel::Lag);
-        let backend = SimBackend::new(model, &start, file.dt_s, file.calibration).unwrap();
-        let controller =
-            Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
-        let app = App::new(
-            "sim",
-            file,
-            Some(PathBuf::from("logs/20261214-120000-sim.rrd")),
-        );
-        let mut h = Self {
-            app,
-            controller,
-            backend,
-            tick: 0,
-            pending: vec![],
-        };
-        h.run(1);
-        h
-    }
-
-    fn key(&mut self, code: KeyCode, modifiers: KeyModifiers) -> Vec<Effect> {
-        let Some(action) = action_for(self.app.mode, KeyEvent::new(code, modifiers)) else {
-            return vec![];
-        };
-        let effects = self.app.update(action);
-        for e in &effects {
-            if let Effect::Send(c) = e {
-                self.pending.push(c.clone());
-            }
-        }
-        effects
-    }
-
-    fn press(&mut self, c: char) -> Vec<Effect> {
-        self.key(KeyCode::Char(c), KeyModifiers::NONE)
-    }
-
-    /// Runs control ticks of 20 ms, applying the keys' commands at the first.
-    fn run(&mut self, ticks: usize) {
-        for _ in 0..ticks {
-            let events: Vec<_> = self
-                .pending
-                .drain(..)
-                .flat_map(|c| self.controller.apply(c))
-                .collect();
-            let s = advance(
-                &mut self.controller,
-                &mut self.backend,
-                events,
-                self.tick,
-                0.02,
-            )
-            .unwrap();
-            self.app.on_snapshot(s);
-            self.tick += 1;
-        }
-    }
-
-    fn screen(&self, width: u16, height: u16) -> String {
-        let mut t = Terminal::new(TestBackend::new(width, height)).unwrap();
-        t.draw(|f| view::draw(f, &self.app)).unwrap();
-        t.backend().to_string()
-    }
-}
+mod common;
+use common::harness::Harness;
 
 fn sent(effects: &[Effect]) -> Vec<OperatorCommand> {
     effects
         .iter()
         .filter_map(|e| match e {
             Effect::Send(c) => Some(c.clone()),
-            Effect::Quit => None,
+            Effect::Quit | Effect::SaveProfile(_) => None,
         })
         .collect()
 }
@@ -378,4 +294,86 @@ fn help_overlay_80x24() {
 fn a_terminal_too_small_gets_a_message() {
     let screen = swimming().screen(60, 20);
     assert!(screen.contains("needs at least 80x24"), "{screen}");
+}
+
+#[test]
+fn profile_keys_start_pause_and_stop_a_loaded_profile() {
+    let f = robofish::config::FishFile::prototype();
+    let profile = robofish::config::profile::Profile::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/turn.toml"),
+        &f.fish,
+        &f.limits,
+    )
+    .unwrap();
+    let mut h = Harness::new();
+    // Nothing loaded: p says so.
+    assert!(h.press('p').is_empty());
+    assert!(
+        h.app
+            .events
+            .back()
+            .unwrap()
+            .text
+            .contains("no profile to play")
+    );
+    h.app.pending_profile = Some((profile, 1.0, false));
+    // Loaded but disarmed: it waits for arming.
+    assert!(h.press('p').is_empty());
+    assert!(h.app.events.back().unwrap().text.contains("arm first"));
+    // Arming starts it.
+    h.press('a');
+    let effects = h.press('y');
+    assert!(matches!(
+        sent(&effects).as_slice(),
+        [OperatorCommand::Arm, OperatorCommand::Play { .. }]
+    ));
+    h.run(25);
+    let status = h.app.latest.as_ref().unwrap().playback.clone().unwrap();
+    assert_eq!(status.name, "turn");
+    assert!(status.elapsed_s > 0.4 && !status.paused);
+    assert_eq!(sent(&h.press('p')), vec![OperatorCommand::PauseResume]);
+    h.run(1);
+    assert!(
+        h.app
+            .latest
+            .as_ref()
+            .unwrap()
+            .playback
+            .as_ref()
+            .unwrap()
+            .paused
+    );
+    assert_eq!(sent(&h.press('x')), vec![OperatorCommand::StopPlayback]);
+    h.run(1);
+    assert!(h.app.latest.as_ref().unwrap().playback.is_none());
+    assert!(
+        h.app
+            .events
+            .iter()
+            .any(|e| e.text.contains("profile 'turn' stopped"))
+    );
+}
+
+#[test]
+fn a_parameter_key_takes_over_from_a_profile() {
+    let f = robofish::config::FishFile::prototype();
+    let profile = robofish::config::profile::Profile::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/cruise.toml"),
+        &f.fish,
+        &f.limits,
+    )
+    .unwrap();
+    let mut h = Harness::new();
+    h.app.pending_profile = Some((profile, 1.0, false));
+    h.press('a');
+    h.press('y');
+    h.run(10);
+    h.key(KeyCode::Up, KeyModifiers::NONE);
+    h.run(1);
+    assert!(h.app.latest.as_ref().unwrap().playback.is_none());
+    assert!(h.app.events.iter().any(|e| {
+        e.text
+            .starts_with("operator took over from profile 'cruise'")
+    }));
+    assert!((h.controller.target().frequency_hz - 1.05).abs() < 1e-9);
 }

@@ -5,11 +5,14 @@ use super::{Backend, BackendError, Telemetry};
 use crate::config::ServoCalibration;
 use crate::control::TickCommand;
 use crate::model::{FishModel, StepInputs};
-use crate::sim::{Simulation, SwimSettings};
+use crate::sim::window::{WindowSample, WindowTracker};
+use crate::sim::{Simulation, SwimReport, SwimSettings};
 
 pub struct SimBackend {
     sim: Simulation,
     calibration: [ServoCalibration; 2],
+    /// Every step's sample feeds the section-6 window when a report is wanted (headless runs).
+    window: Option<WindowTracker>,
 }
 
 impl SimBackend {
@@ -24,7 +27,29 @@ impl SimBackend {
         Ok(Self {
             sim: Simulation::new(model, shape, dt_s)?,
             calibration,
+            window: None,
         })
+    }
+
+    /// Keeps the section-6 report window over every step from now on.
+    pub fn with_report_window(mut self) -> Self {
+        self.window = Some(WindowTracker::default());
+        self
+    }
+
+    /// Whether the window has its minimum length.
+    pub fn report_ready(&self) -> bool {
+        self.window.as_ref().is_some_and(WindowTracker::ready)
+    }
+
+    /// The section-6 report over the last full periods, if the window exists.
+    pub fn report(&self, wavelength_m: f64) -> Option<SwimReport> {
+        let w = self.window.as_ref()?.window()?;
+        Some(SwimReport::from_window(
+            &w,
+            &self.sim.model.fish,
+            wavelength_m,
+        ))
     }
 
     pub fn simulation(&self) -> &Simulation {
@@ -46,7 +71,10 @@ impl Backend for SimBackend {
         };
         let steps = (dt_s / self.sim.dt_s()).round().max(1.0) as usize;
         for _ in 0..steps {
-            self.sim.step(&inputs);
+            let sample = self.sim.step(&inputs);
+            if let Some(w) = &mut self.window {
+                w.push(WindowSample::from(&sample));
+            }
         }
         let s = self.sim.observe(&inputs);
         Ok(Telemetry {

@@ -1,6 +1,8 @@
 //! The command line: one subcommand per thing an operator or researcher does.
 
 pub mod args;
+pub mod play_cmd;
+pub mod profile_cmd;
 pub mod recording_cmds;
 pub mod report_table;
 pub mod sim_cmd;
@@ -24,6 +26,10 @@ pub enum Command {
     Replay(recording_cmds::ReplayArgs),
     /// Summarise a recording without a viewer.
     Inspect(recording_cmds::InspectArgs),
+    /// Play a gait profile on the simulated fish.
+    Play(play_cmd::PlayArgs),
+    /// Work with gait profiles.
+    Profile(profile_cmd::ProfileArgs),
     /// The paper's kinematic studies on the simulator.
     Study(study_cmd::StudyArgs),
 }
@@ -40,6 +46,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Replay(args)) => recording_cmds::replay(args),
         Some(Command::Inspect(args)) => recording_cmds::inspect(args),
         Some(Command::Study(args)) => study_cmd::run(args),
+        Some(Command::Play(args)) => play_cmd::run(args),
+        Some(Command::Profile(args)) => profile_cmd::run(args),
         None => run(Cli::parse_from(["robofish", "sim"])),
     }
 }

@@ -1,6 +1,6 @@
 //! The `sim` report as a table for people.
 
-use crate::sim::SimReport;
+use crate::sim::{SimReport, SwimReport};
 use std::fmt::Write;
 
 fn opt(v: Option<f64>, digits: usize, unit: &str) -> String {
@@ -8,6 +8,74 @@ fn opt(v: Option<f64>, digits: usize, unit: &str) -> String {
         Some(x) => format!("{x:.digits$}{unit}"),
         None => "n/a".into(),
     }
+}
+
+/// The section-6 figures as `(label, value)` rows.
+pub fn swim_rows(w: &SwimReport) -> Vec<(&'static str, String)> {
+    vec![
+        (
+            "report window",
+            format!(
+                "{:.2} to {:.2} s ({} periods, {:.3} Hz)",
+                w.window_start_s, w.window_end_s, w.window_periods, w.frequency_hz
+            ),
+        ),
+        (
+            "swimming speed U",
+            format!("{:.4} m/s ({:.3} BL/s)", w.speed_m_s, w.speed_bl_s),
+        ),
+        ("direction of travel", format!("{:.2} deg", w.direction_deg)),
+        ("yaw amplitude", format!("{:.2} deg", w.yaw_amplitude_deg)),
+        (
+            "mean yaw rate",
+            format!("{:.3} deg/s", w.mean_yaw_rate_deg_s),
+        ),
+        ("Strouhal number", opt(w.strouhal, 3, "")),
+        ("stride", format!("{:.3} BL per beat", w.stride_bl)),
+        (
+            "tail-tip amplitude",
+            format!("{:.4} m", w.tail_tip_amplitude_m),
+        ),
+        ("thrust T (Lighthill)", format!("{:.4} N", w.thrust_n)),
+        (
+            "mean joint power P",
+            format!("{:.4} W", w.mean_joint_power_w),
+        ),
+        (
+            "cost of transport P/U",
+            opt(w.cost_of_transport_j_m, 3, " J/m"),
+        ),
+        (
+            "Lighthill efficiency",
+            format!(
+                "{:.3} (wave speed {:.3} m/s){}",
+                w.lighthill_efficiency,
+                w.wave_speed_m_s,
+                if w.lighthill_efficiency_outside_theory {
+                    "  OUTSIDE THEORY: U > c"
+                } else {
+                    ""
+                }
+            ),
+        ),
+        ("Froude efficiency", opt(w.froude_efficiency, 3, "")),
+        (
+            "peak joint torque",
+            format!(
+                "{:.3} N m ({:.0} % of stall)",
+                w.peak_joint_torque_n_m,
+                100.0 * w.torque_to_stall_ratio
+            ),
+        ),
+        (
+            "peak servo rate",
+            format!(
+                "{:.2} rad/s ({:.0} % of the servo's top speed)",
+                w.peak_servo_rate_rad_s,
+                100.0 * w.servo_rate_to_max_ratio
+            ),
+        ),
+    ]
 }
 
 pub fn render(r: &SimReport, recording: Option<&str>) -> String {
@@ -44,70 +112,7 @@ pub fn render(r: &SimReport, recording: Option<&str>) -> String {
             );
         }
         Some(w) => {
-            let rows: Vec<(&str, String)> = vec![
-                (
-                    "report window",
-                    format!(
-                        "{:.2} to {:.2} s ({} periods, {:.3} Hz)",
-                        w.window_start_s, w.window_end_s, w.window_periods, w.frequency_hz
-                    ),
-                ),
-                (
-                    "swimming speed U",
-                    format!("{:.4} m/s ({:.3} BL/s)", w.speed_m_s, w.speed_bl_s),
-                ),
-                ("direction of travel", format!("{:.2} deg", w.direction_deg)),
-                ("yaw amplitude", format!("{:.2} deg", w.yaw_amplitude_deg)),
-                (
-                    "mean yaw rate",
-                    format!("{:.3} deg/s", w.mean_yaw_rate_deg_s),
-                ),
-                ("Strouhal number", opt(w.strouhal, 3, "")),
-                ("stride", format!("{:.3} BL per beat", w.stride_bl)),
-                (
-                    "tail-tip amplitude",
-                    format!("{:.4} m", w.tail_tip_amplitude_m),
-                ),
-                ("thrust T (Lighthill)", format!("{:.4} N", w.thrust_n)),
-                (
-                    "mean joint power P",
-                    format!("{:.4} W", w.mean_joint_power_w),
-                ),
-                (
-                    "cost of transport P/U",
-                    opt(w.cost_of_transport_j_m, 3, " J/m"),
-                ),
-                (
-                    "Lighthill efficiency",
-                    format!(
-                        "{:.3} (wave speed {:.3} m/s){}",
-                        w.lighthill_efficiency,
-                        w.wave_speed_m_s,
-                        if w.lighthill_efficiency_outside_theory {
-                            "  OUTSIDE THEORY: U > c"
-                        } else {
-                            ""
-                        }
-                    ),
-                ),
-                ("Froude efficiency", opt(w.froude_efficiency, 3, "")),
-                (
-                    "peak joint torque",
-                    format!(
-                        "{:.3} N m ({:.0} % of stall)",
-                        w.peak_joint_torque_n_m,
-                        100.0 * w.torque_to_stall_ratio
-                    ),
-                ),
-                (
-                    "peak servo rate",
-                    format!(
-                        "{:.2} rad/s ({:.0} % of the servo's top speed)",
-                        w.peak_servo_rate_rad_s,
-                        100.0 * w.servo_rate_to_max_ratio
-                    ),
-                ),
-            ];
+            let rows = swim_rows(w);
             for (k, v) in rows {
                 let _ = writeln!(out, "  {k:<24}{v}");
             }

@@ -210,22 +210,40 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
     if args.goal.is_some() || args.json {
         return Err(UsageError("--goal and --json go with --headless".into()).into());
     }
-    let hydro = args.gait.hydro.into();
-    let model = crate::model::FishModel::new(file.fish.clone(), hydro, args.gait.servo.into());
-    let backend = crate::backends::sim::SimBackend::new(
-        model,
-        &start,
-        args.gait.dt_s(&file)?,
-        file.calibration,
-    )?;
-    let info = static_info(&file, "sim", args.rate_hz);
+    let mut file = file;
+    file.dt_s = args.gait.dt_s(&file)?;
+    run_interactive_with(
+        &file,
+        start,
+        args.gait.hydro.into(),
+        args.gait.servo.into(),
+        args.rate_hz,
+        args.record.target("sim"),
+        None,
+    )
+}
+
+/// The live interface on the simulated fish, optionally with a profile to play once armed.
+pub fn run_interactive_with(
+    file: &FishFile,
+    start: crate::sim::SwimSettings,
+    hydro: crate::model::HydroModel,
+    servo: crate::model::ServoModel,
+    rate_hz: f64,
+    recording: RecordingTarget,
+    profile: Option<(crate::config::profile::Profile, f64, bool)>,
+) -> anyhow::Result<()> {
+    let model = crate::model::FishModel::new(file.fish.clone(), hydro, servo);
+    let backend =
+        crate::backends::sim::SimBackend::new(model, &start, file.dt_s, file.calibration)?;
     crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
         start,
         hydro,
         backend: Box::new(backend),
-        control_rate_hz: args.rate_hz,
-        recording: args.record.target("sim"),
-        info,
-        fish: file,
+        control_rate_hz: rate_hz,
+        recording,
+        info: static_info(file, "sim", rate_hz),
+        fish: file.clone(),
+        profile,
     })
 }

@@ -3,6 +3,7 @@
 
 pub mod error;
 pub mod fish_file;
+pub mod profile;
 
 pub use error::FileError;
 pub use fish_file::{FishFile, PresetParams, ServoCalibration};

@@ -4,6 +4,7 @@
 //! do this tick.
 
 use crate::config::fish_file::{OperatorLimits, PresetParams};
+use crate::config::profile::Profile;
 use crate::model::{Fish, GaitKind, GaitShape, HydroModel};
 use crate::sim::SwimSettings;
 
@@ -85,7 +86,7 @@ impl Param {
         }
     }
 
-    fn set(self, s: &mut SwimSettings, v: f64) {
+    pub fn set(self, s: &mut SwimSettings, v: f64) {
         match self {
             Param::Frequency => s.frequency_hz = v,
             Param::Amplitude => s.tail_amplitude_bl = v,
@@ -140,6 +141,37 @@ pub enum OperatorCommand {
     Arm,
     Disarm,
     EStop,
+    /// Play a (validated) profile from its start; the operator's parameter keys take over.
+    Play {
+        profile: Box<Profile>,
+        speed: f64,
+        looped: bool,
+    },
+    PauseResume,
+    StopPlayback,
+}
+
+/// A profile being played.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Playback {
+    pub profile: Profile,
+    /// Profile time (scaled by the speed).
+    pub elapsed_s: f64,
+    pub speed: f64,
+    pub looped: bool,
+    pub paused: bool,
+    /// The targets when it started: what the profile has not set yet stays at these.
+    base: SwimSettings,
+}
+
+/// What the interface shows of a playback.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PlaybackStatus {
+    pub name: String,
+    pub elapsed_s: f64,
+    pub duration_s: f64,
+    pub paused: bool,
+    pub looped: bool,
 }
 
 /// Something worth telling the operator and writing in the recording's event log.
@@ -183,6 +215,7 @@ pub struct Controller {
     hydro: HydroModel,
     /// A gait switch waits for the amplitude to ramp to zero, so the commands never jump.
     pending_gait: Option<GaitKind>,
+    playback: Option<Playback>,
 }
 
 fn approach(current: f64, target: f64, max_step: f64) -> f64 {
@@ -202,6 +235,28 @@ impl Controller {
             safety: Safety::Disarmed,
             hydro,
             pending_gait: None,
+            playback: None,
+        }
+    }
+
+    pub fn playback(&self) -> Option<PlaybackStatus> {
+        self.playback.as_ref().map(|p| PlaybackStatus {
+            name: p.profile.name.clone(),
+            elapsed_s: p.elapsed_s,
+            duration_s: p.profile.duration_s(),
+            paused: p.paused,
+            looped: p.looped,
+        })
+    }
+
+    /// An operator's parameter change ends a playback: the operator has the fish now.
+    fn take_over(&mut self) -> Vec<ControlEvent> {
+        match self.playback.take() {
+            Some(p) => vec![ControlEvent::info(format!(
+                "operator took over from profile '{}' at {:.2} s",
+                p.profile.name, p.elapsed_s
+            ))],
+            None => vec![],
         }
     }
 
@@ -256,7 +311,69 @@ impl Controller {
     }
 
     pub fn apply(&mut self, command: OperatorCommand) -> Vec<ControlEvent> {
+        let operator_change = matches!(
+            command,
+            OperatorCommand::Adjust { .. }
+                | OperatorCommand::Set { .. }
+                | OperatorCommand::SwitchGait
+                | OperatorCommand::SetGait(_)
+                | OperatorCommand::Preset(_)
+        );
+        let mut events = if operator_change {
+            self.take_over()
+        } else {
+            vec![]
+        };
+        events.extend(self.apply_inner(command));
+        events
+    }
+
+    fn apply_inner(&mut self, command: OperatorCommand) -> Vec<ControlEvent> {
         match command {
+            OperatorCommand::Play {
+                profile,
+                speed,
+                looped,
+            } => {
+                let text = format!(
+                    "profile '{}' started ({:.1} s{}{})",
+                    profile.name,
+                    profile.duration_s(),
+                    if speed != 1.0 {
+                        format!(", speed x{speed}")
+                    } else {
+                        String::new()
+                    },
+                    if looped { ", looping" } else { "" }
+                );
+                self.playback = Some(Playback {
+                    profile: *profile,
+                    elapsed_s: 0.0,
+                    speed,
+                    looped,
+                    paused: false,
+                    base: self.target,
+                });
+                vec![ControlEvent::info(text)]
+            }
+            OperatorCommand::PauseResume => match &mut self.playback {
+                Some(p) => {
+                    p.paused = !p.paused;
+                    let what = if p.paused { "paused" } else { "resumed" };
+                    vec![ControlEvent::info(format!(
+                        "profile '{}' {what} at {:.2} s",
+                        p.profile.name, p.elapsed_s
+                    ))]
+                }
+                None => vec![],
+            },
+            OperatorCommand::StopPlayback => match self.playback.take() {
+                Some(p) => vec![ControlEvent::info(format!(
+                    "profile '{}' stopped at {:.2} s",
+                    p.profile.name, p.elapsed_s
+                ))],
+                None => vec![],
+            },
             OperatorCommand::Adjust { param, delta } => {
                 let v = param.get(&self.target) + delta;
                 self.set_target(param, v)
@@ -264,7 +381,7 @@ impl Controller {
             OperatorCommand::Set { param, value } => self.set_target(param, value),
             OperatorCommand::SwitchGait => {
                 let next = self.pending_gait.unwrap_or(self.target.gait).other();
-                self.apply(OperatorCommand::SetGait(next))
+                self.apply_inner(OperatorCommand::SetGait(next))
             }
             OperatorCommand::SetGait(gait) => {
                 if gait == self.target.gait && self.pending_gait.is_none() {
@@ -303,7 +420,7 @@ impl Controller {
                 }
                 self.target = next;
                 let mut events = vec![ControlEvent::info(format!("preset '{}'", p.name))];
-                events.extend(self.apply(OperatorCommand::SetGait(p.kind)));
+                events.extend(self.apply_inner(OperatorCommand::SetGait(p.kind)));
                 events
             }
             OperatorCommand::Arm => {
@@ -331,9 +448,44 @@ impl Controller {
         }
     }
 
-    /// Advances the ramps by `dt_s` and returns this tick's command.
-    pub fn tick(&mut self, dt_s: f64) -> (TickCommand, Vec<ControlEvent>) {
+    /// The profile's targets for this tick, and its end.
+    fn play(&mut self, dt_s: f64) -> Vec<ControlEvent> {
+        let Some(p) = &mut self.playback else {
+            return vec![];
+        };
+        let mut next = p.profile.settings_at(p.elapsed_s, &p.base);
+        let limits = self.limits;
+        for param in Param::ALL {
+            let (lo, hi) = param.range(&limits);
+            let v = param.get(&next).clamp(lo, hi);
+            param.set(&mut next, v);
+        }
+        let gait = next.gait;
         let mut events = vec![];
+        if !p.paused {
+            p.elapsed_s += dt_s * p.speed;
+        }
+        let duration = p.profile.duration_s();
+        if p.elapsed_s > duration {
+            if p.looped && duration > 0.0 {
+                p.elapsed_s -= duration;
+            } else {
+                events.push(ControlEvent::info(format!(
+                    "profile '{}' finished",
+                    p.profile.name
+                )));
+                self.playback = None;
+            }
+        }
+        next.gait = self.target.gait;
+        self.target = next;
+        events.extend(self.apply_inner(OperatorCommand::SetGait(gait)));
+        events
+    }
+
+    /// Advances the playback and the ramps by `dt_s` and returns this tick's command.
+    pub fn tick(&mut self, dt_s: f64) -> (TickCommand, Vec<ControlEvent>) {
+        let mut events = self.play(dt_s);
         let armed = self.safety == Safety::Armed;
         let mut goal = self.target;
         if !armed || self.pending_gait.is_some() {

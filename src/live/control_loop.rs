@@ -4,6 +4,7 @@
 
 use super::timing::{Percentiles, sleep_until};
 use crate::backends::{Backend, Telemetry};
+use crate::control::controller::PlaybackStatus;
 use crate::control::{ControlEvent, Controller, OperatorCommand, Safety};
 use crate::model::HydroModel;
 use crate::recording::records::{ParamValues, PhysicsRecord};
@@ -30,6 +31,8 @@ pub struct Snapshot {
     /// From the key press to the tick that carried its command, for the commands of this tick.
     pub command_latency_us: Vec<f64>,
     pub dropped_records: u64,
+    /// The profile being played, if any.
+    pub playback: Option<PlaybackStatus>,
 }
 
 pub enum LoopMessage {
@@ -86,14 +89,20 @@ impl SnapshotSink for std::sync::mpsc::SyncSender<Snapshot> {
     }
 }
 
-pub fn tick_record(snapshot: &Snapshot, head_length_m: f64) -> TickRecord {
+/// The record of a tick; `real_time` adds the wall clock (not for runs faster than real time,
+/// whose recordings are then identical run to run).
+pub fn tick_record(snapshot: &Snapshot, head_length_m: f64, real_time: bool) -> TickRecord {
     let t = &snapshot.telemetry;
     TickRecord {
         tick: snapshot.tick,
         time_s: snapshot.time_s,
-        unix_time_s: std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .ok()
+        unix_time_s: real_time
+            .then(|| {
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .ok()
+            })
+            .flatten()
             .map(|d| d.as_secs_f64()),
         target: ParamValues::from(&snapshot.target),
         applied: ParamValues::from(&snapshot.applied),
@@ -136,6 +145,7 @@ pub fn advance(
         lateness_us: 0.0,
         command_latency_us: vec![],
         dropped_records: 0,
+        playback: controller.playback(),
     })
 }
 
@@ -169,7 +179,7 @@ pub fn spawn(
     }
 }
 
-fn log_events(recorder: &RecorderHandle, tick: u64, time_s: f64, events: &[ControlEvent]) {
+pub fn log_events(recorder: &RecorderHandle, tick: u64, time_s: f64, events: &[ControlEvent]) {
     for e in events {
         recorder.log(Record::Event {
             tick,
@@ -258,6 +268,7 @@ fn run(
         recorder.log(Record::Tick(Box::new(tick_record(
             &snapshot,
             head_length_m,
+            true,
         ))));
         lateness_all.push(lateness_us);
         latency_all.extend_from_slice(&command_latency_us);

@@ -3,9 +3,11 @@
 
 use super::live_metrics::LiveMetrics;
 use crate::config::FishFile;
+use crate::config::profile::{Interpolation, Keyframe, Profile};
 use crate::control::{OperatorCommand, Param, Safety};
 use crate::live::Snapshot;
 use crate::model::{HydroModel, Vec2};
+use crate::sim::SwimSettings;
 use std::collections::VecDeque;
 use std::path::PathBuf;
 
@@ -50,13 +52,28 @@ pub enum Action {
     RequestQuit,
     Confirm,
     Cancel,
+    /// Start the loaded profile, or pause / resume the one playing.
+    PlayPause,
+    StopPlayback,
+    /// Start or stop recording the operator's changes as a profile.
+    ToggleProfileRecording,
 }
 
 /// What the runtime must do after an update.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Effect {
     Send(OperatorCommand),
+    /// Write this recorded profile to `profiles/`.
+    SaveProfile(Profile),
     Quit,
+}
+
+/// The operator's changes since recording started, as keyframes.
+#[derive(Clone, Debug)]
+pub struct ProfileRecording {
+    pub start_time_s: f64,
+    pub last: SwimSettings,
+    pub keyframes: Vec<Keyframe>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -99,6 +116,9 @@ pub struct App {
     /// Worst tick lateness over the last second, for the status bar.
     pub recent_lateness_us: VecDeque<f64>,
     pub should_quit: bool,
+    /// A profile given on the command line, played once armed: `(profile, speed, loop)`.
+    pub pending_profile: Option<(Profile, f64, bool)>,
+    pub profile_recording: Option<ProfileRecording>,
 }
 
 impl App {
@@ -115,6 +135,8 @@ impl App {
             events: VecDeque::new(),
             recent_lateness_us: VecDeque::new(),
             should_quit: false,
+            pending_profile: None,
+            profile_recording: None,
         }
     }
 
@@ -155,7 +177,9 @@ impl App {
             }
             (Mode::ConfirmArm, Action::Confirm) => {
                 self.mode = Mode::Normal;
-                send(OperatorCommand::Arm)
+                let mut effects = send(OperatorCommand::Arm);
+                effects.extend(self.start_pending_profile());
+                effects
             }
             (Mode::ConfirmQuit, Action::Confirm) => {
                 self.should_quit = true;
@@ -223,14 +247,92 @@ impl App {
                 vec![]
             }
             Action::Disarm => send(OperatorCommand::Disarm),
+            Action::PlayPause => {
+                if self.latest.as_ref().is_some_and(|s| s.playback.is_some()) {
+                    send(OperatorCommand::PauseResume)
+                } else if self.pending_profile.is_some() {
+                    if self.safety() == Safety::Armed {
+                        self.start_pending_profile()
+                    } else {
+                        self.log(true, "arm first (a): the profile starts once armed");
+                        vec![]
+                    }
+                } else {
+                    self.log(true, "no profile to play: start robofish with `play FILE`");
+                    vec![]
+                }
+            }
+            Action::StopPlayback => send(OperatorCommand::StopPlayback),
+            Action::ToggleProfileRecording => match self.profile_recording.take() {
+                Some(rec) => vec![Effect::SaveProfile(Profile {
+                    name: "recorded session".into(),
+                    description: format!(
+                        "recorded from the live interface on {}, {} keyframes",
+                        self.backend,
+                        rec.keyframes.len()
+                    ),
+                    fish: Some(self.fish.path.clone()),
+                    interpolation: Interpolation::Hold,
+                    looped: false,
+                    keyframes: rec.keyframes,
+                })],
+                None => {
+                    let Some(s) = &self.latest else { return vec![] };
+                    let mut first = Keyframe::default();
+                    for p in Param::ALL {
+                        first.set(p, p.get(&s.target));
+                    }
+                    first.gait = Some(s.target.gait);
+                    self.profile_recording = Some(ProfileRecording {
+                        start_time_s: s.time_s,
+                        last: s.target,
+                        keyframes: vec![first],
+                    });
+                    self.log(false, "recording a profile: every parameter change becomes a keyframe (r to stop)");
+                    vec![]
+                }
+            },
             Action::Confirm | Action::Cancel => vec![],
             Action::EStop | Action::ToggleHelp | Action::RequestQuit => unreachable!("handled"),
+        }
+    }
+
+    fn start_pending_profile(&mut self) -> Vec<Effect> {
+        match self.pending_profile.take() {
+            Some((profile, speed, looped)) => vec![Effect::Send(OperatorCommand::Play {
+                profile: Box::new(profile),
+                speed,
+                looped,
+            })],
+            None => vec![],
         }
     }
 
     /// Takes in one snapshot from the control loop.
     pub fn on_snapshot(&mut self, snapshot: Snapshot) {
         let t = snapshot.time_s;
+        if let Some(rec) = &mut self.profile_recording {
+            let now = snapshot.target;
+            let mut frame = Keyframe {
+                time_s: ((t - rec.start_time_s) * 1e6).round() / 1e6,
+                ..Keyframe::default()
+            };
+            let mut changed = false;
+            for p in Param::ALL {
+                if (p.get(&now) - p.get(&rec.last)).abs() > 1e-12 {
+                    frame.set(p, p.get(&now));
+                    changed = true;
+                }
+            }
+            if now.gait != rec.last.gait {
+                frame.gait = Some(now.gait);
+                changed = true;
+            }
+            if changed {
+                rec.keyframes.push(frame);
+                rec.last = now;
+            }
+        }
         for e in &snapshot.events {
             self.events.push_back(LogLine {
                 time_s: t,

@@ -25,6 +25,9 @@ pub const HELP: &[(&str, &str)] = &[
     ("g", "switch gait Lighthill / sinusoid (via zero amplitude)"),
     ("h", "switch hydro model (simulator)"),
     ("1 - 9", "parameter presets from the fish file"),
+    ("p", "play the loaded profile / pause / resume"),
+    ("x", "stop the profile (parameter keys also take over)"),
+    ("r", "record a profile of your changes / stop and save it"),
     ("?", "this help"),
     ("q  or  Ctrl-C", "quit (asks to confirm when armed)"),
 ];
@@ -79,6 +82,9 @@ pub fn action_for(mode: Mode, key: KeyEvent) -> Option<Action> {
         KeyCode::Char('h') => Some(Action::ToggleHydro),
         KeyCode::Char('a') => Some(Action::RequestArm),
         KeyCode::Char('d') => Some(Action::Disarm),
+        KeyCode::Char('p') => Some(Action::PlayPause),
+        KeyCode::Char('x') => Some(Action::StopPlayback),
+        KeyCode::Char('r') => Some(Action::ToggleProfileRecording),
         KeyCode::Char(c @ '1'..='9') => Some(Action::Preset(c as usize - '1' as usize)),
         _ => None,
     }

@@ -28,6 +28,8 @@ pub struct TuiConfig {
     pub control_rate_hz: f64,
     pub recording: RecordingTarget,
     pub info: StaticInfo,
+    /// A profile to play once the operator arms: `(profile, speed, loop)`.
+    pub profile: Option<(crate::config::profile::Profile, f64, bool)>,
 }
 
 /// Runs the interface until the operator quits (or SIGTERM), then stops the fish, finalizes the
@@ -59,6 +61,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
     );
     let log = recorder.handle();
     let mut app = App::new(backend_name, config.fish, recorder.path.clone());
+    app.pending_profile = config.profile;
     app.log(
         false,
         "disarmed: press a to arm, Space for E-STOP at any time, ? for help",
@@ -83,6 +86,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
                         for effect in app.update(action) {
                             match effect {
                                 Effect::Send(c) => control.send(c),
+                                Effect::SaveProfile(p) => save_profile(&mut app, &log, &p),
                                 Effect::Quit => {}
                             }
                         }
@@ -144,4 +148,47 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
         dropped
     );
     result
+}
+
+/// Writes a recorded profile to `profiles/<time>-session.toml` and says so.
+fn save_profile(
+    app: &mut App,
+    log: &crate::recording::RecorderHandle,
+    profile: &crate::config::profile::Profile,
+) {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs() as i64);
+    let path = std::path::PathBuf::from("profiles").join(format!(
+        "{}-session.toml",
+        crate::recording::writer::utc_stamp(now)
+    ));
+    let result =
+        std::fs::create_dir_all("profiles").and_then(|_| std::fs::write(&path, profile.to_toml()));
+    let (warning, text) = match result {
+        Ok(()) => (
+            false,
+            format!(
+                "profile recorded: {} ({} keyframes)",
+                path.display(),
+                profile.keyframes.len()
+            ),
+        ),
+        Err(e) => (
+            true,
+            format!("cannot write the profile {}: {e}", path.display()),
+        ),
+    };
+    let (tick, time_s) = app.latest.as_ref().map_or((0, 0.0), |s| (s.tick, s.time_s));
+    log.log(Record::Event {
+        tick,
+        time_s,
+        level: if warning {
+            crate::recording::EventLevel::Warn
+        } else {
+            crate::recording::EventLevel::Info
+        },
+        text: text.clone(),
+    });
+    app.log(warning, text);
 }

@@ -121,6 +121,23 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
         )
         .into(),
     ];
+    if let Some(p) = app.latest.as_ref().and_then(|s| s.playback.as_ref()) {
+        spans.push(
+            format!(
+                " | profile '{}' {:.1}/{:.1} s{}",
+                p.name,
+                p.elapsed_s,
+                p.duration_s,
+                if p.paused { " PAUSED" } else { "" }
+            )
+            .cyan(),
+        );
+    } else if let Some((p, _, _)) = &app.pending_profile {
+        spans.push(format!(" | profile '{}' loaded: arm to play", p.name).cyan());
+    }
+    if app.profile_recording.is_some() {
+        spans.push(" | REC profile".red().bold());
+    }
     if let Some(s) = &app.latest
         && s.dropped_records > 0
     {

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod harness;
+
 use robofish::model::{Fish, FishModel, HydroModel, ServoModel, StepInputs};
 use robofish::sim::{Simulation, StepSample, SwimSettings};
 

@@ -1,0 +1,190 @@
+//! `robofish play`: a gait profile replayed on the simulated fish, headless (as fast as the
+//! machine goes, with the section-6 report at the end) or in the live interface.
+
+use super::UsageError;
+use super::args::{HydroArg, ServoArg};
+use super::report_table::swim_rows;
+use super::sim_cmd::{RecordArgs, static_info};
+use crate::backends::sim::SimBackend;
+use crate::config::FishFile;
+use crate::config::profile::Profile;
+use crate::control::{Controller, OperatorCommand};
+use crate::live::control_loop::{advance, log_events, tick_record};
+use crate::model::FishModel;
+use crate::recording::Record;
+use crate::recording::writer::Recorder;
+use crate::sim::SwimSettings;
+use crate::sim::run::MAX_RUN_S;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Clone, Debug, Args)]
+pub struct PlayArgs {
+    /// The gait profile (TOML)
+    pub file: PathBuf,
+    /// Play as fast as possible without the interface and print the report
+    #[arg(long)]
+    pub headless: bool,
+    /// Profile time per real second
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Start again at the end
+    #[arg(long = "loop")]
+    pub looped: bool,
+    /// Headless: stop after this many seconds (needed with --loop)
+    #[arg(long, value_name = "SECONDS")]
+    pub duration: Option<f64>,
+    /// Fish description file [default: the profile's, else the built-in one]
+    #[arg(long, value_name = "FILE")]
+    pub fish: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = HydroArg::Lighthill)]
+    pub hydro: HydroArg,
+    #[arg(long, value_enum, default_value_t = ServoArg::Lag)]
+    pub servo: ServoArg,
+    /// Control rate in Hz
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    pub rate_hz: f64,
+    #[command(flatten)]
+    pub record: RecordArgs,
+}
+
+/// The fish file: `--fish`, else the one the profile names, else the built-in one.
+fn fish_for(args: &PlayArgs) -> anyhow::Result<FishFile> {
+    let peek = std::fs::read_to_string(&args.file)
+        .ok()
+        .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
+        .and_then(|t| t.get("fish").and_then(|f| f.as_str()).map(PathBuf::from));
+    Ok(match args.fish.as_ref().or(peek.as_ref()) {
+        Some(p) => FishFile::load(p).map_err(|e| UsageError(e.to_string()))?,
+        None => FishFile::prototype(),
+    })
+}
+
+pub fn load(args: &PlayArgs) -> anyhow::Result<(FishFile, Profile)> {
+    if !(args.speed > 0.0 && args.speed <= 100.0) {
+        return Err(UsageError(format!(
+            "--speed {}: must be more than 0 and at most 100",
+            args.speed
+        ))
+        .into());
+    }
+    if !(args.rate_hz >= 1.0 && args.rate_hz <= 1000.0) {
+        return Err(UsageError(format!(
+            "--rate-hz {}: must be from 1 to 1000 Hz",
+            args.rate_hz
+        ))
+        .into());
+    }
+    let file = fish_for(args)?;
+    let profile = Profile::load(&args.file, &file.fish, &file.limits)
+        .map_err(|e| UsageError(e.to_string()))?;
+    Ok((file, profile))
+}
+
+pub fn run(args: PlayArgs) -> anyhow::Result<()> {
+    let (file, profile) = load(&args)?;
+    if !args.headless {
+        return super::sim_cmd::run_interactive_with(
+            &file,
+            SwimSettings::defaults(&file.fish),
+            args.hydro.into(),
+            args.servo.into(),
+            args.rate_hz,
+            args.record.target("sim"),
+            Some((profile, args.speed, args.looped)),
+        );
+    }
+    if args.looped && args.duration.is_none() {
+        return Err(UsageError("--loop with --headless needs --duration SECONDS".into()).into());
+    }
+    let dt_tick = 1.0 / args.rate_hz;
+    let model = FishModel::new(file.fish.clone(), args.hydro.into(), args.servo.into());
+    let start = SwimSettings::defaults(&file.fish);
+    let mut backend =
+        SimBackend::new(model, &start, file.dt_s, file.calibration)?.with_report_window();
+    let mut controller = Controller::new(file.fish.clone(), file.limits, start, args.hydro.into());
+    let recorder = Recorder::start(
+        &args.record.target("sim"),
+        static_info(&file, "sim", args.rate_hz),
+    )?;
+    let log = recorder.handle();
+    let mut events = controller.apply(OperatorCommand::Arm);
+    events.extend(controller.apply(OperatorCommand::Play {
+        profile: Box::new(profile.clone()),
+        speed: args.speed,
+        looped: args.looped,
+    }));
+    let mut printed = vec![];
+    let mut tick = 0u64;
+    let mut last;
+    loop {
+        let s = advance(
+            &mut controller,
+            &mut backend,
+            std::mem::take(&mut events),
+            tick,
+            dt_tick,
+        )?;
+        log_events(&log, tick, s.time_s, &s.events);
+        printed.extend(
+            s.events
+                .iter()
+                .map(|e| format!("{:9.2} s  {}", s.time_s, e.text)),
+        );
+        log.log(Record::Tick(Box::new(tick_record(
+            &s,
+            file.fish.links[0].length_m,
+            false,
+        ))));
+        tick += 1;
+        let done = match args.duration {
+            Some(d) => s.time_s >= d,
+            None => controller.playback().is_none() && backend.report_ready(),
+        };
+        let time = s.time_s;
+        last = s;
+        if done || time >= MAX_RUN_S {
+            break;
+        }
+    }
+    let report = backend.report(last.applied.wavelength_m);
+    if let Some(r) = &report {
+        log.log(Record::Metrics {
+            tick,
+            time_s: last.time_s,
+            report: Box::new(r.clone()),
+        });
+    }
+    log.log(Record::Dropped {
+        tick,
+        time_s: last.time_s,
+        count: log.dropped(),
+    });
+    drop(log);
+    let path = recorder.path.clone();
+    recorder.finish();
+    println!(
+        "robofish play: profile '{}' ({}), {:.2} s of profile at speed x{}; ran {:.2} simulated s",
+        profile.name,
+        args.file.display(),
+        profile.duration_s(),
+        args.speed,
+        last.time_s
+    );
+    for line in printed {
+        println!("  {line}");
+    }
+    println!();
+    match &report {
+        Some(r) => {
+            for (k, v) in swim_rows(r) {
+                println!("  {k:<24}{v}");
+            }
+        }
+        None => println!("  no report window: the run was shorter than 30 s plus 5 tail beats"),
+    }
+    if let Some(p) = path {
+        println!("\n  recording: {}", p.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,308 @@
+//! Gait profiles: timed schedules of operator parameters, in TOML (documented in
+//! `docs/profiles.md`). Parsing validates everything a playback relies on, so nothing starts
+//! moving on a file that failed: times that never go backwards, known keys, known gaits, values
+//! inside the fish's limits and waves the chord fit can follow.
+
+use super::error::FileError;
+use super::fish_file::OperatorLimits;
+use crate::control::Param;
+use crate::model::{Fish, GaitKind, GaitShape};
+use crate::sim::SwimSettings;
+use serde::Deserialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Interpolation {
+    /// Each value holds until the next keyframe that sets it.
+    #[default]
+    Hold,
+    /// Values move linearly between the keyframes that set them (the gait always holds).
+    Linear,
+}
+
+/// One point of the schedule; a parameter it does not name keeps its value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Keyframe {
+    pub time_s: f64,
+    pub frequency_hz: Option<f64>,
+    pub tail_amplitude_bl: Option<f64>,
+    pub wavelength_m: Option<f64>,
+    pub envelope_ratio: Option<f64>,
+    pub steering_deg: Option<f64>,
+    pub gait: Option<GaitKind>,
+}
+
+impl Keyframe {
+    pub fn get(&self, p: Param) -> Option<f64> {
+        match p {
+            Param::Frequency => self.frequency_hz,
+            Param::Amplitude => self.tail_amplitude_bl,
+            Param::Wavelength => self.wavelength_m,
+            Param::EnvelopeRatio => self.envelope_ratio,
+            Param::Steering => self.steering_deg,
+        }
+    }
+
+    pub fn set(&mut self, p: Param, v: f64) {
+        let slot = match p {
+            Param::Frequency => &mut self.frequency_hz,
+            Param::Amplitude => &mut self.tail_amplitude_bl,
+            Param::Wavelength => &mut self.wavelength_m,
+            Param::EnvelopeRatio => &mut self.envelope_ratio,
+            Param::Steering => &mut self.steering_deg,
+        };
+        *slot = Some(v);
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Profile {
+    pub name: String,
+    pub description: String,
+    /// The fish file it was made for, if it says.
+    pub fish: Option<PathBuf>,
+    pub interpolation: Interpolation,
+    pub looped: bool,
+    pub keyframes: Vec<Keyframe>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawProfile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    fish: Option<String>,
+    interpolation: Option<Spanned<String>>,
+    #[serde(default, rename = "loop")]
+    looped: bool,
+    #[serde(rename = "keyframe")]
+    keyframes: Vec<RawKeyframe>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawKeyframe {
+    time_s: Spanned<f64>,
+    frequency_hz: Option<Spanned<f64>>,
+    tail_amplitude_bl: Option<Spanned<f64>>,
+    wavelength_m: Option<Spanned<f64>>,
+    envelope_ratio: Option<Spanned<f64>>,
+    steering_deg: Option<Spanned<f64>>,
+    gait: Option<Spanned<String>>,
+}
+
+impl Profile {
+    pub fn load(path: &Path, fish: &Fish, limits: &OperatorLimits) -> Result<Self, FileError> {
+        let text = std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))?;
+        Self::parse(path, &text, fish, limits)
+    }
+
+    pub fn parse(
+        path: &Path,
+        text: &str,
+        fish: &Fish,
+        limits: &OperatorLimits,
+    ) -> Result<Self, FileError> {
+        let raw: RawProfile =
+            toml::from_str(text).map_err(|e| FileError::syntax(path, text, &e))?;
+        let invalid = |span, key: String, value: String, allowed: String| {
+            FileError::invalid(path, text, span, key, value, allowed)
+        };
+        let interpolation = match &raw.interpolation {
+            None => Interpolation::Hold,
+            Some(s) => match s.get_ref().as_str() {
+                "hold" => Interpolation::Hold,
+                "linear" => Interpolation::Linear,
+                other => {
+                    return Err(invalid(
+                        s.span(),
+                        "interpolation".into(),
+                        format!("\"{other}\""),
+                        "it must be \"hold\" or \"linear\"".into(),
+                    ));
+                }
+            },
+        };
+        if raw.keyframes.is_empty() {
+            return Err(FileError::Invalid {
+                path: path.to_path_buf(),
+                line: 1,
+                column: 1,
+                key: "keyframe".into(),
+                value: "none".into(),
+                allowed: "a profile needs at least one [[keyframe]]".into(),
+            });
+        }
+        let mut keyframes = vec![];
+        let mut previous_time = f64::NEG_INFINITY;
+        for (i, k) in raw.keyframes.iter().enumerate() {
+            let key = |name: &str| format!("keyframe[{i}].{name}");
+            let t = *k.time_s.get_ref();
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(invalid(
+                    k.time_s.span(),
+                    key("time_s"),
+                    t.to_string(),
+                    "it must be a number of seconds, at least 0".into(),
+                ));
+            }
+            if t < previous_time {
+                return Err(invalid(
+                    k.time_s.span(),
+                    key("time_s"),
+                    t.to_string(),
+                    format!(
+                        "times must not go backwards: the keyframe before is at {previous_time} s"
+                    ),
+                ));
+            }
+            previous_time = t;
+            let mut frame = Keyframe {
+                time_s: t,
+                ..Keyframe::default()
+            };
+            let fields = [
+                (Param::Frequency, &k.frequency_hz),
+                (Param::Amplitude, &k.tail_amplitude_bl),
+                (Param::Wavelength, &k.wavelength_m),
+                (Param::EnvelopeRatio, &k.envelope_ratio),
+                (Param::Steering, &k.steering_deg),
+            ];
+            for (param, value) in fields {
+                let Some(v) = value else { continue };
+                let x = *v.get_ref();
+                let (lo, hi) = param.range(limits);
+                if !(x.is_finite() && x >= lo && x <= hi) {
+                    return Err(invalid(
+                        v.span(),
+                        key(param.key()),
+                        x.to_string(),
+                        format!(
+                            "it must be from {lo} to {hi} {} (the fish's limits)",
+                            param.unit()
+                        )
+                        .trim_end()
+                        .to_string(),
+                    ));
+                }
+                frame.set(param, x);
+            }
+            if let Some(g) = &k.gait {
+                frame.gait = Some(g.get_ref().parse().map_err(|_| {
+                    invalid(
+                        g.span(),
+                        key("gait"),
+                        format!("\"{}\"", g.get_ref()),
+                        "it must be \"lighthill\" or \"sinusoid\"".into(),
+                    )
+                })?);
+            }
+            keyframes.push(frame);
+        }
+        let profile = Self {
+            name: raw.name,
+            description: raw.description,
+            fish: raw.fish.map(PathBuf::from),
+            interpolation,
+            looped: raw.looped,
+            keyframes,
+        };
+        // Every keyframe's parameters, resolved from the fish's defaults, must be a wave the
+        // chord fit can follow (linear interpolation between two such waves stays one: the wave
+        // only gets steeper with amplitude and shorter wavelengths).
+        let base = SwimSettings::defaults(fish);
+        for (i, k) in profile.keyframes.iter().enumerate() {
+            let s = profile.settings_at(k.time_s, &base);
+            if let Err(e) = GaitShape::new(fish, s.shape()) {
+                let span = raw.keyframes[i].time_s.span();
+                return Err(invalid(
+                    span,
+                    format!("keyframe[{i}]"),
+                    format!("at {} s", k.time_s),
+                    e.to_string(),
+                ));
+            }
+        }
+        Ok(profile)
+    }
+
+    /// The time of the last keyframe.
+    pub fn duration_s(&self) -> f64 {
+        self.keyframes.last().map_or(0.0, |k| k.time_s)
+    }
+
+    /// The parameters at `time_s` into the profile, starting from `base` for anything the
+    /// profile has not set yet.
+    pub fn settings_at(&self, time_s: f64, base: &SwimSettings) -> SwimSettings {
+        // A keyframe reached to within rounding counts as reached: profile time is accumulated
+        // tick by tick and would otherwise land a hair short of a keyframe and miss a tick.
+        let time_s = time_s + 1e-9;
+        let mut s = *base;
+        for p in Param::ALL {
+            let before = self
+                .keyframes
+                .iter()
+                .rev()
+                .find(|k| k.time_s <= time_s && k.get(p).is_some());
+            let after = self
+                .keyframes
+                .iter()
+                .find(|k| k.time_s > time_s && k.get(p).is_some());
+            let v = match (before, after, self.interpolation) {
+                (Some(a), Some(b), Interpolation::Linear) => {
+                    let (va, vb) = (a.get(p).unwrap_or_default(), b.get(p).unwrap_or_default());
+                    va + (vb - va) * (time_s - a.time_s) / (b.time_s - a.time_s)
+                }
+                (Some(a), _, _) => a.get(p).unwrap_or_default(),
+                (None, _, _) => continue,
+            };
+            match p {
+                Param::Frequency => s.frequency_hz = v,
+                Param::Amplitude => s.tail_amplitude_bl = v,
+                Param::Wavelength => s.wavelength_m = v,
+                Param::EnvelopeRatio => s.envelope_ratio = v,
+                Param::Steering => s.steering_rad = v.to_radians(),
+            }
+        }
+        if let Some(g) = self
+            .keyframes
+            .iter()
+            .rev()
+            .filter(|k| k.time_s <= time_s)
+            .find_map(|k| k.gait)
+        {
+            s.gait = g;
+        }
+        s
+    }
+
+    /// The profile as TOML, in the documented format.
+    pub fn to_toml(&self) -> String {
+        let mut o = String::new();
+        let _ = writeln!(o, "name = {:?}", self.name);
+        let _ = writeln!(o, "description = {:?}", self.description);
+        if let Some(f) = &self.fish {
+            let _ = writeln!(o, "fish = {:?}", f.display().to_string());
+        }
+        let interp = match self.interpolation {
+            Interpolation::Hold => "hold",
+            Interpolation::Linear => "linear",
+        };
+        let _ = writeln!(o, "interpolation = \"{interp}\"\nloop = {}", self.looped);
+        for k in &self.keyframes {
+            let _ = writeln!(o, "\n[[keyframe]]\ntime_s = {}", k.time_s);
+            for p in Param::ALL {
+                if let Some(v) = k.get(p) {
+                    let _ = writeln!(o, "{} = {v}", p.key());
+                }
+            }
+            if let Some(g) = k.gait {
+                let _ = writeln!(o, "gait = \"{g}\"");
+            }
+        }
+        o
+    }
+}
