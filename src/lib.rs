@@ -10,6 +10,7 @@ pub mod config;
 pub mod control;
 pub mod live;
 pub mod model;
+pub mod protocol;
 pub mod recording;
 pub mod sim;
 pub mod study;
