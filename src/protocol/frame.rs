@@ -186,10 +186,8 @@ mod tests {
             let mut d = FrameDecoder::default();
             let out = d.push(&corrupt);
             // A flipped bit never yields a different valid message.
-            for r in &out {
-                if let Ok(m) = r {
-                    prop_assert_eq!(m, &(9, Message::Setpoint(vec![1400, 1600])));
-                }
+            for m in out.iter().flatten() {
+                prop_assert_eq!(m, &(9, Message::Setpoint(vec![1400, 1600])));
             }
             let mut truncated = good[..good.len().saturating_sub(cut + 1)].to_vec();
             truncated.push(0);
