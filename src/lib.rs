@@ -14,4 +14,5 @@ pub mod protocol;
 pub mod recording;
 pub mod sim;
 pub mod study;
+pub mod tank;
 pub mod tui;

@@ -2,12 +2,13 @@
 //! tank. The rest of the program cannot tell which one it has.
 
 pub mod sim;
+pub mod tank;
 
 use crate::control::TickCommand;
 use crate::sim::StepSample;
 
 /// What a backend reports each control tick.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Telemetry {
     /// Backend time since start.
     pub time_s: f64,
@@ -20,6 +21,12 @@ pub struct Telemetry {
     pub pulse_us: [f64; 2],
     /// The simulator's full physical state (pose, torques, forces); `None` at the tank.
     pub physics: Option<StepSample>,
+    /// The serial link's health, at the tank.
+    pub link: Option<crate::tank::link::LinkHealth>,
+    /// Something the operator must know (link lost, link back).
+    pub notice: Option<String>,
+    /// The backend cannot keep the fish under control (link lost): the controller e-stops.
+    pub request_estop: bool,
 }
 
 #[derive(Debug, thiserror::Error)]

@@ -85,6 +85,9 @@ impl Backend for SimBackend {
             joint_rad: s.joint_rad,
             pulse_us: [0, 1].map(|j| self.calibration[j].pulse_us(s.joint_command_rad[j])),
             physics: Some(s),
+            link: None,
+            notice: None,
+            request_estop: false,
         })
     }
 }

@@ -7,6 +7,7 @@ pub mod recording_cmds;
 pub mod report_table;
 pub mod sim_cmd;
 pub mod study_cmd;
+pub mod tank_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -22,6 +23,12 @@ pub struct Cli {
 pub enum Command {
     /// Swim the simulated fish (the default command).
     Sim(sim_cmd::SimArgs),
+    /// The robot at the tank, over its serial port, in the live interface.
+    Tank(tank_cmd::TankArgs),
+    /// A virtual robofish board on a pseudo-terminal, for dry runs of the serial path.
+    Emulate(tank_cmd::EmulateArgs),
+    /// The serial ports, Arduino boards marked.
+    Ports,
     /// Open a recording in the Rerun viewer.
     Replay(recording_cmds::ReplayArgs),
     /// Summarise a recording without a viewer.
@@ -44,6 +51,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Some(Command::Sim(args)) => sim_cmd::run(args),
         Some(Command::Replay(args)) => recording_cmds::replay(args),
+        Some(Command::Tank(args)) => tank_cmd::tank(args),
+        Some(Command::Emulate(args)) => tank_cmd::emulate(args),
+        Some(Command::Ports) => tank_cmd::ports(),
         Some(Command::Inspect(args)) => recording_cmds::inspect(args),
         Some(Command::Study(args)) => study_cmd::run(args),
         Some(Command::Play(args)) => play_cmd::run(args),

@@ -133,6 +133,15 @@ pub fn advance(
     let (command, ramp_events) = controller.tick(dt_s);
     events.extend(ramp_events);
     let telemetry = backend.tick(&command, dt_s)?;
+    if let Some(text) = &telemetry.notice {
+        events.push(ControlEvent {
+            warning: true,
+            text: text.clone(),
+        });
+    }
+    if telemetry.request_estop && controller.safety() != Safety::EStopped {
+        events.extend(controller.apply(OperatorCommand::EStop));
+    }
     Ok(Snapshot {
         tick,
         time_s: telemetry.time_s,

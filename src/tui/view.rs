@@ -135,6 +135,25 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
     } else if let Some((p, _, _)) = &app.pending_profile {
         spans.push(format!(" | profile '{}' loaded: arm to play", p.name).cyan());
     }
+    if let Some(l) = app.latest.as_ref().and_then(|s| s.telemetry.link.as_ref()) {
+        let text = format!(
+            " | link {} rtt {} err {}/{}{}",
+            l.state.label(),
+            l.rtt_ms.map_or("-".into(), |r| format!("{r:.1} ms")),
+            l.host_rx_errors,
+            l.board_rx_errors,
+            if l.board_armed {
+                " board armed"
+            } else {
+                " board disarmed"
+            }
+        );
+        spans.push(match l.state {
+            crate::tank::link::LinkState::Ok => text.green(),
+            crate::tank::link::LinkState::Lost => text.white().on_red(),
+            _ => text.yellow(),
+        });
+    }
     if app.profile_recording.is_some() {
         spans.push(" | REC profile".red().bold());
     }
