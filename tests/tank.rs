@@ -212,3 +212,25 @@ fn set_points_never_leave_the_calibrated_limits() {
         "the test pushes the servos to the limit: {st:?}"
     );
 }
+
+#[test]
+fn calibration_jogs_reach_the_board_rate_limited() {
+    let (mut rig, emu) = rig("jog");
+    rig.controller.apply(OperatorCommand::Arm);
+    rig.drive(5);
+    rig.controller
+        .apply(OperatorCommand::Jog(Some([1700.0, 1300.0])));
+    let s = rig.drive(2);
+    // The first ticks move at most the servo's top speed (about 2860 us/s, 57 us a tick).
+    assert!(
+        (s.telemetry.pulse_us[0] - 1500.0).abs() <= 2.0 * 58.0,
+        "{:?}",
+        s.telemetry.pulse_us
+    );
+    rig.drive(40);
+    assert_eq!(emu.status().commanded_us, vec![1700, 1300]);
+    rig.controller.apply(OperatorCommand::Jog(None));
+    rig.drive(40);
+    // Back to the gait: amplitude ramps back up from zero.
+    assert!(emu.status().armed);
+}

@@ -14,7 +14,7 @@ fn sent(effects: &[Effect]) -> Vec<OperatorCommand> {
         .iter()
         .filter_map(|e| match e {
             Effect::Send(c) => Some(c.clone()),
-            Effect::Quit | Effect::SaveProfile(_) => None,
+            Effect::Quit | Effect::SaveProfile(_) | Effect::WriteCalibration(_) => None,
         })
         .collect()
 }
@@ -376,4 +376,49 @@ fn a_parameter_key_takes_over_from_a_profile() {
             .starts_with("operator took over from profile 'cruise'")
     }));
     assert!((h.controller.target().frequency_hz - 1.05).abs() < 1e-9);
+}
+
+#[test]
+fn calibration_jogs_one_servo_at_a_time_and_writes_what_was_marked() {
+    let mut h = Harness::new();
+    // Disarmed, the servos cannot move: calibration asks to arm first.
+    assert!(h.press('C').is_empty());
+    assert!(h.app.events.back().unwrap().text.contains("arm first"));
+    h.press('a');
+    h.press('y');
+    h.run(1);
+    assert_eq!(
+        sent(&h.press('C')),
+        vec![OperatorCommand::Jog(Some([1500.0, 1500.0]))]
+    );
+    assert_eq!(h.app.mode, Mode::Calibrate);
+    for _ in 0..3 {
+        h.key(KeyCode::Up, KeyModifiers::NONE);
+    }
+    assert_eq!(
+        sent(&h.key(KeyCode::Right, KeyModifiers::NONE)),
+        vec![OperatorCommand::Jog(Some([1531.0, 1500.0]))]
+    );
+    h.press('c');
+    h.key(KeyCode::Tab, KeyModifiers::NONE);
+    h.key(KeyCode::PageDown, KeyModifiers::NONE);
+    h.press('[');
+    for _ in 0..20 {
+        h.key(KeyCode::PageUp, KeyModifiers::NONE);
+    }
+    h.press(']');
+    let written = h.press('w');
+    match written.as_slice() {
+        [Effect::WriteCalibration(c)] => {
+            assert_eq!(c[0].center_us, 1531.0);
+            assert_eq!((c[1].min_us, c[1].max_us), (1450.0, 2450.0));
+            assert_eq!(c[1].center_us, 1500.0);
+        }
+        other => panic!("{other:?}"),
+    }
+    // The parameter keys are not live while calibrating; Space still stops.
+    h.run(1);
+    assert_eq!(sent(&h.press(' ')), vec![OperatorCommand::EStop]);
+    assert_eq!(h.app.mode, Mode::Normal);
+    assert!(h.app.calibration.is_none());
 }

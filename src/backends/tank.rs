@@ -20,6 +20,9 @@ use std::time::{Duration, Instant};
 
 /// How long opening a port waits for the board's HELLO (an Uno resets when the port opens).
 pub const HELLO_TIMEOUT: Duration = Duration::from_secs(3);
+/// The raw pulse range calibration may jog through (the calibration is what is being found).
+pub const JOG_MIN_US: f64 = 500.0;
+pub const JOG_MAX_US: f64 = 2500.0;
 /// Between attempts to reopen a lost port.
 pub const RECONNECT_EVERY: Duration = Duration::from_millis(500);
 
@@ -304,14 +307,24 @@ impl Backend for TankBackend {
             |c: &ServoCalibration| self.fish.servo.max_rate_rad_s * c.us_per_rad.abs() * dt_s;
         for j in 0..2 {
             let c = self.calibration[j];
-            let target = if armed { c.pulse_us(q[j]) } else { c.center_us };
+            let target = match (armed, command.jog_pulses_us) {
+                // Calibration jogs in raw pulses, inside what any hobby servo takes; the board
+                // clamps again to its own limits.
+                (true, Some(jog)) => jog[j].clamp(JOG_MIN_US, JOG_MAX_US),
+                (true, None) => c.pulse_us(q[j]),
+                (false, _) => c.center_us,
+            };
             let step = if command.safety == Safety::EStopped {
                 f64::INFINITY
             } else {
                 rate_step(&c)
             };
             let next = self.pulses_us[j] + (target - self.pulses_us[j]).clamp(-step, step);
-            self.pulses_us[j] = next.clamp(c.min_us, c.max_us);
+            self.pulses_us[j] = if command.jog_pulses_us.is_some() && armed {
+                next
+            } else {
+                next.clamp(c.min_us, c.max_us)
+            };
         }
         let pulses = self.pulses_us.map(|p| p.round() as u16);
         self.send(&Message::Setpoint(pulses.to_vec()));

@@ -550,3 +550,81 @@ impl FishFile {
         }
     }
 }
+
+/// The fish file's text with each joint's `[[servo_calibration]]` values replaced, everything
+/// else (comments, order, the other tables) kept. The result is validated before it is returned,
+/// so a calibration that the file would refuse never reaches the disk.
+pub fn with_calibration(
+    path: &Path,
+    text: &str,
+    calibration: &[ServoCalibration; 2],
+) -> Result<String, FileError> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    let headers: Vec<usize> = (0..lines.len())
+        .filter(|&i| lines[i].trim_start().starts_with('['))
+        .collect();
+    for (h, &start) in headers.iter().enumerate() {
+        if lines[start].trim() != "[[servo_calibration]]" {
+            continue;
+        }
+        let end = headers.get(h + 1).copied().unwrap_or(lines.len());
+        let key_of = |l: &str| l.split('=').next().map(|k| k.trim().to_string());
+        let joint = (start..end)
+            .find(|&i| key_of(lines[i]).as_deref() == Some("joint"))
+            .and_then(|i| lines[i].split('=').nth(1))
+            .and_then(|v| v.split('#').next())
+            .and_then(|v| v.trim().parse::<usize>().ok());
+        let Some(c) = joint
+            .filter(|j| (1..=2).contains(j))
+            .map(|j| calibration[j - 1])
+        else {
+            continue;
+        };
+        for i in start..end {
+            let value = match key_of(lines[i]).as_deref() {
+                Some("center_us") => c.center_us,
+                Some("min_us") => c.min_us,
+                Some("max_us") => c.max_us,
+                _ => continue,
+            };
+            let comment = lines[i]
+                .find('#')
+                .map(|p| format!("  {}", &lines[i][p..]))
+                .unwrap_or_default();
+            let key = key_of(lines[i]).unwrap_or_default();
+            out[i] = format!("{key} = {}{comment}", value.round());
+        }
+    }
+    let mut new_text = out.join("\n");
+    if text.ends_with('\n') {
+        new_text.push('\n');
+    }
+    FishFile::parse(path, &new_text)?;
+    Ok(new_text)
+}
+
+#[cfg(test)]
+mod calibration_tests {
+    use super::*;
+
+    #[test]
+    fn calibration_is_written_in_place_and_the_rest_kept() {
+        let mut cal = FishFile::prototype().calibration;
+        cal[1].center_us = 1520.0;
+        cal[1].min_us = 1010.0;
+        cal[0].max_us = 1990.0;
+        let path = Path::new(PROTOTYPE_PATH);
+        let text = with_calibration(path, PROTOTYPE_TOML, &cal).unwrap();
+        let file = FishFile::parse(path, &text).unwrap();
+        assert_eq!(file.calibration[1].center_us, 1520.0);
+        assert_eq!(file.calibration[1].min_us, 1010.0);
+        assert_eq!(file.calibration[0].max_us, 1990.0);
+        assert_eq!(file.calibration[0].min_us, 900.0);
+        assert!(text.contains("# head-body") && text.contains("HS-5646WP: about 0.105"));
+        assert_eq!(text.lines().count(), PROTOTYPE_TOML.lines().count());
+        // A centre outside the limits is refused, not written.
+        cal[0].center_us = 2500.0;
+        assert!(with_calibration(path, PROTOTYPE_TOML, &cal).is_err());
+    }
+}

@@ -149,6 +149,9 @@ pub enum OperatorCommand {
     },
     PauseResume,
     StopPlayback,
+    /// Calibration: hold the servos at these raw pulses (None: back to the gait). The gait's
+    /// amplitude ramps to zero meanwhile.
+    Jog(Option<[f64; 2]>),
 }
 
 /// A profile being played.
@@ -203,6 +206,8 @@ pub struct TickCommand {
     pub settings: SwimSettings,
     pub safety: Safety,
     pub hydro: HydroModel,
+    /// Calibration: drive these raw pulses instead of the gait (only when armed).
+    pub jog_pulses_us: Option<[f64; 2]>,
 }
 
 #[derive(Clone, Debug)]
@@ -216,6 +221,7 @@ pub struct Controller {
     /// A gait switch waits for the amplitude to ramp to zero, so the commands never jump.
     pending_gait: Option<GaitKind>,
     playback: Option<Playback>,
+    jog_pulses_us: Option<[f64; 2]>,
 }
 
 fn approach(current: f64, target: f64, max_step: f64) -> f64 {
@@ -236,6 +242,7 @@ impl Controller {
             hydro,
             pending_gait: None,
             playback: None,
+            jog_pulses_us: None,
         }
     }
 
@@ -356,6 +363,19 @@ impl Controller {
                 });
                 vec![ControlEvent::info(text)]
             }
+            OperatorCommand::Jog(pulses) => {
+                let was = self.jog_pulses_us.is_some();
+                self.jog_pulses_us = pulses;
+                match (was, pulses.is_some()) {
+                    (false, true) => vec![ControlEvent::info(
+                        "calibration: servos follow the jog keys",
+                    )],
+                    (true, false) => {
+                        vec![ControlEvent::info("calibration ended: back to the gait")]
+                    }
+                    _ => vec![],
+                }
+            }
             OperatorCommand::PauseResume => match &mut self.playback {
                 Some(p) => {
                     p.paused = !p.paused;
@@ -439,6 +459,7 @@ impl Controller {
             }
             OperatorCommand::EStop => {
                 self.safety = Safety::EStopped;
+                self.jog_pulses_us = None;
                 self.applied.tail_amplitude_bl = 0.0;
                 self.applied.steering_rad = 0.0;
                 vec![ControlEvent::warn(
@@ -488,7 +509,7 @@ impl Controller {
         let mut events = self.play(dt_s);
         let armed = self.safety == Safety::Armed;
         let mut goal = self.target;
-        if !armed || self.pending_gait.is_some() {
+        if !armed || self.pending_gait.is_some() || self.jog_pulses_us.is_some() {
             goal.tail_amplitude_bl = 0.0;
         }
         if !armed {
@@ -532,6 +553,7 @@ impl Controller {
                 settings: self.applied,
                 safety: self.safety,
                 hydro: self.hydro,
+                jog_pulses_us: self.jog_pulses_us.filter(|_| armed),
             },
             events,
         )

@@ -2,8 +2,8 @@
 //! view draws is here, and every key's effect is a testable change of it.
 
 use super::live_metrics::LiveMetrics;
-use crate::config::FishFile;
 use crate::config::profile::{Interpolation, Keyframe, Profile};
+use crate::config::{FishFile, ServoCalibration};
 use crate::control::{OperatorCommand, Param, Safety};
 use crate::live::Snapshot;
 use crate::model::{HydroModel, Vec2};
@@ -35,6 +35,23 @@ pub enum Mode {
     Help,
     ConfirmArm,
     ConfirmQuit,
+    /// Jogging one servo at a time to find its centre and limits.
+    Calibrate,
+}
+
+/// Step sizes of the calibration jog, in microseconds.
+pub const JOG_FINE_US: f64 = 1.0;
+pub const JOG_US: f64 = 10.0;
+pub const JOG_COARSE_US: f64 = 50.0;
+
+/// A calibration in progress.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CalibrationSession {
+    /// 0 head-body, 1 body-tail.
+    pub joint: usize,
+    pub pulses_us: [f64; 2],
+    /// The calibration as marked so far.
+    pub values: [ServoCalibration; 2],
 }
 
 /// What a key means.
@@ -55,8 +72,15 @@ pub enum Action {
     /// Start the loaded profile, or pause / resume the one playing.
     PlayPause,
     StopPlayback,
-    /// Start or stop recording the operator's changes as a profile.
+    /// Start or stop receither the operator's changes as a profile.
     ToggleProfileRecording,
+    ToggleCalibration,
+    NextJoint,
+    Jog(f64),
+    MarkCentre,
+    MarkMin,
+    MarkMax,
+    WriteCalibration,
 }
 
 /// What the runtime must do after an update.
@@ -65,6 +89,8 @@ pub enum Effect {
     Send(OperatorCommand),
     /// Write this recorded profile to `profiles/`.
     SaveProfile(Profile),
+    /// Write this calibration into the fish file.
+    WriteCalibration([ServoCalibration; 2]),
     Quit,
 }
 
@@ -119,6 +145,7 @@ pub struct App {
     /// A profile given on the command line, played once armed: `(profile, speed, loop)`.
     pub pending_profile: Option<(Profile, f64, bool)>,
     pub profile_recording: Option<ProfileRecording>,
+    pub calibration: Option<CalibrationSession>,
 }
 
 impl App {
@@ -137,6 +164,7 @@ impl App {
             should_quit: false,
             pending_profile: None,
             profile_recording: None,
+            calibration: None,
         }
     }
 
@@ -173,8 +201,10 @@ impl App {
                 } else {
                     Mode::Normal
                 };
+                self.calibration = None;
                 send(OperatorCommand::EStop)
             }
+            (Mode::Calibrate, a) => self.calibrate(a),
             (Mode::ConfirmArm, Action::Confirm) => {
                 self.mode = Mode::Normal;
                 let mut effects = send(OperatorCommand::Arm);
@@ -292,8 +322,73 @@ impl App {
                     vec![]
                 }
             },
+            Action::ToggleCalibration => {
+                if self.safety() != Safety::Armed {
+                    self.log(true, "calibration drives the servos: arm first (a)");
+                    return vec![];
+                }
+                let values = self.fish.calibration;
+                let pulses_us = values.map(|c| c.center_us);
+                self.calibration = Some(CalibrationSession {
+                    joint: 0,
+                    pulses_us,
+                    values,
+                });
+                self.mode = Mode::Calibrate;
+                send(OperatorCommand::Jog(Some(pulses_us)))
+            }
             Action::Confirm | Action::Cancel => vec![],
+            Action::NextJoint
+            | Action::Jog(_)
+            | Action::MarkCentre
+            | Action::MarkMin
+            | Action::MarkMax
+            | Action::WriteCalibration => vec![],
             Action::EStop | Action::ToggleHelp | Action::RequestQuit => unreachable!("handled"),
+        }
+    }
+
+    fn calibrate(&mut self, action: Action) -> Vec<Effect> {
+        let Some(c) = &mut self.calibration else {
+            self.mode = Mode::Normal;
+            return vec![];
+        };
+        let j = c.joint;
+        match action {
+            Action::NextJoint => {
+                c.joint = 1 - c.joint;
+                vec![]
+            }
+            Action::Jog(delta) => {
+                c.pulses_us[j] = (c.pulses_us[j] + delta).clamp(500.0, 2500.0);
+                vec![Effect::Send(OperatorCommand::Jog(Some(c.pulses_us)))]
+            }
+            Action::MarkCentre => {
+                c.values[j].center_us = c.pulses_us[j];
+                vec![]
+            }
+            Action::MarkMin => {
+                c.values[j].min_us = c.pulses_us[j];
+                vec![]
+            }
+            Action::MarkMax => {
+                c.values[j].max_us = c.pulses_us[j];
+                vec![]
+            }
+            Action::WriteCalibration => vec![Effect::WriteCalibration(c.values)],
+            Action::ToggleCalibration | Action::Cancel => {
+                self.calibration = None;
+                self.mode = Mode::Normal;
+                vec![Effect::Send(OperatorCommand::Jog(None))]
+            }
+            Action::RequestQuit => {
+                self.calibration = None;
+                self.mode = Mode::Normal;
+                let mut effects = vec![Effect::Send(OperatorCommand::Jog(None))];
+                effects.extend(self.update(Action::RequestQuit));
+                effects
+            }
+            _ => vec![],
         }
     }
 

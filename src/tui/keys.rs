@@ -1,6 +1,6 @@
 //! The key map: terminal keys to actions. Shown in the help overlay and the README.
 
-use super::app::{Action, Mode, steps};
+use super::app::{Action, JOG_COARSE_US, JOG_FINE_US, JOG_US, Mode, steps};
 use crate::control::Param;
 use crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
@@ -28,6 +28,10 @@ pub const HELP: &[(&str, &str)] = &[
     ("p", "play the loaded profile / pause / resume"),
     ("x", "stop the profile (parameter keys also take over)"),
     ("r", "record a profile of your changes / stop and save it"),
+    (
+        "C",
+        "calibrate the servos (armed, at the tank); keys shown there",
+    ),
     ("?", "this help"),
     ("q  or  Ctrl-C", "quit (asks to confirm when armed)"),
 ];
@@ -49,6 +53,24 @@ pub fn action_for(mode: Mode, key: KeyEvent) -> Option<Action> {
         return match key.code {
             KeyCode::Char('y') | KeyCode::Char('Y') | KeyCode::Enter => Some(Action::Confirm),
             KeyCode::Char('n') | KeyCode::Char('N') | KeyCode::Esc => Some(Action::Cancel),
+            _ => None,
+        };
+    }
+    if mode == Mode::Calibrate {
+        return match key.code {
+            KeyCode::Tab => Some(Action::NextJoint),
+            KeyCode::Up => Some(Action::Jog(JOG_US)),
+            KeyCode::Down => Some(Action::Jog(-JOG_US)),
+            KeyCode::PageUp => Some(Action::Jog(JOG_COARSE_US)),
+            KeyCode::PageDown => Some(Action::Jog(-JOG_COARSE_US)),
+            KeyCode::Right => Some(Action::Jog(JOG_FINE_US)),
+            KeyCode::Left => Some(Action::Jog(-JOG_FINE_US)),
+            KeyCode::Char('c') => Some(Action::MarkCentre),
+            KeyCode::Char('[') => Some(Action::MarkMin),
+            KeyCode::Char(']') => Some(Action::MarkMax),
+            KeyCode::Char('w') => Some(Action::WriteCalibration),
+            KeyCode::Char('C') | KeyCode::Esc => Some(Action::ToggleCalibration),
+            KeyCode::Char('q') => Some(Action::RequestQuit),
             _ => None,
         };
     }
@@ -85,6 +107,7 @@ pub fn action_for(mode: Mode, key: KeyEvent) -> Option<Action> {
         KeyCode::Char('p') => Some(Action::PlayPause),
         KeyCode::Char('x') => Some(Action::StopPlayback),
         KeyCode::Char('r') => Some(Action::ToggleProfileRecording),
+        KeyCode::Char('C') => Some(Action::ToggleCalibration),
         KeyCode::Char(c @ '1'..='9') => Some(Action::Preset(c as usize - '1' as usize)),
         _ => None,
     }

@@ -87,6 +87,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
                             match effect {
                                 Effect::Send(c) => control.send(c),
                                 Effect::SaveProfile(p) => save_profile(&mut app, &log, &p),
+                                Effect::WriteCalibration(c) => write_calibration(&mut app, &log, c),
                                 Effect::Quit => {}
                             }
                         }
@@ -177,6 +178,44 @@ fn save_profile(
         Err(e) => (
             true,
             format!("cannot write the profile {}: {e}", path.display()),
+        ),
+    };
+    let (tick, time_s) = app.latest.as_ref().map_or((0, 0.0), |s| (s.tick, s.time_s));
+    log.log(Record::Event {
+        tick,
+        time_s,
+        level: if warning {
+            crate::recording::EventLevel::Warn
+        } else {
+            crate::recording::EventLevel::Info
+        },
+        text: text.clone(),
+    });
+    app.log(warning, text);
+}
+
+/// Writes a calibration found with the jog keys into the fish file, in place.
+fn write_calibration(
+    app: &mut App,
+    log: &crate::recording::RecorderHandle,
+    calibration: [crate::config::ServoCalibration; 2],
+) {
+    let path = app.fish.path.clone();
+    let result = std::fs::read_to_string(&path)
+        .map_err(|e| e.to_string())
+        .and_then(|text| {
+            crate::config::fish_file::with_calibration(&path, &text, &calibration)
+                .map_err(|e| e.to_string())
+        })
+        .and_then(|text| std::fs::write(&path, text).map_err(|e| e.to_string()));
+    let (warning, text) = match result {
+        Ok(()) => {
+            app.fish.calibration = calibration;
+            (false, format!("calibration written to {}", path.display()))
+        }
+        Err(e) => (
+            true,
+            format!("calibration not written to {}: {e}", path.display()),
         ),
     };
     let (tick, time_s) = app.latest.as_ref().map_or((0, 0.0), |s| (s.tick, s.time_s));

@@ -82,6 +82,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
         Mode::ConfirmQuit => {
             draw_confirm(frame, area, "The fish is armed. E-stop and quit?  y / n")
         }
+        Mode::Calibrate => draw_calibration(frame, app, area),
         Mode::Normal => {}
     }
 }
@@ -503,6 +504,39 @@ fn draw_confirm(frame: &mut Frame, area: Rect, text: &str) {
     frame.render_widget(Clear, popup);
     frame.render_widget(
         Paragraph::new(text.bold()).block(Block::bordered().title(" Confirm ")),
+        popup,
+    );
+}
+
+fn draw_calibration(frame: &mut Frame, app: &App, area: Rect) {
+    let Some(c) = &app.calibration else { return };
+    let popup = centred(area, 76, 9);
+    let mut lines = vec![];
+    for j in 0..2 {
+        let v = c.values[j];
+        let marker = if j == c.joint { "> " } else { "  " };
+        let line = format!(
+            "{marker}joint {} ({}): pulse {:6.0} us   centre {:.0}  min {:.0}  max {:.0}",
+            j + 1,
+            if j == 0 { "head-body" } else { "body-tail" },
+            c.pulses_us[j],
+            v.center_us,
+            v.min_us,
+            v.max_us
+        );
+        lines.push(if j == c.joint {
+            Line::from(line).bold()
+        } else {
+            Line::from(line)
+        });
+    }
+    lines.push("".into());
+    lines.push(" Tab joint   Up/Down +-10 us   PgUp/PgDn +-50   Left/Right +-1".into());
+    lines.push(" c mark centre   [ mark min   ] mark max   w write to the fish file".into());
+    lines.push(" Esc or C done   Space E-STOP".into());
+    frame.render_widget(Clear, popup);
+    frame.render_widget(
+        Paragraph::new(lines).block(Block::bordered().title(" Servo calibration ")),
         popup,
     );
 }
