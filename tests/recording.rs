@@ -234,6 +234,10 @@ fn a_recording_killed_with_sigkill_is_readable_up_to_its_last_second() {
     let data = RecordingData::read(&path).expect("readable after SIGKILL");
     let wall = data.scalars("/params/frequency_hz", "wall_time");
     let last = wall.last().expect("some ticks were written").0 as f64 * 1e-9;
+    eprintln!(
+        "after SIGKILL the newest tick on disk is {:.3} s old",
+        killed_at - last
+    );
     assert!(
         killed_at - last <= 1.0,
         "the newest tick on disk is {:.3} s older than the kill",

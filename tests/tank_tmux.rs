@@ -8,7 +8,10 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 fn screen(session: &str) -> String {
-    let o = Command::new("tmux").args(["capture-pane", "-p", "-t", session]).output().unwrap();
+    let o = Command::new("tmux")
+        .args(["capture-pane", "-p", "-t", session])
+        .output()
+        .unwrap();
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
@@ -19,14 +22,23 @@ fn wait_for(session: &str, needle: &str) -> String {
         if s.contains(needle) {
             return s;
         }
-        assert!(start.elapsed() < Duration::from_secs(20), "'{needle}' never appeared:\n{s}");
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "'{needle}' never appeared:\n{s}"
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
 }
 
 #[test]
 fn tank_interface_on_the_emulator_arms_swims_and_stops() {
-    assert!(Command::new("tmux").arg("-V").output().is_ok_and(|o| o.status.success()), "needs tmux");
+    assert!(
+        Command::new("tmux")
+            .arg("-V")
+            .output()
+            .is_ok_and(|o| o.status.success()),
+        "needs tmux"
+    );
     let dir = std::env::temp_dir().join(format!("robofish-tank-e2e-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let port = dir.join("board");
@@ -46,7 +58,10 @@ fn tank_interface_on_the_emulator_arms_swims_and_stops() {
     });
     let start = Instant::now();
     while !port.exists() {
-        assert!(start.elapsed() < Duration::from_secs(10), "the emulator never published its port");
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "the emulator never published its port"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     let session = format!("robofish-tank-{}", std::process::id());
@@ -64,7 +79,10 @@ fn tank_interface_on_the_emulator_arms_swims_and_stops() {
     assert!(ok.success());
     let keys = |k: &[&str]| {
         for key in k {
-            Command::new("tmux").args(["send-keys", "-t", &session, key]).status().unwrap();
+            Command::new("tmux")
+                .args(["send-keys", "-t", &session, key])
+                .status()
+                .unwrap();
             std::thread::sleep(Duration::from_millis(80));
         }
     };
@@ -75,7 +93,11 @@ fn tank_interface_on_the_emulator_arms_swims_and_stops() {
     keys(&["y"]);
     wait_for(&session, "board armed");
     std::thread::sleep(Duration::from_secs(2));
-    assert!(log.lock().unwrap().contains("ARMED pulses"), "{}", log.lock().unwrap());
+    assert!(
+        log.lock().unwrap().contains("ARMED pulses"),
+        "{}",
+        log.lock().unwrap()
+    );
     keys(&["q"]);
     wait_for(&session, "E-stop and quit?");
     keys(&["y"]);
@@ -84,8 +106,13 @@ fn tank_interface_on_the_emulator_arms_swims_and_stops() {
     std::thread::sleep(Duration::from_millis(500));
     let text = log.lock().unwrap().clone();
     let last = text.lines().last().unwrap_or_default().to_string();
-    assert!(last.starts_with("E-STOP pulses [1500, 1500]"), "the board's last state: {last}\n{text}");
-    let _ = Command::new("tmux").args(["kill-session", "-t", &session]).status();
+    assert!(
+        last.starts_with("E-STOP pulses [1500, 1500]"),
+        "the board's last state: {last}\n{text}"
+    );
+    let _ = Command::new("tmux")
+        .args(["kill-session", "-t", &session])
+        .status();
     let _ = emulator.kill();
     let _ = emulator.wait();
     let _ = std::fs::remove_dir_all(dir);

@@ -140,7 +140,15 @@ impl Recorder {
             path: path.clone(),
             source: e,
         };
-        let builder = rerun::RecordingStreamBuilder::new("robofish");
+        // Rows are batched into chunks over the whole flush interval rather than the SDK's
+        // default 200 ms: every chunk carries its own schema, so fewer, longer chunks make the
+        // file several times smaller, and the interval still bounds what a crash can lose.
+        let builder = rerun::RecordingStreamBuilder::new("robofish").batcher_config(
+            rerun::log::ChunkBatcherConfig {
+                flush_tick: FLUSH_INTERVAL,
+                ..rerun::log::ChunkBatcherConfig::DEFAULT
+            },
+        );
         let rec = if matches!(target, RecordingTarget::FileAndViewer(_)) {
             let file = rerun::sink::FileSink::new(&path).map_err(|e| open_error(Box::new(e)))?;
             builder.set_sinks((file, rerun::sink::GrpcSink::default()))
@@ -148,6 +156,9 @@ impl Recorder {
             builder.save(&path)
         }
         .map_err(|e| open_error(Box::new(e)))?;
+        // Our own timelines carry the times; the SDK's automatic log_time would add 8 bytes to
+        // every row for nothing.
+        rec.set_log_time_enabled(false);
         let (sender, receiver) = sync_channel(QUEUE_CAPACITY);
         let dropped = Arc::new(AtomicU64::new(0));
         let thread = std::thread::Builder::new()
@@ -191,7 +202,7 @@ impl Recorder {
 
 /// How old the newest data on disk may be: after a `kill -9` the file is readable up to the
 /// last flush.
-pub const FLUSH_INTERVAL: std::time::Duration = std::time::Duration::from_millis(500);
+pub const FLUSH_INTERVAL: std::time::Duration = std::time::Duration::from_millis(800);
 
 impl Drop for Recorder {
     /// A recorder dropped by an error return or a panic's unwinding still finalizes its file.
