@@ -6,7 +6,7 @@ use super::args::{GaitArgs, parse_point};
 use super::report_table;
 use crate::config::FishFile;
 use crate::model::Vec2;
-use crate::recording::records::{ParamValues, PhysicsRecord};
+use crate::recording::records::PhysicsRecord;
 use crate::recording::writer::Recorder;
 use crate::recording::{Record, RecordingTarget, StaticInfo, TickRecord, default_recording_path};
 use crate::sim::{RunSpec, StepSample, simulate};
@@ -90,7 +90,7 @@ pub fn static_info(file: &FishFile, backend: &str, tick_rate_hz: f64) -> StaticI
 
 /// The recorded state of one step of a headless run.
 pub fn tick_record(tick: u64, s: &StepSample, spec: &RunSpec, file: &FishFile) -> TickRecord {
-    let mut params = ParamValues::from(&spec.settings);
+    let mut params = spec.settings;
     params.steering_rad = s.bias_command_rad;
     TickRecord {
         tick,

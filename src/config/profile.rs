@@ -259,13 +259,7 @@ impl Profile {
                 (Some(a), _, _) => a.get(p).unwrap_or_default(),
                 (None, _, _) => continue,
             };
-            match p {
-                Param::Frequency => s.frequency_hz = v,
-                Param::Amplitude => s.tail_amplitude_bl = v,
-                Param::Wavelength => s.wavelength_m = v,
-                Param::EnvelopeRatio => s.envelope_ratio = v,
-                Param::Steering => s.steering_rad = v.to_radians(),
-            }
+            p.set(&mut s, v);
         }
         if let Some(g) = self
             .keyframes

@@ -7,7 +7,7 @@ use crate::backends::{Backend, Telemetry};
 use crate::control::controller::PlaybackStatus;
 use crate::control::{ControlEvent, Controller, OperatorCommand, Safety};
 use crate::model::HydroModel;
-use crate::recording::records::{ParamValues, PhysicsRecord};
+use crate::recording::records::PhysicsRecord;
 use crate::recording::{EventLevel, Record, RecorderHandle, TickRecord};
 use crate::sim::SwimSettings;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
@@ -104,8 +104,8 @@ pub fn tick_record(snapshot: &Snapshot, head_length_m: f64, real_time: bool) -> 
             })
             .flatten()
             .map(|d| d.as_secs_f64()),
-        target: ParamValues::from(&snapshot.target),
-        applied: ParamValues::from(&snapshot.applied),
+        target: snapshot.target,
+        applied: snapshot.applied,
         safety_code: match snapshot.safety {
             Safety::Disarmed => 0,
             Safety::Armed => 1,

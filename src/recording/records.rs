@@ -1,6 +1,7 @@
 //! What the rest of the program hands the recording thread: plain data, no Rerun types.
 
-use crate::model::{GaitKind, Vec2};
+use crate::model::Vec2;
+use crate::sim::live_metrics::LiveValues;
 use crate::sim::{StepSample, SwimReport, SwimSettings};
 
 /// Written once at the start of a recording.
@@ -20,30 +21,6 @@ pub struct StaticInfo {
     pub tick_rate_hz: f64,
 }
 
-/// The operator parameters at one tick.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ParamValues {
-    pub frequency_hz: f64,
-    pub tail_amplitude_bl: f64,
-    pub wavelength_m: f64,
-    pub envelope_ratio: f64,
-    pub steering_rad: f64,
-    pub gait: GaitKind,
-}
-
-impl From<&SwimSettings> for ParamValues {
-    fn from(s: &SwimSettings) -> Self {
-        Self {
-            frequency_hz: s.frequency_hz,
-            tail_amplitude_bl: s.tail_amplitude_bl,
-            wavelength_m: s.wavelength_m,
-            envelope_ratio: s.envelope_ratio,
-            steering_rad: s.steering_rad,
-            gait: s.gait,
-        }
-    }
-}
-
 /// The state of one control tick.
 #[derive(Clone, Debug)]
 pub struct TickRecord {
@@ -53,9 +30,9 @@ pub struct TickRecord {
     /// Wall-clock time, for runs in real time.
     pub unix_time_s: Option<f64>,
     /// What the operator (or profile) asked for.
-    pub target: ParamValues,
+    pub target: SwimSettings,
     /// What was applied this tick (ramped; amplitude zero unless armed).
-    pub applied: ParamValues,
+    pub applied: SwimSettings,
     /// 0 disarmed, 1 armed, 2 e-stopped.
     pub safety_code: u8,
     pub joint_command_rad: [f64; 2],
@@ -130,7 +107,7 @@ pub enum Record {
     LiveMetrics {
         tick: u64,
         time_s: f64,
-        values: LiveMetricsRecord,
+        values: LiveValues,
     },
     /// Records dropped so far because the writer fell behind (written at the end of a run).
     Dropped {
@@ -138,17 +115,4 @@ pub enum Record {
         time_s: f64,
         count: u64,
     },
-}
-
-/// Section-6 figures over the last tail beat, as the live interface shows them.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LiveMetricsRecord {
-    pub speed_m_s: f64,
-    pub speed_bl_s: f64,
-    pub yaw_amplitude_deg: f64,
-    pub strouhal: Option<f64>,
-    pub lighthill_efficiency: Option<f64>,
-    pub froude_efficiency: Option<f64>,
-    pub cost_of_transport_j_m: Option<f64>,
-    pub mean_joint_power_w: f64,
 }

@@ -1,9 +1,10 @@
 //! Where each record goes in the Rerun data model: entity paths, timelines and the blueprint.
 //! Documented for users in `docs/recording.md`; change both together.
 
-use super::records::{EventLevel, ParamValues, PhysicsRecord, Record, StaticInfo, TickRecord};
+use super::records::{EventLevel, PhysicsRecord, Record, StaticInfo, TickRecord};
 use crate::model::Vec2;
 use crate::model::wave::BodyWave;
+use crate::sim::SwimSettings;
 use rerun::RecordingStream;
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, BlueprintOpts, Horizontal, Spatial2DView, TextLogView,
@@ -164,7 +165,7 @@ impl SchemaWriter {
                 scalar(rec, "metrics/speed_m_s", v.speed_m_s)?;
                 scalar(rec, "metrics/speed_bl_s", v.speed_bl_s)?;
                 scalar(rec, "metrics/yaw_amplitude_deg", v.yaw_amplitude_deg)?;
-                scalar(rec, "metrics/mean_joint_power_w", v.mean_joint_power_w)?;
+                scalar(rec, "metrics/mean_joint_power_w", v.mean_power_w)?;
                 for (path, x) in [
                     ("metrics/strouhal", v.strouhal),
                     ("metrics/lighthill_efficiency", v.lighthill_efficiency),
@@ -188,7 +189,7 @@ impl SchemaWriter {
         }
     }
 
-    fn log_params(rec: &RecordingStream, prefix: &str, p: &ParamValues) -> Result {
+    fn log_params(rec: &RecordingStream, prefix: &str, p: &SwimSettings) -> Result {
         scalar(rec, &format!("{prefix}/frequency_hz"), p.frequency_hz)?;
         scalar(
             rec,

@@ -1,5 +1,6 @@
 //! Running the model over time: stepping, the report window, and whole headless runs.
 
+pub mod live_metrics;
 pub mod report;
 pub mod run;
 pub mod simulation;

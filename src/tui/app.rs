@@ -1,13 +1,13 @@
 //! The interface's state and its update function: no terminal, no clock, no I/O. Everything the
 //! view draws is here, and every key's effect is a testable change of it.
 
-use super::live_metrics::LiveMetrics;
 use crate::config::profile::{Interpolation, Keyframe, Profile};
 use crate::config::{FishFile, ServoCalibration};
 use crate::control::{OperatorCommand, Param, Safety};
 use crate::live::Snapshot;
 use crate::model::{HydroModel, Vec2};
 use crate::sim::SwimSettings;
+use crate::sim::live_metrics::LiveMetrics;
 use std::collections::VecDeque;
 use std::path::PathBuf;
 

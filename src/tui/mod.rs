@@ -4,6 +4,5 @@
 
 pub mod app;
 pub mod keys;
-pub mod live_metrics;
 pub mod runtime;
 pub mod view;

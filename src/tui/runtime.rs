@@ -9,7 +9,6 @@ use crate::config::FishFile;
 use crate::control::Controller;
 use crate::live::{self, Snapshot};
 use crate::model::HydroModel;
-use crate::recording::records::LiveMetricsRecord;
 use crate::recording::writer::Recorder;
 use crate::recording::{Record, RecordingTarget, StaticInfo};
 use crate::sim::SwimSettings;
@@ -107,16 +106,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
                     log.log(Record::LiveMetrics {
                         tick: s.tick,
                         time_s: s.time_s,
-                        values: LiveMetricsRecord {
-                            speed_m_s: m.speed_m_s,
-                            speed_bl_s: m.speed_bl_s,
-                            yaw_amplitude_deg: m.yaw_amplitude_deg,
-                            strouhal: m.strouhal,
-                            lighthill_efficiency: m.lighthill_efficiency,
-                            froude_efficiency: m.froude_efficiency,
-                            cost_of_transport_j_m: m.cost_of_transport_j_m,
-                            mean_joint_power_w: m.mean_power_w,
-                        },
+                        values: m,
                     });
                 }
                 app.recording_bytes = app
@@ -180,18 +170,7 @@ fn save_profile(
             format!("cannot write the profile {}: {e}", path.display()),
         ),
     };
-    let (tick, time_s) = app.latest.as_ref().map_or((0, 0.0), |s| (s.tick, s.time_s));
-    log.log(Record::Event {
-        tick,
-        time_s,
-        level: if warning {
-            crate::recording::EventLevel::Warn
-        } else {
-            crate::recording::EventLevel::Info
-        },
-        text: text.clone(),
-    });
-    app.log(warning, text);
+    tell(app, log, warning, text);
 }
 
 /// Writes a calibration found with the jog keys into the fish file, in place.
@@ -218,6 +197,11 @@ fn write_calibration(
             format!("calibration not written to {}: {e}", path.display()),
         ),
     };
+    tell(app, log, warning, text);
+}
+
+/// Puts a line in the interface's event log and in the recording.
+fn tell(app: &mut App, log: &crate::recording::RecorderHandle, warning: bool, text: String) {
     let (tick, time_s) = app.latest.as_ref().map_or((0, 0.0), |s| (s.tick, s.time_s));
     log.log(Record::Event {
         tick,

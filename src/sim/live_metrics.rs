@@ -1,8 +1,8 @@
 //! Section-6 quantities over the last full tail-beat period, updated at the control rate for the
 //! live display (the reports of `sim --headless` use the exact per-step window instead).
 
+use super::simulation::StepSample;
 use crate::model::Vec2;
-use crate::sim::StepSample;
 use std::collections::VecDeque;
 use std::f64::consts::TAU;
 
