@@ -13,6 +13,9 @@ static const robofish::Limits LIMITS[robofish::JOINTS] = {
 static const uint8_t PINS[robofish::JOINTS] = {9, 10};
 // Telemetry at least this often, even without traffic.
 static const uint32_t TELEMETRY_MS = 100;
+// HELLO repeats this often until a host speaks (it may open the port after the reset).
+static const uint32_t HELLO_MS = 500;
+static uint32_t last_hello_ms = 0;
 
 static robofish::Board board(LIMITS);
 static Servo servos[robofish::JOINTS];
@@ -41,6 +44,11 @@ void loop() {
   while (Serial.available() > 0) board.on_byte((uint8_t)Serial.read(), now);
   board.tick(now);
   for (uint8_t j = 0; j < robofish::JOINTS; ++j) servos[j].writeMicroseconds(board.pulse(j));
+  if (!board.heard() && now - last_hello_ms >= HELLO_MS) {
+    uint8_t out[robofish::MAX_ENCODED + 1];
+    send_frame(out, board.hello(out, tx_seq++));
+    last_hello_ms = now;
+  }
   if (board.reply_due() || now - last_telemetry_ms >= TELEMETRY_MS) {
     uint8_t out[robofish::MAX_ENCODED + 1];
     send_frame(out, board.telemetry(out, tx_seq++, loop_time_us));

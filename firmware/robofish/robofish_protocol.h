@@ -144,6 +144,8 @@ class Board {
   bool estop_latched() const { return estop_; }
   bool watchdog_tripped() const { return watchdog_tripped_; }
   uint16_t rx_errors() const { return rx_errors_; }
+  // A valid frame arrived within the watchdog period (the host is there).
+  bool heard() const { return heard_; }
   // A valid frame arrived since the last telemetry.
   bool reply_due() const { return reply_due_; }
 

@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
 
   Board b(LIMITS);
   // Boots disarmed at neutral; set-points are ignored until armed.
-  CHECK(!b.armed() && b.pulse(0) == 1500 && b.pulse(1) == 1500);
+  CHECK(!b.armed() && b.pulse(0) == 1500 && b.pulse(1) == 1500 && !b.heard());
   feed(b, v["SETPOINT_1600_1400"], 0);
   CHECK(b.pulse(0) == 1500 && b.rx_errors() == 0);
   feed(b, v["ARM"], 10);

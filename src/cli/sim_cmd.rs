@@ -103,6 +103,7 @@ pub fn tick_record(tick: u64, s: &StepSample, spec: &RunSpec, file: &FishFile) -
         joint_rad: s.joint_rad,
         pulse_us: [0, 1].map(|j| file.calibration[j].pulse_us(s.joint_command_rad[j])),
         physics: Some(PhysicsRecord::from_sample(s, spec.fish.links[0].length_m)),
+        link: None,
     }
 }
 

@@ -118,6 +118,7 @@ pub fn tick_record(snapshot: &Snapshot, head_length_m: f64, real_time: bool) -> 
             .physics
             .as_ref()
             .map(|p| PhysicsRecord::from_sample(p, head_length_m)),
+        link: t.link,
     }
 }
 

@@ -41,6 +41,8 @@ pub struct TickRecord {
     pub pulse_us: [f64; 2],
     /// What only the simulator knows: the fish's pose and loads.
     pub physics: Option<PhysicsRecord>,
+    /// The serial link's health, at the tank.
+    pub link: Option<crate::tank::link::LinkHealth>,
 }
 
 /// The simulated fish's state at a tick.

@@ -229,6 +229,17 @@ impl SchemaWriter {
             )?;
             scalar(rec, &format!("joints/q{n}/pulse_us"), t.pulse_us[j])?;
         }
+        if let Some(l) = &t.link {
+            // 0 connecting, 1 OK, 2 stale, 3 lost.
+            scalar(rec, "link/state", f64::from(l.state as u8))?;
+            if let Some(rtt) = l.rtt_ms {
+                scalar(rec, "link/rtt_ms", rtt)?;
+            }
+            scalar(rec, "link/host_rx_errors", l.host_rx_errors as f64)?;
+            scalar(rec, "link/board_rx_errors", f64::from(l.board_rx_errors))?;
+            scalar(rec, "link/unacknowledged", l.unacknowledged as f64)?;
+            scalar(rec, "link/reconnects", l.reconnects as f64)?;
+        }
         match &t.physics {
             Some(p) => self.log_physics(rec, t, p),
             None => Ok(()),
