@@ -234,3 +234,50 @@ fn calibration_jogs_reach_the_board_rate_limited() {
     // Back to the gait: amplitude ramps back up from zero.
     assert!(emu.status().armed);
 }
+
+#[test]
+fn a_profile_plays_headless_on_the_tank_and_ends_stopped() {
+    let file = FishFile::prototype();
+    let path = std::env::temp_dir().join(format!("robofish-tank-{}-play", std::process::id()));
+    let emu = start_emulator(&file, &path);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_robofish"))
+        .args([
+            "play",
+            "profiles/turn.toml",
+            "--on",
+            "tank",
+            "--port",
+            path.to_str().unwrap(),
+        ])
+        .args(["--headless", "--speed", "15", "--no-record"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for needle in [
+        "armed",
+        "profile 'turn' started",
+        "profile 'turn' finished",
+        "link OK",
+        "stopped with E-STOP",
+    ] {
+        assert!(out.contains(needle), "no '{needle}' in\n{out}");
+    }
+    let st = emu.status();
+    assert!(
+        st.frames > 100 && st.estop_latched && st.commanded_us == vec![1500, 1500],
+        "{st:?}"
+    );
+    // --on tank without a port is refused.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_robofish"))
+        .args(["play", "profiles/turn.toml", "--on", "tank"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}

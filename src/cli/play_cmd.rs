@@ -18,10 +18,24 @@ use crate::sim::run::MAX_RUN_S;
 use clap::Args;
 use std::path::PathBuf;
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnArg {
+    /// The simulated fish
+    Sim,
+    /// The robot, over its serial port (--port)
+    Tank,
+}
+
 #[derive(Clone, Debug, Args)]
 pub struct PlayArgs {
     /// The gait profile (TOML)
     pub file: PathBuf,
+    /// Where to play it
+    #[arg(long, value_enum, default_value_t = OnArg::Sim)]
+    pub on: OnArg,
+    /// The Arduino's serial port, with --on tank
+    #[arg(long, value_name = "PATH", required_if_eq("on", "tank"))]
+    pub port: Option<PathBuf>,
     /// Play as fast as possible without the interface and print the report
     #[arg(long)]
     pub headless: bool,
@@ -83,6 +97,9 @@ pub fn load(args: &PlayArgs) -> anyhow::Result<(FishFile, Profile)> {
 
 pub fn run(args: PlayArgs) -> anyhow::Result<()> {
     let (file, profile) = load(&args)?;
+    if args.on == OnArg::Tank {
+        return play_on_tank(&args, &file, profile);
+    }
     if !args.headless {
         return super::sim_cmd::run_interactive_with(
             &file,
@@ -186,5 +203,101 @@ pub fn run(args: PlayArgs) -> anyhow::Result<()> {
     if let Some(p) = path {
         println!("\n  recording: {}", p.display());
     }
+    Ok(())
+}
+
+/// A profile on the robot: in the live interface (it starts once the operator arms), or headless
+/// in real time (armed at once, stopped with E-STOP then neutral at the end or on Ctrl-C).
+fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::Result<()> {
+    let port = args
+        .port
+        .clone()
+        .ok_or_else(|| UsageError("--on tank needs --port PATH".into()))?;
+    let backend =
+        crate::backends::tank::TankBackend::connect(&port, file.fish.clone(), file.calibration)
+            .map_err(|e| UsageError(e.to_string()))?;
+    let start = SwimSettings::defaults(&file.fish);
+    let hydro = args.hydro.into();
+    if !args.headless {
+        return crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
+            start,
+            hydro,
+            backend: Box::new(backend),
+            control_rate_hz: args.rate_hz,
+            recording: args.record.target("tank"),
+            info: static_info(file, "tank", args.rate_hz),
+            fish: file.clone(),
+            profile: Some((profile, args.speed, args.looped)),
+        });
+    }
+    if args.looped && args.duration.is_none() {
+        return Err(UsageError("--loop with --headless needs --duration SECONDS".into()).into());
+    }
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(s, stop.clone())?;
+    }
+    let recorder = Recorder::start(
+        &args.record.target("tank"),
+        static_info(file, "tank", args.rate_hz),
+    )?;
+    let controller = Controller::new(file.fish.clone(), file.limits, start, hydro);
+    let (tx, rx) = std::sync::mpsc::sync_channel(1024);
+    let control = crate::live::spawn(
+        controller,
+        Box::new(backend),
+        recorder.handle(),
+        args.rate_hz,
+        file.fish.links[0].length_m,
+        tx,
+    );
+    println!(
+        "robofish play: arming the fish at {} and playing '{}'",
+        port.display(),
+        profile.name
+    );
+    control.send(OperatorCommand::Arm);
+    control.send(OperatorCommand::Play {
+        profile: Box::new(profile.clone()),
+        speed: args.speed,
+        looped: args.looped,
+    });
+    let started = std::time::Instant::now();
+    let mut seen_playing = false;
+    let mut last = None;
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        let Ok(s) = rx.recv_timeout(std::time::Duration::from_millis(200)) else {
+            continue;
+        };
+        for e in &s.events {
+            println!("  {:9.2} s  {}", s.time_s, e.text);
+        }
+        seen_playing |= s.playback.is_some();
+        let done = match args.duration {
+            Some(d) => started.elapsed().as_secs_f64() >= d,
+            None => seen_playing && s.playback.is_none(),
+        };
+        last = Some(s);
+        if done {
+            break;
+        }
+    }
+    let summary = control.stop();
+    recorder.finish();
+    if let Some(link) = last.as_ref().and_then(|s| s.telemetry.link) {
+        println!(
+            "  link {} at the end, round trip {}, {} frames rejected by the host, {} by the board",
+            link.state.label(),
+            link.rtt_ms.map_or("n/a".into(), |r| format!("{r:.1} ms")),
+            link.host_rx_errors,
+            link.board_rx_errors
+        );
+    }
+    println!(
+        "  {} ticks, lateness p50 {:.3} ms, p99 {:.3} ms; stopped with E-STOP, servos neutral",
+        summary.ticks,
+        summary.lateness.p50_us / 1e3,
+        summary.lateness.p99_us / 1e3
+    );
     Ok(())
 }
