@@ -422,3 +422,19 @@ fn calibration_jogs_one_servo_at_a_time_and_writes_what_was_marked() {
     assert_eq!(h.app.mode, Mode::Normal);
     assert!(h.app.calibration.is_none());
 }
+
+#[test]
+fn a_profile_recorded_in_the_session_plays_back_with_p() {
+    let mut h = Harness::new();
+    h.press('a');
+    h.press('y');
+    h.run(5);
+    h.press('r');
+    h.run(5);
+    h.key(KeyCode::Up, KeyModifiers::NONE);
+    h.run(5);
+    let profile = h.saved_profile_on('r');
+    assert_eq!(profile.keyframes.len(), 2);
+    let effects = h.press('p');
+    assert!(matches!(sent(&effects).as_slice(), [OperatorCommand::Play { profile: p, .. }] if **p == profile));
+}

@@ -294,18 +294,24 @@ impl App {
             }
             Action::StopPlayback => send(OperatorCommand::StopPlayback),
             Action::ToggleProfileRecording => match self.profile_recording.take() {
-                Some(rec) => vec![Effect::SaveProfile(Profile {
-                    name: "recorded session".into(),
-                    description: format!(
-                        "recorded from the live interface on {}, {} keyframes",
-                        self.backend,
-                        rec.keyframes.len()
-                    ),
-                    fish: Some(self.fish.path.clone()),
-                    interpolation: Interpolation::Hold,
-                    looped: false,
-                    keyframes: rec.keyframes,
-                })],
+                Some(rec) => {
+                    let profile = Profile {
+                        name: "recorded session".into(),
+                        description: format!(
+                            "recorded from the live interface on {}, {} keyframes",
+                            self.backend,
+                            rec.keyframes.len()
+                        ),
+                        fish: Some(self.fish.path.clone()),
+                        interpolation: Interpolation::Hold,
+                        looped: false,
+                        keyframes: rec.keyframes,
+                    };
+                    // Ready to play back at once with p.
+                    self.pending_profile = Some((profile.clone(), 1.0, false));
+                    self.log(false, "profile recorded: p plays it back");
+                    vec![Effect::SaveProfile(profile)]
+                }
                 None => {
                     let Some(s) = &self.latest else { return vec![] };
                     let mut first = Keyframe::default();
