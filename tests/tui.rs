@@ -436,5 +436,7 @@ fn a_profile_recorded_in_the_session_plays_back_with_p() {
     let profile = h.saved_profile_on('r');
     assert_eq!(profile.keyframes.len(), 2);
     let effects = h.press('p');
-    assert!(matches!(sent(&effects).as_slice(), [OperatorCommand::Play { profile: p, .. }] if **p == profile));
+    assert!(
+        matches!(sent(&effects).as_slice(), [OperatorCommand::Play { profile: p, .. }] if **p == profile)
+    );
 }
