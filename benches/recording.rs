@@ -17,7 +17,7 @@ fn bench(c: &mut Criterion) {
     let mut records = vec![];
     let mut step = 0u64;
     run(&spec, &mut |s| {
-        if step % 20 == 0 {
+        if step.is_multiple_of(20) {
             records.push(tick_record(step / 20, s, &spec, &file));
         }
         step += 1;

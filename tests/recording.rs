@@ -37,7 +37,7 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
     let mut xs = vec![];
     let mut step = 0u64;
     run(&spec, &mut |s| {
-        if step % 20 == 0 {
+        if step.is_multiple_of(20) {
             let r = tick_record(step / 20, s, &spec, &file);
             xs.push(r.physics.as_ref().unwrap().centre_of_mass_m.x);
             log.log(Record::Tick(Box::new(r)));

@@ -145,7 +145,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let every = ((1.0 / RECORD_RATE_HZ) / spec.dt_s).round().max(1.0) as u64;
     let mut step = 0u64;
     let mut observer = |s: &StepSample| {
-        if step % every == 0 {
+        if step.is_multiple_of(every) {
             log.log(Record::Tick(Box::new(tick_record(
                 step / every,
                 s,

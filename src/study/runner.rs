@@ -153,7 +153,7 @@ fn gait_run(fish: &Fish, gait: GaitKind, goal: Vec2) -> GaitRun {
     let mut path = vec![];
     let mut step = 0u64;
     let toward = run(&nav, &mut |s| {
-        if step % 100 == 0 {
+        if step.is_multiple_of(100) {
             path.push([s.centre_of_mass_m.x, s.centre_of_mass_m.y]);
         }
         step += 1;

@@ -469,7 +469,7 @@ impl App {
             );
             push_window(&mut h.yaw_deg, t, p.heading_rad.to_degrees(), CHART_SECONDS);
             push_window(&mut h.trail_m, t, p.tail_tip_m, TRAIL_SECONDS);
-            if snapshot.tick % 10 == 0 {
+            if snapshot.tick.is_multiple_of(10) {
                 h.path_m.push(p.centre_of_mass_m);
                 if h.path_m.len() > PATH_POINTS {
                     // Keep the whole path at half the resolution.
