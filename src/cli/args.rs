@@ -91,12 +91,28 @@ pub struct GaitArgs {
     pub dt: Option<f64>,
 }
 
+/// The fish file at `path`, or the built-in prototype; a bad file is a usage error.
+pub fn load_fish(path: Option<&std::path::Path>) -> Result<FishFile, UsageError> {
+    match path {
+        Some(p) => FishFile::load(p).map_err(|e| UsageError(e.to_string())),
+        None => Ok(FishFile::prototype()),
+    }
+}
+
+/// `--rate-hz`: the control loop's rate.
+pub fn check_rate_hz(rate_hz: f64) -> Result<f64, UsageError> {
+    if (1.0..=1000.0).contains(&rate_hz) {
+        Ok(rate_hz)
+    } else {
+        Err(UsageError(format!(
+            "--rate-hz {rate_hz}: the control rate must be from 1 to 1000 Hz"
+        )))
+    }
+}
+
 impl GaitArgs {
     pub fn fish_file(&self) -> anyhow::Result<FishFile> {
-        Ok(match &self.fish {
-            Some(p) => FishFile::load(p).map_err(|e| UsageError(e.to_string()))?,
-            None => FishFile::prototype(),
-        })
+        Ok(load_fish(self.fish.as_deref())?)
     }
 
     /// The settings these arguments ask for, checked against the fish.

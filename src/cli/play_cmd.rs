@@ -2,7 +2,7 @@
 //! machine goes, with the section-6 report at the end) or in the live interface.
 
 use super::UsageError;
-use super::args::{HydroArg, ServoArg};
+use super::args::{HydroArg, ServoArg, check_rate_hz, load_fish};
 use super::report_table::swim_rows;
 use super::sim_cmd::{RecordArgs, static_info};
 use crate::backends::sim::SimBackend;
@@ -68,10 +68,9 @@ fn fish_for(args: &PlayArgs) -> anyhow::Result<FishFile> {
         .ok()
         .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
         .and_then(|t| t.get("fish").and_then(|f| f.as_str()).map(PathBuf::from));
-    Ok(match args.fish.as_ref().or(peek.as_ref()) {
-        Some(p) => FishFile::load(p).map_err(|e| UsageError(e.to_string()))?,
-        None => FishFile::prototype(),
-    })
+    Ok(load_fish(
+        args.fish.as_ref().or(peek.as_ref()).map(PathBuf::as_path),
+    )?)
 }
 
 pub fn load(args: &PlayArgs) -> anyhow::Result<(FishFile, Profile)> {
@@ -82,13 +81,7 @@ pub fn load(args: &PlayArgs) -> anyhow::Result<(FishFile, Profile)> {
         ))
         .into());
     }
-    if !(args.rate_hz >= 1.0 && args.rate_hz <= 1000.0) {
-        return Err(UsageError(format!(
-            "--rate-hz {}: must be from 1 to 1000 Hz",
-            args.rate_hz
-        ))
-        .into());
-    }
+    check_rate_hz(args.rate_hz)?;
     let file = fish_for(args)?;
     let profile = Profile::load(&args.file, &file.fish, &file.limits)
         .map_err(|e| UsageError(e.to_string()))?;

@@ -125,27 +125,26 @@ pub fn render(r: &SimReport, recording: Option<&str>) -> String {
         "  gaits compared (30 s from rest, same hydro and servo)"
     );
     let _ = writeln!(out, "  {:<24}{:<16}{:<16}", "", "lighthill", "sinusoid");
-    let _ = writeln!(
-        out,
-        "  {:<24}{:<16}{:<16}",
-        "displacement",
-        format!("{:.3} m", g.lighthill_displacement_30s_m),
-        format!("{:.3} m", g.sinusoid_displacement_30s_m)
-    );
-    let _ = writeln!(
-        out,
-        "  {:<24}{:<16}{:<16}",
-        "speed U",
-        opt(g.lighthill_speed_m_s, 4, " m/s"),
-        opt(g.sinusoid_speed_m_s, 4, " m/s")
-    );
-    let _ = writeln!(
-        out,
-        "  {:<24}{:<16}{:<16}",
-        "cost of transport",
-        opt(g.lighthill_cost_of_transport_j_m, 3, " J/m"),
-        opt(g.sinusoid_cost_of_transport_j_m, 3, " J/m")
-    );
+    let both = [
+        (
+            "displacement",
+            format!("{:.3} m", g.lighthill_displacement_30s_m),
+            format!("{:.3} m", g.sinusoid_displacement_30s_m),
+        ),
+        (
+            "speed U",
+            opt(g.lighthill_speed_m_s, 4, " m/s"),
+            opt(g.sinusoid_speed_m_s, 4, " m/s"),
+        ),
+        (
+            "cost of transport",
+            opt(g.lighthill_cost_of_transport_j_m, 3, " J/m"),
+            opt(g.sinusoid_cost_of_transport_j_m, 3, " J/m"),
+        ),
+    ];
+    for (label, lighthill, sinusoid) in both {
+        let _ = writeln!(out, "  {label:<24}{lighthill:<16}{sinusoid:<16}");
+    }
     let _ = writeln!(
         out,
         "  {:<24}{}",

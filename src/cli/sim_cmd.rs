@@ -2,7 +2,7 @@
 //! section-6 report.
 
 use super::UsageError;
-use super::args::{GaitArgs, parse_point};
+use super::args::{GaitArgs, check_rate_hz, parse_point};
 use super::report_table;
 use crate::config::FishFile;
 use crate::model::Vec2;
@@ -201,13 +201,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
 fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
     let file = args.gait.fish_file()?;
     let start = args.gait.settings(&file)?;
-    if !(args.rate_hz >= 1.0 && args.rate_hz <= 1000.0) {
-        return Err(UsageError(format!(
-            "--rate-hz {}: the control rate must be from 1 to 1000 Hz",
-            args.rate_hz
-        ))
-        .into());
-    }
+    check_rate_hz(args.rate_hz)?;
     if args.goal.is_some() || args.json {
         return Err(UsageError("--goal and --json go with --headless".into()).into());
     }

@@ -1,7 +1,5 @@
 //! `robofish study`: the paper's parameter studies on the simulator.
 
-use super::UsageError;
-use crate::config::FishFile;
 use crate::recording::writer::utc_stamp;
 use crate::study::{Grid, StudyName, claims, output, run_studies};
 use clap::Args;
@@ -24,10 +22,7 @@ pub struct StudyArgs {
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
-    let file = match &args.fish {
-        Some(p) => FishFile::load(p).map_err(|e| UsageError(e.to_string()))?,
-        None => FishFile::prototype(),
-    };
+    let file = super::args::load_fish(args.fish.as_deref())?;
     let mut names = if args.names.is_empty() {
         StudyName::ALL.to_vec()
     } else {

@@ -2,6 +2,7 @@
 //! serial ports to find it on.
 
 use super::UsageError;
+use super::args::{check_rate_hz, load_fish};
 use super::sim_cmd::{RecordArgs, static_info};
 use crate::backends::tank::TankBackend;
 use crate::config::FishFile;
@@ -36,15 +37,9 @@ pub struct EmulateArgs {
     pub fish: Option<PathBuf>,
 }
 
-fn fish_file(path: &Option<PathBuf>) -> anyhow::Result<FishFile> {
-    Ok(match path {
-        Some(p) => FishFile::load(p).map_err(|e| UsageError(e.to_string()))?,
-        None => FishFile::prototype(),
-    })
-}
-
 pub fn tank(args: TankArgs) -> anyhow::Result<()> {
-    let file = fish_file(&args.fish)?;
+    let file = load_fish(args.fish.as_deref())?;
+    check_rate_hz(args.rate_hz)?;
     let backend = TankBackend::connect(&args.port, file.fish.clone(), file.calibration)
         .map_err(|e| UsageError(e.to_string()))?;
     let start = SwimSettings::defaults(&file.fish);
@@ -79,7 +74,7 @@ pub fn servo_rate_us_per_s(file: &FishFile) -> f64 {
 }
 
 pub fn emulate(args: EmulateArgs) -> anyhow::Result<()> {
-    let file = fish_file(&args.fish)?;
+    let file = load_fish(args.fish.as_deref())?;
     let emulator = Emulator::start(&args.path, board_limits(&file), servo_rate_us_per_s(&file))
         .map_err(|e| {
             anyhow::anyhow!("cannot start the emulator at {}: {e}", args.path.display())

@@ -110,6 +110,17 @@ impl Param {
         }
     }
 
+    /// How fast the applied value follows its target, in the operator's unit per second.
+    pub fn ramp_rate_per_s(self) -> f64 {
+        match self {
+            Param::Frequency => FREQUENCY_RAMP_HZ_PER_S,
+            Param::Amplitude => AMPLITUDE_RAMP_BL_PER_S,
+            Param::Wavelength => WAVELENGTH_RAMP_M_PER_S,
+            Param::EnvelopeRatio => ENVELOPE_RAMP_PER_S,
+            Param::Steering => STEERING_RAMP_RAD_PER_S.to_degrees(),
+        }
+    }
+
     pub fn unit(self) -> &'static str {
         match self {
             Param::Frequency => "Hz",
@@ -515,32 +526,12 @@ impl Controller {
         if !armed {
             goal.steering_rad = 0.0;
         }
+        for p in Param::ALL {
+            let step = p.ramp_rate_per_s() * dt_s;
+            let v = approach(p.get(&self.applied), p.get(&goal), step);
+            p.set(&mut self.applied, v);
+        }
         let a = &mut self.applied;
-        a.frequency_hz = approach(
-            a.frequency_hz,
-            goal.frequency_hz,
-            FREQUENCY_RAMP_HZ_PER_S * dt_s,
-        );
-        a.tail_amplitude_bl = approach(
-            a.tail_amplitude_bl,
-            goal.tail_amplitude_bl,
-            AMPLITUDE_RAMP_BL_PER_S * dt_s,
-        );
-        a.wavelength_m = approach(
-            a.wavelength_m,
-            goal.wavelength_m,
-            WAVELENGTH_RAMP_M_PER_S * dt_s,
-        );
-        a.envelope_ratio = approach(
-            a.envelope_ratio,
-            goal.envelope_ratio,
-            ENVELOPE_RAMP_PER_S * dt_s,
-        );
-        a.steering_rad = approach(
-            a.steering_rad,
-            goal.steering_rad,
-            STEERING_RAMP_RAD_PER_S * dt_s,
-        );
         if let Some(g) = self.pending_gait
             && a.tail_amplitude_bl == 0.0
         {
