@@ -1,5 +1,6 @@
 use clap::Parser;
 use robofish::cli::{Cli, UsageError, run};
+use robofish::recording::RecordingError;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -7,8 +8,15 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            if robofish::cli::output::is_broken_pipe(&e) {
+                // The reader of our output went away (`robofish inspect FILE | head -1`): what it
+                // wanted it has; there is nobody left to tell.
+                return ExitCode::SUCCESS;
+            }
             eprintln!("robofish: {e:#}");
-            if e.downcast_ref::<UsageError>().is_some() {
+            if e.downcast_ref::<UsageError>().is_some()
+                || e.downcast_ref::<RecordingError>().is_some()
+            {
                 ExitCode::from(2)
             } else {
                 ExitCode::from(1)

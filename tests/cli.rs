@@ -78,10 +78,10 @@ fn invalid_flags_exit_with_2_and_say_what_is_allowed() {
     let cases: &[(&[&str], &str)] = &[
         (
             &["--tbf", "-1"],
-            "--tbf -1: the tail-beat frequency must be more than 0",
+            "--tbf -1: the tail-beat frequency must be from 0.05 to 3 Hz",
         ),
         (
-            &["--amplitude", "0.5", "--wavelength", "0.2"],
+            &["--amplitude", "0.2", "--wavelength", "0.3"],
             "--amplitude: the chord fit cannot follow",
         ),
         (
@@ -90,7 +90,7 @@ fn invalid_flags_exit_with_2_and_say_what_is_allowed() {
         ),
         (
             &["--wavelength", "0"],
-            "--wavelength: wavelength 0 m is not allowed",
+            "--wavelength 0: the wavelength must be from 0.3 to 5 m",
         ),
         (&["--dt", "0.5"], "--dt 0.5: the integration step must be"),
         (&["--goal", "3"], "'3' is not a point"),

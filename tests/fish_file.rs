@@ -49,7 +49,7 @@ fn a_negative_length_names_the_key_the_value_and_the_line() {
     assert_eq!(
         e,
         format!(
-            "fish.toml:{line}:12: body.length_m = -0.22 is not allowed: it must be a positive number of metres"
+            "fish.toml:{line}:12: body.length_m = -0.22 is not allowed: it must be from 0.02 to 3 metres"
         )
     );
 }
@@ -61,7 +61,7 @@ fn a_zero_mass_is_refused() {
     assert_eq!(
         e,
         format!(
-            "fish.toml:{line}:11: tail.mass_kg = 0 is not allowed: it must be a positive number of kilograms"
+            "fish.toml:{line}:11: tail.mass_kg = 0 is not allowed: it must be from 0.01 to 200 kilograms"
         )
     );
 }
@@ -73,7 +73,7 @@ fn a_nan_is_refused() {
     assert_eq!(
         e,
         format!(
-            "fish.toml:{line}:10: fin.span_m = NaN is not allowed: it must be a number of at least 0 metres"
+            "fish.toml:{line}:10: fin.span_m = NaN is not allowed: it must be from 0 to 1.5 metres"
         )
     );
 }
@@ -121,10 +121,10 @@ fn a_missing_section_and_a_wrong_type_are_located() {
 fn a_default_gait_the_chord_fit_cannot_follow_is_refused() {
     let e = parse_with(
         "tail_amplitude_bl = 0.10\nwavelength_m = 1.0",
-        "tail_amplitude_bl = 0.5\nwavelength_m = 0.2",
+        "tail_amplitude_bl = 0.25\nwavelength_m = 0.3",
     );
     assert!(
-        e.contains("gait.tail_amplitude_bl = 0.5 is not allowed: the chord fit cannot follow"),
+        e.contains("gait.tail_amplitude_bl = 0.25 is not allowed: the chord fit cannot follow"),
         "{e}"
     );
 }

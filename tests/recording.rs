@@ -49,7 +49,7 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
     assert_eq!(recorder.finish(), 0);
 
     let data = RecordingData::read(&path).unwrap();
-    assert!(data.truncated.is_none());
+    assert!(data.damage.is_none());
     let entities = data.entities();
     for e in [
         "/params/frequency_hz",

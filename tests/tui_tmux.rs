@@ -1,84 +1,25 @@
 //! The real binary in a real terminal: tmux runs `robofish sim`, keys are typed, the screen is
 //! read, the operator quits, and the recording is read back to find what was typed.
 
+mod common;
+
+use common::tmux::Tmux;
 use robofish::recording::reader::RecordingData;
-use std::process::Command;
-use std::time::{Duration, Instant};
-
-struct Tmux {
-    session: String,
-}
-
-impl Tmux {
-    fn start(command: &str) -> Self {
-        let version = Command::new("tmux").arg("-V").output();
-        assert!(
-            version.is_ok_and(|o| o.status.success()),
-            "this test needs tmux (apt-get install tmux)"
-        );
-        let session = format!("robofish-e2e-{}", std::process::id());
-        let status = Command::new("tmux")
-            .args(["new-session", "-d", "-s", &session, "-x", "120", "-y", "40"])
-            .arg(format!("{command}; echo EXIT=$?; sleep 30"))
-            .status()
-            .unwrap();
-        assert!(status.success());
-        Self { session }
-    }
-
-    fn keys(&self, keys: &[&str]) {
-        for k in keys {
-            let ok = Command::new("tmux")
-                .args(["send-keys", "-t", &self.session, k])
-                .status()
-                .unwrap();
-            assert!(ok.success());
-            std::thread::sleep(Duration::from_millis(60));
-        }
-    }
-
-    fn screen(&self) -> String {
-        let o = Command::new("tmux")
-            .args(["capture-pane", "-p", "-t", &self.session])
-            .output()
-            .unwrap();
-        String::from_utf8_lossy(&o.stdout).into_owned()
-    }
-
-    fn wait_for(&self, needle: &str) -> String {
-        let start = Instant::now();
-        loop {
-            let s = self.screen();
-            if s.contains(needle) {
-                return s;
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(20),
-                "'{needle}' never appeared; the screen:\n{s}"
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
-}
-
-impl Drop for Tmux {
-    fn drop(&mut self) {
-        let _ = Command::new("tmux")
-            .args(["kill-session", "-t", &self.session])
-            .status();
-    }
-}
+use std::time::Duration;
 
 #[test]
 fn operator_session_in_tmux_is_recorded() {
     let dir = std::env::temp_dir().join(format!("robofish-tmux-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rrd = dir.join("session.rrd");
-    let tmux = Tmux::start(&format!(
-        "{} sim --record {}",
-        env!("CARGO_BIN_EXE_robofish"),
-        rrd.display()
-    ));
+    let tmux = Tmux::start(
+        "e2e",
+        &format!(
+            "{} sim --record {}",
+            env!("CARGO_BIN_EXE_robofish"),
+            rrd.display()
+        ),
+    );
     tmux.wait_for("DISARMED");
     tmux.keys(&["a"]);
     tmux.wait_for("Arm the fish?");

@@ -2,6 +2,8 @@
 
 use super::UsageError;
 use crate::config::FishFile;
+use crate::config::error::number;
+use crate::config::fish_file::{MAX_ENVELOPE_RATIO, MIN_FREQUENCY_HZ, PHYSICAL_RANGES, max_dt_s};
 use crate::model::{GaitKind, HydroModel, ServoModel, Vec2};
 use crate::sim::SwimSettings;
 use clap::{Args, ValueEnum};
@@ -89,6 +91,10 @@ pub struct GaitArgs {
     /// Integration step in seconds [default: from the fish file]
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub dt: Option<f64>,
+    /// Allow gait flags beyond the fish file's operator limits (for studies): still within
+    /// what the model can swim (the chord fit, the joint limit, 20 Hz)
+    #[arg(long)]
+    pub unlimited: bool,
 }
 
 /// The fish file at `path`, or the built-in prototype; a bad file is a usage error.
@@ -96,6 +102,22 @@ pub fn load_fish(path: Option<&std::path::Path>) -> Result<FishFile, UsageError>
     match path {
         Some(p) => FishFile::load(p).map_err(|e| UsageError(e.to_string())),
         None => Ok(FishFile::prototype()),
+    }
+}
+
+/// The live interface draws on the terminal and reads its keys: without one (a script, a pipe,
+/// `setsid ... </dev/null`) it is refused before anything starts, so no recording is left behind.
+pub fn require_terminal() -> Result<(), UsageError> {
+    use std::io::IsTerminal as _;
+    if std::io::stdin().is_terminal() && std::io::stdout().is_terminal() {
+        Ok(())
+    } else {
+        Err(UsageError(
+            "the live interface needs a terminal, and standard input or output is not one; \
+             run it in a terminal, or without the interface: `robofish sim --headless`, \
+             `robofish play FILE --headless`"
+                .into(),
+        ))
     }
 }
 
@@ -115,24 +137,85 @@ impl GaitArgs {
         Ok(load_fish(self.fish.as_deref())?)
     }
 
-    /// The settings these arguments ask for, checked against the fish.
+    /// The settings these arguments ask for, checked against the fish: each flag given must
+    /// lie within the fish file's operator limits (or, with `--unlimited`, within what the model
+    /// can swim). What is not given comes from the fish file, which was checked when loaded, so
+    /// an error never blames a flag that was not given.
     pub fn settings(&self, file: &FishFile) -> Result<SwimSettings, UsageError> {
         let defaults = file.fish.default_gait;
-        let f = self.tbf.unwrap_or(defaults.frequency_hz);
-        if !(f > 0.0 && f <= 20.0) {
-            return Err(UsageError(format!(
-                "--tbf {f}: the tail-beat frequency must be more than 0 and at most 20 Hz"
-            )));
-        }
-        let limit = file.fish.joint_limit_rad.to_degrees();
-        if self.steering.is_nan() || self.steering.abs() > limit {
-            return Err(UsageError(format!(
-                "--steering {}: the steering bias must be within the joint limit, -{limit} to {limit} degrees",
-                self.steering
-            )));
-        }
+        let limits = &file.limits;
+        let how = if self.unlimited {
+            "(--unlimited)"
+        } else {
+            "(the fish file's limits; --unlimited goes beyond them)"
+        };
+        let check = |flag: &str, what: &str, value: Option<f64>, lo: f64, hi: f64, unit: &str| {
+            match value {
+                Some(v) if !(v.is_finite() && v >= lo && v <= hi) => Err(UsageError(format!(
+                    "{flag} {}: {what} must be from {lo} to {hi} {unit} {how}",
+                    number(v)
+                ))),
+                _ => Ok(()),
+            }
+        };
+        let joint_limit_deg = file.fish.joint_limit_rad.to_degrees();
+        let (max_f, max_a, (min_l, max_l), max_s) = if self.unlimited {
+            (
+                MAX_FREQUENCY_UNLIMITED_HZ,
+                crate::model::gait::max_tail_amplitude_bl(&file.fish),
+                PHYSICAL_RANGES.wavelength_m,
+                joint_limit_deg,
+            )
+        } else {
+            (
+                limits.max_frequency_hz,
+                limits.max_tail_amplitude_bl,
+                (limits.min_wavelength_m, limits.max_wavelength_m),
+                limits.max_steering_rad.to_degrees(),
+            )
+        };
+        check(
+            "--tbf",
+            "the tail-beat frequency",
+            self.tbf,
+            MIN_FREQUENCY_HZ,
+            max_f,
+            "Hz",
+        )?;
+        check(
+            "--amplitude",
+            "the tail amplitude",
+            self.amplitude,
+            0.0,
+            max_a,
+            "BL",
+        )?;
+        check(
+            "--wavelength",
+            "the wavelength",
+            self.wavelength,
+            min_l,
+            max_l,
+            "m",
+        )?;
+        check(
+            "--envelope-ratio",
+            "the envelope ratio",
+            self.envelope_ratio,
+            0.0,
+            MAX_ENVELOPE_RATIO,
+            "",
+        )?;
+        check(
+            "--steering",
+            "the steering bias",
+            Some(self.steering),
+            -max_s,
+            max_s,
+            "degrees",
+        )?;
         let settings = SwimSettings {
-            frequency_hz: f,
+            frequency_hz: self.tbf.unwrap_or(defaults.frequency_hz),
             tail_amplitude_bl: self.amplitude.unwrap_or(defaults.tail_amplitude_bl),
             wavelength_m: self.wavelength.unwrap_or(defaults.wavelength_m),
             envelope_ratio: self.envelope_ratio.unwrap_or(defaults.envelope_ratio),
@@ -143,35 +226,74 @@ impl GaitArgs {
             let mut shape = settings.shape();
             shape.gait = gait;
             crate::model::GaitShape::new(&file.fish, shape).map_err(|e| {
-                let flag = match e {
-                    crate::model::gait::GaitError::Wavelength(_) => "--wavelength",
-                    crate::model::gait::GaitError::EnvelopeRatio(_) => "--envelope-ratio",
-                    _ => "--amplitude",
+                let (flag, given) = match e {
+                    crate::model::gait::GaitError::Wavelength(_) => {
+                        ("--wavelength", self.wavelength.is_some())
+                    }
+                    crate::model::gait::GaitError::EnvelopeRatio(_) => {
+                        ("--envelope-ratio", self.envelope_ratio.is_some())
+                    }
+                    _ => ("--amplitude", self.amplitude.is_some()),
                 };
-                UsageError(format!("{flag}: {e}"))
+                let shape_flags_given = self.amplitude.is_some()
+                    || self.wavelength.is_some()
+                    || self.envelope_ratio.is_some();
+                if given || shape_flags_given {
+                    UsageError(format!("{flag}: {e} ({gait} gait)"))
+                } else {
+                    UsageError(format!(
+                        "{}: the fish file's [gait] has no {gait} gait: {e}",
+                        file.path.display()
+                    ))
+                }
             })?;
         }
         Ok(settings)
     }
 
+    /// `--dt`, or the fish file's step: within the simulator's range and at most a tenth of the
+    /// fish's time constants.
     pub fn dt_s(&self, file: &FishFile) -> Result<f64, UsageError> {
-        let dt = self.dt.unwrap_or(file.dt_s);
-        if dt > 0.0 && dt <= 0.01 {
+        let Some(dt) = self.dt else {
+            return Ok(file.dt_s);
+        };
+        let (lo, hi) = PHYSICAL_RANGES.dt_s;
+        let hi = hi.min(max_dt_s(&file.fish));
+        if dt.is_finite() && dt >= lo && dt <= hi {
             Ok(dt)
         } else {
             Err(UsageError(format!(
-                "--dt {dt}: the integration step must be more than 0 and at most 0.01 s"
+                "--dt {}: the integration step must be from {lo} to {hi} s (at most a tenth of \
+                 the servo's and the steering's time constants)",
+                number(dt)
             )))
         }
     }
 }
+
+/// The highest tail-beat frequency with `--unlimited`.
+pub const MAX_FREQUENCY_UNLIMITED_HZ: f64 = 20.0;
+
+/// How far a `--goal` may be: the run gives up after 120 s, and no fish of this size swims
+/// further than this in that time.
+pub const MAX_GOAL_DISTANCE_M: f64 = 1000.0;
 
 /// Parses `X,Y` in metres.
 pub fn parse_point(s: &str) -> Result<Vec2, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     match parts.as_slice() {
         [x, y] => match (x.parse::<f64>(), y.parse::<f64>()) {
-            (Ok(x), Ok(y)) if x.is_finite() && y.is_finite() => Ok(Vec2::new(x, y)),
+            (Ok(x), Ok(y)) if x.is_finite() && y.is_finite() => {
+                let goal = Vec2::new(x, y);
+                if goal.x.hypot(goal.y) <= MAX_GOAL_DISTANCE_M {
+                    Ok(goal)
+                } else {
+                    Err(format!(
+                        "'{s}' is {:.0} m away: a goal must be within {MAX_GOAL_DISTANCE_M} m of the start",
+                        goal.x.hypot(goal.y)
+                    ))
+                }
+            }
             _ => Err(format!(
                 "'{s}' is not a point: expected two numbers in metres, X,Y"
             )),

@@ -1,6 +1,7 @@
 //! The command line: one subcommand per thing an operator or researcher does.
 
 pub mod args;
+pub mod output;
 pub mod play_cmd;
 pub mod profile_cmd;
 pub mod recording_cmds;

@@ -3,6 +3,7 @@
 
 use super::UsageError;
 use super::args::{HydroArg, ServoArg, check_rate_hz, load_fish};
+use super::output::outln;
 use super::report_table::swim_rows;
 use super::sim_cmd::{RecordArgs, static_info};
 use crate::backends::sim::SimBackend;
@@ -40,13 +41,13 @@ pub struct PlayArgs {
     #[arg(long)]
     pub headless: bool,
     /// Profile time per real second
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub speed: f64,
     /// Start again at the end
     #[arg(long = "loop")]
     pub looped: bool,
     /// Headless: stop after this many seconds (needed with --loop)
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Fish description file [default: the profile's, else the built-in one]
     #[arg(long, value_name = "FILE")]
@@ -56,21 +57,54 @@ pub struct PlayArgs {
     #[arg(long, value_enum, default_value_t = ServoArg::Lag)]
     pub servo: ServoArg,
     /// Control rate in Hz
-    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 50.0,
+        allow_negative_numbers = true
+    )]
     pub rate_hz: f64,
     #[command(flatten)]
     pub record: RecordArgs,
 }
 
-/// The fish file: `--fish`, else the one the profile names, else the built-in one.
+/// The fish file: `--fish`, else the one the profile names (relative to the profile's own
+/// directory), else the built-in one.
 fn fish_for(args: &PlayArgs) -> anyhow::Result<FishFile> {
-    let peek = std::fs::read_to_string(&args.file)
+    if let Some(f) = &args.fish {
+        return Ok(load_fish(Some(f))?);
+    }
+    // Only the `fish` key is looked at here; the whole profile is validated against the fish
+    // once it is known, with every error located.
+    let named = crate::config::read::read_text(&args.file)
         .ok()
         .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
         .and_then(|t| t.get("fish").and_then(|f| f.as_str()).map(PathBuf::from));
-    Ok(load_fish(
-        args.fish.as_ref().or(peek.as_ref()).map(PathBuf::as_path),
-    )?)
+    match named {
+        None => Ok(load_fish(None)?),
+        Some(named) => {
+            let path = Profile::fish_path_from(&args.file, &named);
+            FishFile::load(&path).map_err(|e| {
+                UsageError(format!(
+                    "{}: its fish = \"{}\" names {}, which cannot be used: {e}",
+                    args.file.display(),
+                    named.display(),
+                    path.display()
+                ))
+                .into()
+            })
+        }
+    }
+}
+
+/// `--duration`, where given: a positive, finite number of seconds within one run's limit.
+fn check_duration(duration: Option<f64>) -> Result<(), UsageError> {
+    match duration {
+        Some(d) if !(d > 0.0 && d <= MAX_RUN_S) => Err(UsageError(format!(
+            "--duration {d}: must be more than 0 and at most {MAX_RUN_S} seconds"
+        ))),
+        _ => Ok(()),
+    }
 }
 
 pub fn load(args: &PlayArgs) -> anyhow::Result<(FishFile, Profile)> {
@@ -82,14 +116,20 @@ pub fn load(args: &PlayArgs) -> anyhow::Result<(FishFile, Profile)> {
         .into());
     }
     check_rate_hz(args.rate_hz)?;
+    check_duration(args.duration)?;
     let file = fish_for(args)?;
     let profile = Profile::load(&args.file, &file.fish, &file.limits)
         .map_err(|e| UsageError(e.to_string()))?;
     Ok((file, profile))
 }
 
-pub fn run(args: PlayArgs) -> anyhow::Result<()> {
+pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
+    if !args.headless {
+        super::args::require_terminal()?;
+    }
     let (file, profile) = load(&args)?;
+    // `loop = true` in the file loops as `--loop` does.
+    args.looped |= profile.looped;
     if args.on == OnArg::Tank {
         return play_on_tank(&args, &file, profile);
     }
@@ -105,7 +145,10 @@ pub fn run(args: PlayArgs) -> anyhow::Result<()> {
         );
     }
     if args.looped && args.duration.is_none() {
-        return Err(UsageError("--loop with --headless needs --duration SECONDS".into()).into());
+        return Err(UsageError(
+            "a looping profile (--loop, or loop = true in the file) with --headless needs --duration SECONDS".into(),
+        )
+        .into());
     }
     let dt_tick = 1.0 / args.rate_hz;
     let model = FishModel::new(file.fish.clone(), args.hydro.into(), args.servo.into());
@@ -113,7 +156,7 @@ pub fn run(args: PlayArgs) -> anyhow::Result<()> {
     let mut backend =
         SimBackend::new(model, &start, file.dt_s, file.calibration)?.with_report_window();
     let mut controller = Controller::new(file.fish.clone(), file.limits, start, args.hydro.into());
-    let recorder = Recorder::start(
+    let recorder = Recorder::start_lossless(
         &args.record.target("sim"),
         static_info(&file, "sim", args.rate_hz),
     )?;
@@ -173,7 +216,7 @@ pub fn run(args: PlayArgs) -> anyhow::Result<()> {
     drop(log);
     let path = recorder.path.clone();
     recorder.finish();
-    println!(
+    outln!(
         "robofish play: profile '{}' ({}), {:.2} s of profile at speed x{}; ran {:.2} simulated s",
         profile.name,
         args.file.display(),
@@ -182,19 +225,19 @@ pub fn run(args: PlayArgs) -> anyhow::Result<()> {
         last.time_s
     );
     for line in printed {
-        println!("  {line}");
+        outln!("  {line}");
     }
-    println!();
+    outln!();
     match &report {
         Some(r) => {
             for (k, v) in swim_rows(r) {
-                println!("  {k:<24}{v}");
+                outln!("  {k:<24}{v}");
             }
         }
-        None => println!("  no report window: the run was shorter than 30 s plus 5 tail beats"),
+        None => outln!("  no report window: the run was shorter than 30 s plus 5 tail beats"),
     }
     if let Some(p) = path {
-        println!("\n  recording: {}", p.display());
+        outln!("\n  recording: {}", p.display());
     }
     Ok(())
 }
@@ -224,7 +267,10 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
         });
     }
     if args.looped && args.duration.is_none() {
-        return Err(UsageError("--loop with --headless needs --duration SECONDS".into()).into());
+        return Err(UsageError(
+            "a looping profile (--loop, or loop = true in the file) with --headless needs --duration SECONDS".into(),
+        )
+        .into());
     }
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
@@ -244,7 +290,7 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
         file.fish.links[0].length_m,
         tx,
     );
-    println!(
+    outln!(
         "robofish play: arming the fish at {} and playing '{}'",
         port.display(),
         profile.name
@@ -263,7 +309,7 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
             continue;
         };
         for e in &s.events {
-            println!("  {:9.2} s  {}", s.time_s, e.text);
+            let _ = super::output::print_line(&format!("  {:9.2} s  {}", s.time_s, e.text));
         }
         seen_playing |= s.playback.is_some();
         let done = match args.duration {
@@ -278,7 +324,7 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
     let summary = control.stop();
     recorder.finish();
     if let Some(link) = last.as_ref().and_then(|s| s.telemetry.link) {
-        println!(
+        outln!(
             "  link {} at the end, round trip {}, {} frames rejected by the host, {} by the board",
             link.state.label(),
             link.rtt_ms.map_or("n/a".into(), |r| format!("{r:.1} ms")),
@@ -286,7 +332,7 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
             link.board_rx_errors
         );
     }
-    println!(
+    outln!(
         "  {} ticks, lateness p50 {:.3} ms, p99 {:.3} ms; stopped with E-STOP, servos neutral",
         summary.ticks,
         summary.lateness.p50_us / 1e3,

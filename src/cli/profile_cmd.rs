@@ -2,6 +2,7 @@
 //! recording so it can be replayed.
 
 use super::UsageError;
+use super::output::{out, outln};
 use crate::config::profile::{Interpolation, Keyframe, Profile};
 use crate::control::Param;
 use crate::model::GaitKind;
@@ -26,6 +27,8 @@ pub enum ProfileCommand {
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
     },
+    /// Print the built-in fish file (profiles/fish-74cm.toml), to save a copy to edit or calibrate
+    Fish,
 }
 
 /// The keyframes of the `/params` series: one at the start with every value, then one at each
@@ -96,6 +99,10 @@ pub fn profile_from_recording(data: &RecordingData, name: &str) -> Option<Profil
 pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     match args.command {
         ProfileCommand::FromRrd { file, output } => from_rrd(&file, &output),
+        ProfileCommand::Fish => {
+            out!("{}", crate::config::fish_file::PROTOTYPE_TOML);
+            Ok(())
+        }
     }
 }
 
@@ -110,12 +117,18 @@ fn from_rrd(file: &Path, output: &Path) -> anyhow::Result<()> {
             file.display()
         ))
     })?;
-    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
+    let text = profile.to_toml();
+    // What is written must be a profile `play` reads back.
+    if let Err(e) = toml::from_str::<toml::Table>(&text) {
+        anyhow::bail!("internal error: the recovered profile is not valid TOML: {e}");
     }
-    std::fs::write(output, profile.to_toml())
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", output.display()))?;
-    println!(
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| UsageError(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    std::fs::write(output, text)
+        .map_err(|e| UsageError(format!("cannot write {}: {e}", output.display())))?;
+    outln!(
         "{}: {} keyframes over {:.2} s -> {}",
         file.display(),
         profile.keyframes.len(),

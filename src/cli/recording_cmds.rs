@@ -1,6 +1,7 @@
 //! `robofish replay` and `robofish inspect`: looking at a recording after the run.
 
 use super::UsageError;
+use super::output::{out, outln};
 use crate::recording::inspect::Inspection;
 use clap::Args;
 use std::path::PathBuf;
@@ -41,9 +42,9 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<()> {
 pub fn inspect(args: InspectArgs) -> anyhow::Result<()> {
     let inspection = Inspection::of(&args.file).map_err(|e| UsageError(e.to_string()))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&inspection)?);
+        outln!("{}", serde_json::to_string_pretty(&inspection)?);
     } else {
-        print!("{}", inspection.render());
+        out!("{}", inspection.render());
     }
     Ok(())
 }

@@ -3,6 +3,7 @@
 
 use super::UsageError;
 use super::args::{GaitArgs, check_rate_hz, parse_point};
+use super::output::{out, outln};
 use super::report_table;
 use crate::config::FishFile;
 use crate::model::Vec2;
@@ -38,7 +39,12 @@ pub struct SimArgs {
     #[arg(long)]
     pub json: bool,
     /// Control loop rate of the interactive view, in Hz
-    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 50.0,
+        allow_negative_numbers = true
+    )]
     pub rate_hz: f64,
     #[command(flatten)]
     pub gait: GaitArgs,
@@ -78,9 +84,12 @@ pub fn static_info(file: &FishFile, backend: &str, tick_rate_hz: f64) -> StaticI
         version: env!("CARGO_PKG_VERSION").into(),
         backend: backend.into(),
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
-        fish_file_text: std::fs::read_to_string(&file.path)
-            .unwrap_or_else(|_| crate::config::fish_file::PROTOTYPE_TOML.into()),
-        fish_file_path: file.path.display().to_string(),
+        fish_file_text: file.text.clone(),
+        fish_file_path: if file.builtin {
+            format!("(built in: {})", file.path.display())
+        } else {
+            file.path.display().to_string()
+        },
         body_length_m: file.fish.body_length_m(),
         link_lengths_m: file.fish.links.map(|l| l.length_m),
         joint_limit_rad: file.fish.joint_limit_rad,
@@ -137,7 +146,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         goal_m: args.goal,
         cancel: Some(interrupted.clone()),
     };
-    let recorder = Recorder::start(
+    let recorder = Recorder::start_lossless(
         &args.record.target("sim"),
         static_info(&file, "sim", RECORD_RATE_HZ),
     )?;
@@ -189,16 +198,17 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     if args.json {
         let mut value = serde_json::to_value(&report)?;
         value["recording"] = serde_json::json!(path.as_ref().map(|p| p.display().to_string()));
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        outln!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         let p = path.as_ref().map(|p| p.display().to_string());
-        print!("{}", report_table::render(&report, p.as_deref()));
+        out!("{}", report_table::render(&report, p.as_deref()));
     }
     Ok(())
 }
 
 /// The live view on the simulated fish, in real time.
 fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
+    super::args::require_terminal()?;
     let file = args.gait.fish_file()?;
     let start = args.gait.settings(&file)?;
     check_rate_hz(args.rate_hz)?;

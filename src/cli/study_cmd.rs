@@ -1,5 +1,6 @@
 //! `robofish study`: the paper's parameter studies on the simulator.
 
+use super::output::{out, outln};
 use crate::recording::writer::utc_stamp;
 use crate::study::{Grid, StudyName, claims, output, run_studies};
 use clap::Args;
@@ -55,8 +56,8 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     let wall = started.elapsed().as_secs_f64();
     let claims = claims::evaluate(&results);
     let written = output::write_all(&results, &claims, &out)?;
-    print!("{}", output::summary(&results, &claims));
-    println!(
+    out!("{}", output::summary(&results, &claims));
+    outln!(
         "\n  wall time {wall:.2} s on {} threads; {} files in {}",
         rayon::current_num_threads(),
         written.len(),

@@ -2,7 +2,8 @@
 //! serial ports to find it on.
 
 use super::UsageError;
-use super::args::{check_rate_hz, load_fish};
+use super::args::{check_rate_hz, load_fish, require_terminal};
+use super::output::outln;
 use super::sim_cmd::{RecordArgs, static_info};
 use crate::backends::tank::TankBackend;
 use crate::config::FishFile;
@@ -21,7 +22,12 @@ pub struct TankArgs {
     #[arg(long, value_name = "FILE")]
     pub fish: Option<PathBuf>,
     /// Control rate in Hz
-    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 50.0,
+        allow_negative_numbers = true
+    )]
     pub rate_hz: f64,
     #[command(flatten)]
     pub record: RecordArgs,
@@ -38,6 +44,7 @@ pub struct EmulateArgs {
 }
 
 pub fn tank(args: TankArgs) -> anyhow::Result<()> {
+    require_terminal()?;
     let file = load_fish(args.fish.as_deref())?;
     check_rate_hz(args.rate_hz)?;
     let backend = TankBackend::connect(&args.port, file.fish.clone(), file.calibration)
@@ -79,7 +86,8 @@ pub fn emulate(args: EmulateArgs) -> anyhow::Result<()> {
         .map_err(|e| {
             anyhow::anyhow!("cannot start the emulator at {}: {e}", args.path.display())
         })?;
-    println!("{}", args.path.display());
+    // The port for scripts; the emulator goes on whether or not anyone reads it.
+    let _ = super::output::print_line(&args.path.display().to_string());
     eprintln!(
         "robofish emulate: a virtual robofish board at {} (pty {}); connect with\n  robofish tank --port {}\nCtrl-C stops it.",
         args.path.display(),
@@ -133,7 +141,7 @@ pub fn ports() -> anyhow::Result<()> {
     let ports = serialport::available_ports()
         .map_err(|e| anyhow::anyhow!("cannot list serial ports: {e}"))?;
     if ports.is_empty() {
-        println!("no serial ports found");
+        outln!("no serial ports found");
     }
     for p in ports {
         match p.port_type {
@@ -142,7 +150,7 @@ pub fn ports() -> anyhow::Result<()> {
                     .iter()
                     .find(|(vid, _)| *vid == u.vid)
                     .map(|(_, n)| *n);
-                println!(
+                outln!(
                     "{}  USB {:04x}:{:04x}  {} {}{}",
                     p.port_name,
                     u.vid,
@@ -152,7 +160,7 @@ pub fn ports() -> anyhow::Result<()> {
                     arduino.map_or(String::new(), |n| format!("  <- {n}"))
                 );
             }
-            other => println!("{}  {:?}", p.port_name, other),
+            other => outln!("{}  {:?}", p.port_name, other),
         }
     }
     Ok(())

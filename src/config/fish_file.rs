@@ -178,7 +178,13 @@ pub struct PresetParams {
 /// A loaded and validated fish file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FishFile {
+    /// Where it was read from; for the built-in file, the path of the shipped copy (for
+    /// messages only: nothing is ever written there).
     pub path: PathBuf,
+    /// Built into the binary rather than read from disk: there is no file to write back to.
+    pub builtin: bool,
+    /// The text it was parsed from, verbatim (recorded with every run).
+    pub text: String,
     pub name: String,
     pub servo_model: String,
     pub fish: Fish,
@@ -191,6 +197,64 @@ pub struct FishFile {
 /// The fish file shipped with the project, built in so that `robofish` runs from any directory.
 pub const PROTOTYPE_TOML: &str = include_str!("../../profiles/fish-74cm.toml");
 pub const PROTOTYPE_PATH: &str = "profiles/fish-74cm.toml";
+
+/// The ranges a fish file's physical constants must lie in: wide enough for any fish-sized
+/// robot (a few centimetres to a few metres, grams to hundreds of kilograms), narrow enough that
+/// what passes gives finite dynamics.
+pub struct PhysicalRanges {
+    pub length_m: (f64, f64),
+    pub mass_kg: (f64, f64),
+    pub depth_m: (f64, f64),
+    pub fin_span_m: (f64, f64),
+    pub density_kg_m3: (f64, f64),
+    pub drag_coefficient: (f64, f64),
+    pub servo_time_constant_s: (f64, f64),
+    pub servo_max_rate_rad_s: (f64, f64),
+    pub stall_torque_n_m: (f64, f64),
+    pub steering_time_constant_s: (f64, f64),
+    pub heading_gain: (f64, f64),
+    pub max_frequency_hz: (f64, f64),
+    pub wavelength_m: (f64, f64),
+    pub dt_s: (f64, f64),
+}
+
+pub const PHYSICAL_RANGES: PhysicalRanges = PhysicalRanges {
+    length_m: (0.02, 3.0),
+    mass_kg: (0.01, 200.0),
+    depth_m: (0.005, 1.5),
+    fin_span_m: (0.0, 1.5),
+    density_kg_m3: (0.0, 2000.0),
+    drag_coefficient: (0.0, 10.0),
+    servo_time_constant_s: (0.001, 1.0),
+    servo_max_rate_rad_s: (0.1, 100.0),
+    stall_torque_n_m: (0.001, 1000.0),
+    steering_time_constant_s: (0.01, 60.0),
+    heading_gain: (0.0, 10.0),
+    max_frequency_hz: (0.05, 20.0),
+    wavelength_m: (0.05, 100.0),
+    dt_s: (1e-4, 0.01),
+};
+
+/// The integration step must be this many times shorter than the servo's (and the steering's)
+/// time constant: RK4 on a first-order lag is accurate only for `dt` well under `tau` (and
+/// unstable beyond about `2.8 tau`).
+pub const STEPS_PER_TIME_CONSTANT: f64 = 10.0;
+
+/// Presets reachable from the keyboard (keys 1 to 9).
+pub const MAX_PRESETS: usize = 9;
+/// The lowest tail-beat frequency a gait may start from: below it the report window (five
+/// periods) would outlast any run.
+pub const MIN_FREQUENCY_HZ: f64 = 0.05;
+/// The envelope ratio's range, as the operator may set it.
+pub const MAX_ENVELOPE_RATIO: f64 = 10.0;
+
+/// The largest step the fish's own time constants allow.
+pub fn max_dt_s(fish: &Fish) -> f64 {
+    fish.servo
+        .time_constant_s
+        .min(fish.steering.time_constant_s)
+        / STEPS_PER_TIME_CONSTANT
+}
 
 /// Checks numbers against their rules, naming the key on failure.
 struct Checker<'a> {
@@ -215,40 +279,106 @@ impl Checker<'_> {
                 self.text,
                 v.span(),
                 key,
-                x,
+                super::error::number(x),
                 allowed,
             ))
         }
     }
 
-    fn positive(&self, key: &str, v: &Num, unit: &str) -> Result<f64, FileError> {
+    /// A number from `lo` to `hi` (inclusive): the range of values a fish of this kind can
+    /// have, so that a typo (a mass of 1e300, a length of zero) is refused rather than swum.
+    fn within(&self, key: &str, v: &Num, lo: f64, hi: f64, unit: &str) -> Result<f64, FileError> {
         self.num(
             key,
             v,
-            |x| x > 0.0,
-            &format!("it must be a positive number of {unit}"),
-        )
-    }
-
-    fn non_negative(&self, key: &str, v: &Num, what: &str) -> Result<f64, FileError> {
-        self.num(
-            key,
-            v,
-            |x| x >= 0.0,
-            &format!("it must be a number of at least 0 {what}"),
+            |x| (lo..=hi).contains(&x),
+            format!("it must be from {lo} to {hi} {unit}").trim_end(),
         )
     }
 
     fn link(&self, name: &str, raw: &RawLink) -> Result<Link, FileError> {
-        let length = self.positive(&format!("{name}.length_m"), &raw.length_m, "metres")?;
-        let mass = self.positive(&format!("{name}.mass_kg"), &raw.mass_kg, "kilograms")?;
-        let depth = self.positive(&format!("{name}.depth_m"), &raw.depth_m, "metres")?;
+        let r = &PHYSICAL_RANGES;
+        let length = self.within(
+            &format!("{name}.length_m"),
+            &raw.length_m,
+            r.length_m.0,
+            r.length_m.1,
+            "metres",
+        )?;
+        let mass = self.within(
+            &format!("{name}.mass_kg"),
+            &raw.mass_kg,
+            r.mass_kg.0,
+            r.mass_kg.1,
+            "kilograms",
+        )?;
+        let depth = self.within(
+            &format!("{name}.depth_m"),
+            &raw.depth_m,
+            r.depth_m.0,
+            r.depth_m.1,
+            "metres",
+        )?;
         let mut link = Link::rod(length, mass, depth);
         if let Some(j) = &raw.yaw_inertia_kg_m2 {
-            link.inertia_kg_m2 =
-                self.positive(&format!("{name}.yaw_inertia_kg_m2"), j, "kg m^2")?;
+            // From a tenth to ten times a uniform rod's: a link is neither a point nor a dumbbell
+            // of absurd reach.
+            let rod = link.inertia_kg_m2;
+            link.inertia_kg_m2 = self.within(
+                &format!("{name}.yaw_inertia_kg_m2"),
+                j,
+                rod / 10.0,
+                rod * 10.0,
+                "kg m^2 (a tenth to ten times a uniform rod of this length and mass)",
+            )?;
         }
         Ok(link)
+    }
+
+    /// A gait (the defaults or a preset) inside the file's own operator limits: what the
+    /// operator could not dial in, the file may not start from either.
+    fn gait_within_limits(
+        &self,
+        prefix: &str,
+        g: &RawGait,
+        limits: &OperatorLimits,
+    ) -> Result<GaitParams, FileError> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        Ok(GaitParams {
+            frequency_hz: self.num(
+                &key("frequency_hz"),
+                &g.frequency_hz,
+                |x| x >= MIN_FREQUENCY_HZ && x <= limits.max_frequency_hz,
+                &format!(
+                    "it must be from {MIN_FREQUENCY_HZ} to limits.max_frequency_hz = {} hertz",
+                    limits.max_frequency_hz
+                ),
+            )?,
+            tail_amplitude_bl: self.num(
+                &key("tail_amplitude_bl"),
+                &g.tail_amplitude_bl,
+                |x| x >= 0.0 && x <= limits.max_tail_amplitude_bl,
+                &format!(
+                    "it must be from 0 to limits.max_tail_amplitude_bl = {} BL",
+                    limits.max_tail_amplitude_bl
+                ),
+            )?,
+            wavelength_m: self.num(
+                &key("wavelength_m"),
+                &g.wavelength_m,
+                |x| x >= limits.min_wavelength_m && x <= limits.max_wavelength_m,
+                &format!(
+                    "it must be from limits.min_wavelength_m = {} to limits.max_wavelength_m = {} m",
+                    limits.min_wavelength_m, limits.max_wavelength_m
+                ),
+            )?,
+            envelope_ratio: self.num(
+                &key("envelope_ratio"),
+                &g.envelope_ratio,
+                |x| (0.0..=MAX_ENVELOPE_RATIO).contains(&x),
+                &format!("it must be from 0 to {MAX_ENVELOPE_RATIO}"),
+            )?,
+        })
     }
 
     fn shape_error(&self, key_prefix: &str, raw: &RawGait, e: GaitError) -> FileError {
@@ -271,14 +401,16 @@ impl Checker<'_> {
 impl FishFile {
     /// Reads and validates a fish file.
     pub fn load(path: &Path) -> Result<Self, FileError> {
-        let text = std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))?;
+        let text = super::read::read_text(path)?;
         Self::parse(path, &text)
     }
 
     /// The prototype's file as shipped.
     pub fn prototype() -> Self {
-        Self::parse(Path::new(PROTOTYPE_PATH), PROTOTYPE_TOML)
-            .expect("the shipped fish file is valid (tested)")
+        let mut file = Self::parse(Path::new(PROTOTYPE_PATH), PROTOTYPE_TOML)
+            .expect("the shipped fish file is valid (tested)");
+        file.builtin = true;
+        file
     }
 
     /// Validates `text`, the content of `path` (used in messages only).
@@ -290,25 +422,54 @@ impl FishFile {
             c.link("body", &raw.body)?,
             c.link("tail", &raw.tail)?,
         ];
+        let r = &PHYSICAL_RANGES;
         let w = &raw.water;
+        let drag = |key: &str, v: &Num| {
+            c.within(
+                key,
+                v,
+                r.drag_coefficient.0,
+                r.drag_coefficient.1,
+                "(dimensionless)",
+            )
+        };
         let fluid = Fluid {
-            density_kg_m3: c.non_negative("water.density_kg_m3", &w.density_kg_m3, "kg/m^3")?,
-            tangential_drag: c.non_negative(
+            density_kg_m3: c.within(
+                "water.density_kg_m3",
+                &w.density_kg_m3,
+                r.density_kg_m3.0,
+                r.density_kg_m3.1,
+                "kg/m^3 (0 is a vacuum)",
+            )?,
+            tangential_drag: drag(
                 "water.tangential_drag_coefficient",
                 &w.tangential_drag_coefficient,
-                "(dimensionless)",
             )?,
-            normal_drag: c.non_negative(
-                "water.normal_drag_coefficient",
-                &w.normal_drag_coefficient,
-                "(dimensionless)",
-            )?,
+            normal_drag: drag("water.normal_drag_coefficient", &w.normal_drag_coefficient)?,
         };
         let s = &raw.servo;
         let servo = ServoSpec {
-            time_constant_s: c.positive("servo.time_constant_s", &s.time_constant_s, "seconds")?,
-            max_rate_rad_s: c.positive("servo.max_rate_rad_s", &s.max_rate_rad_s, "rad/s")?,
-            stall_torque_n_m: c.positive("servo.stall_torque_n_m", &s.stall_torque_n_m, "N m")?,
+            time_constant_s: c.within(
+                "servo.time_constant_s",
+                &s.time_constant_s,
+                r.servo_time_constant_s.0,
+                r.servo_time_constant_s.1,
+                "seconds",
+            )?,
+            max_rate_rad_s: c.within(
+                "servo.max_rate_rad_s",
+                &s.max_rate_rad_s,
+                r.servo_max_rate_rad_s.0,
+                r.servo_max_rate_rad_s.1,
+                "rad/s",
+            )?,
+            stall_torque_n_m: c.within(
+                "servo.stall_torque_n_m",
+                &s.stall_torque_n_m,
+                r.stall_torque_n_m.0,
+                r.stall_torque_n_m.1,
+                "N m",
+            )?,
         };
         let limit_deg = c.num(
             "joints.limit_deg",
@@ -318,12 +479,20 @@ impl FishFile {
         )?;
         let st = &raw.steering;
         let steering = Steering {
-            time_constant_s: c.positive(
+            time_constant_s: c.within(
                 "steering.time_constant_s",
                 &st.time_constant_s,
+                r.steering_time_constant_s.0,
+                r.steering_time_constant_s.1,
                 "seconds",
             )?,
-            heading_gain: c.non_negative("steering.heading_gain", &st.heading_gain, "rad/rad")?,
+            heading_gain: c.within(
+                "steering.heading_gain",
+                &st.heading_gain,
+                r.heading_gain.0,
+                r.heading_gain.1,
+                "rad of bias per rad of heading error",
+            )?,
             max_bias_rad: c
                 .num(
                     "steering.max_bias_deg",
@@ -333,40 +502,44 @@ impl FishFile {
                 )?
                 .to_radians(),
         };
-        let g = &raw.gait;
-        let default_gait = GaitParams {
-            frequency_hz: c.positive("gait.frequency_hz", &g.frequency_hz, "hertz")?,
-            tail_amplitude_bl: *g.tail_amplitude_bl.get_ref(),
-            wavelength_m: *g.wavelength_m.get_ref(),
-            envelope_ratio: *g.envelope_ratio.get_ref(),
-        };
-        let fish = Fish {
+        let mut fish = Fish {
             links,
-            fin_span_m: c.non_negative("fin.span_m", &raw.fin.span_m, "metres")?,
+            fin_span_m: c.within(
+                "fin.span_m",
+                &raw.fin.span_m,
+                r.fin_span_m.0,
+                r.fin_span_m.1,
+                "metres",
+            )?,
             fluid,
             servo,
             joint_limit_rad: limit_deg.to_radians(),
             steering,
-            default_gait,
+            default_gait: GaitParams {
+                frequency_hz: 1.0,
+                tail_amplitude_bl: 0.0,
+                wavelength_m: 1.0,
+                envelope_ratio: 0.0,
+            },
         };
-        let shape = |gait: GaitParams| ShapeParams {
-            tail_amplitude_bl: gait.tail_amplitude_bl,
-            wavelength_m: gait.wavelength_m,
-            envelope_ratio: gait.envelope_ratio,
-            gait: GaitKind::Lighthill,
-        };
-        GaitShape::new(&fish, shape(default_gait)).map_err(|e| c.shape_error("gait", g, e))?;
+        let max_dt = max_dt_s(&fish);
         let dt_s = c.num(
             "simulation.dt_s",
             &raw.simulation.dt_s,
-            |x| x > 0.0 && x <= 0.01,
-            "it must be more than 0 and at most 0.01 seconds",
+            |x| (r.dt_s.0..=r.dt_s.1.min(max_dt)).contains(&x),
+            &format!(
+                "it must be from {} to {} seconds, and at most a tenth of the servo's and the \
+                 steering's time constants ({} s here)",
+                r.dt_s.0, r.dt_s.1, max_dt
+            ),
         )?;
         let l = &raw.limits;
         let limits = OperatorLimits {
-            max_frequency_hz: c.positive(
+            max_frequency_hz: c.within(
                 "limits.max_frequency_hz",
                 &l.max_frequency_hz,
+                r.max_frequency_hz.0,
+                r.max_frequency_hz.1,
                 "hertz",
             )?,
             max_tail_amplitude_bl: c.num(
@@ -375,14 +548,18 @@ impl FishFile {
                 |x| x > 0.0 && x < crate::model::gait::max_tail_amplitude_bl(&fish),
                 "it must be more than 0 and less than the fitted links' share of the body",
             )?,
-            min_wavelength_m: c.positive(
+            min_wavelength_m: c.within(
                 "limits.min_wavelength_m",
                 &l.min_wavelength_m,
+                r.wavelength_m.0,
+                r.wavelength_m.1,
                 "metres",
             )?,
-            max_wavelength_m: c.positive(
+            max_wavelength_m: c.within(
                 "limits.max_wavelength_m",
                 &l.max_wavelength_m,
+                r.wavelength_m.0,
+                r.wavelength_m.1,
                 "metres",
             )?,
             max_steering_rad: c
@@ -407,29 +584,42 @@ impl FishFile {
                 ),
             ));
         }
+        let g = &raw.gait;
+        let default_gait = c.gait_within_limits("gait", g, &limits)?;
+        fish.default_gait = default_gait;
+        let shape = |gait: GaitParams| ShapeParams {
+            tail_amplitude_bl: gait.tail_amplitude_bl,
+            wavelength_m: gait.wavelength_m,
+            envelope_ratio: gait.envelope_ratio,
+            gait: GaitKind::Lighthill,
+        };
+        GaitShape::new(&fish, shape(default_gait)).map_err(|e| c.shape_error("gait", g, e))?;
         let calibration = Self::calibration(&c, &raw.servo_calibration, text, path)?;
+        // Only nine presets can be reached (keys 1 to 9); more is a mistake, and refusing it
+        // keeps validation short whatever the file holds.
+        if let Some(extra) = raw.presets.get(MAX_PRESETS) {
+            return Err(FileError::invalid(
+                path,
+                text,
+                extra.frequency_hz.span(),
+                format!("presets[{MAX_PRESETS}]"),
+                format!("{} presets", raw.presets.len()),
+                format!("a fish file holds at most {MAX_PRESETS} presets, one per key 1 to 9"),
+            ));
+        }
         let presets = raw
             .presets
             .iter()
             .enumerate()
             .map(|(i, p)| {
                 let key = format!("presets[{i}]");
-                let gait = GaitParams {
-                    frequency_hz: c.positive(
-                        &format!("{key}.frequency_hz"),
-                        &p.frequency_hz,
-                        "hertz",
-                    )?,
-                    tail_amplitude_bl: *p.tail_amplitude_bl.get_ref(),
-                    wavelength_m: *p.wavelength_m.get_ref(),
-                    envelope_ratio: *p.envelope_ratio.get_ref(),
-                };
                 let raw_gait = RawGait {
                     frequency_hz: p.frequency_hz.clone(),
                     tail_amplitude_bl: p.tail_amplitude_bl.clone(),
                     wavelength_m: p.wavelength_m.clone(),
                     envelope_ratio: p.envelope_ratio.clone(),
                 };
+                let gait = c.gait_within_limits(&key, &raw_gait, &limits)?;
                 GaitShape::new(&fish, shape(gait))
                     .map_err(|e| c.shape_error(&key, &raw_gait, e))?;
                 let kind = match &p.gait {
@@ -454,6 +644,8 @@ impl FishFile {
             .collect::<Result<Vec<_>, FileError>>()?;
         Ok(Self {
             path: path.to_path_buf(),
+            builtin: false,
+            text: text.to_string(),
             name: raw.name.unwrap_or_else(|| "unnamed fish".into()),
             servo_model: raw
                 .servo

@@ -4,6 +4,7 @@
 pub mod error;
 pub mod fish_file;
 pub mod profile;
+pub mod read;
 
 pub use error::FileError;
 pub use fish_file::{FishFile, PresetParams, ServoCalibration};

@@ -96,7 +96,7 @@ struct RawKeyframe {
 
 impl Profile {
     pub fn load(path: &Path, fish: &Fish, limits: &OperatorLimits) -> Result<Self, FileError> {
-        let text = std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))?;
+        let text = super::read::read_text(path)?;
         Self::parse(path, &text, fish, limits)
     }
 
@@ -212,11 +212,17 @@ impl Profile {
         };
         // Every keyframe's parameters, resolved from the fish's defaults, must be a wave the
         // chord fit can follow (linear interpolation between two such waves stays one: the wave
-        // only gets steeper with amplitude and shorter wavelengths).
+        // only gets steeper with amplitude and shorter wavelengths). One pass, each shape checked
+        // once: a long recorded profile mostly repeats the same few shapes.
         let base = SwimSettings::defaults(fish);
+        let schedule = Schedule::new(&profile);
+        let mut checked = std::collections::HashSet::new();
         for (i, k) in profile.keyframes.iter().enumerate() {
-            let s = profile.settings_at(k.time_s, &base);
-            if let Err(e) = GaitShape::new(fish, s.shape()) {
+            let shape = schedule.at(k.time_s, &base).shape();
+            if !checked.insert(shape.bits()) {
+                continue;
+            }
+            if let Err(e) = GaitShape::new(fish, shape) {
                 let span = raw.keyframes[i].time_s.span();
                 return Err(invalid(
                     span,
@@ -229,57 +235,40 @@ impl Profile {
         Ok(profile)
     }
 
+    /// Where the fish file the profile names is: relative to the profile's own directory (so a
+    /// profile plays from anywhere), or as written when absolute.
+    pub fn fish_path_from(profile_path: &Path, named: &Path) -> PathBuf {
+        if named.is_absolute() {
+            named.to_path_buf()
+        } else {
+            profile_path
+                .parent()
+                .unwrap_or_else(|| Path::new(""))
+                .join(named)
+        }
+    }
+
     /// The time of the last keyframe.
     pub fn duration_s(&self) -> f64 {
         self.keyframes.last().map_or(0.0, |k| k.time_s)
     }
 
     /// The parameters at `time_s` into the profile, starting from `base` for anything the
-    /// profile has not set yet.
+    /// profile has not set yet. (Builds the [`Schedule`] each call: a playback keeps one.)
     pub fn settings_at(&self, time_s: f64, base: &SwimSettings) -> SwimSettings {
-        // A keyframe reached to within rounding counts as reached: profile time is accumulated
-        // tick by tick and would otherwise land a hair short of a keyframe and miss a tick.
-        let time_s = time_s + 1e-9;
-        let mut s = *base;
-        for p in Param::ALL {
-            let before = self
-                .keyframes
-                .iter()
-                .rev()
-                .find(|k| k.time_s <= time_s && k.get(p).is_some());
-            let after = self
-                .keyframes
-                .iter()
-                .find(|k| k.time_s > time_s && k.get(p).is_some());
-            let v = match (before, after, self.interpolation) {
-                (Some(a), Some(b), Interpolation::Linear) => {
-                    let (va, vb) = (a.get(p).unwrap_or_default(), b.get(p).unwrap_or_default());
-                    va + (vb - va) * (time_s - a.time_s) / (b.time_s - a.time_s)
-                }
-                (Some(a), _, _) => a.get(p).unwrap_or_default(),
-                (None, _, _) => continue,
-            };
-            p.set(&mut s, v);
-        }
-        if let Some(g) = self
-            .keyframes
-            .iter()
-            .rev()
-            .filter(|k| k.time_s <= time_s)
-            .find_map(|k| k.gait)
-        {
-            s.gait = g;
-        }
-        s
+        Schedule::new(self).at(time_s, base)
     }
 
-    /// The profile as TOML, in the documented format.
+    /// The profile as TOML, in the documented format (strings quoted and escaped as TOML, not
+    /// as Rust, so any name survives a round trip).
     pub fn to_toml(&self) -> String {
+        let string = |v: &str| toml::Value::String(v.to_string()).to_string();
+        let float = |v: f64| toml::Value::Float(v).to_string();
         let mut o = String::new();
-        let _ = writeln!(o, "name = {:?}", self.name);
-        let _ = writeln!(o, "description = {:?}", self.description);
+        let _ = writeln!(o, "name = {}", string(&self.name));
+        let _ = writeln!(o, "description = {}", string(&self.description));
         if let Some(f) = &self.fish {
-            let _ = writeln!(o, "fish = {:?}", f.display().to_string());
+            let _ = writeln!(o, "fish = {}", string(&f.display().to_string()));
         }
         let interp = match self.interpolation {
             Interpolation::Hold => "hold",
@@ -287,10 +276,10 @@ impl Profile {
         };
         let _ = writeln!(o, "interpolation = \"{interp}\"\nloop = {}", self.looped);
         for k in &self.keyframes {
-            let _ = writeln!(o, "\n[[keyframe]]\ntime_s = {}", k.time_s);
+            let _ = writeln!(o, "\n[[keyframe]]\ntime_s = {}", float(k.time_s));
             for p in Param::ALL {
                 if let Some(v) = k.get(p) {
-                    let _ = writeln!(o, "{} = {v}", p.key());
+                    let _ = writeln!(o, "{} = {}", p.key(), float(v));
                 }
             }
             if let Some(g) = k.gait {
@@ -298,5 +287,66 @@ impl Profile {
             }
         }
         o
+    }
+}
+
+/// A profile's keyframes sorted into one track per parameter, so that the parameters at any
+/// time are found by binary search: a playback asks every tick, and validation once per
+/// keyframe, and neither may grow with the square of a long profile.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Schedule {
+    /// `(time, value)` of the keyframes that set each parameter, in [`Param::ALL`] order.
+    tracks: [Vec<(f64, f64)>; 5],
+    gaits: Vec<(f64, GaitKind)>,
+    interpolation: Interpolation,
+}
+
+impl Schedule {
+    pub fn new(profile: &Profile) -> Self {
+        let tracks = Param::ALL.map(|p| {
+            profile
+                .keyframes
+                .iter()
+                .filter_map(|k| k.get(p).map(|v| (k.time_s, v)))
+                .collect()
+        });
+        let gaits = profile
+            .keyframes
+            .iter()
+            .filter_map(|k| k.gait.map(|g| (k.time_s, g)))
+            .collect();
+        Self {
+            tracks,
+            gaits,
+            interpolation: profile.interpolation,
+        }
+    }
+
+    /// The parameters at `time_s` into the profile, starting from `base` for anything the
+    /// profile has not set yet.
+    pub fn at(&self, time_s: f64, base: &SwimSettings) -> SwimSettings {
+        // A keyframe reached to within rounding counts as reached: profile time is accumulated
+        // tick by tick and would otherwise land a hair short of a keyframe and miss a tick.
+        let time_s = time_s + 1e-9;
+        let mut s = *base;
+        for (p, track) in Param::ALL.iter().zip(&self.tracks) {
+            // Keyframes at or before `time_s`; among equal times the last one wins.
+            let reached = track.partition_point(|(t, _)| *t <= time_s);
+            let Some(&(ta, va)) = reached.checked_sub(1).map(|i| &track[i]) else {
+                continue;
+            };
+            let v = match (track.get(reached), self.interpolation) {
+                (Some(&(tb, vb)), Interpolation::Linear) => {
+                    va + (vb - va) * (time_s - ta) / (tb - ta)
+                }
+                _ => va,
+            };
+            p.set(&mut s, v);
+        }
+        let reached = self.gaits.partition_point(|(t, _)| *t <= time_s);
+        if let Some(&(_, g)) = reached.checked_sub(1).map(|i| &self.gaits[i]) {
+            s.gait = g;
+        }
+        s
     }
 }

@@ -4,7 +4,7 @@
 //! do this tick.
 
 use crate::config::fish_file::{OperatorLimits, PresetParams};
-use crate::config::profile::Profile;
+use crate::config::profile::{Profile, Schedule};
 use crate::model::{Fish, GaitKind, GaitShape, HydroModel};
 use crate::sim::SwimSettings;
 
@@ -176,6 +176,8 @@ pub struct Playback {
     pub paused: bool,
     /// The targets when it started: what the profile has not set yet stays at these.
     base: SwimSettings,
+    /// The profile's keyframes by parameter, built once for the ticks to look up.
+    schedule: Schedule,
 }
 
 /// What the interface shows of a playback.
@@ -365,6 +367,7 @@ impl Controller {
                     if looped { ", looping" } else { "" }
                 );
                 self.playback = Some(Playback {
+                    schedule: Schedule::new(&profile),
                     profile: *profile,
                     elapsed_s: 0.0,
                     speed,
@@ -485,7 +488,7 @@ impl Controller {
         let Some(p) = &mut self.playback else {
             return vec![];
         };
-        let mut next = p.profile.settings_at(p.elapsed_s, &p.base);
+        let mut next = p.schedule.at(p.elapsed_s, &p.base);
         let limits = self.limits;
         for param in Param::ALL {
             let (lo, hi) = param.range(&limits);

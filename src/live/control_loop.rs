@@ -10,9 +10,13 @@ use crate::model::HydroModel;
 use crate::recording::records::PhysicsRecord;
 use crate::recording::{EventLevel, Record, RecorderHandle, TickRecord};
 use crate::sim::SwimSettings;
+use std::collections::VecDeque;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
+
+/// How long one tick may spend applying queued operator commands (of a 20 ms period at 50 Hz).
+pub const COMMAND_BUDGET: Duration = Duration::from_millis(3);
 
 /// What the control loop publishes after each tick.
 #[derive(Clone, Debug)]
@@ -222,6 +226,7 @@ fn run(
     let mut latency_all = Vec::new();
     let mut reported_drops = 0;
     let mut stopping = false;
+    let mut backlog: VecDeque<(OperatorCommand, Instant)> = VecDeque::new();
     for tick in 0u64.. {
         sleep_until(deadline);
         let woke = Instant::now();
@@ -230,16 +235,45 @@ fn run(
         let mut pressed = vec![];
         loop {
             match receiver.try_recv() {
-                Ok(LoopMessage::Command(c, at)) => {
-                    events.extend(controller.apply(c));
-                    pressed.push(at);
-                }
+                Ok(LoopMessage::Command(c, at)) => backlog.push_back((c, at)),
                 Ok(LoopMessage::Stop) | Err(TryRecvError::Disconnected) => {
-                    events.extend(controller.apply(OperatorCommand::EStop));
                     stopping = true;
                     break;
                 }
                 Err(TryRecvError::Empty) => break,
+            }
+        }
+        // An E-STOP goes ahead of everything queued: it is applied this tick, and the commands
+        // queued before it are dropped (the stop supersedes them).
+        let last_stop = backlog
+            .iter()
+            .rposition(|(c, _)| *c == OperatorCommand::EStop);
+        if stopping || last_stop.is_some() {
+            events.extend(controller.apply(OperatorCommand::EStop));
+        }
+        if let Some(last) = last_stop {
+            let (_, at) = backlog[last];
+            pressed.push(at);
+            let dropped = last;
+            backlog.drain(..=last);
+            if dropped > 0 {
+                events.push(ControlEvent {
+                    warning: true,
+                    text: format!("E-STOP first: {dropped} queued commands before it dropped"),
+                });
+            }
+        }
+        if stopping {
+            backlog.clear();
+        }
+        // The rest within a budget, so that a storm of commands (each may check the chord fit)
+        // never holds up the tick: what is left waits for the next one.
+        let budget_start = Instant::now();
+        while let Some((c, at)) = backlog.pop_front() {
+            events.extend(controller.apply(c));
+            pressed.push(at);
+            if budget_start.elapsed() >= COMMAND_BUDGET {
+                break;
             }
         }
         let mut snapshot = match advance(controller, backend, events, tick, dt_s) {

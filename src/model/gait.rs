@@ -68,6 +68,20 @@ pub struct ShapeParams {
     pub gait: GaitKind,
 }
 
+impl ShapeParams {
+    /// The exact values, as a key: two shapes with the same bits have the same gait.
+    pub fn bits(&self) -> ([u64; 3], GaitKind) {
+        (
+            [
+                self.tail_amplitude_bl.to_bits(),
+                self.wavelength_m.to_bits(),
+                self.envelope_ratio.to_bits(),
+            ],
+            self.gait,
+        )
+    }
+}
+
 /// Why a parameter set has no gait.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum GaitError {

@@ -1,5 +1,6 @@
 //! `robofish inspect`: a recording summarised without a viewer.
 
+use super::framing::Damage;
 use super::reader::{ReadError, RecordingData};
 use super::schema::{EVENTS, TIMELINE_TIME};
 use serde::Serialize;
@@ -45,8 +46,10 @@ pub struct Inspection {
     pub events: Vec<(f64, String)>,
     pub speed: Option<SpeedStats>,
     pub dropped_records: u64,
-    /// Set when the file ends in the middle of a message (read up to there).
-    pub truncated: Option<String>,
+    /// Set when the file ends early (a crash, `kill -9`, a full disk): read up to there.
+    pub cut_short: Option<String>,
+    /// Set when bytes inside the file are not a recording's: read up to there.
+    pub corrupt: Option<String>,
 }
 
 fn seconds(ns: i64) -> f64 {
@@ -121,7 +124,14 @@ impl Inspection {
             events,
             speed,
             dropped_records,
-            truncated: data.truncated.clone(),
+            cut_short: match &data.damage {
+                Some(d @ Damage::CutShort { .. }) => Some(d.to_string()),
+                _ => None,
+            },
+            corrupt: match &data.damage {
+                Some(d @ Damage::Corrupt { .. }) => Some(d.to_string()),
+                _ => None,
+            },
         }
     }
 
@@ -138,8 +148,17 @@ impl Inspection {
             "  duration {:.2} s, {} ticks",
             self.duration_s, self.ticks
         );
-        if let Some(t) = &self.truncated {
-            let _ = writeln!(o, "  CUT SHORT: read up to the last whole message ({t})");
+        if let Some(t) = &self.cut_short {
+            let _ = writeln!(
+                o,
+                "  CUT SHORT: read up to the last whole message; the file is {t}"
+            );
+        }
+        if let Some(t) = &self.corrupt {
+            let _ = writeln!(
+                o,
+                "  CORRUPTED: read up to the last whole message before the damage; the file is {t}"
+            );
         }
         let _ = writeln!(o, "  dropped records: {}", self.dropped_records);
         if let Some(s) = &self.speed {

@@ -1,10 +1,12 @@
 //! Reading recordings back through Rerun's own decoder and store (`ChunkStore`), so a file is
 //! read the way the viewer reads it, whoever wrote it.
 
+use super::framing::{self, Damage, NotARecording};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use rerun::{ChunkStore, ChunkStoreConfig, ComponentIdentifier, StoreKind, TimelineName};
 use std::collections::{BTreeMap, BTreeSet};
+use std::io::{Read as _, Seek as _};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -24,9 +26,9 @@ pub enum ReadError {
 /// One recording's data.
 pub struct RecordingData {
     store: ChunkStore,
-    /// Why reading stopped early: a file cut short (a crash, `kill -9`, a full disk) is read up
-    /// to its last whole message, and this says what was wrong after it.
-    pub truncated: Option<String>,
+    /// What is wrong with the file, if anything: a file cut short (a crash, `kill -9`, a full
+    /// disk) or corrupted is read up to its last whole message, and this says which and where.
+    pub damage: Option<Damage>,
 }
 
 fn component(name: &'static str) -> ComponentIdentifier {
@@ -34,26 +36,53 @@ fn component(name: &'static str) -> ComponentIdentifier {
 }
 
 impl RecordingData {
-    /// Reads a recording with Rerun's decoder into Rerun's store. Messages are inserted one by
-    /// one, so a file that ends in the middle of a message keeps everything before it.
+    /// Reads a recording with Rerun's decoder into Rerun's store. The framing is scanned first
+    /// (see [`super::framing`]), so the decoder sees only whole messages and never allocates
+    /// what a damaged header announces; messages are inserted one by one, so a damaged file
+    /// keeps everything before the damage.
     pub fn read(path: &Path) -> Result<Self, ReadError> {
-        let file = std::fs::File::open(path).map_err(|source| ReadError::Open {
+        let open_error = |source| ReadError::Open {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
         let decode_error = |message: String| ReadError::Decode {
             path: path.to_path_buf(),
             message,
         };
-        let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file))
-            .map_err(|e| decode_error(e.to_string()))?;
+        let meta = std::fs::metadata(path).map_err(open_error)?;
+        if !meta.is_file() {
+            return Err(decode_error(
+                "it is not a regular file (a directory, a pipe or a device)".into(),
+            ));
+        }
+        let mut file = std::fs::File::open(path).map_err(open_error)?;
+        let scan = match framing::scan(&mut file, meta.len()).map_err(open_error)? {
+            Ok(scan) => scan,
+            Err(NotARecording::Empty) => {
+                return Err(ReadError::Empty {
+                    path: path.to_path_buf(),
+                });
+            }
+            Err(NotARecording::WrongMagic(magic)) => {
+                return Err(decode_error(format!(
+                    "it does not start with a Rerun stream header (RRF2) but with {magic:02x?}"
+                )));
+            }
+        };
+        file.seek(std::io::SeekFrom::Start(0)).map_err(open_error)?;
+        let whole = std::io::BufReader::new(file).take(scan.whole_bytes);
+        let decoder = DecoderApp::decode_eager(whole).map_err(|e| decode_error(e.to_string()))?;
         let mut stores: BTreeMap<_, ChunkStore> = BTreeMap::new();
-        let mut truncated = None;
-        for message in decoder {
+        let mut damage = scan.damage.clone();
+        let corrupt = |n: usize, e: String| Damage::Corrupt {
+            offset: scan.whole_bytes,
+            detail: format!("message {n} is framed but does not decode: {e}"),
+        };
+        for (n, message) in decoder.enumerate() {
             let message = match message {
                 Ok(m) => m,
                 Err(e) => {
-                    truncated = Some(e.to_string());
+                    damage = Some(corrupt(n, e.to_string()));
                     break;
                 }
             };
@@ -68,11 +97,17 @@ impl RecordingData {
                     let Some(store) = stores.get_mut(&id) else {
                         continue;
                     };
-                    let chunk =
-                        Chunk::from_arrow_msg(&arrow).map_err(|e| decode_error(e.to_string()))?;
-                    store
-                        .insert_chunk(&Arc::new(chunk))
-                        .map_err(|e| decode_error(e.to_string()))?;
+                    let inserted = Chunk::from_arrow_msg(&arrow)
+                        .map_err(|e| e.to_string())
+                        .and_then(|chunk| {
+                            store
+                                .insert_chunk(&Arc::new(chunk))
+                                .map_err(|e| e.to_string())
+                        });
+                    if let Err(e) = inserted {
+                        damage = Some(corrupt(n, e));
+                        break;
+                    }
                 }
                 LogMsg::BlueprintActivationCommand(_) => {}
             }
@@ -81,10 +116,13 @@ impl RecordingData {
             .into_iter()
             .find(|(id, _)| id.kind() == StoreKind::Recording)
             .map(|(_, s)| s)
-            .ok_or_else(|| ReadError::Empty {
-                path: path.to_path_buf(),
+            .ok_or_else(|| match &damage {
+                Some(d) => decode_error(format!("no recording could be read from it: {d}")),
+                None => ReadError::Empty {
+                    path: path.to_path_buf(),
+                },
             })?;
-        Ok(Self { store, truncated })
+        Ok(Self { store, damage })
     }
 
     /// The text of a static `TextDocument` entity.

@@ -11,18 +11,50 @@ use std::thread::JoinHandle;
 /// Records waiting for the writer before new ones are dropped: a few seconds at the control rate.
 pub const QUEUE_CAPACITY: usize = 4096;
 
+/// A recording that cannot be written where it was asked for. The cause is part of the message
+/// (not a separate source) so that it is said once.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
-    #[error("cannot create the recording directory {}: {source}", path.display())]
-    Directory {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("cannot open the recording {}: {source}", path.display())]
-    Open {
-        path: PathBuf,
-        source: Box<dyn std::error::Error + Send + Sync>,
-    },
+    #[error("cannot create the recording directory {}: {cause}", path.display())]
+    Directory { path: PathBuf, cause: String },
+    #[error("cannot write the recording {}: {cause}", path.display())]
+    Open { path: PathBuf, cause: String },
+}
+
+/// Opens `path` for writing and writes a few bytes before Rerun's sink takes over, so that a
+/// directory, a read-only place or a full disk (`/dev/full`) is refused at the start, with the
+/// reason, rather than by a writer thread that can only complain in the background.
+fn check_writable(path: &Path) -> Result<(), RecordingError> {
+    use std::io::Write as _;
+    let error = |e: std::io::Error| RecordingError::Open {
+        path: path.to_path_buf(),
+        cause: if path.is_dir() {
+            "it is a directory; give a file name ending in .rrd".into()
+        } else {
+            e.to_string()
+        },
+    };
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .open(path)
+        .map_err(error)?;
+    file.write_all(&rerun_magic()).map_err(error)?;
+    file.flush().map_err(error)?;
+    file.sync_data().or_else(|e| {
+        // Character devices and pipes cannot be synced; only a real failure counts.
+        if e.kind() == std::io::ErrorKind::InvalidInput {
+            Ok(())
+        } else {
+            Err(error(e))
+        }
+    })
+}
+
+/// The first bytes of every recording.
+fn rerun_magic() -> [u8; 4] {
+    *b"RRF2"
 }
 
 /// Where a recording goes.
@@ -72,11 +104,22 @@ enum Message {
     Finish,
 }
 
-/// The sending side: cheap to clone, never blocks.
+/// What a handle does when the writer is behind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Delivery {
+    /// Drop the record and count it: a real-time loop must never wait on the disk.
+    DropWhenBehind,
+    /// Wait for the writer: a run faster than real time has no deadline, and its recording must
+    /// be complete (and identical from run to run).
+    Wait,
+}
+
+/// The sending side: cheap to clone. It blocks only with [`Delivery::Wait`].
 #[derive(Clone)]
 pub struct RecorderHandle {
     sender: Option<SyncSender<Message>>,
     dropped: Arc<AtomicU64>,
+    delivery: Delivery,
 }
 
 impl RecorderHandle {
@@ -85,18 +128,23 @@ impl RecorderHandle {
         Self {
             sender: None,
             dropped: Arc::new(AtomicU64::new(0)),
+            delivery: Delivery::DropWhenBehind,
         }
     }
 
-    /// Queues a record; drops and counts it when the writer is behind.
+    /// Queues a record. When the writer is behind, a real-time handle drops and counts it; a
+    /// [`Delivery::Wait`] handle waits for room.
     pub fn log(&self, record: Record) {
-        if let Some(s) = &self.sender {
-            match s.try_send(Message::Record(record)) {
-                Ok(()) => {}
-                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
-                    self.dropped.fetch_add(1, Ordering::Relaxed);
-                }
-            }
+        let Some(s) = &self.sender else { return };
+        let delivered = match self.delivery {
+            Delivery::Wait => s.send(Message::Record(record)).is_ok(),
+            Delivery::DropWhenBehind => match s.try_send(Message::Record(record)) {
+                Ok(()) => true,
+                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => false,
+            },
+        };
+        if !delivered {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
         }
     }
 
@@ -118,8 +166,26 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// Opens the target and starts the writer thread.
+    /// Opens the target and starts the writer thread, for a real-time loop: records that find
+    /// the writer behind are dropped and counted.
     pub fn start(target: &RecordingTarget, info: StaticInfo) -> Result<Self, RecordingError> {
+        Self::start_with(target, info, Delivery::DropWhenBehind)
+    }
+
+    /// Opens the target for a run faster than real time: every record is written, the run
+    /// waits for the writer when it is behind.
+    pub fn start_lossless(
+        target: &RecordingTarget,
+        info: StaticInfo,
+    ) -> Result<Self, RecordingError> {
+        Self::start_with(target, info, Delivery::Wait)
+    }
+
+    fn start_with(
+        target: &RecordingTarget,
+        info: StaticInfo,
+        delivery: Delivery,
+    ) -> Result<Self, RecordingError> {
         let path = match target {
             RecordingTarget::None => {
                 return Ok(Self {
@@ -131,14 +197,15 @@ impl Recorder {
             RecordingTarget::File(p) | RecordingTarget::FileAndViewer(p) => p.clone(),
         };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|source| RecordingError::Directory {
+            std::fs::create_dir_all(dir).map_err(|e| RecordingError::Directory {
                 path: dir.to_path_buf(),
-                source,
+                cause: e.to_string(),
             })?;
         }
-        let open_error = |e: Box<dyn std::error::Error + Send + Sync>| RecordingError::Open {
+        check_writable(&path)?;
+        let open_error = |e: &dyn std::fmt::Display| RecordingError::Open {
             path: path.clone(),
-            source: e,
+            cause: e.to_string(),
         };
         // Rows are batched into chunks over the whole flush interval rather than the SDK's
         // default 200 ms: every chunk carries its own schema, so fewer, longer chunks make the
@@ -150,12 +217,12 @@ impl Recorder {
             },
         );
         let rec = if matches!(target, RecordingTarget::FileAndViewer(_)) {
-            let file = rerun::sink::FileSink::new(&path).map_err(|e| open_error(Box::new(e)))?;
+            let file = rerun::sink::FileSink::new(&path).map_err(|e| open_error(&e))?;
             builder.set_sinks((file, rerun::sink::GrpcSink::default()))
         } else {
             builder.save(&path)
         }
-        .map_err(|e| open_error(Box::new(e)))?;
+        .map_err(|e| open_error(&e))?;
         // Our own timelines carry the times; the SDK's automatic log_time would add 8 bytes to
         // every row for nothing.
         rec.set_log_time_enabled(false);
@@ -164,14 +231,12 @@ impl Recorder {
         let thread = std::thread::Builder::new()
             .name("rerun-writer".into())
             .spawn(move || write_loop(rec, info, receiver))
-            .map_err(|e| RecordingError::Open {
-                path: path.clone(),
-                source: Box::new(e),
-            })?;
+            .map_err(|e| open_error(&e))?;
         Ok(Self {
             handle: RecorderHandle {
                 sender: Some(sender),
                 dropped,
+                delivery,
             },
             thread: Some(thread),
             path: Some(path),

@@ -127,8 +127,23 @@ pub struct RunOutcome {
     pub navigation: Option<NavigationReport>,
 }
 
+/// Why a run produced no report.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Gait(#[from] GaitError),
+    /// The state stopped being finite: constants whose dynamics the step cannot follow. Refused
+    /// rather than reported, so no report ever shows NaN or infinity.
+    #[error(
+        "the simulation diverged at t = {time_s:.3} s (the fish's state became infinite or NaN): \
+         its constants give dynamics that a step of {dt_s} s cannot follow; check the fish file, \
+         or try a smaller --dt"
+    )]
+    Diverged { time_s: f64, dt_s: f64 },
+}
+
 /// Runs one simulation from rest, handing every step's sample to `observer`.
-pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunOutcome, GaitError> {
+pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunOutcome, RunError> {
     let model = FishModel::new(spec.fish.clone(), spec.hydro, spec.servo);
     let mut sim = Simulation::new(model, spec.settings.shape(), spec.dt_s)?;
     let mut tracker = WindowTracker::default();
@@ -176,6 +191,16 @@ pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunO
         } else {
             sim.step(&inputs)
         };
+        if !(sample.centre_of_mass_m.iter().all(|x| x.is_finite())
+            && sample.heading_rad.is_finite()
+            && sample.joint_power_w.is_finite()
+            && sample.kinetic_energy_j.is_finite())
+        {
+            return Err(RunError::Diverged {
+                time_s: sample.time_s,
+                dt_s: spec.dt_s,
+            });
+        }
         let start = *start_centre.get_or_insert(sample.centre_of_mass_m);
         if let Some(p) = &previous {
             path_length += (sample.centre_of_mass_m - p.centre_of_mass_m).norm();
@@ -252,7 +277,7 @@ pub struct SimReport {
 pub fn simulate(
     spec: &RunSpec,
     observer: &mut (dyn FnMut(&StepSample) + Send),
-) -> Result<SimReport, GaitError> {
+) -> Result<SimReport, RunError> {
     // Validate both gaits up front so that no thread starts on a bad parameter set.
     for gait in GaitKind::ALL {
         crate::model::GaitShape::new(&spec.fish, spec.with_gait(gait).settings.shape())?;
@@ -277,7 +302,7 @@ pub fn simulate(
         (main, others)
     });
     let main = main?;
-    let by_gait = |gait: GaitKind| -> Result<RunOutcome, GaitError> {
+    let by_gait = |gait: GaitKind| -> Result<RunOutcome, RunError> {
         match others.iter().find(|(g, _)| *g == gait) {
             Some((_, r)) => r.clone(),
             None => Ok(main.clone()),

@@ -149,11 +149,19 @@ impl WindowTracker {
             }
         }
         self.samples.push_back(sample);
-        // Keep one sample at or before the oldest crossing that a window can start on.
-        if let Some(first) = self.crossings.front() {
-            let t0 = first.sample.time_s;
-            while self.samples.len() > 1 && self.samples[1].time_s <= t0 {
-                self.samples.pop_front();
+        // Keep one sample at or before the oldest crossing that a window can start on; before
+        // the first crossing (the wave standing still, say) only the newest one is needed.
+        match self.crossings.front() {
+            Some(first) => {
+                let t0 = first.sample.time_s;
+                while self.samples.len() > 1 && self.samples[1].time_s <= t0 {
+                    self.samples.pop_front();
+                }
+            }
+            None => {
+                while self.samples.len() > 1 {
+                    self.samples.pop_front();
+                }
             }
         }
     }

@@ -1,6 +1,7 @@
 //! The interface's state and its update function: no terminal, no clock, no I/O. Everything the
 //! view draws is here, and every key's effect is a testable change of it.
 
+use super::keys::{action_for, is_estop_key};
 use crate::config::profile::{Interpolation, Keyframe, Profile};
 use crate::config::{FishFile, ServoCalibration};
 use crate::control::{OperatorCommand, Param, Safety};
@@ -8,6 +9,7 @@ use crate::live::Snapshot;
 use crate::model::{HydroModel, Vec2};
 use crate::sim::SwimSettings;
 use crate::sim::live_metrics::LiveMetrics;
+use crossterm::event::KeyEvent;
 use std::collections::VecDeque;
 use std::path::PathBuf;
 
@@ -188,6 +190,46 @@ impl App {
         while self.events.len() > EVENT_LINES {
             self.events.pop_front();
         }
+    }
+
+    /// Applies every key that was waiting, in one go. An E-STOP (Space) among them is applied
+    /// first, whatever is queued ahead of it, and the keys typed before it are dropped: they
+    /// asked for something the stop supersedes. Keys after it apply as usual, each read in the
+    /// mode the keys before it left (so `a` then `y` arms).
+    pub fn on_keys(&mut self, keys: &[KeyEvent]) -> Vec<Effect> {
+        let mut effects = vec![];
+        let after_stop = match keys.iter().rposition(is_estop_key) {
+            Some(last_stop) => {
+                effects.extend(self.update(Action::EStop));
+                let dropped = keys[..last_stop]
+                    .iter()
+                    .filter(|k| action_for(self.mode, **k).is_some() && !is_estop_key(k))
+                    .count();
+                if dropped > 0 {
+                    self.log(
+                        true,
+                        format!("E-STOP first: {dropped} keys queued before it were dropped"),
+                    );
+                }
+                &keys[last_stop + 1..]
+            }
+            None => keys,
+        };
+        for key in after_stop {
+            if let Some(action) = action_for(self.mode, *key) {
+                effects.extend(self.update(action));
+            }
+        }
+        effects
+    }
+
+    /// A paste (the terminal's bracketed paste) is one event that changes nothing: text pasted
+    /// into the interface by mistake must not become a storm of parameter changes.
+    pub fn on_paste(&mut self, characters: usize) {
+        self.log(
+            true,
+            format!("paste of {characters} characters ignored: type keys one at a time"),
+        );
     }
 
     /// Applies one action; returns what the runtime must do.

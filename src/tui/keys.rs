@@ -36,6 +36,11 @@ pub const HELP: &[(&str, &str)] = &[
     ("q  or  Ctrl-C", "quit (asks to confirm when armed)"),
 ];
 
+/// Whether a key is the E-STOP, which means the same in every mode.
+pub fn is_estop_key(key: &KeyEvent) -> bool {
+    key.kind != KeyEventKind::Release && key.code == KeyCode::Char(' ')
+}
+
 /// The action for a key in a mode, if any.
 pub fn action_for(mode: Mode, key: KeyEvent) -> Option<Action> {
     if key.kind == KeyEventKind::Release {

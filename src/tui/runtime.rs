@@ -2,7 +2,6 @@
 //! stream merging key presses, control-loop snapshots, redraw ticks and signals.
 
 use super::app::{App, Effect};
-use super::keys::action_for;
 use super::view;
 use crate::backends::Backend;
 use crate::config::FishFile;
@@ -13,11 +12,15 @@ use crate::recording::writer::Recorder;
 use crate::recording::{Record, RecordingTarget, StaticInfo};
 use crate::sim::SwimSettings;
 use crossterm::event::{Event, EventStream};
-use futures::StreamExt;
+use futures::{FutureExt as _, StreamExt};
 use std::time::Duration;
 
 /// Redraws per second.
 pub const FRAME_RATE_HZ: f64 = 30.0;
+
+/// Input events taken in one turn of the event loop: enough for any paste, few enough that a
+/// frame is never held up for long.
+const MAX_EVENTS_PER_TURN: usize = 100_000;
 
 pub struct TuiConfig {
     pub fish: FishFile,
@@ -67,6 +70,8 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
     );
 
     let mut terminal = ratatui::init();
+    // A paste arrives as one event (ignored) instead of a key per character.
+    let _ = crossterm::execute!(std::io::stdout(), crossterm::event::EnableBracketedPaste);
     let mut keys = EventStream::new();
     let mut frame = tokio::time::interval(Duration::from_secs_f64(1.0 / FRAME_RATE_HZ));
     frame.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
@@ -79,22 +84,39 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
         #[cfg(not(unix))]
         let terminate = std::future::pending::<Option<()>>();
         tokio::select! {
-            Some(event) = keys.next() => match event {
-                Ok(Event::Key(key)) => {
-                    if let Some(action) = action_for(app.mode, key) {
-                        for effect in app.update(action) {
-                            match effect {
-                                Effect::Send(c) => control.send(c),
-                                Effect::SaveProfile(p) => save_profile(&mut app, &log, &p),
-                                Effect::WriteCalibration(c) => write_calibration(&mut app, &log, c),
-                                Effect::Quit => {}
-                            }
-                        }
+            Some(first) = keys.next() => {
+                // Everything already waiting is taken in this one turn, so a Space behind a
+                // storm of keys (or a paste into a terminal without bracketed paste) is acted
+                // on now, not after the storm.
+                let mut batch = vec![first];
+                while batch.len() < MAX_EVENTS_PER_TURN {
+                    match keys.next().now_or_never() {
+                        Some(Some(event)) => batch.push(event),
+                        _ => break,
                     }
                 }
-                Ok(_) => {}
-                Err(e) => break Err(e.into()),
-            },
+                let mut pressed = Vec::with_capacity(batch.len());
+                let mut failure = None;
+                for event in batch {
+                    match event {
+                        Ok(Event::Key(key)) => pressed.push(key),
+                        Ok(Event::Paste(text)) => app.on_paste(text.chars().count()),
+                        Ok(_) => {}
+                        Err(e) => failure = Some(e),
+                    }
+                }
+                for effect in app.on_keys(&pressed) {
+                    match effect {
+                        Effect::Send(c) => control.send(c),
+                        Effect::SaveProfile(p) => save_profile(&mut app, &log, &p),
+                        Effect::WriteCalibration(c) => write_calibration(&mut app, &log, c),
+                        Effect::Quit => {}
+                    }
+                }
+                if let Some(e) = failure {
+                    break Err(e.into());
+                }
+            }
             Some(snapshot) = snap_rx.recv() => app.on_snapshot(snapshot),
             _ = frame.tick() => {
                 if let Err(e) = terminal.draw(|f| view::draw(f, &app)) {
@@ -127,6 +149,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
     let summary = control.stop();
     drop(log);
     let dropped = recorder.finish();
+    let _ = crossterm::execute!(std::io::stdout(), crossterm::event::DisableBracketedPaste);
     ratatui::restore();
     if let Some(p) = &app.recording {
         println!("recording: {}", p.display());
@@ -141,7 +164,8 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
     result
 }
 
-/// Writes a recorded profile to `profiles/<time>-session.toml` and says so.
+/// Writes a recorded profile to `profiles/<time>-session.toml` (a new name every time: two
+/// recorded within one second get `-2`, `-3`, ...) and says so.
 fn save_profile(
     app: &mut App,
     log: &crate::recording::RecorderHandle,
@@ -150,14 +174,18 @@ fn save_profile(
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs() as i64);
-    let path = std::path::PathBuf::from("profiles").join(format!(
-        "{}-session.toml",
-        crate::recording::writer::utc_stamp(now)
-    ));
-    let result =
-        std::fs::create_dir_all("profiles").and_then(|_| std::fs::write(&path, profile.to_toml()));
+    let stem = format!("{}-session", crate::recording::writer::utc_stamp(now));
+    let dir = std::path::Path::new("profiles");
+    let mut profile = profile.clone();
+    // The profile names its fish file relative to its own directory (or absolutely), so it plays
+    // from anywhere; the built-in file is named by nothing.
+    profile.fish = (!app.fish.builtin)
+        .then(|| std::fs::canonicalize(&app.fish.path).ok())
+        .flatten();
+    let result = std::fs::create_dir_all(dir)
+        .and_then(|_| write_new_file(dir, &stem, "toml", profile.to_toml().as_bytes()));
     let (warning, text) = match result {
-        Ok(()) => (
+        Ok(path) => (
             false,
             format!(
                 "profile recorded: {} ({} keyframes)",
@@ -167,20 +195,65 @@ fn save_profile(
         ),
         Err(e) => (
             true,
-            format!("cannot write the profile {}: {e}", path.display()),
+            format!("cannot write the profile in {}: {e}", dir.display()),
         ),
     };
     tell(app, log, warning, text);
 }
 
-/// Writes a calibration found with the jog keys into the fish file, in place.
+/// Creates `dir/stem.ext`, or `dir/stem-2.ext`, ... whichever does not exist yet (never
+/// overwriting a file), and writes `bytes` to it.
+fn write_new_file(
+    dir: &std::path::Path,
+    stem: &str,
+    ext: &str,
+    bytes: &[u8],
+) -> std::io::Result<std::path::PathBuf> {
+    use std::io::Write as _;
+    for n in 1u32.. {
+        let name = if n == 1 {
+            format!("{stem}.{ext}")
+        } else {
+            format!("{stem}-{n}.{ext}")
+        };
+        let path = dir.join(name);
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+        {
+            Ok(mut file) => {
+                file.write_all(bytes)?;
+                return Ok(path);
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    unreachable!("some name is free")
+}
+
+/// Writes a calibration found with the jog keys into the fish file that was loaded, in place,
+/// and nowhere else: with the built-in file there is none, and the operator is told how to save
+/// a copy to calibrate.
 fn write_calibration(
     app: &mut App,
     log: &crate::recording::RecorderHandle,
     calibration: [crate::config::ServoCalibration; 2],
 ) {
-    let path = app.fish.path.clone();
-    let result = std::fs::read_to_string(&path)
+    if app.fish.builtin {
+        let text = format!(
+            "calibration not written: this session uses the built-in fish file; save a copy \
+             (`robofish profile fish > my-fish.toml`), start again with `--fish my-fish.toml` \
+             and calibrate there (marked: joint 1 {}, joint 2 {})",
+            calibration_summary(&calibration[0]),
+            calibration_summary(&calibration[1])
+        );
+        tell(app, log, true, text);
+        return;
+    }
+    let path = std::fs::canonicalize(&app.fish.path).unwrap_or_else(|_| app.fish.path.clone());
+    let result = crate::config::read::read_text(&path)
         .map_err(|e| e.to_string())
         .and_then(|text| {
             crate::config::fish_file::with_calibration(&path, &text, &calibration)
@@ -198,6 +271,13 @@ fn write_calibration(
         ),
     };
     tell(app, log, warning, text);
+}
+
+fn calibration_summary(c: &crate::config::ServoCalibration) -> String {
+    format!(
+        "centre {:.0} us, {:.0}-{:.0} us",
+        c.center_us, c.min_us, c.max_us
+    )
 }
 
 /// Puts a line in the interface's event log and in the recording.

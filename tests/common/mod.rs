@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod harness;
+pub mod tmux;
 
 use robofish::model::{Fish, FishModel, HydroModel, ServoModel, StepInputs};
 use robofish::sim::{Simulation, StepSample, SwimSettings};

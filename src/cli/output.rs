@@ -1,0 +1,48 @@
+//! Standard output for the commands. `println!` panics when the reader has gone away
+//! (`robofish inspect FILE | head -1`); these return the error instead, and `main` ends quietly
+//! on a broken pipe.
+
+use std::io::Write as _;
+
+/// Writes `text` and a newline to standard output.
+pub fn print_line(text: &str) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.write_all(b"\n")?;
+    out.flush()
+}
+
+/// Writes `text` as it is to standard output.
+pub fn print(text: &str) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()
+}
+
+/// Whether an error is (or was caused by) writing to a pipe whose reader has gone.
+pub fn is_broken_pipe(error: &anyhow::Error) -> bool {
+    error.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// `println!` that returns a broken pipe as an error (use in functions returning a `Result`).
+macro_rules! outln {
+    () => {
+        $crate::cli::output::print_line("")?
+    };
+    ($($arg:tt)*) => {
+        $crate::cli::output::print_line(&format!($($arg)*))?
+    };
+}
+
+/// `print!` that returns a broken pipe as an error.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::cli::output::print(&format!($($arg)*))?
+    };
+}
+
+pub(crate) use {out, outln};

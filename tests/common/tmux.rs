@@ -1,0 +1,90 @@
+//! The real binary in a real terminal: a tmux session to type into and read the screen of.
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+pub struct Tmux {
+    pub session: String,
+}
+
+impl Tmux {
+    /// Starts `command` in a new detached session of `width` x `height`; the pane stays open
+    /// after the command ends (printing `EXIT=<code>`) so the end can be read.
+    pub fn start_sized(name: &str, command: &str, width: u16, height: u16) -> Self {
+        let version = Command::new("tmux").arg("-V").output();
+        assert!(
+            version.is_ok_and(|o| o.status.success()),
+            "this test needs tmux (apt-get install tmux)"
+        );
+        let session = format!("robofish-{name}-{}", std::process::id());
+        let status = Command::new("tmux")
+            .args(["new-session", "-d", "-s", &session])
+            .args(["-x", &width.to_string(), "-y", &height.to_string()])
+            .arg(format!("{command}; echo EXIT=$?; sleep 30"))
+            .status()
+            .unwrap();
+        assert!(status.success());
+        Self { session }
+    }
+
+    pub fn start(name: &str, command: &str) -> Self {
+        Self::start_sized(name, command, 120, 40)
+    }
+
+    /// Types keys (tmux key names), one at a time.
+    pub fn keys(&self, keys: &[&str]) {
+        for k in keys {
+            self.send(&[k]);
+            std::thread::sleep(Duration::from_millis(60));
+        }
+    }
+
+    /// Types `text` literally, all at once.
+    pub fn type_literal(&self, text: &str) {
+        self.send(&["-l", text]);
+    }
+
+    fn send(&self, args: &[&str]) {
+        let ok = Command::new("tmux")
+            .args(["send-keys", "-t", &self.session])
+            .args(args)
+            .status()
+            .unwrap();
+        assert!(ok.success());
+    }
+
+    pub fn screen(&self) -> String {
+        let o = Command::new("tmux")
+            .args(["capture-pane", "-p", "-t", &self.session])
+            .output()
+            .unwrap();
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    }
+
+    pub fn wait_for(&self, needle: &str) -> String {
+        self.wait_for_within(needle, Duration::from_secs(20))
+    }
+
+    pub fn wait_for_within(&self, needle: &str, limit: Duration) -> String {
+        let start = Instant::now();
+        loop {
+            let s = self.screen();
+            if s.contains(needle) {
+                return s;
+            }
+            assert!(
+                start.elapsed() < limit,
+                "'{needle}' never appeared; the screen:\n{s}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = Command::new("tmux")
+            .args(["kill-session", "-t", &self.session])
+            .status();
+    }
+}

@@ -1,0 +1,372 @@
+//! Every flag and file a user can get wrong, tried on the real binary: each gets a clear message
+//! with exit code 2, never a panic, a hang or a report of nonsense.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn robofish_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_robofish"))
+        .current_dir(dir)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("run robofish")
+}
+
+fn robofish(args: &[&str]) -> Output {
+    robofish_in(&std::env::temp_dir(), args)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("robofish-hostile-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The message is said, with exit code 2 and no panic.
+fn refused(o: &Output, what: &str, message: &str) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "{what}: exit {:?}: {e}", o.status);
+    assert!(e.contains(message), "{what}: no '{message}' in: {e}");
+    assert!(!e.contains("panicked"), "{what}: {e}");
+}
+
+const PROTOTYPE: &str = include_str!("../profiles/fish-74cm.toml");
+
+/// The prototype's fish file with `key = old` in `[table]` replaced by `key = new`.
+fn fish_with(table: &str, key: &str, new: &str) -> String {
+    let mut out = vec![];
+    let mut current = String::new();
+    let mut done = false;
+    for line in PROTOTYPE.lines() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            current = t.trim_matches(|c| c == '[' || c == ']').to_string();
+        }
+        if !done && current == table && t.split('=').next().map(str::trim) == Some(key) {
+            out.push(format!("{key} = {new}"));
+            done = true;
+        } else {
+            out.push(line.to_string());
+        }
+    }
+    assert!(done, "no {table}.{key} in the prototype");
+    out.join("\n") + "\n"
+}
+
+#[test]
+fn sim_flags_beyond_the_operator_limits_are_refused_with_the_limit() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--steering", "45"],
+            "--steering 45: the steering bias must be from -20 to 20 degrees",
+        ),
+        (
+            &["--tbf", "10"],
+            "--tbf 10: the tail-beat frequency must be from 0.05 to 3 Hz",
+        ),
+        (
+            &["--tbf", "-1"],
+            "--tbf -1: the tail-beat frequency must be from 0.05 to 3 Hz",
+        ),
+        (
+            &["--wavelength", "1e308"],
+            "the wavelength must be from 0.3 to 5 m",
+        ),
+        (&["--amplitude", "nan"], "the tail amplitude must be from 0"),
+        (&["--goal", "1e308,1e308"], "a goal must be within 1000 m"),
+        (
+            &["--dt", "1e-7"],
+            "--dt 1e-7: the integration step must be from 0.0001",
+        ),
+        (&["--dt", "0.005"], "at most a tenth of the servo's"),
+        (
+            &["--tbf", "30", "--unlimited"],
+            "must be from 0.05 to 20 Hz (--unlimited)",
+        ),
+    ];
+    for (flags, message) in cases {
+        let mut args = vec!["sim", "--headless", "--no-record"];
+        args.extend_from_slice(flags);
+        refused(&robofish(&args), &format!("{flags:?}"), message);
+    }
+}
+
+#[test]
+fn unlimited_lets_a_study_go_beyond_the_operator_limits() {
+    let o = robofish(&[
+        "sim",
+        "--headless",
+        "--no-record",
+        "--json",
+        "--tbf",
+        "4",
+        "--unlimited",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["settings"]["frequency_hz"].as_f64(), Some(4.0));
+}
+
+#[test]
+fn play_refuses_the_durations_sim_refuses() {
+    for d in ["0", "NaN", "1e9", "-3", "inf"] {
+        let o = robofish(&[
+            "play",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/profiles/turn.toml"),
+            "--headless",
+            "--no-record",
+            "--duration",
+            d,
+        ]);
+        refused(&o, &format!("--duration {d}"), "--duration");
+        assert!(stderr(&o).contains("must be more than 0"), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn physics_that_cannot_be_right_is_refused_with_file_and_key() {
+    let cases: &[(&str, &str, &str, &str)] = &[
+        (
+            "servo",
+            "time_constant_s",
+            "0.0001",
+            "servo.time_constant_s = 0.0001 is not allowed: it must be from 0.001 to 1 seconds",
+        ),
+        (
+            "servo",
+            "time_constant_s",
+            "0.005",
+            "simulation.dt_s = 0.001 is not allowed: it must be from 0.0001 to 0.01 seconds, and at most a tenth",
+        ),
+        ("head", "mass_kg", "0", "head.mass_kg = 0 is not allowed"),
+        (
+            "body",
+            "mass_kg",
+            "1e300",
+            "body.mass_kg = 1e300 is not allowed",
+        ),
+        (
+            "tail",
+            "length_m",
+            "1e-9",
+            "tail.length_m = 1e-9 is not allowed",
+        ),
+        ("water", "density_kg_m3", "1e300", "water.density_kg_m3"),
+        (
+            "steering",
+            "heading_gain",
+            "1e6",
+            "steering.heading_gain = 1e6 is not allowed",
+        ),
+        (
+            "gait",
+            "frequency_hz",
+            "100",
+            "gait.frequency_hz = 100 is not allowed: it must be from 0.05 to limits.max_frequency_hz = 3 hertz",
+        ),
+        (
+            "gait",
+            "tail_amplitude_bl",
+            "0.3",
+            "gait.tail_amplitude_bl = 0.3 is not allowed: it must be from 0 to limits.max_tail_amplitude_bl = 0.25 BL",
+        ),
+        (
+            "simulation",
+            "dt_s",
+            "1e-7",
+            "simulation.dt_s = 1e-7 is not allowed",
+        ),
+    ];
+    let dir = temp_dir("physics");
+    for (table, key, value, message) in cases {
+        let path = dir.join(format!("{table}-{key}.toml"));
+        std::fs::write(&path, fish_with(table, key, value)).unwrap();
+        let o = robofish(&[
+            "sim",
+            "--headless",
+            "--no-record",
+            "--fish",
+            path.to_str().unwrap(),
+        ]);
+        let what = format!("{table}.{key} = {value}");
+        refused(&o, &what, message);
+        assert!(
+            stderr(&o).contains(path.to_str().unwrap()),
+            "{what}: {}",
+            stderr(&o)
+        );
+        assert!(
+            !stderr(&o).contains("--tbf"),
+            "{what} blames a flag: {}",
+            stderr(&o)
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn presets_beyond_the_limits_or_the_keys_are_refused() {
+    let dir = temp_dir("presets");
+    let beyond = PROTOTYPE.replacen("frequency_hz = 0.5", "frequency_hz = 5.0", 1);
+    assert_ne!(beyond, PROTOTYPE, "the prototype has a preset at 0.5 Hz");
+    let path = dir.join("beyond.toml");
+    std::fs::write(&path, beyond).unwrap();
+    refused(
+        &robofish(&[
+            "sim",
+            "--headless",
+            "--no-record",
+            "--fish",
+            path.to_str().unwrap(),
+        ]),
+        "a preset at 5 Hz",
+        "frequency_hz = 5 is not allowed: it must be from 0.05 to limits.max_frequency_hz = 3",
+    );
+    // 80 000 presets: refused at once (only nine keys reach a preset), not validated for minutes.
+    let mut many = PROTOTYPE.to_string();
+    for i in 0..80_000 {
+        many.push_str(&format!(
+            "\n[[presets]]\nname = \"p{i}\"\nfrequency_hz = 1.0\ntail_amplitude_bl = 0.1\nwavelength_m = 1.0\nenvelope_ratio = 0.0868\n"
+        ));
+    }
+    let path = dir.join("many.toml");
+    std::fs::write(&path, many).unwrap();
+    let started = std::time::Instant::now();
+    refused(
+        &robofish(&[
+            "sim",
+            "--headless",
+            "--no-record",
+            "--fish",
+            path.to_str().unwrap(),
+        ]),
+        "80 000 presets",
+        "a fish file holds at most 9 presets",
+    );
+    eprintln!("80 000 presets refused in {:?}", started.elapsed());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn pipes_devices_directories_and_binary_files_are_not_read_as_fish_files() {
+    let dir = temp_dir("special");
+    let fifo = dir.join("fifo.toml");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success(),
+        "mkfifo"
+    );
+    let binary = dir.join("binary.toml");
+    std::fs::write(&binary, [0xff, 0xfe, 0x00, 0x9f, 0x92, 0x96]).unwrap();
+    let empty = dir.join("empty.toml");
+    std::fs::write(&empty, "").unwrap();
+    let cases: Vec<(PathBuf, &str)> = vec![
+        (fifo, "not a regular file"),
+        (PathBuf::from("/dev/urandom"), "not a regular file"),
+        (dir.clone(), "it is a directory"),
+        (binary, "not UTF-8 text"),
+        (empty, "missing field"),
+    ];
+    for (path, message) in cases {
+        for command in [
+            &["sim", "--headless", "--no-record"][..],
+            &["emulate", "--path", "/nonexistent/x"][..],
+        ] {
+            let mut args = command.to_vec();
+            args.extend(["--fish", path.to_str().unwrap()]);
+            refused(
+                &robofish(&args),
+                &format!("{command:?} --fish {}", path.display()),
+                message,
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_recording_that_cannot_be_written_is_one_clear_message() {
+    let dir = temp_dir("record");
+    let cases: Vec<(PathBuf, &str)> = vec![
+        (dir.clone(), "it is a directory"),
+        (PathBuf::from("/dev/full"), "No space left on device"),
+        (
+            PathBuf::from("/proc/robofish.rrd"),
+            "cannot write the recording /proc/robofish.rrd",
+        ),
+    ];
+    for (path, cause) in cases {
+        let o = robofish(&["sim", "--headless", "--record", path.to_str().unwrap()]);
+        let what = format!("--record {}", path.display());
+        refused(&o, &what, cause);
+        assert_eq!(
+            stderr(&o).matches(cause).count(),
+            1,
+            "{what}: said more than once: {}",
+            stderr(&o)
+        );
+        assert_eq!(stderr(&o).lines().count(), 1, "{what}: {}", stderr(&o));
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn without_a_terminal_the_interface_says_so_and_leaves_no_recording() {
+    let dir = temp_dir("noterm");
+    for args in [
+        &[][..],
+        &["sim"][..],
+        &[
+            "play",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/profiles/turn.toml"),
+        ][..],
+    ] {
+        let o = robofish_in(&dir, args);
+        refused(
+            &o,
+            &format!("{args:?}"),
+            "the live interface needs a terminal",
+        );
+    }
+    assert!(!dir.join("logs").exists(), "a recording was left behind");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    let dir = temp_dir("pipe");
+    let rrd = dir.join("run.rrd");
+    let o = robofish(&["sim", "--headless", "--record", rrd.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for args in [
+        vec!["inspect", rrd.to_str().unwrap()],
+        vec!["profile", "fish"],
+        vec!["sim", "--headless", "--no-record"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_robofish"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Like `| head -c 1`: read one byte, then close the pipe.
+        let mut stdout = child.stdout.take().unwrap();
+        let mut one = [0u8; 1];
+        std::io::Read::read_exact(&mut stdout, &mut one).unwrap();
+        drop(stdout);
+        let out = child.wait_with_output().unwrap();
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+        assert!(out.status.success(), "{args:?}: {:?} {e}", out.status);
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
