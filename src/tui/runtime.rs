@@ -11,8 +11,7 @@ use crate::model::HydroModel;
 use crate::recording::writer::Recorder;
 use crate::recording::{Record, RecordingTarget, StaticInfo};
 use crate::sim::SwimSettings;
-use crossterm::event::{Event, EventStream};
-use futures::{FutureExt as _, StreamExt};
+use crossterm::event::Event;
 use std::time::Duration;
 
 /// Redraws per second.
@@ -72,7 +71,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
     let mut terminal = ratatui::init();
     // A paste arrives as one event (ignored) instead of a key per character.
     let _ = crossterm::execute!(std::io::stdout(), crossterm::event::EnableBracketedPaste);
-    let mut keys = EventStream::new();
+    let mut input = super::input::Input::start()?;
     let mut frame = tokio::time::interval(Duration::from_secs_f64(1.0 / FRAME_RATE_HZ));
     frame.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let mut size_check = tokio::time::interval(Duration::from_secs(1));
@@ -84,17 +83,11 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
         #[cfg(not(unix))]
         let terminate = std::future::pending::<Option<()>>();
         tokio::select! {
-            Some(first) = keys.next() => {
+            Some(first) = input.events.recv() => {
                 // Everything already waiting is taken in this one turn, so a Space behind a
                 // storm of keys (or a paste into a terminal without bracketed paste) is acted
                 // on now, not after the storm.
-                let mut batch = vec![first];
-                while batch.len() < MAX_EVENTS_PER_TURN {
-                    match keys.next().now_or_never() {
-                        Some(Some(event)) => batch.push(event),
-                        _ => break,
-                    }
-                }
+                let batch = input.drain(first, MAX_EVENTS_PER_TURN);
                 let mut pressed = Vec::with_capacity(batch.len());
                 let mut failure = None;
                 for event in batch {
@@ -146,6 +139,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
             break Ok(());
         }
     };
+    drop(input);
     let summary = control.stop();
     drop(log);
     let dropped = recorder.finish();

@@ -39,9 +39,12 @@ impl Tmux {
         }
     }
 
-    /// Types `text` literally, all at once.
+    /// Types `text` literally, as fast as tmux takes it (in pieces under tmux's message size).
     pub fn type_literal(&self, text: &str) {
-        self.send(&["-l", text]);
+        let chars: Vec<char> = text.chars().collect();
+        for piece in chars.chunks(8000) {
+            self.send(&["-l", &piece.iter().collect::<String>()]);
+        }
     }
 
     fn send(&self, args: &[&str]) {
@@ -66,10 +69,16 @@ impl Tmux {
     }
 
     pub fn wait_for_within(&self, needle: &str, limit: Duration) -> String {
+        self.wait_until(needle, limit, |s| s.contains(needle))
+    }
+
+    /// Waits until the screen satisfies `done` (`what` names it in the failure).
+    pub fn wait_until(&self, what: &str, limit: Duration, done: impl Fn(&str) -> bool) -> String {
+        let needle = what;
         let start = Instant::now();
         loop {
             let s = self.screen();
-            if s.contains(needle) {
+            if done(&s) {
                 return s;
             }
             assert!(
