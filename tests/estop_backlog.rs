@@ -129,3 +129,66 @@ fn calibrating_with_the_built_in_fish_file_writes_nothing_and_says_how_to_save_a
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn the_control_loop_applies_an_e_stop_ahead_of_thousands_of_queued_commands() {
+    use robofish::backends::sim::SimBackend;
+    use robofish::config::FishFile;
+    use robofish::control::{Controller, OperatorCommand, Param, Safety};
+    use robofish::model::{FishModel, HydroModel, ServoModel};
+    use robofish::recording::RecorderHandle;
+    use robofish::sim::SwimSettings;
+
+    let file = FishFile::prototype();
+    let start = SwimSettings::defaults(&file.fish);
+    let model = FishModel::new(file.fish.clone(), HydroModel::Lighthill, ServoModel::Lag);
+    let backend = SimBackend::new(model, &start, file.dt_s, file.calibration).unwrap();
+    let controller = Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
+    let (tx, rx) = std::sync::mpsc::sync_channel(100_000);
+    let control = robofish::live::spawn(
+        controller,
+        Box::new(backend),
+        RecorderHandle::disabled(),
+        50.0,
+        file.fish.links[0].length_m,
+        tx,
+    );
+    control.send(OperatorCommand::Arm);
+    let armed_tick = loop {
+        let s = rx.recv().unwrap();
+        if s.safety == Safety::Armed {
+            break s.tick;
+        }
+    };
+    // Amplitude changes each check the chord fit: far more than one tick can apply.
+    for i in 0..20_000 {
+        control.send(OperatorCommand::Adjust {
+            param: Param::Amplitude,
+            delta: if i % 2 == 0 { 0.005 } else { -0.005 },
+        });
+    }
+    control.send(OperatorCommand::EStop);
+    let mut ticks_after = 0;
+    let stopped = loop {
+        let s = rx.recv().unwrap();
+        if s.tick > armed_tick {
+            ticks_after += 1;
+        }
+        if s.safety == Safety::EStopped {
+            break s;
+        }
+        assert!(ticks_after < 10, "no E-STOP after {ticks_after} ticks");
+    };
+    eprintln!("E-STOP applied {ticks_after} ticks after it was sent behind 20 000 commands");
+    assert!(ticks_after <= 2, "E-STOP took {ticks_after} ticks");
+    assert_eq!(stopped.applied.tail_amplitude_bl, 0.0);
+    assert!(
+        stopped
+            .events
+            .iter()
+            .any(|e| e.text.starts_with("E-STOP first: ") && e.text.contains("queued commands")),
+        "{:?}",
+        stopped.events
+    );
+    control.stop();
+}

@@ -40,10 +40,15 @@ const PROTOTYPE: &str = include_str!("../profiles/fish-74cm.toml");
 
 /// The prototype's fish file with `key = old` in `[table]` replaced by `key = new`.
 fn fish_with(table: &str, key: &str, new: &str) -> String {
+    with(PROTOTYPE, table, key, new)
+}
+
+/// `text` with `key` in `[table]` set to `new`.
+fn with(text: &str, table: &str, key: &str, new: &str) -> String {
     let mut out = vec![];
     let mut current = String::new();
     let mut done = false;
-    for line in PROTOTYPE.lines() {
+    for line in text.lines() {
         let t = line.trim();
         if t.starts_with('[') {
             current = t.trim_matches(|c| c == '[' || c == ']').to_string();
@@ -207,6 +212,36 @@ fn physics_that_cannot_be_right_is_refused_with_file_and_key() {
             stderr(&o)
         );
     }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_light_link_in_dense_water_that_the_step_cannot_follow_is_refused() {
+    // Each value is within its own range; together they make a stiff fish: a tail of 10 g in
+    // water twice as dense, with ten times the drag.
+    let mut text = PROTOTYPE.to_string();
+    for (table, key, value) in [
+        ("tail", "mass_kg", "0.01"),
+        ("tail", "depth_m", "0.005"),
+        ("water", "density_kg_m3", "2000.0"),
+        ("water", "normal_drag_coefficient", "10.0"),
+    ] {
+        text = with(&text, table, key, value);
+    }
+    let dir = temp_dir("stiff");
+    let path = dir.join("stiff.toml");
+    std::fs::write(&path, text).unwrap();
+    refused(
+        &robofish(&[
+            "sim",
+            "--headless",
+            "--no-record",
+            "--fish",
+            path.to_str().unwrap(),
+        ]),
+        "a stiff fish",
+        "simulation.dt_s = 0.001 is not allowed: the tail link's sideways motion has a time scale",
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 

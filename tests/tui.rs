@@ -198,6 +198,66 @@ fn space_stops_everything_in_every_mode() {
     }
 }
 
+fn chars(text: &str) -> Vec<crossterm::event::KeyEvent> {
+    text.chars()
+        .map(|c| crossterm::event::KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE))
+        .collect()
+}
+
+#[test]
+fn keys_that_arrive_together_are_read_in_the_mode_the_keys_before_them_left() {
+    let mut h = Harness::new();
+    let effects = h.keys_at_once(&chars("ay"));
+    assert_eq!(sent(&effects), vec![OperatorCommand::Arm]);
+    h.run(1);
+    assert_eq!(h.app.safety(), Safety::Armed);
+}
+
+#[test]
+fn space_in_a_storm_of_keys_goes_first_and_the_keys_before_it_are_dropped() {
+    let mut h = Harness::new();
+    h.press('a');
+    h.press('y');
+    h.run(50);
+    let mut storm = chars(&"][".repeat(5_000));
+    storm.extend(chars(" ]"));
+    let effects = h.keys_at_once(&storm);
+    let commands = sent(&effects);
+    // The stop first; of the storm only the key typed after Space is left.
+    assert_eq!(commands[0], OperatorCommand::EStop);
+    assert_eq!(
+        commands[1..],
+        [OperatorCommand::Adjust {
+            param: Param::Amplitude,
+            delta: 0.005
+        }]
+    );
+    assert!(
+        h.app.events.iter().any(
+            |e| e.warning && e.text == "E-STOP first: 10000 keys queued before it were dropped"
+        ),
+        "{:?}",
+        h.app.events
+    );
+    h.run(1);
+    assert_eq!(h.app.safety(), Safety::EStopped);
+}
+
+#[test]
+fn a_paste_changes_nothing_and_says_so() {
+    let mut h = Harness::new();
+    let before = h.app.latest.as_ref().unwrap().target;
+    h.app.on_paste(4_000);
+    h.run(2);
+    assert_eq!(h.app.latest.as_ref().unwrap().target, before);
+    assert!(
+        h.app
+            .events
+            .iter()
+            .any(|e| e.text == "paste of 4000 characters ignored: type keys one at a time")
+    );
+}
+
 #[test]
 fn quitting_asks_only_when_armed() {
     let mut h = Harness::new();

@@ -248,12 +248,46 @@ pub const MIN_FREQUENCY_HZ: f64 = 0.05;
 /// The envelope ratio's range, as the operator may set it.
 pub const MAX_ENVELOPE_RATIO: f64 = 10.0;
 
-/// The largest step the fish's own time constants allow.
+/// The largest step the fish's own time constants allow: the servo's and the steering's lags.
 pub fn max_dt_s(fish: &Fish) -> f64 {
     fish.servo
         .time_constant_s
         .min(fish.steering.time_constant_s)
         / STEPS_PER_TIME_CONSTANT
+}
+
+/// The shortest time scale of a link's sideways motion in the water, and which link: its mass
+/// and added mass (and, turning, its yaw inertia) over its normal drag at `speed_m_s`,
+/// `(m + mu) / (rho Cn d l v / 2)`. A light, long, deep link in dense water has a fast one, and
+/// a step that does not resolve it makes RK4 diverge.
+pub fn drag_time_scale_s(fish: &Fish, speed_m_s: f64) -> (usize, f64) {
+    (0..3)
+        .map(|i| {
+            let l = &fish.links[i];
+            let drag_per_speed = 0.5
+                * fish.fluid.density_kg_m3
+                * fish.fluid.normal_drag
+                * l.depth_m
+                * l.length_m
+                * speed_m_s;
+            let translation = l.mass_kg + fish.added_mass_kg(i);
+            let rotation = fish.augmented_inertia_kg_m2(i) * 12.0 / (l.length_m * l.length_m);
+            let scale = if drag_per_speed > 0.0 {
+                translation.min(rotation) / drag_per_speed
+            } else {
+                f64::INFINITY
+            };
+            (i, scale)
+        })
+        .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+}
+
+/// The fastest sideways speed the limits allow the tail tip: `2 pi f_max A_max BL`.
+pub fn max_lateral_speed_m_s(fish: &Fish, limits: &OperatorLimits) -> f64 {
+    std::f64::consts::TAU
+        * limits.max_frequency_hz
+        * limits.max_tail_amplitude_bl
+        * fish.body_length_m()
 }
 
 /// Checks numbers against their rules, naming the key on failure.
@@ -581,6 +615,24 @@ impl FishFile {
                 format!(
                     "it must not exceed limits.max_wavelength_m = {}",
                     limits.max_wavelength_m
+                ),
+            ));
+        }
+        let (link, scale_s) = drag_time_scale_s(&fish, max_lateral_speed_m_s(&fish, &limits));
+        if dt_s > scale_s / STEPS_PER_TIME_CONSTANT {
+            return Err(FileError::invalid(
+                path,
+                text,
+                raw.simulation.dt_s.span(),
+                "simulation.dt_s",
+                super::error::number(dt_s),
+                format!(
+                    "the {} link's sideways motion has a time scale of {} s (its mass and added \
+                     mass over its drag at the fastest tail speed the limits allow), and the \
+                     step must be at most a tenth of it; check that link's mass, length and \
+                     depth, or lower the limits",
+                    ["head", "body", "tail"][link],
+                    super::error::number(scale_s)
                 ),
             ));
         }

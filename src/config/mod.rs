@@ -5,6 +5,7 @@ pub mod error;
 pub mod fish_file;
 pub mod profile;
 pub mod read;
+pub mod write;
 
 pub use error::FileError;
 pub use fish_file::{FishFile, PresetParams, ServoCalibration};

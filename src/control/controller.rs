@@ -102,7 +102,7 @@ impl Param {
             Param::Frequency => (0.0, limits.max_frequency_hz),
             Param::Amplitude => (0.0, limits.max_tail_amplitude_bl),
             Param::Wavelength => (limits.min_wavelength_m, limits.max_wavelength_m),
-            Param::EnvelopeRatio => (0.0, 10.0),
+            Param::EnvelopeRatio => (0.0, crate::config::fish_file::MAX_ENVELOPE_RATIO),
             Param::Steering => {
                 let m = limits.max_steering_rad.to_degrees();
                 (-m, m)

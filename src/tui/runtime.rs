@@ -176,8 +176,9 @@ fn save_profile(
     profile.fish = (!app.fish.builtin)
         .then(|| std::fs::canonicalize(&app.fish.path).ok())
         .flatten();
-    let result = std::fs::create_dir_all(dir)
-        .and_then(|_| write_new_file(dir, &stem, "toml", profile.to_toml().as_bytes()));
+    let result = std::fs::create_dir_all(dir).and_then(|_| {
+        crate::config::write::write_new_file(dir, &stem, "toml", profile.to_toml().as_bytes())
+    });
     let (warning, text) = match result {
         Ok(path) => (
             false,
@@ -193,38 +194,6 @@ fn save_profile(
         ),
     };
     tell(app, log, warning, text);
-}
-
-/// Creates `dir/stem.ext`, or `dir/stem-2.ext`, ... whichever does not exist yet (never
-/// overwriting a file), and writes `bytes` to it.
-fn write_new_file(
-    dir: &std::path::Path,
-    stem: &str,
-    ext: &str,
-    bytes: &[u8],
-) -> std::io::Result<std::path::PathBuf> {
-    use std::io::Write as _;
-    for n in 1u32.. {
-        let name = if n == 1 {
-            format!("{stem}.{ext}")
-        } else {
-            format!("{stem}-{n}.{ext}")
-        };
-        let path = dir.join(name);
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&path)
-        {
-            Ok(mut file) => {
-                file.write_all(bytes)?;
-                return Ok(path);
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(e),
-        }
-    }
-    unreachable!("some name is free")
 }
 
 /// Writes a calibration found with the jog keys into the fish file that was loaded, in place,

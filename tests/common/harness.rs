@@ -62,6 +62,17 @@ impl Harness {
         effects
     }
 
+    /// Keys that arrived together, handled as the runtime handles one turn's batch.
+    pub fn keys_at_once(&mut self, keys: &[KeyEvent]) -> Vec<Effect> {
+        let effects = self.app.on_keys(keys);
+        for e in &effects {
+            if let Effect::Send(c) = e {
+                self.pending.push(c.clone());
+            }
+        }
+        effects
+    }
+
     pub fn press(&mut self, c: char) -> Vec<Effect> {
         self.key(KeyCode::Char(c), KeyModifiers::NONE)
     }
