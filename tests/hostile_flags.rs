@@ -1,17 +1,11 @@
 //! Every flag and file a user can get wrong, tried on the real binary: each gets a clear message
 //! with exit code 2, never a panic, a hang or a report of nonsense.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 
-fn robofish_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_robofish"))
-        .current_dir(dir)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run robofish")
-}
+mod common;
+use common::{robofish_in, temp_dir, toml_with};
 
 fn robofish(args: &[&str]) -> Output {
     robofish_in(&std::env::temp_dir(), args)
@@ -19,13 +13,6 @@ fn robofish(args: &[&str]) -> Output {
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("robofish-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// The message is said, with exit code 2 and no panic.
@@ -40,28 +27,7 @@ const PROTOTYPE: &str = include_str!("../profiles/fish-74cm.toml");
 
 /// The prototype's fish file with `key = old` in `[table]` replaced by `key = new`.
 fn fish_with(table: &str, key: &str, new: &str) -> String {
-    with(PROTOTYPE, table, key, new)
-}
-
-/// `text` with `key` in `[table]` set to `new`.
-fn with(text: &str, table: &str, key: &str, new: &str) -> String {
-    let mut out = vec![];
-    let mut current = String::new();
-    let mut done = false;
-    for line in text.lines() {
-        let t = line.trim();
-        if t.starts_with('[') {
-            current = t.trim_matches(|c| c == '[' || c == ']').to_string();
-        }
-        if !done && current == table && t.split('=').next().map(str::trim) == Some(key) {
-            out.push(format!("{key} = {new}"));
-            done = true;
-        } else {
-            out.push(line.to_string());
-        }
-    }
-    assert!(done, "no {table}.{key} in the prototype");
-    out.join("\n") + "\n"
+    toml_with(PROTOTYPE, table, key, new)
 }
 
 #[test]
@@ -226,7 +192,7 @@ fn a_light_link_in_dense_water_that_the_step_cannot_follow_is_refused() {
         ("water", "density_kg_m3", "2000.0"),
         ("water", "normal_drag_coefficient", "10.0"),
     ] {
-        text = with(&text, table, key, value);
+        text = toml_with(&text, table, key, value);
     }
     let dir = temp_dir("stiff");
     let path = dir.join("stiff.toml");

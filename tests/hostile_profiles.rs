@@ -4,31 +4,10 @@
 use robofish::config::FishFile;
 use robofish::config::profile::Profile;
 use robofish::recording::reader::RecordingData;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn robofish_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_robofish"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("run robofish")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("robofish-hprof-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{output_text as text, robofish_in, temp_dir};
 
 const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/profiles");
 

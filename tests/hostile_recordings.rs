@@ -4,28 +4,12 @@
 use robofish::recording::framing::Damage;
 use robofish::recording::reader::RecordingData;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn robofish(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_robofish"))
-        .args(args)
-        .output()
-        .expect("run robofish")
-}
+mod common;
+use common::{output_text as text, robofish_in, temp_dir};
 
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("robofish-hrec-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn robofish(args: &[&str]) -> std::process::Output {
+    robofish_in(&std::env::temp_dir(), args)
 }
 
 fn headless_recording(dir: &Path) -> PathBuf {

@@ -8,27 +8,13 @@ use robofish::config::profile::Profile;
 use robofish::sim::{RunSpec, SwimSettings, simulate};
 use std::path::Path;
 
+mod common;
+
 const PROTOTYPE: &str = include_str!("../profiles/fish-74cm.toml");
 
-/// The prototype with `table.key` set to `value`.
+/// `text` with `table.key` set to `value`.
 fn set(text: &str, table: &str, key: &str, value: f64) -> String {
-    let mut current = String::new();
-    let mut out = vec![];
-    let mut done = false;
-    for line in text.lines() {
-        let t = line.trim();
-        if t.starts_with('[') {
-            current = t.trim_matches(|c| c == '[' || c == ']').to_string();
-        }
-        if !done && current == table && t.split('=').next().map(str::trim) == Some(key) {
-            out.push(format!("{key} = {value:?}"));
-            done = true;
-        } else {
-            out.push(line.to_string());
-        }
-    }
-    assert!(done, "{table}.{key}");
-    out.join("\n") + "\n"
+    common::toml_with(text, table, key, &format!("{value:?}"))
 }
 
 /// Log-uniform between `lo` and `hi`, and sometimes exactly an end: the validators' edges.

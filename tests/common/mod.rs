@@ -41,3 +41,51 @@ pub fn ideal_fluid_fish() -> Fish {
     f.fluid.normal_drag = 0.0;
     f
 }
+
+/// The `robofish` binary run in `dir`, with no input.
+pub fn robofish_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_robofish"))
+        .current_dir(dir)
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("run robofish")
+}
+
+/// Standard output and error together.
+pub fn output_text(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A fresh, empty directory for one test.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("robofish-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A TOML text with `key` in `[table]` (the first such line) set to `value`.
+pub fn toml_with(text: &str, table: &str, key: &str, value: &str) -> String {
+    let mut out = vec![];
+    let mut current = String::new();
+    let mut done = false;
+    for line in text.lines() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            current = t.trim_matches(|c| c == '[' || c == ']').to_string();
+        }
+        if !done && current == table && t.split('=').next().map(str::trim) == Some(key) {
+            out.push(format!("{key} = {value}"));
+            done = true;
+        } else {
+            out.push(line.to_string());
+        }
+    }
+    assert!(done, "no {table}.{key} in the text");
+    out.join("\n") + "\n"
+}
