@@ -17,7 +17,7 @@ struct Lagrangian {
 }
 
 impl Lagrangian {
-    /// Link angles and centres, and joint positions, straight from MODEL.md section 1.
+    /// Link angles and centres, and joint positions, straight from docs/model.md section 1.
     fn geometry(&self, q: &Q) -> ([f64; 3], [Vec2; 3], [Vec2; 2]) {
         let [l0, l1, l2] = self.fish.links.map(|l| l.length_m);
         let phi = [q[2], q[2] + q[3], q[2] + q[3] + q[4]];

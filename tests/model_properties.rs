@@ -1,4 +1,4 @@
-//! The properties of MODEL.md section 8 that any correct implementation has.
+//! The properties of docs/model.md section 8 that any correct implementation has.
 
 mod common;
 
@@ -173,7 +173,7 @@ fn energy_balances_over_the_window() {
     }
 }
 
-/// A physically plausible swimmer at the defaults, and the reference figures of MODEL.md
+/// A physically plausible swimmer at the defaults, and the reference figures of docs/model.md
 /// section 9 to well under 0.1 %.
 #[test]
 fn defaults_reproduce_the_reference_figures() {

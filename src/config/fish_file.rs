@@ -1,4 +1,4 @@
-//! The fish description file (`profiles/fish-74cm.toml`): every constant of MODEL.md section 7,
+//! The fish description file (`profiles/fish-74cm.toml`): every constant of docs/model.md section 7,
 //! the servo calibration of each joint, the operator's limits and parameter presets.
 //!
 //! Every number is read with its position so that a value that fails validation is reported as

@@ -1,4 +1,4 @@
-//! Navigation toward a goal (MODEL.md section 6): steer the bias by the heading error to the
+//! Navigation toward a goal (docs/model.md section 6): steer the bias by the heading error to the
 //! goal, measured against the heading averaged over the last tail beat so that the beat's own
 //! yaw oscillation does not make the command chatter.
 

@@ -1,5 +1,5 @@
 //! Inverse kinematics of the Lighthill gait: fit the two rear links to the body wave as chords
-//! (MODEL.md section 2).
+//! (docs/model.md section 2).
 //!
 //! Link 1 spans from joint 1 (`s = 0`, on the head's axis) to the point `s_1` of the wave at
 //! distance `l_1`; link 2 from `s_1` to the point `s_2` at distance `l_2` from it. Each end is the
@@ -10,7 +10,7 @@ use super::jet::Jet;
 use super::scalar::Scalar;
 use super::wave::BodyWave;
 
-/// Root tolerance on `s` in metres (MODEL.md asks for 1e-12 m).
+/// Root tolerance on `s` in metres (docs/model.md section 2 asks for 1e-12 m; this is tighter).
 const ROOT_TOLERANCE_M: f64 = 1e-13;
 const MAX_ITERATIONS: usize = 100;
 

@@ -1,4 +1,4 @@
-//! Chain dynamics with added mass (MODEL.md section 4): the head's accelerations from the
+//! Chain dynamics with added mass (docs/model.md section 4): the head's accelerations from the
 //! momentum balance of the whole chain, and the joint torques from the links behind each joint.
 //!
 //! The moment balance is written about the head's centre of mass `c_0` rather than the world

@@ -1,4 +1,4 @@
-//! The fish description: geometry, masses, fluid, servo and steering constants (MODEL.md
+//! The fish description: geometry, masses, fluid, servo and steering constants (docs/model.md
 //! sections 1 and 7). Plain data; reading it from a file is `config::fish_file`'s job.
 
 use std::f64::consts::PI;
@@ -88,7 +88,7 @@ pub struct Fish {
 }
 
 impl Fish {
-    /// The 74 cm, 4.5 kg prototype of MODEL.md section 7.
+    /// The 74 cm, 4.5 kg prototype of docs/model.md section 7.
     pub fn prototype() -> Self {
         Self {
             links: [

@@ -1,5 +1,5 @@
 //! The simulated fish as a pure function of its state: the derivative for RK4, one fixed step,
-//! and the diagnostics reported at each step (MODEL.md sections 3 to 6).
+//! and the diagnostics reported at each step (docs/model.md sections 3 to 6).
 
 use super::command::{JointCommand, joint_command};
 use super::dynamics::{self, Accelerations, ChainInvariants, MassConstants};

@@ -1,4 +1,4 @@
-//! From operator parameters to joint commands (MODEL.md section 2): the Lighthill gait (chord
+//! From operator parameters to joint commands (docs/model.md section 2): the Lighthill gait (chord
 //! fit of the body wave) and the sinusoid gait (both joints in phase, same tail amplitude), each
 //! with the soft start. Steering bias and clamping are applied by the caller ([`super::command`]).
 

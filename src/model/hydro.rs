@@ -1,4 +1,4 @@
-//! External forces of the water (MODEL.md section 5): resistive drag on four segments per link,
+//! External forces of the water (docs/model.md section 5): resistive drag on four segments per link,
 //! and Lighthill's reactive force at the trailing edge.
 
 use super::fish::Fish;

@@ -1,4 +1,4 @@
-//! Positions and velocities of the three links (MODEL.md section 1), relative to the head's
+//! Positions and velocities of the three links (docs/model.md section 1), relative to the head's
 //! centre of mass `c_0` so that moments stay well conditioned however far the fish swims.
 
 use nalgebra::Vector2;

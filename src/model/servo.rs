@@ -1,4 +1,4 @@
-//! The joint servo (MODEL.md section 3): a first-order lag that saturates smoothly at the servo's
+//! The joint servo (docs/model.md section 3): a first-order lag that saturates smoothly at the servo's
 //! top speed, or an ideal servo that follows its command exactly.
 
 use super::fish::ServoSpec;

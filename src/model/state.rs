@@ -1,4 +1,4 @@
-//! The integrated state of MODEL.md section 6 and its time derivative.
+//! The integrated state of docs/model.md section 6 and its time derivative.
 
 use super::kinematics::Vec2;
 use std::ops::{Add, Mul};

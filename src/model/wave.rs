@@ -1,4 +1,4 @@
-//! The Lighthill/Barrett travelling body wave (MODEL.md section 2).
+//! The Lighthill/Barrett travelling body wave (docs/model.md section 2).
 //!
 //! In the head's frame, `s >= 0` runs backwards from joint 1 along `-e_0` and the lateral
 //! displacement toward `+n_0` is `h(s, t) = BL A(s/BL) sin(k s - theta)` with

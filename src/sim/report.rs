@@ -1,4 +1,4 @@
-//! The quantities of MODEL.md section 6, computed from a closed window.
+//! The quantities of docs/model.md section 6, computed from a closed window.
 
 use super::window::{WINDOW_PERIODS, Window, WindowSample};
 use crate::model::{Fish, Vec2};
@@ -47,7 +47,7 @@ pub struct SwimReport {
     pub energy: EnergyBalance,
 }
 
-/// The energy check of MODEL.md section 8, property 5.
+/// The energy check of docs/model.md section 8, property 5.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct EnergyBalance {
     pub mean_joint_power_w: f64,

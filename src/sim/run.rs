@@ -1,5 +1,5 @@
 //! A whole run of the simulated fish from rest, faster than real time: straight for a duration
-//! (lengthened until the report window exists) or toward a goal, and the report of MODEL.md
+//! (lengthened until the report window exists) or toward a goal, and the report of docs/model.md
 //! section 6 with both gaits compared.
 
 use super::report::SwimReport;
@@ -227,7 +227,7 @@ pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunO
     })
 }
 
-/// The Lighthill gait against the sinusoid (MODEL.md eq. 7 of the paper).
+/// The Lighthill gait against the sinusoid (the paper's eq. 7, docs/model.md section 6).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct GaitComparison {
     pub lighthill_displacement_30s_m: f64,

@@ -1,4 +1,4 @@
-//! The report window (MODEL.md section 6): the last K full tail-beat periods of a run, between
+//! The report window (docs/model.md section 6): the last K full tail-beat periods of a run, between
 //! crossings of the phase through multiples of `2 pi` (interpolated between steps), starting at
 //! least 20 periods and 30 s after the start.
 

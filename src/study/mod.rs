@@ -1,4 +1,4 @@
-//! The paper's kinematic studies on the simulator (MODEL.md section 6 for every quantity):
+//! The paper's kinematic studies on the simulator (docs/model.md section 6 for every quantity):
 //! speed against tail-beat frequency, amplitude and wavelength, yaw, efficiency, and the
 //! Lighthill gait against the plain sinusoid. Every run is independent, so they run in parallel.
 
