@@ -7,7 +7,7 @@ use robofish::backends::tank::TankBackend;
 use robofish::cli::tank_cmd::{board_limits, servo_rate_us_per_s};
 use robofish::config::FishFile;
 use robofish::control::{Controller, OperatorCommand};
-use robofish::live::control_loop::advance;
+use robofish::live::Stepper;
 use robofish::live::timing::Percentiles;
 use robofish::model::HydroModel;
 use robofish::protocol::{BAUD, FrameDecoder, Message, Telemetry, encode_frame};
@@ -56,15 +56,15 @@ fn bench(c: &mut Criterion) {
     let file = FishFile::prototype();
     let path = std::env::temp_dir().join(format!("robofish-bench-emu-{}", std::process::id()));
     let emulator = Emulator::start(&path, board_limits(&file), servo_rate_us_per_s(&file)).unwrap();
-    let mut backend = TankBackend::connect(&path, file.fish.clone(), file.calibration).unwrap();
+    let backend = TankBackend::connect(&path, file.fish.clone(), file.calibration).unwrap();
     let start = SwimSettings::defaults(&file.fish);
-    let mut controller =
-        Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
-    controller.apply(OperatorCommand::Arm);
+    let controller = Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
+    let mut stepper = Stepper::new(controller, backend);
+    stepper.apply(OperatorCommand::Arm);
     let mut rtts = vec![];
-    for tick in 0..500 {
+    for _ in 0..500 {
         let t = Instant::now();
-        let s = advance(&mut controller, &mut backend, vec![], tick, 0.02).unwrap();
+        let s = stepper.step(0.02).unwrap();
         if let Some(r) = s.telemetry.link.and_then(|l| l.rtt_ms) {
             rtts.push(r * 1e3);
         }

@@ -9,8 +9,8 @@ use robofish::backends::sim::SimBackend;
 use robofish::cli::sim_cmd::static_info;
 use robofish::config::FishFile;
 use robofish::control::{Controller, OperatorCommand, Param};
-use robofish::live::control_loop::{Snapshot, advance, spawn};
 use robofish::live::timing::Percentiles;
+use robofish::live::{Snapshot, Stepper, spawn};
 use robofish::model::{FishModel, HydroModel, ServoModel};
 use robofish::recording::RecordingTarget;
 use robofish::recording::writer::Recorder;
@@ -29,12 +29,12 @@ fn parts() -> (FishFile, Controller, SimBackend) {
 }
 
 fn swimming_app() -> App {
-    let (file, mut controller, mut backend) = parts();
+    let (file, controller, backend) = parts();
     let mut app = App::new("sim", file, None);
-    let events = controller.apply(OperatorCommand::Arm);
-    for tick in 0..500 {
-        let ev = if tick == 0 { events.clone() } else { vec![] };
-        app.on_snapshot(advance(&mut controller, &mut backend, ev, tick, 0.02).unwrap());
+    let mut stepper = Stepper::new(controller, backend);
+    stepper.apply(OperatorCommand::Arm);
+    for _ in 0..500 {
+        app.on_snapshot(stepper.step(0.02).unwrap());
     }
     app
 }

@@ -126,7 +126,7 @@ fn keys_typed_in_the_interface_come_back_through_a_profile() {
     let record = |h: &mut Harness, ticks: usize, typed: &mut Vec<SwimSettings>| {
         for _ in 0..ticks {
             h.run(1);
-            typed.push(*h.controller.target());
+            typed.push(*h.stepper.controller().target());
         }
     };
     record(&mut h, 50, &mut typed);
@@ -152,7 +152,7 @@ fn keys_typed_in_the_interface_come_back_through_a_profile() {
     g.press('a');
     g.press('y');
     g.run(10);
-    g.controller.apply(OperatorCommand::Play {
+    g.stepper.apply(OperatorCommand::Play {
         profile: Box::new(parsed),
         speed: 1.0,
         looped: false,
@@ -160,7 +160,7 @@ fn keys_typed_in_the_interface_come_back_through_a_profile() {
     let mut played = vec![];
     for _ in 0..typed.len() {
         g.run(1);
-        played.push(*g.controller.target());
+        played.push(*g.stepper.controller().target());
     }
     let (a, b) = (changes(&typed), changes(&played));
     assert_eq!(a.len(), 4, "{a:?}");

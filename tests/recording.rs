@@ -6,7 +6,8 @@ use robofish::backends::sim::SimBackend;
 use robofish::cli::sim_cmd::{static_info, tick_record};
 use robofish::config::FishFile;
 use robofish::control::{Controller, OperatorCommand, Param};
-use robofish::live::control_loop::{advance, tick_record as live_tick_record};
+use robofish::live::Stepper;
+use robofish::live::control_loop::tick_record as live_tick_record;
 use robofish::model::{FishModel, HydroModel, ServoModel};
 use robofish::recording::reader::RecordingData;
 use robofish::recording::writer::Recorder;
@@ -104,9 +105,8 @@ fn session_with_changes(path: &std::path::Path) {
     let file = FishFile::prototype();
     let start = SwimSettings::defaults(&file.fish);
     let model = FishModel::new(file.fish.clone(), HydroModel::Lighthill, ServoModel::Lag);
-    let mut backend = SimBackend::new(model, &start, file.dt_s, file.calibration).unwrap();
-    let mut controller =
-        Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
+    let backend = SimBackend::new(model, &start, file.dt_s, file.calibration).unwrap();
+    let controller = Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
     let recorder = Recorder::start(
         &RecordingTarget::File(path.to_path_buf()),
         static_info(&file, "sim", 50.0),
@@ -137,12 +137,12 @@ fn session_with_changes(path: &std::path::Path) {
             },
         ),
     ];
+    let mut stepper = Stepper::new(controller, backend);
     for tick in 0..3000u64 {
-        let mut events = vec![];
         for (_, c) in changes.iter().filter(|(t, _)| *t == tick) {
-            events.extend(controller.apply(c.clone()));
+            stepper.apply(c.clone());
         }
-        let s = advance(&mut controller, &mut backend, events, tick, 0.02).unwrap();
+        let s = stepper.step(0.02).unwrap();
         for e in &s.events {
             log.log(Record::Event {
                 tick,

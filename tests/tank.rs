@@ -7,7 +7,7 @@ use robofish::backends::tank::TankBackend;
 use robofish::cli::tank_cmd::{board_limits, servo_rate_us_per_s};
 use robofish::config::FishFile;
 use robofish::control::{Controller, OperatorCommand, Param, Safety};
-use robofish::live::control_loop::{Snapshot, advance};
+use robofish::live::{Snapshot, Stepper};
 use robofish::model::HydroModel;
 use robofish::sim::SwimSettings;
 use robofish::tank::emulator::Emulator;
@@ -18,9 +18,7 @@ use std::time::{Duration, Instant};
 struct Rig {
     file: FishFile,
     path: PathBuf,
-    controller: Controller,
-    backend: TankBackend,
-    tick: u64,
+    stepper: Stepper<TankBackend>,
 }
 
 impl Rig {
@@ -28,15 +26,7 @@ impl Rig {
         let mut last = None;
         for _ in 0..ticks {
             let t = Instant::now();
-            let s = advance(
-                &mut self.controller,
-                &mut self.backend,
-                vec![],
-                self.tick,
-                0.02,
-            )
-            .unwrap();
-            self.tick += 1;
+            let s = self.stepper.step(0.02).unwrap();
             last = Some(s);
             std::thread::sleep(Duration::from_millis(20).saturating_sub(t.elapsed()));
         }
@@ -69,9 +59,7 @@ fn rig_with(name: &str, edit: impl FnOnce(&mut FishFile)) -> (Rig, Emulator) {
         Rig {
             file,
             path,
-            controller,
-            backend,
-            tick: 0,
+            stepper: Stepper::new(controller, backend),
         },
         emulator,
     )
@@ -80,10 +68,10 @@ fn rig_with(name: &str, edit: impl FnOnce(&mut FishFile)) -> (Rig, Emulator) {
 #[test]
 fn arm_stream_and_estop_through_the_emulated_board() {
     let (mut rig, emu) = rig("arm");
-    assert_eq!(rig.backend.hello().unwrap().joints.len(), 2);
+    assert_eq!(rig.stepper.backend().hello().unwrap().joints.len(), 2);
     rig.drive(10);
     assert!(!emu.status().armed, "boots disarmed");
-    rig.controller.apply(OperatorCommand::Arm);
+    rig.stepper.apply(OperatorCommand::Arm);
     let s = rig.drive(75);
     let link = s.telemetry.link.unwrap();
     assert_eq!(link.state, LinkState::Ok);
@@ -99,7 +87,7 @@ fn arm_stream_and_estop_through_the_emulated_board() {
     );
     // The reported pulses come back as joint angles near the commands.
     assert!(s.telemetry.joint_rad.iter().any(|q| q.abs() > 0.01));
-    rig.controller.apply(OperatorCommand::EStop);
+    rig.stepper.apply(OperatorCommand::EStop);
     rig.drive(5);
     let st = emu.status();
     assert!(st.estop_latched && !st.armed);
@@ -112,7 +100,7 @@ fn arm_stream_and_estop_through_the_emulated_board() {
 #[test]
 fn a_silent_host_leaves_the_board_neutral_within_300_ms() {
     let (mut rig, emu) = rig("silent");
-    rig.controller.apply(OperatorCommand::Arm);
+    rig.stepper.apply(OperatorCommand::Arm);
     rig.drive(60);
     assert!(emu.status().armed);
     let silent_from = Instant::now();
@@ -136,7 +124,7 @@ fn a_silent_host_leaves_the_board_neutral_within_300_ms() {
 #[test]
 fn a_closed_port_is_lost_then_reconnected_and_garbage_is_survived() {
     let (mut rig, emu) = rig("lost");
-    rig.controller.apply(OperatorCommand::Arm);
+    rig.stepper.apply(OperatorCommand::Arm);
     rig.drive(30);
     // Line noise toward the host: counted, and the link stays up.
     emu.inject(vec![0x42, 0x13, 0x00, 0xFF, 0xFF, 0x07, 0x00, 0x99]);
@@ -155,7 +143,7 @@ fn a_closed_port_is_lost_then_reconnected_and_garbage_is_survived() {
     }
     assert!(lost, "the host never reported LOST");
     assert_eq!(
-        rig.controller.safety(),
+        rig.stepper.controller().safety(),
         Safety::EStopped,
         "a lost link e-stops"
     );
@@ -173,7 +161,7 @@ fn a_closed_port_is_lost_then_reconnected_and_garbage_is_survived() {
         !emu.status().armed,
         "a reconnected board stays disarmed until armed again"
     );
-    rig.controller.apply(OperatorCommand::Arm);
+    rig.stepper.apply(OperatorCommand::Arm);
     rig.drive(30);
     assert!(emu.status().armed);
 }
@@ -187,13 +175,13 @@ fn set_points_never_leave_the_calibrated_limits() {
             c.max_us = 1750.0;
         }
     });
-    rig.controller.apply(OperatorCommand::Arm);
+    rig.stepper.apply(OperatorCommand::Arm);
     for (param, value) in [
         (Param::Frequency, 3.0),
         (Param::Amplitude, 0.25),
         (Param::Steering, 20.0),
     ] {
-        rig.controller.apply(OperatorCommand::Set { param, value });
+        rig.stepper.apply(OperatorCommand::Set { param, value });
     }
     rig.drive(150);
     let st = emu.status();
@@ -216,9 +204,9 @@ fn set_points_never_leave_the_calibrated_limits() {
 #[test]
 fn calibration_jogs_reach_the_board_rate_limited() {
     let (mut rig, emu) = rig("jog");
-    rig.controller.apply(OperatorCommand::Arm);
+    rig.stepper.apply(OperatorCommand::Arm);
     rig.drive(5);
-    rig.controller
+    rig.stepper
         .apply(OperatorCommand::Jog(Some([1700.0, 1300.0])));
     let s = rig.drive(2);
     // The first ticks move at most the servo's top speed (about 2860 us/s, 57 us a tick).
@@ -229,7 +217,7 @@ fn calibration_jogs_reach_the_board_rate_limited() {
     );
     rig.drive(40);
     assert_eq!(emu.status().commanded_us, vec![1700, 1300]);
-    rig.controller.apply(OperatorCommand::Jog(None));
+    rig.stepper.apply(OperatorCommand::Jog(None));
     rig.drive(40);
     // Back to the gait: amplitude ramps back up from zero.
     assert!(emu.status().armed);

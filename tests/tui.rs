@@ -99,12 +99,12 @@ fn every_parameter_key_adjusts_its_parameter() {
     for &(code, modifiers, param, delta) in cases {
         let mut h = Harness::new();
         // Move away from the lower limits first so that every step can be seen.
-        h.controller.apply(OperatorCommand::Set {
+        h.stepper.apply(OperatorCommand::Set {
             param: Param::EnvelopeRatio,
             value: 0.5,
         });
         h.run(1);
-        let before = param.get(h.controller.target());
+        let before = param.get(h.stepper.controller().target());
         let effects = h.key(code, modifiers);
         assert_eq!(
             sent(&effects),
@@ -112,7 +112,7 @@ fn every_parameter_key_adjusts_its_parameter() {
             "{code:?}"
         );
         h.run(1);
-        let after = param.get(h.controller.target());
+        let after = param.get(h.stepper.controller().target());
         assert!(
             (after - before - delta).abs() < 1e-9,
             "{code:?}: {before} -> {after}"
@@ -126,13 +126,21 @@ fn centre_gait_hydro_and_presets() {
     let mut h = Harness::new();
     h.key(KeyCode::Left, KeyModifiers::SHIFT);
     h.run(1);
-    assert_eq!(h.controller.target().steering_rad.to_degrees().round(), 5.0);
+    assert_eq!(
+        h.stepper
+            .controller()
+            .target()
+            .steering_rad
+            .to_degrees()
+            .round(),
+        5.0
+    );
     h.press('c');
     h.run(1);
-    assert_eq!(h.controller.target().steering_rad, 0.0);
+    assert_eq!(h.stepper.controller().target().steering_rad, 0.0);
     assert_eq!(sent(&h.press('g')), vec![OperatorCommand::SwitchGait]);
     h.run(1);
-    assert_eq!(h.controller.target().gait, GaitKind::Sinusoid);
+    assert_eq!(h.stepper.controller().target().gait, GaitKind::Sinusoid);
     assert_eq!(
         sent(&h.press('h')),
         vec![OperatorCommand::SetHydro(HydroModel::Resistive)]
@@ -143,7 +151,7 @@ fn centre_gait_hydro_and_presets() {
     let effects = h.press('3');
     assert!(matches!(&sent(&effects)[0], OperatorCommand::Preset(p) if p.name == "sprint"));
     h.run(1);
-    assert_eq!(h.controller.target().frequency_hz, 1.6);
+    assert_eq!(h.stepper.controller().target().frequency_hz, 1.6);
     // A preset that does not exist says so.
     assert!(h.press('9').is_empty());
     assert!(h.app.events.back().unwrap().text.contains("no preset 9"));
@@ -179,7 +187,7 @@ fn space_stops_everything_in_every_mode() {
                 h.press('?');
             }
             "confirm-arm" => {
-                h.controller.apply(OperatorCommand::Disarm);
+                h.stepper.apply(OperatorCommand::Disarm);
                 h.run(1);
                 h.press('a');
             }
@@ -435,7 +443,7 @@ fn a_parameter_key_takes_over_from_a_profile() {
         e.text
             .starts_with("operator took over from profile 'cruise'")
     }));
-    assert!((h.controller.target().frequency_hz - 1.05).abs() < 1e-9);
+    assert!((h.stepper.controller().target().frequency_hz - 1.05).abs() < 1e-9);
 }
 
 #[test]

@@ -42,3 +42,14 @@ pub trait Backend: Send {
     /// Drives the fish for one control tick of `dt_s` seconds.
     fn tick(&mut self, command: &TickCommand, dt_s: f64) -> Result<Telemetry, BackendError>;
 }
+
+/// A boxed backend is a backend: the real-time loop takes whichever the command line chose.
+impl<T: Backend + ?Sized> Backend for Box<T> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+
+    fn tick(&mut self, command: &TickCommand, dt_s: f64) -> Result<Telemetry, BackendError> {
+        (**self).tick(command, dt_s)
+    }
+}

@@ -10,7 +10,8 @@ use crate::backends::sim::SimBackend;
 use crate::config::FishFile;
 use crate::config::profile::Profile;
 use crate::control::{Controller, OperatorCommand};
-use crate::live::control_loop::{advance, log_events, tick_record};
+use crate::live::Stepper;
+use crate::live::control_loop::{log_events, tick_record};
 use crate::model::FishModel;
 use crate::recording::Record;
 use crate::recording::writer::Recorder;
@@ -153,32 +154,25 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     let dt_tick = 1.0 / args.rate_hz;
     let model = FishModel::new(file.fish.clone(), args.hydro.into(), args.servo.into());
     let start = SwimSettings::defaults(&file.fish);
-    let mut backend =
-        SimBackend::new(model, &start, file.dt_s, file.calibration)?.with_report_window();
-    let mut controller = Controller::new(file.fish.clone(), file.limits, start, args.hydro.into());
+    let backend = SimBackend::new(model, &start, file.dt_s, file.calibration)?.with_report_window();
+    let controller = Controller::new(file.fish.clone(), file.limits, start, args.hydro.into());
+    let mut stepper = Stepper::new(controller, backend);
     let recorder = Recorder::start_lossless(
         &args.record.target("sim"),
         static_info(&file, "sim", args.rate_hz),
     )?;
     let log = recorder.handle();
-    let mut events = controller.apply(OperatorCommand::Arm);
-    events.extend(controller.apply(OperatorCommand::Play {
+    stepper.apply(OperatorCommand::Arm);
+    stepper.apply(OperatorCommand::Play {
         profile: Box::new(profile.clone()),
         speed: args.speed,
         looped: args.looped,
-    }));
+    });
     let mut printed = vec![];
-    let mut tick = 0u64;
     let mut last;
     loop {
-        let s = advance(
-            &mut controller,
-            &mut backend,
-            std::mem::take(&mut events),
-            tick,
-            dt_tick,
-        )?;
-        log_events(&log, tick, s.time_s, &s.events);
+        let s = stepper.step(dt_tick)?;
+        log_events(&log, s.tick, s.time_s, &s.events);
         printed.extend(
             s.events
                 .iter()
@@ -189,10 +183,9 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
             file.fish.links[0].length_m,
             false,
         ))));
-        tick += 1;
         let done = match args.duration {
             Some(d) => s.time_s >= d,
-            None => controller.playback().is_none() && backend.report_ready(),
+            None => stepper.controller().playback().is_none() && stepper.backend().report_ready(),
         };
         let time = s.time_s;
         last = s;
@@ -200,7 +193,8 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
             break;
         }
     }
-    let report = backend.report(last.applied.wavelength_m);
+    let report = stepper.backend().report(last.applied.wavelength_m);
+    let tick = stepper.ticks();
     if let Some(r) = &report {
         log.log(Record::Metrics {
             tick,

@@ -235,6 +235,8 @@ pub struct Controller {
     pending_gait: Option<GaitKind>,
     playback: Option<Playback>,
     jog_pulses_us: Option<[f64; 2]>,
+    /// The ramp toward the target wave is held at the last reachable one (told once).
+    shape_held: bool,
 }
 
 fn approach(current: f64, target: f64, max_step: f64) -> f64 {
@@ -256,6 +258,7 @@ impl Controller {
             pending_gait: None,
             playback: None,
             jog_pulses_us: None,
+            shape_held: false,
         }
     }
 
@@ -518,6 +521,39 @@ impl Controller {
         events
     }
 
+    /// The ramps move each parameter at its own rate, so between two waves the chord fit can
+    /// follow they may pass through one it cannot (amplitude still rising while the wavelength
+    /// has already shortened). The applied wave never goes there: the step that would is held
+    /// (keeping at most a lower amplitude), and the operator is told once. The applied wave
+    /// starts reachable (no amplitude), so it stays reachable.
+    fn keep_shape_reachable(&mut self, before: &SwimSettings) -> Vec<ControlEvent> {
+        if self.applied.shape() == before.shape() || self.reachable(&self.applied).is_ok() {
+            self.shape_held = false;
+            return vec![];
+        }
+        let wanted = self.applied;
+        let mut held = wanted;
+        held.wavelength_m = before.wavelength_m;
+        held.envelope_ratio = before.envelope_ratio;
+        held.tail_amplitude_bl = wanted.tail_amplitude_bl.min(before.tail_amplitude_bl);
+        if held.shape() != before.shape() && self.reachable(&held).is_err() {
+            held.tail_amplitude_bl = before.tail_amplitude_bl;
+        }
+        self.applied = held;
+        if std::mem::replace(&mut self.shape_held, true) {
+            return vec![];
+        }
+        vec![ControlEvent::warn(format!(
+            "ramp held at tail amplitude {:.3} BL, wavelength {:.3} m: the next step (amplitude \
+             {:.3} BL, wavelength {:.3} m) is a wave the chord fit cannot follow; change the \
+             target to go on",
+            held.tail_amplitude_bl,
+            held.wavelength_m,
+            wanted.tail_amplitude_bl,
+            wanted.wavelength_m
+        ))]
+    }
+
     /// Advances the playback and the ramps by `dt_s` and returns this tick's command.
     pub fn tick(&mut self, dt_s: f64) -> (TickCommand, Vec<ControlEvent>) {
         let mut events = self.play(dt_s);
@@ -529,11 +565,13 @@ impl Controller {
         if !armed {
             goal.steering_rad = 0.0;
         }
+        let before = self.applied;
         for p in Param::ALL {
             let step = p.ramp_rate_per_s() * dt_s;
             let v = approach(p.get(&self.applied), p.get(&goal), step);
             p.set(&mut self.applied, v);
         }
+        events.extend(self.keep_shape_reachable(&before));
         let a = &mut self.applied;
         if let Some(g) = self.pending_gait
             && a.tail_amplitude_bl == 0.0
@@ -571,6 +609,36 @@ mod tests {
             last = c.tick(0.02).0;
         }
         last
+    }
+
+    #[test]
+    fn the_ramps_never_pass_through_a_wave_the_chord_fit_cannot_follow() {
+        // Both ends are reachable; on the way the wavelength shortens faster than the amplitude
+        // rises, and near the end the amplitude crosses a wave the fit refuses.
+        let mut c = controller();
+        c.apply(OperatorCommand::Arm);
+        c.apply(OperatorCommand::Set {
+            param: Param::Wavelength,
+            value: 0.4314835677414529,
+        });
+        c.apply(OperatorCommand::Set {
+            param: Param::Amplitude,
+            value: 0.24579141628462406,
+        });
+        let mut warnings = 0;
+        for _ in 0..500 {
+            let (t, events) = c.tick(0.02);
+            warnings += events
+                .iter()
+                .filter(|e| e.text.starts_with("ramp held"))
+                .count();
+            assert!(
+                c.reachable(&t.settings).is_ok(),
+                "applied an unreachable wave: {:?}",
+                t.settings
+            );
+        }
+        assert_eq!(warnings, 1, "the hold is told once");
     }
 
     #[test]

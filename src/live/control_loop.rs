@@ -2,14 +2,12 @@
 //! operator asked since the last tick, steps the controller's ramps, drives the backend, and
 //! hands the result to the interface and the recording without ever waiting on either.
 
+use super::stepper::{Snapshot, Stepper};
 use super::timing::{Percentiles, sleep_until};
-use crate::backends::{Backend, Telemetry};
-use crate::control::controller::PlaybackStatus;
+use crate::backends::Backend;
 use crate::control::{ControlEvent, Controller, OperatorCommand, Safety};
-use crate::model::HydroModel;
 use crate::recording::records::PhysicsRecord;
 use crate::recording::{EventLevel, Record, RecorderHandle, TickRecord};
-use crate::sim::SwimSettings;
 use std::collections::VecDeque;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 use std::thread::JoinHandle;
@@ -17,27 +15,6 @@ use std::time::{Duration, Instant};
 
 /// How long one tick may spend applying queued operator commands (of a 20 ms period at 50 Hz).
 pub const COMMAND_BUDGET: Duration = Duration::from_millis(3);
-
-/// What the control loop publishes after each tick.
-#[derive(Clone, Debug)]
-pub struct Snapshot {
-    pub tick: u64,
-    /// Time since the loop started (the backend's clock: simulated time in simulation).
-    pub time_s: f64,
-    pub target: SwimSettings,
-    pub applied: SwimSettings,
-    pub safety: Safety,
-    pub hydro: HydroModel,
-    pub telemetry: Telemetry,
-    pub events: Vec<ControlEvent>,
-    /// How late this tick started against its deadline.
-    pub lateness_us: f64,
-    /// From the key press to the tick that carried its command, for the commands of this tick.
-    pub command_latency_us: Vec<f64>,
-    pub dropped_records: u64,
-    /// The profile being played, if any.
-    pub playback: Option<PlaybackStatus>,
-}
 
 pub enum LoopMessage {
     /// A command, with the instant its key was pressed.
@@ -126,59 +103,22 @@ pub fn tick_record(snapshot: &Snapshot, head_length_m: f64, real_time: bool) -> 
     }
 }
 
-/// One tick without the clock: the controller's ramps, the backend, and the snapshot (with no
-/// timing figures). `events` are those of the commands applied since the last tick.
-pub fn advance(
-    controller: &mut Controller,
-    backend: &mut dyn Backend,
-    mut events: Vec<ControlEvent>,
-    tick: u64,
-    dt_s: f64,
-) -> Result<Snapshot, crate::backends::BackendError> {
-    let (command, ramp_events) = controller.tick(dt_s);
-    events.extend(ramp_events);
-    let telemetry = backend.tick(&command, dt_s)?;
-    if let Some(text) = &telemetry.notice {
-        events.push(ControlEvent {
-            warning: true,
-            text: text.clone(),
-        });
-    }
-    if telemetry.request_estop && controller.safety() != Safety::EStopped {
-        events.extend(controller.apply(OperatorCommand::EStop));
-    }
-    Ok(Snapshot {
-        tick,
-        time_s: telemetry.time_s,
-        target: *controller.target(),
-        applied: command.settings,
-        safety: command.safety,
-        hydro: command.hydro,
-        telemetry,
-        events,
-        lateness_us: 0.0,
-        command_latency_us: vec![],
-        dropped_records: 0,
-        playback: controller.playback(),
-    })
-}
-
 /// Starts the loop at `rate_hz`.
 pub fn spawn(
-    mut controller: Controller,
-    mut backend: Box<dyn Backend>,
+    controller: Controller,
+    backend: Box<dyn Backend>,
     recorder: RecorderHandle,
     rate_hz: f64,
     head_length_m: f64,
     mut sink: impl SnapshotSink,
 ) -> LoopHandle {
     let (sender, receiver) = channel();
+    let mut stepper = Stepper::new(controller, backend);
     let thread = std::thread::Builder::new()
         .name("control-loop".into())
         .spawn(move || {
             run(
-                &mut controller,
-                backend.as_mut(),
+                &mut stepper,
                 &recorder,
                 rate_hz,
                 head_length_m,
@@ -209,8 +149,7 @@ pub fn log_events(recorder: &RecorderHandle, tick: u64, time_s: f64, events: &[C
 }
 
 fn run(
-    controller: &mut Controller,
-    backend: &mut dyn Backend,
+    stepper: &mut Stepper<Box<dyn Backend>>,
     recorder: &RecorderHandle,
     rate_hz: f64,
     head_length_m: f64,
@@ -227,11 +166,10 @@ fn run(
     let mut reported_drops = 0;
     let mut stopping = false;
     let mut backlog: VecDeque<(OperatorCommand, Instant)> = VecDeque::new();
-    for tick in 0u64.. {
+    loop {
         sleep_until(deadline);
         let woke = Instant::now();
         let lateness_us = (woke - deadline).as_secs_f64() * 1e6;
-        let mut events = vec![];
         let mut pressed = vec![];
         loop {
             match receiver.try_recv() {
@@ -244,39 +182,33 @@ fn run(
             }
         }
         // An E-STOP goes ahead of everything queued: it is applied this tick, and the commands
-        // queued before it are dropped (the stop supersedes them).
-        let last_stop = backlog
+        // queued before it are dropped.
+        if let Some(last) = backlog
             .iter()
-            .rposition(|(c, _)| *c == OperatorCommand::EStop);
-        if stopping || last_stop.is_some() {
-            events.extend(controller.apply(OperatorCommand::EStop));
-        }
-        if let Some(last) = last_stop {
-            let (_, at) = backlog[last];
-            pressed.push(at);
-            let dropped = last;
-            backlog.drain(..=last);
-            if dropped > 0 {
-                events.push(ControlEvent {
-                    warning: true,
-                    text: format!("E-STOP first: {dropped} queued commands before it dropped"),
-                });
-            }
+            .rposition(|(c, _)| *c == OperatorCommand::EStop)
+        {
+            let queued: Vec<(OperatorCommand, Instant)> = backlog.drain(..=last).collect();
+            let commands: Vec<OperatorCommand> = queued.iter().map(|(c, _)| c.clone()).collect();
+            stepper.stop_first(&commands);
+            // Only the E-STOP's key press counts toward the latency.
+            pressed.push(queued[last].1);
         }
         if stopping {
+            stepper.apply(OperatorCommand::EStop);
             backlog.clear();
         }
         // The rest within a budget, so that a storm of commands (each may check the chord fit)
         // never holds up the tick: what is left waits for the next one.
         let budget_start = Instant::now();
         while let Some((c, at)) = backlog.pop_front() {
-            events.extend(controller.apply(c));
+            stepper.apply(c);
             pressed.push(at);
             if budget_start.elapsed() >= COMMAND_BUDGET {
                 break;
             }
         }
-        let mut snapshot = match advance(controller, backend, events, tick, dt_s) {
+        let tick = stepper.ticks();
+        let mut snapshot = match stepper.step(dt_s) {
             Ok(s) => s,
             Err(e) => {
                 summary.backend_errors += 1;
@@ -320,7 +252,7 @@ fn run(
         snapshot.command_latency_us = command_latency_us;
         snapshot.dropped_records = dropped;
         sink.offer(snapshot);
-        summary.ticks = tick + 1;
+        summary.ticks = stepper.ticks();
         if stopping {
             break;
         }

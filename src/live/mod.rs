@@ -2,6 +2,8 @@
 //! operator commands and feeding the interface and the recording.
 
 pub mod control_loop;
+pub mod stepper;
 pub mod timing;
 
-pub use control_loop::{LoopHandle, LoopMessage, LoopSummary, Snapshot, spawn};
+pub use control_loop::{LoopHandle, LoopMessage, LoopSummary, spawn};
+pub use stepper::{Snapshot, Stepper};

@@ -8,7 +8,7 @@ use robofish::backends::sim::SimBackend;
 use robofish::config::FishFile;
 use robofish::config::profile::Profile;
 use robofish::control::{Controller, OperatorCommand};
-use robofish::live::control_loop::advance;
+use robofish::live::Stepper;
 use robofish::model::{FishModel, HydroModel, ServoModel};
 use robofish::sim::SwimSettings;
 use robofish::tui::app::{App, Effect};
@@ -19,9 +19,7 @@ use std::path::PathBuf;
 /// The interface wired to a controller and a simulated fish, stepped by hand.
 pub struct Harness {
     pub app: App,
-    pub controller: Controller,
-    backend: SimBackend,
-    tick: u64,
+    pub stepper: Stepper<SimBackend>,
     pending: Vec<OperatorCommand>,
 }
 
@@ -40,9 +38,7 @@ impl Harness {
         );
         let mut h = Self {
             app,
-            controller,
-            backend,
-            tick: 0,
+            stepper: Stepper::new(controller, backend),
             pending: vec![],
         };
         h.run(1);
@@ -80,21 +76,10 @@ impl Harness {
     /// Runs control ticks of 20 ms, applying the keys' commands at the first.
     pub fn run(&mut self, ticks: usize) {
         for _ in 0..ticks {
-            let events: Vec<_> = self
-                .pending
-                .drain(..)
-                .flat_map(|c| self.controller.apply(c))
-                .collect();
-            let s = advance(
-                &mut self.controller,
-                &mut self.backend,
-                events,
-                self.tick,
-                0.02,
-            )
-            .unwrap();
+            let pending = std::mem::take(&mut self.pending);
+            self.stepper.apply_batch(pending);
+            let s = self.stepper.step(0.02).unwrap();
             self.app.on_snapshot(s);
-            self.tick += 1;
         }
     }
 
