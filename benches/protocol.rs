@@ -4,7 +4,6 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robofish::backends::tank::TankBackend;
-use robofish::cli::tank_cmd::{board_limits, servo_rate_us_per_s};
 use robofish::config::FishFile;
 use robofish::control::{Controller, OperatorCommand};
 use robofish::live::Stepper;
@@ -13,6 +12,7 @@ use robofish::model::HydroModel;
 use robofish::protocol::{BAUD, FrameDecoder, Message, Telemetry, encode_frame};
 use robofish::sim::SwimSettings;
 use robofish::tank::emulator::Emulator;
+use robofish::tank::fish_limits::{board_limits, servo_rate_us_per_s};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 

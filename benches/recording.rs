@@ -3,8 +3,9 @@
 //! (50 ticks per second), measured on a 60 s simulated session and scaled.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use robofish::cli::sim_cmd::{static_info, tick_record};
+use robofish::cli::session::static_info;
 use robofish::config::FishFile;
+use robofish::recording::TickRecord;
 use robofish::recording::writer::Recorder;
 use robofish::recording::{Record, RecordingTarget};
 use robofish::sim::{RunSpec, run};
@@ -18,7 +19,13 @@ fn bench(c: &mut Criterion) {
     let mut step = 0u64;
     run(&spec, &mut |s| {
         if step.is_multiple_of(20) {
-            records.push(tick_record(step / 20, s, &spec, &file));
+            records.push(TickRecord::from_headless_step(
+                step / 20,
+                s,
+                &spec.settings,
+                &file.calibration,
+                spec.fish.links[0].length_m,
+            ));
         }
         step += 1;
     })

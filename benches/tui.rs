@@ -6,7 +6,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use robofish::backends::sim::SimBackend;
-use robofish::cli::sim_cmd::static_info;
+use robofish::cli::session::static_info;
 use robofish::config::FishFile;
 use robofish::control::{Controller, OperatorCommand, Param};
 use robofish::live::timing::Percentiles;

@@ -1,8 +1,19 @@
 //! robofish: teleoperate, simulate and study a three-link carangiform robotic fish.
 //!
-//! Layers, data flowing down: [`model`] (pure physics), [`control`] (pure gait control and
-//! navigation), [`sim`] (running the model over time and reporting), then the edges: [`config`]
-//! (files), [`recording`] (Rerun) and [`cli`].
+//! The modules in layers; each uses only the layers below it (`tests/layers.rs` checks):
+//!
+//! 0. [`model`]: the pure physics (docs/model.md) and the operator's parameters, no I/O and no
+//!    clock; [`protocol`]: the serial protocol (framing, CRC, messages), just as pure.
+//! 1. [`config`]: the operator's files (the fish file, gait profiles) to validated values.
+//! 2. [`control`]: operator commands to joint commands: targets, ramps, the safety state,
+//!    profile playback, navigation.
+//! 3. [`sim`]: running the model over time and its report; [`tank`]: the board's side of the
+//!    serial link (the emulated board, the link's health).
+//! 4. [`backends`]: the one trait for the simulated fish and the robot; [`recording`]: the
+//!    Rerun writer thread, schema, reader and inspection; [`study`]: the paper's studies.
+//! 5. [`live`]: the [`live::Stepper`] that advances a tick, and the real-time control loop.
+//! 6. [`tui`]: the live interface (state + update + view).
+//! 7. [`cli`]: the command line.
 
 pub mod backends;
 pub mod cli;

@@ -3,12 +3,13 @@
 //! killed with SIGKILL leaves a readable file; `inspect` finds the parameter changes.
 
 use robofish::backends::sim::SimBackend;
-use robofish::cli::sim_cmd::{static_info, tick_record};
+use robofish::cli::session::static_info;
 use robofish::config::FishFile;
 use robofish::control::{Controller, OperatorCommand, Param};
 use robofish::live::Stepper;
 use robofish::live::control_loop::tick_record as live_tick_record;
 use robofish::model::{FishModel, HydroModel, ServoModel};
+use robofish::recording::TickRecord;
 use robofish::recording::reader::RecordingData;
 use robofish::recording::writer::Recorder;
 use robofish::recording::{Record, RecordingTarget};
@@ -39,7 +40,13 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
     let mut step = 0u64;
     run(&spec, &mut |s| {
         if step.is_multiple_of(20) {
-            let r = tick_record(step / 20, s, &spec, &file);
+            let r = TickRecord::from_headless_step(
+                step / 20,
+                s,
+                &spec.settings,
+                &file.calibration,
+                spec.fish.links[0].length_m,
+            );
             xs.push(r.physics.as_ref().unwrap().centre_of_mass_m.x);
             log.log(Record::Tick(Box::new(r)));
         }

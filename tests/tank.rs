@@ -4,13 +4,13 @@
 //! survived; set-points never leave the calibrated limits.
 
 use robofish::backends::tank::TankBackend;
-use robofish::cli::tank_cmd::{board_limits, servo_rate_us_per_s};
 use robofish::config::FishFile;
 use robofish::control::{Controller, OperatorCommand, Param, Safety};
 use robofish::live::{Snapshot, Stepper};
 use robofish::model::HydroModel;
 use robofish::sim::SwimSettings;
 use robofish::tank::emulator::Emulator;
+use robofish::tank::fish_limits::{board_limits, servo_rate_us_per_s};
 use robofish::tank::link::LinkState;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};

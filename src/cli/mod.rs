@@ -6,6 +6,7 @@ pub mod play_cmd;
 pub mod profile_cmd;
 pub mod recording_cmds;
 pub mod report_table;
+pub mod session;
 pub mod sim_cmd;
 pub mod study_cmd;
 pub mod tank_cmd;

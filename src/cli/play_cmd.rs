@@ -5,7 +5,7 @@ use super::UsageError;
 use super::args::{HydroArg, ServoArg, check_rate_hz, load_fish};
 use super::output::outln;
 use super::report_table::swim_rows;
-use super::sim_cmd::{RecordArgs, static_info};
+use super::session::{RecordArgs, static_info};
 use crate::backends::sim::SimBackend;
 use crate::config::FishFile;
 use crate::config::profile::Profile;
@@ -135,7 +135,7 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
         return play_on_tank(&args, &file, profile);
     }
     if !args.headless {
-        return super::sim_cmd::run_interactive_with(
+        return super::session::live_on_sim(
             &file,
             SwimSettings::defaults(&file.fish),
             args.hydro.into(),

@@ -5,14 +5,12 @@ use super::UsageError;
 use super::args::{GaitArgs, check_rate_hz, parse_point};
 use super::output::{out, outln};
 use super::report_table;
-use crate::config::FishFile;
+use super::session::{RecordArgs, live_on_sim, static_info};
 use crate::model::Vec2;
-use crate::recording::records::PhysicsRecord;
 use crate::recording::writer::Recorder;
-use crate::recording::{Record, RecordingTarget, StaticInfo, TickRecord, default_recording_path};
+use crate::recording::{Record, TickRecord};
 use crate::sim::{RunSpec, StepSample, simulate};
 use clap::Args;
-use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -50,70 +48,6 @@ pub struct SimArgs {
     pub gait: GaitArgs,
     #[command(flatten)]
     pub record: RecordArgs,
-}
-
-#[derive(Clone, Debug, Args)]
-pub struct RecordArgs {
-    /// Write the recording here [default: logs/YYYYmmdd-HHMMSS-<backend>.rrd]
-    #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
-    pub record: Option<PathBuf>,
-    /// Do not write a recording
-    #[arg(long)]
-    pub no_record: bool,
-    /// Also stream the recording live to a running Rerun viewer (start it with `rerun`)
-    #[arg(long, conflicts_with = "no_record")]
-    pub connect: bool,
-}
-
-impl RecordArgs {
-    pub fn target(&self, backend: &str) -> RecordingTarget {
-        if self.no_record {
-            RecordingTarget::None
-        } else {
-            RecordingTarget::File(
-                self.record.clone().unwrap_or_else(|| {
-                    default_recording_path(std::path::Path::new("logs"), backend)
-                }),
-            )
-        }
-    }
-}
-
-pub fn static_info(file: &FishFile, backend: &str, tick_rate_hz: f64) -> StaticInfo {
-    StaticInfo {
-        version: env!("CARGO_PKG_VERSION").into(),
-        backend: backend.into(),
-        command_line: std::env::args().collect::<Vec<_>>().join(" "),
-        fish_file_text: file.text.clone(),
-        fish_file_path: if file.builtin {
-            format!("(built in: {})", file.path.display())
-        } else {
-            file.path.display().to_string()
-        },
-        body_length_m: file.fish.body_length_m(),
-        link_lengths_m: file.fish.links.map(|l| l.length_m),
-        joint_limit_rad: file.fish.joint_limit_rad,
-        tick_rate_hz,
-    }
-}
-
-/// The recorded state of one step of a headless run.
-pub fn tick_record(tick: u64, s: &StepSample, spec: &RunSpec, file: &FishFile) -> TickRecord {
-    let mut params = spec.settings;
-    params.steering_rad = s.bias_command_rad;
-    TickRecord {
-        tick,
-        time_s: s.time_s,
-        unix_time_s: None,
-        target: params,
-        applied: params,
-        safety_code: 1,
-        joint_command_rad: s.joint_command_rad,
-        joint_rad: s.joint_rad,
-        pulse_us: [0, 1].map(|j| file.calibration[j].pulse_us(s.joint_command_rad[j])),
-        physics: Some(PhysicsRecord::from_sample(s, spec.fish.links[0].length_m)),
-        link: None,
-    }
 }
 
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
@@ -155,11 +89,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let mut step = 0u64;
     let mut observer = |s: &StepSample| {
         if step.is_multiple_of(every) {
-            log.log(Record::Tick(Box::new(tick_record(
+            log.log(Record::Tick(Box::new(TickRecord::from_headless_step(
                 step / every,
                 s,
-                &spec,
-                &file,
+                &spec.settings,
+                &file.calibration,
+                spec.fish.links[0].length_m,
             ))));
         }
         step += 1;
@@ -217,7 +152,7 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
     }
     let mut file = file;
     file.dt_s = args.gait.dt_s(&file)?;
-    run_interactive_with(
+    live_on_sim(
         &file,
         start,
         args.gait.hydro.into(),
@@ -226,29 +161,4 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
         args.record.target("sim"),
         None,
     )
-}
-
-/// The live interface on the simulated fish, optionally with a profile to play once armed.
-pub fn run_interactive_with(
-    file: &FishFile,
-    start: crate::sim::SwimSettings,
-    hydro: crate::model::HydroModel,
-    servo: crate::model::ServoModel,
-    rate_hz: f64,
-    recording: RecordingTarget,
-    profile: Option<(crate::config::profile::Profile, f64, bool)>,
-) -> anyhow::Result<()> {
-    let model = crate::model::FishModel::new(file.fish.clone(), hydro, servo);
-    let backend =
-        crate::backends::sim::SimBackend::new(model, &start, file.dt_s, file.calibration)?;
-    crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
-        start,
-        hydro,
-        backend: Box::new(backend),
-        control_rate_hz: rate_hz,
-        recording,
-        info: static_info(file, "sim", rate_hz),
-        fish: file.clone(),
-        profile,
-    })
 }

@@ -4,12 +4,11 @@
 use super::UsageError;
 use super::args::{check_rate_hz, load_fish, require_terminal};
 use super::output::outln;
-use super::sim_cmd::{RecordArgs, static_info};
+use super::session::{RecordArgs, static_info};
 use crate::backends::tank::TankBackend;
-use crate::config::FishFile;
-use crate::protocol::JointLimits;
 use crate::sim::SwimSettings;
 use crate::tank::emulator::Emulator;
+use crate::tank::fish_limits::{board_limits, servo_rate_us_per_s};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -61,23 +60,6 @@ pub fn tank(args: TankArgs) -> anyhow::Result<()> {
         fish: file,
         profile: None,
     })
-}
-
-/// The board's limits from the fish file's calibration.
-pub fn board_limits(file: &FishFile) -> Vec<JointLimits> {
-    file.calibration
-        .iter()
-        .map(|c| JointLimits {
-            min_us: c.min_us.round() as u16,
-            max_us: c.max_us.round() as u16,
-            neutral_us: c.center_us.round() as u16,
-        })
-        .collect()
-}
-
-/// The servo's top speed in pulse units.
-pub fn servo_rate_us_per_s(file: &FishFile) -> f64 {
-    file.fish.servo.max_rate_rad_s * file.calibration[0].us_per_rad.abs()
 }
 
 pub fn emulate(args: EmulateArgs) -> anyhow::Result<()> {

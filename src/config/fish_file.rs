@@ -157,16 +157,6 @@ impl ServoCalibration {
     }
 }
 
-/// What the operator may set, and how far.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct OperatorLimits {
-    pub max_frequency_hz: f64,
-    pub max_tail_amplitude_bl: f64,
-    pub min_wavelength_m: f64,
-    pub max_wavelength_m: f64,
-    pub max_steering_rad: f64,
-}
-
 /// A named parameter set the operator can jump to.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct PresetParams {
@@ -245,8 +235,7 @@ pub const MAX_PRESETS: usize = 9;
 /// The lowest tail-beat frequency a gait may start from: below it the report window (five
 /// periods) would outlast any run.
 pub const MIN_FREQUENCY_HZ: f64 = 0.05;
-/// The envelope ratio's range, as the operator may set it.
-pub const MAX_ENVELOPE_RATIO: f64 = 10.0;
+pub use crate::model::settings::{MAX_ENVELOPE_RATIO, OperatorLimits};
 
 /// The largest step the fish's own time constants allow: the servo's and the steering's lags.
 pub fn max_dt_s(fish: &Fish) -> f64 {

@@ -5,9 +5,8 @@
 
 use super::error::FileError;
 use super::fish_file::OperatorLimits;
-use crate::control::Param;
 use crate::model::{Fish, GaitKind, GaitShape};
-use crate::sim::SwimSettings;
+use crate::model::{Param, SwimSettings};
 use serde::Deserialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -5,16 +5,14 @@
 
 use crate::config::fish_file::{OperatorLimits, PresetParams};
 use crate::config::profile::{Profile, Schedule};
+use crate::model::SwimSettings;
+pub use crate::model::settings::Param;
 use crate::model::{Fish, GaitKind, GaitShape, HydroModel};
-use crate::sim::SwimSettings;
 
-/// How fast the applied parameters follow their targets.
-pub const FREQUENCY_RAMP_HZ_PER_S: f64 = 1.0;
-pub const AMPLITUDE_RAMP_BL_PER_S: f64 = 0.1;
-pub const WAVELENGTH_RAMP_M_PER_S: f64 = 2.0;
-pub const ENVELOPE_RAMP_PER_S: f64 = 2.0;
-/// Steering commands change this fast (the bias itself then follows with `tau_b`).
-pub const STEERING_RAMP_RAD_PER_S: f64 = 0.5;
+pub use crate::model::settings::{
+    AMPLITUDE_RAMP_BL_PER_S, ENVELOPE_RAMP_PER_S, FREQUENCY_RAMP_HZ_PER_S, STEERING_RAMP_RAD_PER_S,
+    WAVELENGTH_RAMP_M_PER_S,
+};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum Safety {
@@ -31,103 +29,6 @@ impl Safety {
             Safety::Disarmed => "DISARMED",
             Safety::Armed => "ARMED",
             Safety::EStopped => "E-STOP",
-        }
-    }
-}
-
-/// The parameters the operator tunes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-pub enum Param {
-    Frequency,
-    Amplitude,
-    Wavelength,
-    EnvelopeRatio,
-    Steering,
-}
-
-impl Param {
-    pub const ALL: [Param; 5] = [
-        Param::Frequency,
-        Param::Amplitude,
-        Param::Wavelength,
-        Param::EnvelopeRatio,
-        Param::Steering,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Param::Frequency => "TBF",
-            Param::Amplitude => "tail amplitude",
-            Param::Wavelength => "wavelength",
-            Param::EnvelopeRatio => "envelope c2/c1",
-            Param::Steering => "steering",
-        }
-    }
-
-    /// The key used in profiles and recordings.
-    pub fn key(self) -> &'static str {
-        match self {
-            Param::Frequency => "frequency_hz",
-            Param::Amplitude => "tail_amplitude_bl",
-            Param::Wavelength => "wavelength_m",
-            Param::EnvelopeRatio => "envelope_ratio",
-            Param::Steering => "steering_deg",
-        }
-    }
-
-    /// The value in the unit shown to the operator (degrees for steering).
-    pub fn get(self, s: &SwimSettings) -> f64 {
-        match self {
-            Param::Frequency => s.frequency_hz,
-            Param::Amplitude => s.tail_amplitude_bl,
-            Param::Wavelength => s.wavelength_m,
-            Param::EnvelopeRatio => s.envelope_ratio,
-            Param::Steering => s.steering_rad.to_degrees(),
-        }
-    }
-
-    pub fn set(self, s: &mut SwimSettings, v: f64) {
-        match self {
-            Param::Frequency => s.frequency_hz = v,
-            Param::Amplitude => s.tail_amplitude_bl = v,
-            Param::Wavelength => s.wavelength_m = v,
-            Param::EnvelopeRatio => s.envelope_ratio = v,
-            Param::Steering => s.steering_rad = v.to_radians(),
-        }
-    }
-
-    /// `(low, high)` in the operator's unit.
-    pub fn range(self, limits: &OperatorLimits) -> (f64, f64) {
-        match self {
-            Param::Frequency => (0.0, limits.max_frequency_hz),
-            Param::Amplitude => (0.0, limits.max_tail_amplitude_bl),
-            Param::Wavelength => (limits.min_wavelength_m, limits.max_wavelength_m),
-            Param::EnvelopeRatio => (0.0, crate::config::fish_file::MAX_ENVELOPE_RATIO),
-            Param::Steering => {
-                let m = limits.max_steering_rad.to_degrees();
-                (-m, m)
-            }
-        }
-    }
-
-    /// How fast the applied value follows its target, in the operator's unit per second.
-    pub fn ramp_rate_per_s(self) -> f64 {
-        match self {
-            Param::Frequency => FREQUENCY_RAMP_HZ_PER_S,
-            Param::Amplitude => AMPLITUDE_RAMP_BL_PER_S,
-            Param::Wavelength => WAVELENGTH_RAMP_M_PER_S,
-            Param::EnvelopeRatio => ENVELOPE_RAMP_PER_S,
-            Param::Steering => STEERING_RAMP_RAD_PER_S.to_degrees(),
-        }
-    }
-
-    pub fn unit(self) -> &'static str {
-        match self {
-            Param::Frequency => "Hz",
-            Param::Amplitude => "BL",
-            Param::Wavelength => "m",
-            Param::EnvelopeRatio => "",
-            Param::Steering => "deg",
         }
     }
 }

@@ -6,7 +6,7 @@ use super::stepper::{Snapshot, Stepper};
 use super::timing::{Percentiles, sleep_until};
 use crate::backends::Backend;
 use crate::control::{ControlEvent, Controller, OperatorCommand, Safety};
-use crate::recording::records::PhysicsRecord;
+use crate::recording::records::{self, PhysicsRecord};
 use crate::recording::{EventLevel, Record, RecorderHandle, TickRecord};
 use std::collections::VecDeque;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
@@ -88,9 +88,9 @@ pub fn tick_record(snapshot: &Snapshot, head_length_m: f64, real_time: bool) -> 
         target: snapshot.target,
         applied: snapshot.applied,
         safety_code: match snapshot.safety {
-            Safety::Disarmed => 0,
-            Safety::Armed => 1,
-            Safety::EStopped => 2,
+            Safety::Disarmed => records::SAFETY_DISARMED,
+            Safety::Armed => records::SAFETY_ARMED,
+            Safety::EStopped => records::SAFETY_ESTOPPED,
         },
         joint_command_rad: t.joint_command_rad,
         joint_rad: t.joint_rad,

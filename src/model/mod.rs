@@ -12,6 +12,7 @@ pub mod kinematics;
 pub mod phase_table;
 pub mod scalar;
 pub mod servo;
+pub mod settings;
 pub mod state;
 pub mod wave;
 
@@ -21,4 +22,5 @@ pub use gait::{GaitKind, GaitShape, ShapeParams};
 pub use hydro::HydroModel;
 pub use kinematics::Vec2;
 pub use servo::ServoModel;
+pub use settings::{OperatorLimits, Param, SwimSettings};
 pub use state::State;

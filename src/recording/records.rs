@@ -64,6 +64,39 @@ pub struct PhysicsRecord {
     pub head_left: Vec2,
 }
 
+impl TickRecord {
+    /// The recorded state of one step of a headless run (`sim --headless`): no controller, so
+    /// the fish is armed throughout and the steering is the bias command of the step.
+    pub fn from_headless_step(
+        tick: u64,
+        s: &StepSample,
+        settings: &SwimSettings,
+        calibration: &[crate::config::ServoCalibration; 2],
+        head_length_m: f64,
+    ) -> Self {
+        let mut params = *settings;
+        params.steering_rad = s.bias_command_rad;
+        Self {
+            tick,
+            time_s: s.time_s,
+            unix_time_s: None,
+            target: params,
+            applied: params,
+            safety_code: SAFETY_ARMED,
+            joint_command_rad: s.joint_command_rad,
+            joint_rad: s.joint_rad,
+            pulse_us: [0, 1].map(|j| calibration[j].pulse_us(s.joint_command_rad[j])),
+            physics: Some(PhysicsRecord::from_sample(s, head_length_m)),
+            link: None,
+        }
+    }
+}
+
+/// `state/safety` in a recording: 0 disarmed, 1 armed, 2 e-stopped.
+pub const SAFETY_DISARMED: u8 = 0;
+pub const SAFETY_ARMED: u8 = 1;
+pub const SAFETY_ESTOPPED: u8 = 2;
+
 impl PhysicsRecord {
     pub fn from_sample(s: &StepSample, head_length_m: f64) -> Self {
         Self {

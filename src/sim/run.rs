@@ -6,10 +6,9 @@ use super::report::SwimReport;
 use super::simulation::{Simulation, StepSample};
 use super::window::{WindowSample, WindowTracker};
 use crate::control::navigation::{NavigationGains, Navigator};
+pub use crate::model::SwimSettings;
 use crate::model::gait::GaitError;
-use crate::model::{
-    Fish, FishModel, GaitKind, HydroModel, ServoModel, ShapeParams, StepInputs, Vec2,
-};
+use crate::model::{Fish, FishModel, GaitKind, HydroModel, ServoModel, StepInputs, Vec2};
 use serde::Serialize;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -18,42 +17,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 pub const COMPARISON_S: f64 = 30.0;
 /// A run that has not produced its window by this time stops without one.
 pub const MAX_RUN_S: f64 = 4000.0;
-
-/// The operator's parameters for a run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct SwimSettings {
-    pub frequency_hz: f64,
-    pub tail_amplitude_bl: f64,
-    pub wavelength_m: f64,
-    pub envelope_ratio: f64,
-    /// Steering command `b_cmd` (ignored when navigating).
-    pub steering_rad: f64,
-    pub gait: GaitKind,
-}
-
-impl SwimSettings {
-    /// The fish's default gait, straight.
-    pub fn defaults(fish: &Fish) -> Self {
-        let g = fish.default_gait;
-        Self {
-            frequency_hz: g.frequency_hz,
-            tail_amplitude_bl: g.tail_amplitude_bl,
-            wavelength_m: g.wavelength_m,
-            envelope_ratio: g.envelope_ratio,
-            steering_rad: 0.0,
-            gait: GaitKind::Lighthill,
-        }
-    }
-
-    pub fn shape(&self) -> ShapeParams {
-        ShapeParams {
-            tail_amplitude_bl: self.tail_amplitude_bl,
-            wavelength_m: self.wavelength_m,
-            envelope_ratio: self.envelope_ratio,
-            gait: self.gait,
-        }
-    }
-}
 
 /// Everything that defines a run.
 #[derive(Clone, Debug)]

@@ -3,4 +3,5 @@
 
 pub mod board;
 pub mod emulator;
+pub mod fish_limits;
 pub mod link;

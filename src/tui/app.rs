@@ -13,15 +13,9 @@ use crossterm::event::KeyEvent;
 use std::collections::VecDeque;
 use std::path::PathBuf;
 
-/// Fine and coarse steps per parameter, in the operator's units.
+/// Fine and coarse steps per parameter, in the operator's units (the parameter table's).
 pub fn steps(param: Param) -> (f64, f64) {
-    match param {
-        Param::Frequency => (0.05, 0.25),
-        Param::Amplitude => (0.005, 0.02),
-        Param::Wavelength => (0.05, 0.25),
-        Param::EnvelopeRatio => (0.02, 0.1),
-        Param::Steering => (1.0, 5.0),
-    }
+    param.steps()
 }
 
 /// Seconds of history the charts show.

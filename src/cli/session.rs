@@ -1,0 +1,77 @@
+//! What the commands share: the recording flags, the recording's static information, and the
+//! live interface on the simulated fish. Commands use this, never each other.
+
+use crate::config::FishFile;
+use crate::recording::{RecordingTarget, StaticInfo, default_recording_path};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Clone, Debug, Args)]
+pub struct RecordArgs {
+    /// Write the recording here [default: logs/YYYYmmdd-HHMMSS-<backend>.rrd]
+    #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
+    pub record: Option<PathBuf>,
+    /// Do not write a recording
+    #[arg(long)]
+    pub no_record: bool,
+    /// Also stream the recording live to a running Rerun viewer (start it with `rerun`)
+    #[arg(long, conflicts_with = "no_record")]
+    pub connect: bool,
+}
+
+impl RecordArgs {
+    pub fn target(&self, backend: &str) -> RecordingTarget {
+        if self.no_record {
+            RecordingTarget::None
+        } else {
+            RecordingTarget::File(
+                self.record.clone().unwrap_or_else(|| {
+                    default_recording_path(std::path::Path::new("logs"), backend)
+                }),
+            )
+        }
+    }
+}
+
+pub fn static_info(file: &FishFile, backend: &str, tick_rate_hz: f64) -> StaticInfo {
+    StaticInfo {
+        version: env!("CARGO_PKG_VERSION").into(),
+        backend: backend.into(),
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        fish_file_text: file.text.clone(),
+        fish_file_path: if file.builtin {
+            format!("(built in: {})", file.path.display())
+        } else {
+            file.path.display().to_string()
+        },
+        body_length_m: file.fish.body_length_m(),
+        link_lengths_m: file.fish.links.map(|l| l.length_m),
+        joint_limit_rad: file.fish.joint_limit_rad,
+        tick_rate_hz,
+    }
+}
+
+/// The live interface on the simulated fish, optionally with a profile to play once armed.
+pub fn live_on_sim(
+    file: &FishFile,
+    start: crate::sim::SwimSettings,
+    hydro: crate::model::HydroModel,
+    servo: crate::model::ServoModel,
+    rate_hz: f64,
+    recording: RecordingTarget,
+    profile: Option<(crate::config::profile::Profile, f64, bool)>,
+) -> anyhow::Result<()> {
+    let model = crate::model::FishModel::new(file.fish.clone(), hydro, servo);
+    let backend =
+        crate::backends::sim::SimBackend::new(model, &start, file.dt_s, file.calibration)?;
+    crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
+        start,
+        hydro,
+        backend: Box::new(backend),
+        control_rate_hz: rate_hz,
+        recording,
+        info: static_info(file, "sim", rate_hz),
+        fish: file.clone(),
+        profile,
+    })
+}

@@ -1,0 +1,171 @@
+//! The operator's parameters: one settings type, and one table of what each parameter is
+//! (name, key, unit, key steps, limits and ramp rate) that the controller, the profiles, the
+//! fish file's presets, the interface and its help all read.
+
+use super::{Fish, GaitKind, ShapeParams};
+use serde::Serialize;
+
+/// The operator's parameters for a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SwimSettings {
+    pub frequency_hz: f64,
+    pub tail_amplitude_bl: f64,
+    pub wavelength_m: f64,
+    pub envelope_ratio: f64,
+    /// Steering command `b_cmd` (ignored when navigating).
+    pub steering_rad: f64,
+    pub gait: GaitKind,
+}
+
+impl SwimSettings {
+    /// The fish's default gait, straight.
+    pub fn defaults(fish: &Fish) -> Self {
+        let g = fish.default_gait;
+        Self {
+            frequency_hz: g.frequency_hz,
+            tail_amplitude_bl: g.tail_amplitude_bl,
+            wavelength_m: g.wavelength_m,
+            envelope_ratio: g.envelope_ratio,
+            steering_rad: 0.0,
+            gait: GaitKind::Lighthill,
+        }
+    }
+
+    pub fn shape(&self) -> ShapeParams {
+        ShapeParams {
+            tail_amplitude_bl: self.tail_amplitude_bl,
+            wavelength_m: self.wavelength_m,
+            envelope_ratio: self.envelope_ratio,
+            gait: self.gait,
+        }
+    }
+}
+
+/// The envelope ratio's range, as the operator may set it.
+pub const MAX_ENVELOPE_RATIO: f64 = 10.0;
+
+/// How fast the applied parameters follow their targets.
+pub const FREQUENCY_RAMP_HZ_PER_S: f64 = 1.0;
+pub const AMPLITUDE_RAMP_BL_PER_S: f64 = 0.1;
+pub const WAVELENGTH_RAMP_M_PER_S: f64 = 2.0;
+pub const ENVELOPE_RAMP_PER_S: f64 = 2.0;
+/// Steering commands change this fast (the bias itself then follows with `tau_b`).
+pub const STEERING_RAMP_RAD_PER_S: f64 = 0.5;
+
+/// What the operator may set, and how far.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct OperatorLimits {
+    pub max_frequency_hz: f64,
+    pub max_tail_amplitude_bl: f64,
+    pub min_wavelength_m: f64,
+    pub max_wavelength_m: f64,
+    pub max_steering_rad: f64,
+}
+
+/// The parameters the operator tunes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum Param {
+    Frequency,
+    Amplitude,
+    Wavelength,
+    EnvelopeRatio,
+    Steering,
+}
+
+impl Param {
+    pub const ALL: [Param; 5] = [
+        Param::Frequency,
+        Param::Amplitude,
+        Param::Wavelength,
+        Param::EnvelopeRatio,
+        Param::Steering,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::Frequency => "TBF",
+            Param::Amplitude => "tail amplitude",
+            Param::Wavelength => "wavelength",
+            Param::EnvelopeRatio => "envelope c2/c1",
+            Param::Steering => "steering",
+        }
+    }
+
+    /// The key used in profiles and recordings.
+    pub fn key(self) -> &'static str {
+        match self {
+            Param::Frequency => "frequency_hz",
+            Param::Amplitude => "tail_amplitude_bl",
+            Param::Wavelength => "wavelength_m",
+            Param::EnvelopeRatio => "envelope_ratio",
+            Param::Steering => "steering_deg",
+        }
+    }
+
+    /// The value in the unit shown to the operator (degrees for steering).
+    pub fn get(self, s: &SwimSettings) -> f64 {
+        match self {
+            Param::Frequency => s.frequency_hz,
+            Param::Amplitude => s.tail_amplitude_bl,
+            Param::Wavelength => s.wavelength_m,
+            Param::EnvelopeRatio => s.envelope_ratio,
+            Param::Steering => s.steering_rad.to_degrees(),
+        }
+    }
+
+    pub fn set(self, s: &mut SwimSettings, v: f64) {
+        match self {
+            Param::Frequency => s.frequency_hz = v,
+            Param::Amplitude => s.tail_amplitude_bl = v,
+            Param::Wavelength => s.wavelength_m = v,
+            Param::EnvelopeRatio => s.envelope_ratio = v,
+            Param::Steering => s.steering_rad = v.to_radians(),
+        }
+    }
+
+    /// `(low, high)` in the operator's unit.
+    pub fn range(self, limits: &OperatorLimits) -> (f64, f64) {
+        match self {
+            Param::Frequency => (0.0, limits.max_frequency_hz),
+            Param::Amplitude => (0.0, limits.max_tail_amplitude_bl),
+            Param::Wavelength => (limits.min_wavelength_m, limits.max_wavelength_m),
+            Param::EnvelopeRatio => (0.0, MAX_ENVELOPE_RATIO),
+            Param::Steering => {
+                let m = limits.max_steering_rad.to_degrees();
+                (-m, m)
+            }
+        }
+    }
+
+    /// How fast the applied value follows its target, in the operator's unit per second.
+    pub fn ramp_rate_per_s(self) -> f64 {
+        match self {
+            Param::Frequency => FREQUENCY_RAMP_HZ_PER_S,
+            Param::Amplitude => AMPLITUDE_RAMP_BL_PER_S,
+            Param::Wavelength => WAVELENGTH_RAMP_M_PER_S,
+            Param::EnvelopeRatio => ENVELOPE_RAMP_PER_S,
+            Param::Steering => STEERING_RAMP_RAD_PER_S.to_degrees(),
+        }
+    }
+
+    /// The interface's fine and coarse key steps, in the operator's unit.
+    pub fn steps(self) -> (f64, f64) {
+        match self {
+            Param::Frequency => (0.05, 0.25),
+            Param::Amplitude => (0.005, 0.02),
+            Param::Wavelength => (0.05, 0.25),
+            Param::EnvelopeRatio => (0.02, 0.1),
+            Param::Steering => (1.0, 5.0),
+        }
+    }
+
+    pub fn unit(self) -> &'static str {
+        match self {
+            Param::Frequency => "Hz",
+            Param::Amplitude => "BL",
+            Param::Wavelength => "m",
+            Param::EnvelopeRatio => "",
+            Param::Steering => "deg",
+        }
+    }
+}
