@@ -508,3 +508,74 @@ fn a_profile_recorded_in_the_session_plays_back_with_p() {
         matches!(sent(&effects).as_slice(), [OperatorCommand::Play { profile: p, .. }] if **p == profile)
     );
 }
+
+/// A key label as written in the README (backticks, spacing) or in the key map.
+fn normalised_keys(label: &str) -> String {
+    label
+        .replace('`', "")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[test]
+fn the_readme_key_table_is_the_key_map() {
+    let readme = include_str!("../README.md");
+    let table: Vec<String> = readme
+        .lines()
+        .skip_while(|l| !l.starts_with("| keys | what they do |"))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| normalised_keys(l.split('|').nth(1).unwrap()))
+        .collect();
+    let map: Vec<String> = robofish::tui::keys::help_rows()
+        .into_iter()
+        .map(|(k, _)| normalised_keys(k))
+        .collect();
+    assert_eq!(table, map, "the README's key table and the key map differ");
+    // And each step the README states is the key map's.
+    for (keys, help) in robofish::tui::keys::help_rows() {
+        if help.contains("+/-") || help.starts_with("steer left") {
+            let row = readme
+                .lines()
+                .find(|l| {
+                    l.starts_with('|')
+                        && normalised_keys(l.split('|').nth(1).unwrap()) == normalised_keys(keys)
+                })
+                .unwrap();
+            assert!(
+                row.contains(&help),
+                "README row {row:?} does not say {help:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn every_key_of_the_map_reaches_its_action() {
+    use robofish::tui::keys::{BINDINGS, Scope};
+    for b in BINDINGS {
+        let mode = match b.scope {
+            Scope::Always | Scope::Normal => Mode::Normal,
+            Scope::Confirm => Mode::ConfirmArm,
+            Scope::Calibrate => Mode::Calibrate,
+        };
+        for (key, action) in b.keys {
+            let mut modifiers = KeyModifiers::NONE;
+            if key.shift {
+                modifiers |= KeyModifiers::SHIFT;
+            }
+            if key.ctrl {
+                modifiers |= KeyModifiers::CONTROL;
+            }
+            let event = crossterm::event::KeyEvent::new(key.code, modifiers);
+            assert_eq!(
+                robofish::tui::keys::action_for(mode, event),
+                Some(*action),
+                "{} in {:?}",
+                b.label,
+                b.scope
+            );
+        }
+    }
+}

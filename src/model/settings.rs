@@ -91,6 +91,17 @@ impl Param {
         }
     }
 
+    /// The name in full, for the help.
+    pub fn long_name(self) -> &'static str {
+        match self {
+            Param::Frequency => "tail-beat frequency",
+            Param::Amplitude => "tail amplitude",
+            Param::Wavelength => "wavelength",
+            Param::EnvelopeRatio => "envelope ratio c2/c1",
+            Param::Steering => "steering",
+        }
+    }
+
     /// The key used in profiles and recordings.
     pub fn key(self) -> &'static str {
         match self {
@@ -149,7 +160,7 @@ impl Param {
     }
 
     /// The interface's fine and coarse key steps, in the operator's unit.
-    pub fn steps(self) -> (f64, f64) {
+    pub const fn steps(self) -> (f64, f64) {
         match self {
             Param::Frequency => (0.05, 0.25),
             Param::Amplitude => (0.005, 0.02),

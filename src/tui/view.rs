@@ -1,7 +1,7 @@
 //! Drawing the state: pure function of [`App`] onto a ratatui frame.
 
 use super::app::{App, CHART_SECONDS, Mode};
-use super::keys::HELP;
+use super::keys::{self, Scope};
 use crate::control::{Param, Safety};
 use crate::model::Vec2;
 use crate::model::wave::BodyWave;
@@ -51,27 +51,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
     draw_path(frame, app, map);
     draw_charts(frame, app, charts);
     draw_events(frame, app, events);
-    frame.render_widget(
-        Paragraph::new(Line::from(vec![
-            " Space ".black().on_red().bold(),
-            " E-STOP  ".into(),
-            " a ".black().on_gray(),
-            " arm  ".into(),
-            " Up/Down ".black().on_gray(),
-            " TBF  ".into(),
-            " [ ] ".black().on_gray(),
-            " amplitude  ".into(),
-            " , . ".black().on_gray(),
-            " wavelength  ".into(),
-            " Left/Right ".black().on_gray(),
-            " steer  ".into(),
-            " ? ".black().on_gray(),
-            " help  ".into(),
-            " q ".black().on_gray(),
-            " quit".into(),
-        ])),
-        footer,
-    );
+    frame.render_widget(Paragraph::new(Line::from(footer_spans())), footer);
     match app.mode {
         Mode::Help => draw_help(frame, area),
         Mode::ConfirmArm => draw_confirm(
@@ -482,11 +462,32 @@ fn centred(area: Rect, width: u16, height: u16) -> Rect {
     )
 }
 
+/// The footer, from the key map's hints: the E-STOP key in red, the others in grey.
+fn footer_spans() -> Vec<Span<'static>> {
+    let hints = keys::hints(&[Scope::Always, Scope::Normal]);
+    let last = hints.len().saturating_sub(1);
+    hints
+        .into_iter()
+        .enumerate()
+        .flat_map(|(i, (k, word))| {
+            let key = format!(" {k} ");
+            let key = if k == "Space" {
+                key.black().on_red().bold()
+            } else {
+                key.black().on_gray()
+            };
+            let gap = if i == last { "" } else { "  " };
+            [key, format!(" {word}{gap}").into()]
+        })
+        .collect()
+}
+
 fn draw_help(frame: &mut Frame, area: Rect) {
-    let popup = centred(area, 86, HELP.len() as u16 + 2);
-    let lines: Vec<Line> = HELP
-        .iter()
-        .map(|(k, v)| Line::from(vec![format!(" {k:<18}").bold().cyan(), (*v).into()]))
+    let rows = keys::help_rows();
+    let popup = centred(area, 86, rows.len() as u16 + 2);
+    let lines: Vec<Line> = rows
+        .into_iter()
+        .map(|(k, v)| Line::from(vec![format!(" {k:<18}").bold().cyan(), v.into()]))
         .collect();
     frame.render_widget(Clear, popup);
     frame.render_widget(
@@ -531,9 +532,13 @@ fn draw_calibration(frame: &mut Frame, app: &App, area: Rect) {
         });
     }
     lines.push("".into());
-    lines.push(" Tab joint   Up/Down +-10 us   PgUp/PgDn +-50   Left/Right +-1".into());
-    lines.push(" c mark centre   [ mark min   ] mark max   w write to the fish file".into());
-    lines.push(" Esc or C done   Space E-STOP".into());
+    // The calibration keys from the key map, four to a line, then the E-STOP.
+    let mut hints = keys::hints(&[Scope::Calibrate]);
+    hints.extend(keys::hints(&[Scope::Always]));
+    for chunk in hints.chunks(4) {
+        let text: Vec<String> = chunk.iter().map(|(k, w)| format!("{k} {w}")).collect();
+        lines.push(format!(" {}", text.join("   ")).into());
+    }
     frame.render_widget(Clear, popup);
     frame.render_widget(
         Paragraph::new(lines).block(Block::bordered().title(" Servo calibration ")),
