@@ -269,3 +269,19 @@ fn a_profile_plays_headless_on_the_tank_and_ends_stopped() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn the_tank_reports_the_commanded_joint_rates_of_the_shared_gait() {
+    let (mut rig, _emu) = rig("rates");
+    rig.stepper.apply(OperatorCommand::Arm);
+    let mut peak = [0.0f64; 2];
+    for _ in 0..60 {
+        let s = rig.drive(1);
+        for j in 0..2 {
+            peak[j] = peak[j].max(s.telemetry.joint_command_rate_rad_s[j].abs());
+        }
+    }
+    // At 1 Hz and 0.10 BL (ramping up from zero over the first second) the joints move at
+    // several tenths of a radian per second: the feasibility panel has rates to check.
+    assert!(peak.iter().all(|p| *p > 0.1), "{peak:?}");
+}

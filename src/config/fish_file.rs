@@ -707,7 +707,8 @@ impl FishFile {
         path: &Path,
     ) -> Result<[ServoCalibration; 2], FileError> {
         let mut out: [Option<ServoCalibration>; 2] = [None, None];
-        const PULSE_RANGE: std::ops::RangeInclusive<f64> = 500.0..=2500.0;
+        use crate::protocol::{SERVO_PULSE_MAX_US, SERVO_PULSE_MIN_US};
+        const PULSE_RANGE: std::ops::RangeInclusive<f64> = SERVO_PULSE_MIN_US..=SERVO_PULSE_MAX_US;
         for (i, r) in raw.iter().enumerate() {
             let key = |k: &str| format!("servo_calibration[{i}].{k}");
             let joint = *r.joint.get_ref();
@@ -726,7 +727,7 @@ impl FishFile {
                     &key(k),
                     v,
                     |x| PULSE_RANGE.contains(&x),
-                    "it must be from 500 to 2500 us",
+                    &format!("it must be from {SERVO_PULSE_MIN_US} to {SERVO_PULSE_MAX_US} us"),
                 )
             };
             let min = pulse("min_us", &r.min_us)?;

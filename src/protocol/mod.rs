@@ -17,3 +17,7 @@ pub const MAX_PACKET: usize = 48;
 pub const WATCHDOG_MS: u32 = 300;
 /// Default line rate.
 pub const BAUD: u32 = 115_200;
+/// The pulse widths any hobby servo takes, in microseconds: the widest a calibration may hold,
+/// and the range a calibration jog moves in.
+pub const SERVO_PULSE_MIN_US: f64 = 500.0;
+pub const SERVO_PULSE_MAX_US: f64 = 2500.0;

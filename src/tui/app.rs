@@ -402,7 +402,10 @@ impl App {
                 vec![]
             }
             Action::Jog(delta) => {
-                c.pulses_us[j] = (c.pulses_us[j] + delta).clamp(500.0, 2500.0);
+                c.pulses_us[j] = (c.pulses_us[j] + delta).clamp(
+                    crate::protocol::SERVO_PULSE_MIN_US,
+                    crate::protocol::SERVO_PULSE_MAX_US,
+                );
                 vec![Effect::Send(OperatorCommand::Jog(Some(c.pulses_us)))]
             }
             Action::MarkCentre => {

@@ -1,0 +1,144 @@
+//! The Arduino at the tank behind the backend trait, in three parts: the [`serial_link`] (the
+//! port, its reader thread, the link's health), the [`host_gait`] (the simulator's joint commands,
+//! run on the host at the control rate) and the [`pulse_shaper`] (calibrated, rate-limited
+//! pulses). This file ties them into a tick: pulses and a heartbeat out, telemetry back.
+
+pub mod host_gait;
+pub mod pulse_shaper;
+pub mod serial_link;
+
+use super::{Backend, BackendError, Telemetry};
+use crate::config::ServoCalibration;
+use crate::control::{Safety, TickCommand};
+use crate::model::Fish;
+use crate::protocol::{Hello, Message, PROTOCOL_VERSION};
+use crate::tank::link::{LinkHealth, LinkState};
+use host_gait::HostGait;
+use pulse_shaper::PulseShaper;
+use serial_link::SerialLink;
+pub use serial_link::{HELLO_TIMEOUT, RECONNECT_EVERY};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum TankError {
+    #[error("cannot open {}: {source}", path.display())]
+    Open {
+        path: PathBuf,
+        source: serialport::Error,
+    },
+    #[error("{}: no HELLO from the board within {} s (is it a robofish board, at 115200 baud?)", path.display(), HELLO_TIMEOUT.as_secs())]
+    NoHello { path: PathBuf },
+    #[error("{}: the board speaks protocol {found}, this host speaks {PROTOCOL_VERSION}: update the firmware or robofish", path.display())]
+    Version { path: PathBuf, found: u8 },
+    #[error("{}: the board drives {found} joints, the fish has 2", path.display())]
+    Joints { path: PathBuf, found: usize },
+}
+
+pub struct TankBackend {
+    link: SerialLink,
+    gait: HostGait,
+    shaper: PulseShaper,
+    joint_limit_rad: f64,
+    calibration: [ServoCalibration; 2],
+    started: Instant,
+    last_safety: Option<Safety>,
+    was_lost: bool,
+}
+
+impl TankBackend {
+    /// Opens the port and waits for the board's HELLO, checking its protocol version.
+    pub fn connect(
+        path: &Path,
+        fish: Fish,
+        calibration: [ServoCalibration; 2],
+    ) -> Result<Self, TankError> {
+        let link = SerialLink::open(path)?;
+        Ok(Self {
+            link,
+            shaper: PulseShaper::new(calibration, fish.servo.max_rate_rad_s),
+            joint_limit_rad: fish.joint_limit_rad,
+            gait: HostGait::new(fish),
+            calibration,
+            started: Instant::now(),
+            last_safety: None,
+            was_lost: false,
+        })
+    }
+
+    pub fn hello(&self) -> Option<Hello> {
+        self.link.shared().hello.clone()
+    }
+}
+
+impl Backend for TankBackend {
+    fn name(&self) -> &'static str {
+        "tank"
+    }
+
+    fn tick(&mut self, command: &TickCommand, dt_s: f64) -> Result<Telemetry, BackendError> {
+        if self.link.reconnect_if_lost() {
+            self.last_safety = None;
+        }
+        let q = self.gait.step(&command.settings, dt_s)?;
+        let armed = command.safety == Safety::Armed;
+        if self.last_safety != Some(command.safety) {
+            let m = match command.safety {
+                Safety::Armed => Message::Arm,
+                Safety::Disarmed => Message::Disarm,
+                Safety::EStopped => Message::EStop,
+            };
+            if self.link.send(&m) {
+                self.last_safety = Some(command.safety);
+            }
+        }
+        let shaped = self
+            .shaper
+            .step(q.angle_rad, command.jog_pulses_us, command.safety, dt_s);
+        let pulses = shaped.pulses_us.map(|p| p.round() as u16);
+        self.link.send(&Message::Setpoint(pulses.to_vec()));
+        let host_ms = (self.started.elapsed().as_millis() as u32).max(1);
+        self.link.send(&Message::Heartbeat {
+            host_time_ms: host_ms,
+        });
+
+        let s = self.link.shared();
+        let state = self.link.state(&s);
+        let joint_rad = [0, 1].map(|j| {
+            s.pulses_us
+                .get(j)
+                .map_or(0.0, |&p| self.calibration[j].angle_rad(f64::from(p)))
+        });
+        let link = LinkHealth {
+            state,
+            rtt_ms: s.rtt_ms,
+            host_rx_errors: s.errors,
+            board_rx_errors: s.board_errors,
+            unacknowledged: u64::from(self.link.seq().wrapping_sub(s.last_acked_seq)),
+            board_armed: s.board_armed,
+            board_estop: s.board_estop,
+            reconnects: self.link.reconnects,
+        };
+        drop(s);
+        let lost_now = state == LinkState::Lost;
+        let path = self.link.path().display();
+        let notice = match (self.was_lost, lost_now) {
+            (false, true) => Some(format!("link LOST on {path}: e-stop; recording goes on")),
+            (true, false) => Some(format!("link back on {path}: arm again to move")),
+            _ => None,
+        };
+        self.was_lost = lost_now;
+        Ok(Telemetry {
+            time_s: self.started.elapsed().as_secs_f64(),
+            joint_command_rad: if armed { q.angle_rad } else { [0.0; 2] },
+            joint_command_rate_rad_s: if armed { q.rate_rad_s } else { [0.0; 2] },
+            joint_clamped: [0, 1].map(|j| q.angle_rad[j].abs() >= self.joint_limit_rad),
+            joint_rad,
+            pulse_us: shaped.pulses_us,
+            physics: None,
+            link: Some(link),
+            notice,
+            request_estop: lost_now,
+        })
+    }
+}
