@@ -6,6 +6,7 @@ use super::output::{out, outln};
 use crate::config::profile::{Interpolation, Keyframe, Profile};
 use crate::control::Param;
 use crate::model::GaitKind;
+use crate::recording::entities;
 use crate::recording::reader::RecordingData;
 use crate::recording::schema::TIMELINE_TIME;
 use clap::{Args, Subcommand};
@@ -39,11 +40,17 @@ pub fn profile_from_recording(data: &RecordingData, name: &str) -> Option<Profil
         .map(|p| {
             (
                 *p,
-                data.scalars(&format!("/params/{}", p.key()), TIMELINE_TIME),
+                data.scalars(
+                    &entities::param(entities::TARGET_PARAMS, p.key()),
+                    TIMELINE_TIME,
+                ),
             )
         })
         .collect();
-    let gait = data.scalars("/params/gait", TIMELINE_TIME);
+    let gait = data.scalars(
+        &entities::param(entities::TARGET_PARAMS, entities::GAIT_KEY),
+        TIMELINE_TIME,
+    );
     let times: Vec<i64> = series.first()?.1.iter().map(|(t, _)| *t).collect();
     let start = *times.first()?;
     let value_at = |s: &[(i64, f64)], k: usize| s.get(k).map(|(_, v)| *v);

@@ -1,21 +1,20 @@
 //! `robofish inspect`: a recording summarised without a viewer.
 
+use super::entities;
 use super::framing::Damage;
 use super::reader::{ReadError, RecordingData};
-use super::schema::{EVENTS, TIMELINE_TIME};
+use super::schema::TIMELINE_TIME;
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::Path;
 
 /// The operator parameters as they appear under `/params`.
-pub const PARAM_KEYS: [&str; 6] = [
-    "frequency_hz",
-    "tail_amplitude_bl",
-    "wavelength_m",
-    "envelope_ratio",
-    "steering_deg",
-    "gait",
-];
+pub fn param_keys() -> impl Iterator<Item = &'static str> {
+    crate::model::Param::ALL
+        .into_iter()
+        .map(|p| p.key())
+        .chain([entities::GAIT_KEY])
+}
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ParamChange {
@@ -63,7 +62,7 @@ impl Inspection {
     }
 
     pub fn from_data(path: &Path, data: &RecordingData) -> Self {
-        let about = data.text_document("/meta/robofish");
+        let about = data.text_document(entities::META_ABOUT);
         let backend = about.as_ref().and_then(|a| {
             a.lines()
                 .find_map(|l| l.strip_prefix("backend: ").map(str::to_string))
@@ -71,8 +70,11 @@ impl Inspection {
         let mut parameter_changes = vec![];
         let mut duration_s: f64 = 0.0;
         let mut ticks = 0;
-        for key in PARAM_KEYS {
-            let series = data.scalars(&format!("/params/{key}"), TIMELINE_TIME);
+        for key in param_keys() {
+            let series = data.scalars(
+                &entities::param(entities::TARGET_PARAMS, key),
+                TIMELINE_TIME,
+            );
             ticks = ticks.max(series.len());
             if let Some((t, _)) = series.last() {
                 duration_s = duration_s.max(seconds(*t));
@@ -90,13 +92,13 @@ impl Inspection {
         }
         parameter_changes.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         let events: Vec<(f64, String)> = data
-            .text_log(&format!("/{EVENTS}"), TIMELINE_TIME)
+            .text_log(entities::EVENTS, TIMELINE_TIME)
             .into_iter()
             .map(|(t, s)| (seconds(t), s))
             .collect();
-        let speed_series = data.scalars("/state/speed_m_s", TIMELINE_TIME);
-        let xs = data.scalars("/state/x_m", TIMELINE_TIME);
-        let ys = data.scalars("/state/y_m", TIMELINE_TIME);
+        let speed_series = data.scalars(entities::SPEED_M_S, TIMELINE_TIME);
+        let xs = data.scalars(entities::CENTRE_X_M, TIMELINE_TIME);
+        let ys = data.scalars(entities::CENTRE_Y_M, TIMELINE_TIME);
         let speed = (!speed_series.is_empty()).then(|| {
             let v: Vec<f64> = speed_series.iter().map(|(_, v)| *v).collect();
             let net = match (xs.first(), xs.last(), ys.first(), ys.last()) {
@@ -111,7 +113,7 @@ impl Inspection {
             }
         });
         let dropped_records = data
-            .scalars("/recording/dropped_records", TIMELINE_TIME)
+            .scalars(entities::DROPPED_RECORDS, TIMELINE_TIME)
             .last()
             .map_or(0, |(_, v)| *v as u64);
         Self {

@@ -31,6 +31,15 @@ pub struct RecordingData {
     pub damage: Option<Damage>,
 }
 
+/// An entity path as Rerun stores it, with its leading `/`.
+fn stored(entity: &str) -> String {
+    if entity.starts_with('/') {
+        entity.to_string()
+    } else {
+        format!("/{entity}")
+    }
+}
+
 fn component(name: &'static str) -> ComponentIdentifier {
     ComponentIdentifier::from_static_str(name)
 }
@@ -127,6 +136,7 @@ impl RecordingData {
 
     /// The text of a static `TextDocument` entity.
     pub fn text_document(&self, entity: &str) -> Option<String> {
+        let entity = stored(entity);
         let c = component("TextDocument:text");
         self.store
             .iter_physical_chunks()
@@ -158,6 +168,7 @@ impl RecordingData {
     /// `(time on timeline, value)` of a `Scalars` entity, in time order. Duration timelines
     /// are in nanoseconds.
     pub fn scalars(&self, entity: &str, timeline: &'static str) -> Vec<(i64, f64)> {
+        let entity = stored(entity);
         let c = component("Scalars:scalars");
         let timeline = TimelineName::from_static_str(timeline);
         let mut out: Vec<(i64, f64)> = vec![];
@@ -179,6 +190,7 @@ impl RecordingData {
 
     /// `(time, text)` of a `TextLog` entity, in time order.
     pub fn text_log(&self, entity: &str, timeline: &'static str) -> Vec<(i64, String)> {
+        let entity = stored(entity);
         let c = component("TextLog:text");
         let timeline = TimelineName::from_static_str(timeline);
         let mut out = vec![];

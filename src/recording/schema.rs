@@ -1,6 +1,7 @@
 //! Where each record goes in the Rerun data model: entity paths, timelines and the blueprint.
 //! Documented for users in `docs/recording.md`; change both together.
 
+use super::entities;
 use super::records::{EventLevel, PhysicsRecord, Record, StaticInfo, TickRecord};
 use crate::model::Vec2;
 use crate::model::wave::BodyWave;
@@ -19,7 +20,7 @@ pub const TIMELINE_TICK: &str = "tick";
 /// Wall-clock time, for runs in real time.
 pub const TIMELINE_WALL: &str = "wall_time";
 
-pub const EVENTS: &str = "events";
+pub use super::entities::EVENTS;
 /// Seconds of tail-tip trail drawn behind the fish.
 pub const TRAIL_S: f64 = 2.0;
 
@@ -58,13 +59,15 @@ pub fn blueprint() -> Blueprint {
         .into(),
         Horizontal::new([
             TimeSeriesView::new("Operator parameters")
-                .with_origin("/params")
+                .with_origin(format!("/{}", entities::TARGET_PARAMS))
                 .into(),
             TimeSeriesView::new("Joints: command vs actual (deg)")
                 .with_origin("/joints")
                 .with_contents(["+ /joints/*/command_deg", "+ /joints/*/actual_deg"])
                 .into(),
-            TextLogView::new("Events").with_origin("/events").into(),
+            TextLogView::new("Events")
+                .with_origin(format!("/{}", entities::EVENTS))
+                .into(),
         ])
         .into(),
     ]))
@@ -91,7 +94,7 @@ impl SchemaWriter {
             activation: BlueprintActivation::default(),
         })?;
         rec.log_static(
-            "meta/robofish",
+            entities::META_ABOUT,
             &rerun::TextDocument::new(format!(
                 "robofish {}\nbackend: {}\ncommand line: {}\nfish file: {}\ntick rate: {} Hz",
                 info.version,
@@ -102,7 +105,7 @@ impl SchemaWriter {
             )),
         )?;
         rec.log_static(
-            "meta/fish_file",
+            entities::META_FISH_FILE,
             &rerun::TextDocument::from_markdown(format!("```toml\n{}\n```", info.fish_file_text)),
         )?;
         Ok(())
@@ -184,27 +187,22 @@ impl SchemaWriter {
                 count,
             } => {
                 set_time(rec, *tick, *time_s);
-                scalar(rec, "recording/dropped_records", *count as f64)
+                scalar(rec, entities::DROPPED_RECORDS, *count as f64)
             }
         }
     }
 
+    /// A parameter set, one scalar per parameter of the table (in its operator unit) and the
+    /// gait (0 Lighthill, 1 sinusoid).
     fn log_params(rec: &RecordingStream, prefix: &str, p: &SwimSettings) -> Result {
-        scalar(rec, &format!("{prefix}/frequency_hz"), p.frequency_hz)?;
+        for param in crate::model::Param::ALL {
+            scalar(rec, &entities::param(prefix, param.key()), param.get(p))?;
+        }
         scalar(
             rec,
-            &format!("{prefix}/tail_amplitude_bl"),
-            p.tail_amplitude_bl,
-        )?;
-        scalar(rec, &format!("{prefix}/wavelength_m"), p.wavelength_m)?;
-        scalar(rec, &format!("{prefix}/envelope_ratio"), p.envelope_ratio)?;
-        scalar(
-            rec,
-            &format!("{prefix}/steering_deg"),
-            p.steering_rad.to_degrees(),
-        )?;
-        // 0 Lighthill, 1 sinusoid.
-        scalar(rec, &format!("{prefix}/gait"), f64::from(p.gait as u8))
+            &entities::param(prefix, entities::GAIT_KEY),
+            f64::from(p.gait as u8),
+        )
     }
 
     fn log_tick(&mut self, rec: &RecordingStream, t: &TickRecord) -> Result {
@@ -212,9 +210,9 @@ impl SchemaWriter {
         if let Some(wall) = t.unix_time_s {
             rec.set_timestamp_secs_since_epoch(TIMELINE_WALL, wall);
         }
-        Self::log_params(rec, "params", &t.target)?;
-        Self::log_params(rec, "applied", &t.applied)?;
-        scalar(rec, "state/safety", f64::from(t.safety_code))?;
+        Self::log_params(rec, entities::TARGET_PARAMS, &t.target)?;
+        Self::log_params(rec, entities::APPLIED_PARAMS, &t.applied)?;
+        scalar(rec, entities::SAFETY, f64::from(t.safety_code))?;
         for j in 0..2 {
             let n = j + 1;
             scalar(
@@ -260,10 +258,10 @@ impl SchemaWriter {
                 p.joint_torque_n_m[j],
             )?;
         }
-        scalar(rec, "state/speed_m_s", p.head_velocity_m_s.norm())?;
-        scalar(rec, "state/heading_deg", p.heading_rad.to_degrees())?;
-        scalar(rec, "state/x_m", p.centre_of_mass_m.x)?;
-        scalar(rec, "state/y_m", p.centre_of_mass_m.y)?;
+        scalar(rec, entities::SPEED_M_S, p.head_velocity_m_s.norm())?;
+        scalar(rec, entities::HEADING_DEG, p.heading_rad.to_degrees())?;
+        scalar(rec, entities::CENTRE_X_M, p.centre_of_mass_m.x)?;
+        scalar(rec, entities::CENTRE_Y_M, p.centre_of_mass_m.y)?;
         scalar(rec, "state/vx_m_s", p.head_velocity_m_s.x)?;
         scalar(rec, "state/vy_m_s", p.head_velocity_m_s.y)?;
         let o = p.outline_m;
