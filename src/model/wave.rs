@@ -66,6 +66,50 @@ impl BodyWave {
     }
 }
 
+/// Where the target wave is drawn: joint 1 and the head's axes in the world, and the phase.
+#[derive(Clone, Copy, Debug)]
+pub struct WaveFrame {
+    pub joint1_m: super::Vec2,
+    pub forward: super::Vec2,
+    pub left: super::Vec2,
+    pub theta_rad: f64,
+}
+
+impl BodyWave {
+    /// The wave of `settings` on a fish of this body length and fitted length.
+    pub fn of_settings(
+        body_length_m: f64,
+        fitted_length_m: f64,
+        settings: &super::SwimSettings,
+    ) -> Self {
+        Self::new(
+            body_length_m,
+            fitted_length_m,
+            settings.tail_amplitude_bl,
+            settings.envelope_ratio,
+            settings.wavelength_m,
+        )
+    }
+
+    /// The target wave in the world, for drawing: `points + 1` points along the fitted links
+    /// from joint 1, with the soft start's scale. The interface and the recording draw this same
+    /// line.
+    pub fn world_line(
+        &self,
+        fitted_length_m: f64,
+        at: &WaveFrame,
+        points: u32,
+    ) -> Vec<super::Vec2> {
+        let scale = super::gait::soft_start(at.theta_rad).v;
+        (0..=points)
+            .map(|k| {
+                let s_m = fitted_length_m * f64::from(k) / f64::from(points);
+                at.joint1_m - s_m * at.forward + self.lateral_m(s_m, at.theta_rad, scale) * at.left
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,7 +4,7 @@
 use super::entities;
 use super::records::{EventLevel, PhysicsRecord, Record, StaticInfo, TickRecord};
 use crate::model::Vec2;
-use crate::model::wave::BodyWave;
+use crate::model::wave::{BodyWave, WaveFrame};
 use crate::sim::SwimSettings;
 use rerun::RecordingStream;
 use rerun::blueprint::{
@@ -277,23 +277,16 @@ impl SchemaWriter {
         )?;
         let info = &self.info;
         let [_, l1, l2] = info.link_lengths_m;
-        let a = &t.applied;
-        let wave = BodyWave::new(
-            info.body_length_m,
-            l1 + l2,
-            a.tail_amplitude_bl,
-            a.envelope_ratio,
-            a.wavelength_m,
-        );
-        let scale = crate::model::gait::soft_start(p.phase_rad).v;
-        let strip: Vec<[f32; 2]> = (0..=32)
-            .map(|k| {
-                let s = (l1 + l2) * f64::from(k) / 32.0;
-                point(
-                    p.joint1_m - s * p.head_forward
-                        + wave.lateral_m(s, p.phase_rad, scale) * p.head_left,
-                )
-            })
+        let frame = WaveFrame {
+            joint1_m: p.joint1_m,
+            forward: p.head_forward,
+            left: p.head_left,
+            theta_rad: p.phase_rad,
+        };
+        let strip: Vec<[f32; 2]> = BodyWave::of_settings(info.body_length_m, l1 + l2, &t.applied)
+            .world_line(l1 + l2, &frame, 32)
+            .into_iter()
+            .map(point)
             .collect();
         rec.log(
             "world/fish/target_wave",

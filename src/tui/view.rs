@@ -4,7 +4,7 @@ use super::app::{App, CHART_SECONDS, Mode};
 use super::keys::{self, Scope};
 use crate::control::{Param, Safety};
 use crate::model::Vec2;
-use crate::model::wave::BodyWave;
+use crate::model::wave::{BodyWave, WaveFrame};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style, Stylize};
@@ -250,24 +250,17 @@ fn draw_top_view(frame: &mut Frame, app: &App, area: Rect) {
         physics.map(|p| p.chain.outline_world_m(fish.links[0].length_m));
     let wave: Vec<(f64, f64)> = match (physics, latest) {
         (Some(p), Some(s)) => {
-            let set = &s.applied;
             let [l1, l2] = fish.fitted_link_lengths_m();
-            let w = BodyWave::new(
-                bl,
-                l1 + l2,
-                set.tail_amplitude_bl,
-                set.envelope_ratio,
-                set.wavelength_m,
-            );
-            let scale = crate::model::gait::soft_start(p.phase_rad).v;
-            let (e0, n0) = (p.chain.links[0].forward, p.chain.links[0].left);
-            let j1 = p.chain.head_m + p.chain.joints_m[0];
-            (0..=40)
-                .map(|k| {
-                    let s_m = (l1 + l2) * f64::from(k) / 40.0;
-                    let pt = j1 - s_m * e0 + w.lateral_m(s_m, p.phase_rad, scale) * n0;
-                    (pt.x, pt.y)
-                })
+            let frame = WaveFrame {
+                joint1_m: p.chain.head_m + p.chain.joints_m[0],
+                forward: p.chain.links[0].forward,
+                left: p.chain.links[0].left,
+                theta_rad: p.phase_rad,
+            };
+            BodyWave::of_settings(bl, l1 + l2, &s.applied)
+                .world_line(l1 + l2, &frame, 40)
+                .into_iter()
+                .map(|v| (v.x, v.y))
                 .collect()
         }
         _ => vec![],
