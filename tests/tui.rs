@@ -459,7 +459,7 @@ fn calibration_jogs_one_servo_at_a_time_and_writes_what_was_marked() {
         sent(&h.press('C')),
         vec![OperatorCommand::Jog(Some([1500.0, 1500.0]))]
     );
-    assert_eq!(h.app.mode, Mode::Calibrate);
+    assert!(matches!(h.app.mode, Mode::Calibrate(_)), "{:?}", h.app.mode);
     for _ in 0..3 {
         h.key(KeyCode::Up, KeyModifiers::NONE);
     }
@@ -488,7 +488,6 @@ fn calibration_jogs_one_servo_at_a_time_and_writes_what_was_marked() {
     h.run(1);
     assert_eq!(sent(&h.press(' ')), vec![OperatorCommand::EStop]);
     assert_eq!(h.app.mode, Mode::Normal);
-    assert!(h.app.calibration.is_none());
 }
 
 #[test]
@@ -555,10 +554,15 @@ fn the_readme_key_table_is_the_key_map() {
 fn every_key_of_the_map_reaches_its_action() {
     use robofish::tui::keys::{BINDINGS, Scope};
     for b in BINDINGS {
+        let calibration = robofish::config::FishFile::prototype().calibration;
         let mode = match b.scope {
             Scope::Always | Scope::Normal => Mode::Normal,
             Scope::Confirm => Mode::ConfirmArm,
-            Scope::Calibrate => Mode::Calibrate,
+            Scope::Calibrate => Mode::Calibrate(robofish::tui::app::CalibrationSession {
+                joint: 0,
+                pulses_us: [1500.0; 2],
+                values: calibration,
+            }),
         };
         for (key, action) in b.keys {
             let mut modifiers = KeyModifiers::NONE;
@@ -570,7 +574,7 @@ fn every_key_of_the_map_reaches_its_action() {
             }
             let event = crossterm::event::KeyEvent::new(key.code, modifiers);
             assert_eq!(
-                robofish::tui::keys::action_for(mode, event),
+                robofish::tui::keys::action_for(&mode, event),
                 Some(*action),
                 "{} in {:?}",
                 b.label,

@@ -25,14 +25,14 @@ pub const TRAIL_SECONDS: f64 = 2.0;
 const EVENT_LINES: usize = 200;
 const PATH_POINTS: usize = 4000;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Mode {
     Normal,
     Help,
     ConfirmArm,
     ConfirmQuit,
-    /// Jogging one servo at a time to find its centre and limits.
-    Calibrate,
+    /// Jogging one servo at a time to find its centre and limits, with what is marked so far.
+    Calibrate(CalibrationSession),
 }
 
 /// Step sizes of the calibration jog, in microseconds.
@@ -141,7 +141,6 @@ pub struct App {
     /// A profile given on the command line, played once armed: `(profile, speed, loop)`.
     pub pending_profile: Option<(Profile, f64, bool)>,
     pub profile_recording: Option<ProfileRecording>,
-    pub calibration: Option<CalibrationSession>,
 }
 
 impl App {
@@ -160,7 +159,6 @@ impl App {
             should_quit: false,
             pending_profile: None,
             profile_recording: None,
-            calibration: None,
         }
     }
 
@@ -197,7 +195,7 @@ impl App {
                 effects.extend(self.update(Action::EStop));
                 let dropped = keys[..last_stop]
                     .iter()
-                    .filter(|k| action_for(self.mode, **k).is_some() && !is_estop_key(k))
+                    .filter(|k| action_for(&self.mode, **k).is_some() && !is_estop_key(k))
                     .count();
                 if dropped > 0 {
                     self.log(
@@ -210,7 +208,7 @@ impl App {
             None => keys,
         };
         for key in after_stop {
-            if let Some(action) = action_for(self.mode, *key) {
+            if let Some(action) = action_for(&self.mode, *key) {
                 effects.extend(self.update(action));
             }
         }
@@ -229,18 +227,17 @@ impl App {
     /// Applies one action; returns what the runtime must do.
     pub fn update(&mut self, action: Action) -> Vec<Effect> {
         let send = |c| vec![Effect::Send(c)];
-        match (self.mode, action) {
-            // Space stops everything, in every mode.
+        match (self.mode.clone(), action) {
+            // Space stops everything, in every mode (and ends a calibration).
             (_, Action::EStop) => {
                 self.mode = if self.mode == Mode::Help {
                     Mode::Help
                 } else {
                     Mode::Normal
                 };
-                self.calibration = None;
                 send(OperatorCommand::EStop)
             }
-            (Mode::Calibrate, a) => self.calibrate(a),
+            (Mode::Calibrate(_), a) => self.calibrate(a),
             (Mode::ConfirmArm, Action::Confirm) => {
                 self.mode = Mode::Normal;
                 let mut effects = send(OperatorCommand::Arm);
@@ -371,12 +368,11 @@ impl App {
                 }
                 let values = self.fish.calibration;
                 let pulses_us = values.map(|c| c.center_us);
-                self.calibration = Some(CalibrationSession {
+                self.mode = Mode::Calibrate(CalibrationSession {
                     joint: 0,
                     pulses_us,
                     values,
                 });
-                self.mode = Mode::Calibrate;
                 send(OperatorCommand::Jog(Some(pulses_us)))
             }
             Action::Confirm | Action::Cancel => vec![],
@@ -391,8 +387,7 @@ impl App {
     }
 
     fn calibrate(&mut self, action: Action) -> Vec<Effect> {
-        let Some(c) = &mut self.calibration else {
-            self.mode = Mode::Normal;
+        let Mode::Calibrate(c) = &mut self.mode else {
             return vec![];
         };
         let j = c.joint;
@@ -422,12 +417,10 @@ impl App {
             }
             Action::WriteCalibration => vec![Effect::WriteCalibration(c.values)],
             Action::ToggleCalibration | Action::Cancel => {
-                self.calibration = None;
                 self.mode = Mode::Normal;
                 vec![Effect::Send(OperatorCommand::Jog(None))]
             }
             Action::RequestQuit => {
-                self.calibration = None;
                 self.mode = Mode::Normal;
                 let mut effects = vec![Effect::Send(OperatorCommand::Jog(None))];
                 effects.extend(self.update(Action::RequestQuit));

@@ -20,11 +20,11 @@ pub enum Scope {
 }
 
 impl Scope {
-    fn of(mode: Mode) -> Self {
+    fn of(mode: &Mode) -> Self {
         match mode {
             Mode::Normal | Mode::Help => Scope::Normal,
             Mode::ConfirmArm | Mode::ConfirmQuit => Scope::Confirm,
-            Mode::Calibrate => Scope::Calibrate,
+            Mode::Calibrate(_) => Scope::Calibrate,
         }
     }
 }
@@ -461,7 +461,7 @@ pub fn is_estop_key(key: &KeyEvent) -> bool {
 }
 
 /// The action for a key in a mode, if any: the `Always` bindings first, then the mode's.
-pub fn action_for(mode: Mode, event: KeyEvent) -> Option<Action> {
+pub fn action_for(mode: &Mode, event: KeyEvent) -> Option<Action> {
     if event.kind == KeyEventKind::Release {
         return None;
     }

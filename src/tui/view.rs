@@ -52,7 +52,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
     draw_charts(frame, app, charts);
     draw_events(frame, app, events);
     frame.render_widget(Paragraph::new(Line::from(footer_spans())), footer);
-    match app.mode {
+    match &app.mode {
         Mode::Help => draw_help(frame, area),
         Mode::ConfirmArm => draw_confirm(
             frame,
@@ -62,7 +62,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
         Mode::ConfirmQuit => {
             draw_confirm(frame, area, "The fish is armed. E-stop and quit?  y / n")
         }
-        Mode::Calibrate => draw_calibration(frame, app, area),
+        Mode::Calibrate(c) => draw_calibration(frame, c, area),
         Mode::Normal => {}
     }
 }
@@ -502,8 +502,7 @@ fn draw_confirm(frame: &mut Frame, area: Rect, text: &str) {
     );
 }
 
-fn draw_calibration(frame: &mut Frame, app: &App, area: Rect) {
-    let Some(c) = &app.calibration else { return };
+fn draw_calibration(frame: &mut Frame, c: &super::app::CalibrationSession, area: Rect) {
     let popup = centred(area, 76, 9);
     let mut lines = vec![];
     for j in 0..2 {

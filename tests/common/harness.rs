@@ -46,7 +46,7 @@ impl Harness {
     }
 
     pub fn key(&mut self, code: KeyCode, modifiers: KeyModifiers) -> Vec<Effect> {
-        let Some(action) = action_for(self.app.mode, KeyEvent::new(code, modifiers)) else {
+        let Some(action) = action_for(&self.app.mode, KeyEvent::new(code, modifiers)) else {
             return vec![];
         };
         let effects = self.app.update(action);
