@@ -189,3 +189,32 @@ fn files_that_are_no_recording_are_refused_by_name() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn a_headless_play_recording_carries_the_live_metrics_once_a_second() {
+    let dir = temp_dir("live-metrics");
+    let rrd = dir.join("turn.rrd");
+    let profile = concat!(env!("CARGO_MANIFEST_DIR"), "/profiles/turn.toml");
+    let o = robofish(&[
+        "play",
+        profile,
+        "--headless",
+        "--record",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let data = RecordingData::read(&rrd).unwrap();
+    let speed = data.scalars("/metrics/speed_m_s", "time");
+    let seconds = data
+        .scalars("/params/frequency_hz", "time")
+        .last()
+        .map_or(0.0, |(t, _)| *t as f64 * 1e-9);
+    // One per second once the first beat is complete, and the final report's.
+    assert!(
+        speed.len() as f64 >= seconds - 3.0,
+        "{} live metrics over {seconds:.0} s",
+        speed.len()
+    );
+    assert!(speed.iter().all(|(_, v)| v.is_finite() && *v >= 0.0));
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -11,7 +11,7 @@ use crate::config::FishFile;
 use crate::config::profile::Profile;
 use crate::control::{Controller, OperatorCommand};
 use crate::live::Stepper;
-use crate::live::control_loop::{log_events, tick_record};
+use crate::live::control_loop::record_snapshot;
 use crate::model::FishModel;
 use crate::recording::Record;
 use crate::recording::writer::Recorder;
@@ -172,17 +172,12 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     let mut last;
     loop {
         let s = stepper.step(dt_tick)?;
-        log_events(&log, s.tick, s.time_s, &s.events);
+        record_snapshot(&log, &s, file.fish.links[0].length_m, false, args.rate_hz);
         printed.extend(
             s.events
                 .iter()
                 .map(|e| format!("{:9.2} s  {}", s.time_s, e.text)),
         );
-        log.log(Record::Tick(Box::new(tick_record(
-            &s,
-            file.fish.links[0].length_m,
-            false,
-        ))));
         let done = match args.duration {
             Some(d) => s.time_s >= d,
             None => stepper.controller().playback().is_none() && stepper.backend().report_ready(),

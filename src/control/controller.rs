@@ -184,6 +184,10 @@ impl Controller {
         }
     }
 
+    pub fn fish(&self) -> &Fish {
+        &self.fish
+    }
+
     pub fn target(&self) -> &SwimSettings {
         &self.target
     }

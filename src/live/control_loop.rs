@@ -133,6 +133,33 @@ pub fn spawn(
     }
 }
 
+/// Writes one tick to the recording: its events, its state, and once a second of ticks
+/// (`ticks_per_s`) the live metrics. The real-time loop and headless playback record alike.
+pub fn record_snapshot(
+    recorder: &RecorderHandle,
+    snapshot: &Snapshot,
+    head_length_m: f64,
+    real_time: bool,
+    ticks_per_s: f64,
+) {
+    log_events(recorder, snapshot.tick, snapshot.time_s, &snapshot.events);
+    recorder.log(Record::Tick(Box::new(tick_record(
+        snapshot,
+        head_length_m,
+        real_time,
+    ))));
+    let every = ticks_per_s.round().max(1.0) as u64;
+    if let Some(values) = snapshot.live
+        && snapshot.tick.is_multiple_of(every)
+    {
+        recorder.log(Record::LiveMetrics {
+            tick: snapshot.tick,
+            time_s: snapshot.time_s,
+            values,
+        });
+    }
+}
+
 pub fn log_events(recorder: &RecorderHandle, tick: u64, time_s: f64, events: &[ControlEvent]) {
     for e in events {
         recorder.log(Record::Event {
@@ -231,7 +258,6 @@ fn run(
             .iter()
             .map(|at| (sent - *at).as_secs_f64() * 1e6)
             .collect();
-        let time_s = snapshot.time_s;
         let dropped = recorder.dropped();
         if dropped > reported_drops {
             snapshot.events.push(ControlEvent {
@@ -240,12 +266,7 @@ fn run(
             });
             reported_drops = dropped;
         }
-        log_events(recorder, tick, time_s, &snapshot.events);
-        recorder.log(Record::Tick(Box::new(tick_record(
-            &snapshot,
-            head_length_m,
-            true,
-        ))));
+        record_snapshot(recorder, &snapshot, head_length_m, true, rate_hz);
         lateness_all.push(lateness_us);
         latency_all.extend_from_slice(&command_latency_us);
         snapshot.lateness_us = lateness_us;

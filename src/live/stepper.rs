@@ -9,6 +9,7 @@ use crate::control::controller::PlaybackStatus;
 use crate::control::{ControlEvent, Controller, OperatorCommand, Safety};
 use crate::model::HydroModel;
 use crate::sim::SwimSettings;
+use crate::sim::live_metrics::{LiveMetrics, LiveValues};
 
 /// What one tick produced: the state the interface draws and the recording keeps.
 #[derive(Clone, Debug)]
@@ -30,6 +31,8 @@ pub struct Snapshot {
     pub dropped_records: u64,
     /// The profile being played, if any.
     pub playback: Option<PlaybackStatus>,
+    /// Speed, Strouhal number, efficiencies over the last tail beat (simulator only).
+    pub live: Option<LiveValues>,
 }
 
 /// The controller and the backend it drives, a tick at a time.
@@ -37,6 +40,8 @@ pub struct Stepper<B: Backend> {
     controller: Controller,
     backend: B,
     tick: u64,
+    /// The live metrics, computed here once for the interface and the recording alike.
+    metrics: LiveMetrics,
     /// Events of the commands applied since the last tick.
     events: Vec<ControlEvent>,
 }
@@ -47,6 +52,7 @@ impl<B: Backend> Stepper<B> {
             controller,
             backend,
             tick: 0,
+            metrics: LiveMetrics::default(),
             events: vec![],
         }
     }
@@ -112,6 +118,11 @@ impl<B: Backend> Stepper<B> {
         if telemetry.request_estop && self.controller.safety() != Safety::EStopped {
             events.extend(self.controller.apply(OperatorCommand::EStop));
         }
+        if let Some(p) = &telemetry.physics {
+            let body_length_m = self.controller.fish().body_length_m();
+            self.metrics
+                .push(p, body_length_m, command.settings.wavelength_m);
+        }
         let snapshot = Snapshot {
             tick: self.tick,
             time_s: telemetry.time_s,
@@ -125,6 +136,7 @@ impl<B: Backend> Stepper<B> {
             command_latency_us: vec![],
             dropped_records: 0,
             playback: self.controller.playback(),
+            live: self.metrics.current,
         };
         self.tick += 1;
         Ok(snapshot)

@@ -8,7 +8,6 @@ use crate::control::{OperatorCommand, Param, Safety};
 use crate::live::Snapshot;
 use crate::model::{HydroModel, Vec2};
 use crate::sim::SwimSettings;
-use crate::sim::live_metrics::LiveMetrics;
 use crossterm::event::KeyEvent;
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -133,7 +132,6 @@ pub struct App {
     pub mode: Mode,
     pub latest: Option<Snapshot>,
     pub history: History,
-    pub live: LiveMetrics,
     pub events: VecDeque<LogLine>,
     /// Worst tick lateness over the last second, for the status bar.
     pub recent_lateness_us: VecDeque<f64>,
@@ -153,7 +151,6 @@ impl App {
             mode: Mode::Normal,
             latest: None,
             history: History::default(),
-            live: LiveMetrics::default(),
             events: VecDeque::new(),
             recent_lateness_us: VecDeque::new(),
             should_quit: false,
@@ -508,11 +505,6 @@ impl App {
                     h.path_m = h.path_m.iter().step_by(2).copied().collect();
                 }
             }
-            self.live.push(
-                p,
-                self.fish.fish.body_length_m(),
-                snapshot.applied.wavelength_m,
-            );
         }
         self.recent_lateness_us.push_back(snapshot.lateness_us);
         while self.recent_lateness_us.len() > 50 {

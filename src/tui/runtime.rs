@@ -117,13 +117,6 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
                 }
             }
             _ = size_check.tick() => {
-                if let (Some(m), Some(s)) = (app.live.current, app.latest.as_ref()) {
-                    log.log(Record::LiveMetrics {
-                        tick: s.tick,
-                        time_s: s.time_s,
-                        values: m,
-                    });
-                }
                 app.recording_bytes = app
                     .recording
                     .as_ref()

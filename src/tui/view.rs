@@ -193,7 +193,7 @@ fn fmt_opt(v: Option<f64>, digits: usize) -> String {
 
 fn draw_metrics(frame: &mut Frame, app: &App, area: Rect) {
     let mut lines = vec![];
-    match &app.live.current {
+    match &app.latest.as_ref().and_then(|s| s.live) {
         Some(m) => {
             lines.push(Line::from(vec![
                 "speed      ".into(),
