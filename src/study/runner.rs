@@ -179,7 +179,319 @@ fn curve_name(prefix: &str, v: f64, unit: &str) -> String {
     format!("{prefix} {v} {unit}")
 }
 
-/// Runs the named studies on `fish` over `grid`.
+/// The paper's two envelopes: `r = c2/c1` of (0.2, 0.01736) and of (0.002, 0.00835).
+const ENVELOPES: [f64; 2] = [0.0868, 4.175];
+
+/// A curve of a table: its name and `(x, settings)` points.
+type Curve = (String, Vec<(f64, SwimSettings)>);
+
+/// The grid's parameter sets, built from the fish's defaults.
+struct Plan<'a> {
+    grid: &'a Grid,
+    base: SwimSettings,
+    /// The reference wavelength (the TBF sweep's first).
+    lambda_ref: f64,
+}
+
+impl Plan<'_> {
+    fn at(&self, f: f64, a: f64, l: f64, r: f64) -> SwimSettings {
+        SwimSettings {
+            frequency_hz: f,
+            tail_amplitude_bl: a,
+            wavelength_m: l,
+            envelope_ratio: r,
+            ..self.base
+        }
+    }
+
+    /// Speed against TBF, one curve per wavelength, at the default amplitude and envelope.
+    fn tbf_curves(&self, lambdas: &[f64]) -> Vec<Curve> {
+        let (a0, r) = (self.base.tail_amplitude_bl, self.base.envelope_ratio);
+        lambdas
+            .iter()
+            .map(|&l| {
+                (
+                    curve_name("wavelength", l, "m"),
+                    self.grid
+                        .frequencies_hz
+                        .iter()
+                        .map(|&f| (f, self.at(f, a0, l, r)))
+                        .collect(),
+                )
+            })
+            .collect()
+    }
+
+    /// Speed against amplitude, one curve per wavelength, and the paper's first envelope.
+    fn amplitude_curves(&self) -> Vec<Curve> {
+        let g = self.grid;
+        let r = self.base.envelope_ratio;
+        let sweep = |l: f64, r: f64| -> Vec<(f64, SwimSettings)> {
+            g.amplitudes_bl
+                .iter()
+                .map(|&a| (a, self.at(g.amplitude_frequency_hz, a, l, r)))
+                .collect()
+        };
+        let mut curves: Vec<Curve> = g
+            .amplitude_wavelengths_m
+            .iter()
+            .map(|&l| (curve_name("wavelength", l, "m"), sweep(l, r)))
+            .collect();
+        curves.push((
+            format!(
+                "envelope c2/c1 {} (paper's first), wavelength {} m",
+                ENVELOPES[1], self.lambda_ref
+            ),
+            sweep(self.lambda_ref, ENVELOPES[1]),
+        ));
+        curves
+    }
+
+    /// Speed against wavelength at a TBF.
+    fn wavelength_curve(&self, f: f64) -> Vec<Curve> {
+        let (a0, r) = (self.base.tail_amplitude_bl, self.base.envelope_ratio);
+        vec![(
+            format!("TBF {f} Hz (peak speed at {} m)", self.lambda_ref),
+            self.grid
+                .wavelengths_m
+                .iter()
+                .map(|&l| (l, self.at(f, a0, l, r)))
+                .collect(),
+        )]
+    }
+
+    /// Everything that can run before the TBF of peak speed is known.
+    fn first_runs(&self, wants: &dyn Fn(StudyName) -> bool) -> Vec<SwimSettings> {
+        // The TBF sweep at the reference wavelength serves tbf, yaw, efficiency and wavelength.
+        let lambdas: Vec<f64> = if wants(StudyName::Tbf) {
+            self.grid.tbf_wavelengths_m.clone()
+        } else if wants(StudyName::Yaw)
+            || wants(StudyName::Efficiency)
+            || wants(StudyName::Wavelength)
+        {
+            vec![self.lambda_ref]
+        } else {
+            vec![]
+        };
+        let mut runs: Vec<SwimSettings> = self
+            .tbf_curves(&lambdas)
+            .into_iter()
+            .flat_map(|(_, pts)| pts.into_iter().map(|(_, s)| s))
+            .collect();
+        if wants(StudyName::Amplitude) {
+            runs.extend(
+                self.amplitude_curves()
+                    .into_iter()
+                    .flat_map(|(_, pts)| pts.into_iter().map(|(_, s)| s)),
+            );
+        }
+        runs
+    }
+}
+
+/// The runs done, and the tables and plots made from them.
+struct Assembly<'a> {
+    plan: Plan<'a>,
+    results: Vec<(SwimSettings, Result<RunOutcome, String>)>,
+    peak_tbf_hz: Option<f64>,
+}
+
+/// What one study contributes: its table (named) and its plots.
+type StudyOutput = (String, Vec<Row>, Vec<Plot>);
+
+impl Assembly<'_> {
+    fn table(&self, curves: Vec<Curve>) -> Vec<Row> {
+        curves
+            .into_iter()
+            .flat_map(|(name, pts)| pts.into_iter().map(move |(x, s)| (name.clone(), x, s)))
+            .map(|(curve, x, s)| {
+                let (metrics, note) = lookup(&self.results, &s);
+                Row {
+                    curve,
+                    x,
+                    metrics,
+                    note,
+                }
+            })
+            .collect()
+    }
+}
+
+/// How a figure is titled and what it plots.
+struct Figure<'a> {
+    study: StudyName,
+    stem: &'a str,
+    title: &'a str,
+    x: &'a str,
+    y: &'a str,
+}
+
+fn plot(rows: &[Row], fig: Figure<'_>, f: &dyn Fn(&PointMetrics) -> Option<f64>) -> Plot {
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = vec![];
+    for row in rows {
+        let Some(v) = row.metrics.as_ref().and_then(f) else {
+            continue;
+        };
+        match curves.iter_mut().find(|(n, _)| *n == row.curve) {
+            Some((_, pts)) => pts.push((row.x, v)),
+            None => curves.push((row.curve.clone(), vec![(row.x, v)])),
+        }
+    }
+    Plot {
+        study: fig.study.name().into(),
+        file_stem: fig.stem.into(),
+        title: fig.title.into(),
+        x_label: fig.x.into(),
+        y_label: fig.y.into(),
+        curves,
+    }
+}
+
+fn tbf_study(a: &Assembly) -> Option<StudyOutput> {
+    let rows = a.table(a.plan.tbf_curves(&a.plan.grid.tbf_wavelengths_m));
+    let p = plot(
+        &rows,
+        Figure {
+            study: StudyName::Tbf,
+            stem: "tbf",
+            title: "Speed against tail-beat frequency",
+            x: "TBF (Hz)",
+            y: "speed (BL/s)",
+        },
+        &|m| Some(m.speed_bl_s),
+    );
+    Some(("tbf".into(), rows, vec![p]))
+}
+
+fn amplitude_study(a: &Assembly) -> Option<StudyOutput> {
+    let rows = a.table(a.plan.amplitude_curves());
+    let p = plot(
+        &rows,
+        Figure {
+            study: StudyName::Amplitude,
+            stem: "amplitude",
+            title: "Speed against tail amplitude",
+            x: "tail amplitude (BL)",
+            y: "speed (BL/s)",
+        },
+        &|m| Some(m.speed_bl_s),
+    );
+    Some(("amplitude".into(), rows, vec![p]))
+}
+
+fn yaw_study(a: &Assembly) -> Option<StudyOutput> {
+    let rows = a.table(a.plan.tbf_curves(&[a.plan.lambda_ref]));
+    let yaw = plot(
+        &rows,
+        Figure {
+            study: StudyName::Yaw,
+            stem: "yaw_vs_tbf",
+            title: "Yaw amplitude against TBF",
+            x: "TBF (Hz)",
+            y: "yaw amplitude (deg)",
+        },
+        &|m| Some(m.yaw_amplitude_deg),
+    );
+    // Speed against yaw: the same runs, with the yaw amplitude as x.
+    let mut speed_vs_yaw = plot(
+        &rows,
+        Figure {
+            study: StudyName::Yaw,
+            stem: "speed_vs_yaw",
+            title: "Speed against yaw amplitude",
+            x: "yaw amplitude (deg)",
+            y: "speed (BL/s)",
+        },
+        &|m| Some(m.speed_bl_s),
+    );
+    for (_, pts) in &mut speed_vs_yaw.curves {
+        *pts = pts
+            .iter()
+            .filter_map(|(f, v)| {
+                rows.iter()
+                    .find(|r| r.x == *f)
+                    .and_then(|r| r.metrics.map(|m| (m.yaw_amplitude_deg, *v)))
+            })
+            .collect();
+    }
+    Some(("yaw".into(), rows, vec![yaw, speed_vs_yaw]))
+}
+
+fn wavelength_study(a: &Assembly) -> Option<StudyOutput> {
+    let f = a.peak_tbf_hz?;
+    let rows = a.table(a.plan.wavelength_curve(f));
+    let p = plot(
+        &rows,
+        Figure {
+            study: StudyName::Wavelength,
+            stem: "wavelength",
+            title: "Speed against wavelength at the TBF of peak speed",
+            x: "wavelength (m)",
+            y: "speed (BL/s)",
+        },
+        &|m| Some(m.speed_bl_s),
+    );
+    Some(("wavelength".into(), rows, vec![p]))
+}
+
+fn efficiency_study(a: &Assembly) -> Option<StudyOutput> {
+    let rows = a.table(a.plan.tbf_curves(&[a.plan.lambda_ref]));
+    let figure = |title| Figure {
+        study: StudyName::Efficiency,
+        stem: "efficiency",
+        title,
+        x: "TBF (Hz)",
+        y: "efficiency",
+    };
+    let mut p = plot(&rows, figure("Efficiency against TBF"), &|m| {
+        Some(m.lighthill_efficiency)
+    });
+    p.curves
+        .iter_mut()
+        .for_each(|(n, _)| *n = format!("Lighthill, {n}"));
+    let froude = plot(&rows, figure(""), &|m| m.froude_efficiency);
+    p.curves.extend(
+        froude
+            .curves
+            .into_iter()
+            .map(|(n, c)| (format!("Froude, {n}"), c)),
+    );
+    Some(("efficiency".into(), rows, vec![p]))
+}
+
+/// A study's table and plots, made from the runs (`None`: nothing to show).
+type StudyFn = fn(&Assembly) -> Option<StudyOutput>;
+
+/// The studies made from the grid's runs, in the order they are written.
+const STUDY_TABLES: &[(StudyName, StudyFn)] = &[
+    (StudyName::Tbf, tbf_study),
+    (StudyName::Amplitude, amplitude_study),
+    (StudyName::Yaw, yaw_study),
+    (StudyName::Wavelength, wavelength_study),
+    (StudyName::Efficiency, efficiency_study),
+];
+
+/// The gaits study: toward a goal 10 BL ahead and 3 BL aside with each gait, and 30 s straight.
+fn gaits_study(fish: &Fish) -> GaitsResult {
+    let bl = fish.body_length_m();
+    let goal = Vec2::new(10.0 * bl, 3.0 * bl);
+    let (lighthill, sinusoid) = rayon::join(
+        || gait_run(fish, GaitKind::Lighthill, goal),
+        || gait_run(fish, GaitKind::Sinusoid, goal),
+    );
+    let pi = (sinusoid.displacement_30s_m > 0.0).then(|| {
+        (lighthill.displacement_30s_m - sinusoid.displacement_30s_m) / sinusoid.displacement_30s_m
+    });
+    GaitsResult {
+        goal_m: [goal.x, goal.y],
+        lighthill,
+        sinusoid,
+        performance_index: pi,
+    }
+}
+
+/// Runs the named studies on `fish` over `grid`: every distinct parameter set once, in
+/// parallel, then the wavelength study at the TBF of peak speed, then the tables and plots.
 pub fn run_studies(
     fish: &Fish,
     names: &[StudyName],
@@ -187,47 +499,13 @@ pub fn run_studies(
     progress: &(dyn Fn(usize) + Sync),
 ) -> StudyResults {
     let wants = |n: StudyName| names.contains(&n);
-    let base = SwimSettings::defaults(fish);
-    let with = |f: f64, a: f64, l: f64, r: f64| SwimSettings {
-        frequency_hz: f,
-        tail_amplitude_bl: a,
-        wavelength_m: l,
-        envelope_ratio: r,
-        ..base
+    let plan = Plan {
+        grid,
+        base: SwimSettings::defaults(fish),
+        lambda_ref: grid.tbf_wavelengths_m[0],
     };
-    let lambda_ref = grid.tbf_wavelengths_m[0];
-    let r = base.envelope_ratio;
-    let a0 = base.tail_amplitude_bl;
-    // The TBF sweep at the reference wavelength serves tbf, yaw, efficiency and wavelength.
-    let tbf_lambdas: Vec<f64> = if wants(StudyName::Tbf) {
-        grid.tbf_wavelengths_m.clone()
-    } else if wants(StudyName::Yaw) || wants(StudyName::Efficiency) || wants(StudyName::Wavelength)
-    {
-        vec![lambda_ref]
-    } else {
-        vec![]
-    };
-    let mut phase1 = vec![];
-    for &l in &tbf_lambdas {
-        phase1.extend(grid.frequencies_hz.iter().map(|&f| with(f, a0, l, r)));
-    }
-    // The paper's two envelopes: r = c2/c1 of (0.2, 0.01736) and of (0.002, 0.00835).
-    let envelopes = [0.0868, 4.175];
-    if wants(StudyName::Amplitude) {
-        for &l in &grid.amplitude_wavelengths_m {
-            phase1.extend(
-                grid.amplitudes_bl
-                    .iter()
-                    .map(|&a| with(grid.amplitude_frequency_hz, a, l, r)),
-            );
-        }
-        phase1.extend(
-            grid.amplitudes_bl
-                .iter()
-                .map(|&a| with(grid.amplitude_frequency_hz, a, lambda_ref, envelopes[1])),
-        );
-    }
-    let total_guess = phase1.len()
+    let first = plan.first_runs(&wants);
+    let total_guess = first.len()
         + if wants(StudyName::Wavelength) {
             grid.wavelengths_m.len()
         } else {
@@ -239,251 +517,50 @@ pub fn run_studies(
         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         progress(n.min(total_guess));
     };
-    let bl = fish.body_length_m();
-    let goal = Vec2::new(10.0 * bl, 3.0 * bl);
     let (mut results, gaits) = rayon::join(
-        || run_all(fish, &phase1, &tick),
+        || run_all(fish, &first, &tick),
         || {
             wants(StudyName::Gaits).then(|| {
-                let (lighthill, sinusoid) = rayon::join(
-                    || gait_run(fish, GaitKind::Lighthill, goal),
-                    || gait_run(fish, GaitKind::Sinusoid, goal),
-                );
+                let g = gaits_study(fish);
                 for _ in 0..4 {
                     tick();
                 }
-                let pi = (sinusoid.displacement_30s_m > 0.0).then(|| {
-                    (lighthill.displacement_30s_m - sinusoid.displacement_30s_m)
-                        / sinusoid.displacement_30s_m
-                });
-                GaitsResult {
-                    goal_m: [goal.x, goal.y],
-                    lighthill,
-                    sinusoid,
-                    performance_index: pi,
-                }
+                g
             })
         },
     );
     // The TBF of peak speed at the reference wavelength.
-    let reference: Vec<PointMetrics> = grid
-        .frequencies_hz
-        .iter()
-        .filter_map(|&f| lookup(&results, &with(f, a0, lambda_ref, r)).0)
-        .collect();
-    let peak_tbf_hz = reference
-        .iter()
+    let peak_tbf_hz = plan
+        .tbf_curves(&[plan.lambda_ref])
+        .into_iter()
+        .flat_map(|(_, pts)| pts)
+        .filter_map(|(_, s)| lookup(&results, &s).0)
         .max_by(|a, b| a.speed_m_s.total_cmp(&b.speed_m_s))
         .map(|m| m.frequency_hz);
     if wants(StudyName::Wavelength)
         && let Some(f) = peak_tbf_hz
     {
-        let phase2: Vec<SwimSettings> = grid
-            .wavelengths_m
-            .iter()
-            .map(|&l| with(f, a0, l, r))
+        let second: Vec<SwimSettings> = plan
+            .wavelength_curve(f)
+            .into_iter()
+            .flat_map(|(_, pts)| pts.into_iter().map(|(_, s)| s))
             .collect();
-        results.extend(run_all(fish, &phase2, &tick));
+        results.extend(run_all(fish, &second, &tick));
     }
-
+    let assembly = Assembly {
+        plan,
+        results,
+        peak_tbf_hz,
+    };
     let mut tables = vec![];
     let mut plots = vec![];
-    let table = |curves: Vec<(String, Vec<(f64, SwimSettings)>)>| -> Vec<Row> {
-        curves
-            .into_iter()
-            .flat_map(|(name, pts)| pts.into_iter().map(move |(x, s)| (name.clone(), x, s)))
-            .map(|(curve, x, s)| {
-                let (metrics, note) = lookup(&results, &s);
-                Row {
-                    curve,
-                    x,
-                    metrics,
-                    note,
-                }
-            })
-            .collect()
-    };
-    let plot_of = |rows: &[Row],
-                   study: StudyName,
-                   stem: &str,
-                   title: &str,
-                   x: &str,
-                   y: &str,
-                   f: &dyn Fn(&PointMetrics) -> Option<f64>| {
-        let mut curves: Vec<(String, Vec<(f64, f64)>)> = vec![];
-        for row in rows {
-            let Some(v) = row.metrics.as_ref().and_then(f) else {
-                continue;
-            };
-            match curves.iter_mut().find(|(n, _)| *n == row.curve) {
-                Some((_, pts)) => pts.push((row.x, v)),
-                None => curves.push((row.curve.clone(), vec![(row.x, v)])),
-            }
+    for (name, study) in STUDY_TABLES {
+        if let Some((table, rows, figures)) = wants(*name).then(|| study(&assembly)).flatten() {
+            plots.extend(figures);
+            tables.push((table, rows));
         }
-        Plot {
-            study: study.name().into(),
-            file_stem: stem.into(),
-            title: title.into(),
-            x_label: x.into(),
-            y_label: y.into(),
-            curves,
-        }
-    };
-    let tbf_curves = |lambdas: &[f64]| -> Vec<(String, Vec<(f64, SwimSettings)>)> {
-        lambdas
-            .iter()
-            .map(|&l| {
-                (
-                    curve_name("wavelength", l, "m"),
-                    grid.frequencies_hz
-                        .iter()
-                        .map(|&f| (f, with(f, a0, l, r)))
-                        .collect(),
-                )
-            })
-            .collect()
-    };
-    if wants(StudyName::Tbf) {
-        let rows = table(tbf_curves(&grid.tbf_wavelengths_m));
-        plots.push(plot_of(
-            &rows,
-            StudyName::Tbf,
-            "tbf",
-            "Speed against tail-beat frequency",
-            "TBF (Hz)",
-            "speed (BL/s)",
-            &|m| Some(m.speed_bl_s),
-        ));
-        tables.push(("tbf".to_string(), rows));
     }
-    if wants(StudyName::Amplitude) {
-        let mut curves: Vec<(String, Vec<(f64, SwimSettings)>)> = grid
-            .amplitude_wavelengths_m
-            .iter()
-            .map(|&l| {
-                (
-                    curve_name("wavelength", l, "m"),
-                    grid.amplitudes_bl
-                        .iter()
-                        .map(|&a| (a, with(grid.amplitude_frequency_hz, a, l, r)))
-                        .collect(),
-                )
-            })
-            .collect();
-        curves.push((
-            format!(
-                "envelope c2/c1 {} (paper's first), wavelength {lambda_ref} m",
-                envelopes[1]
-            ),
-            grid.amplitudes_bl
-                .iter()
-                .map(|&a| {
-                    (
-                        a,
-                        with(grid.amplitude_frequency_hz, a, lambda_ref, envelopes[1]),
-                    )
-                })
-                .collect(),
-        ));
-        let rows = table(curves);
-        plots.push(plot_of(
-            &rows,
-            StudyName::Amplitude,
-            "amplitude",
-            "Speed against tail amplitude",
-            "tail amplitude (BL)",
-            "speed (BL/s)",
-            &|m| Some(m.speed_bl_s),
-        ));
-        tables.push(("amplitude".to_string(), rows));
-    }
-    if wants(StudyName::Yaw) {
-        let rows = table(tbf_curves(&[lambda_ref]));
-        plots.push(plot_of(
-            &rows,
-            StudyName::Yaw,
-            "yaw_vs_tbf",
-            "Yaw amplitude against TBF",
-            "TBF (Hz)",
-            "yaw amplitude (deg)",
-            &|m| Some(m.yaw_amplitude_deg),
-        ));
-        let mut speed_vs_yaw = plot_of(
-            &rows,
-            StudyName::Yaw,
-            "speed_vs_yaw",
-            "Speed against yaw amplitude",
-            "yaw amplitude (deg)",
-            "speed (BL/s)",
-            &|m| Some(m.speed_bl_s),
-        );
-        for (_, pts) in &mut speed_vs_yaw.curves {
-            let by_freq: Vec<(f64, f64)> = pts.clone();
-            *pts = by_freq
-                .iter()
-                .filter_map(|(f, v)| {
-                    rows.iter()
-                        .find(|r| r.x == *f)
-                        .and_then(|r| r.metrics.map(|m| (m.yaw_amplitude_deg, *v)))
-                })
-                .collect();
-        }
-        plots.push(speed_vs_yaw);
-        tables.push(("yaw".to_string(), rows));
-    }
-    if wants(StudyName::Wavelength)
-        && let Some(f) = peak_tbf_hz
-    {
-        let rows = table(vec![(
-            format!("TBF {f} Hz (peak speed at {lambda_ref} m)"),
-            grid.wavelengths_m
-                .iter()
-                .map(|&l| (l, with(f, a0, l, r)))
-                .collect(),
-        )]);
-        plots.push(plot_of(
-            &rows,
-            StudyName::Wavelength,
-            "wavelength",
-            "Speed against wavelength at the TBF of peak speed",
-            "wavelength (m)",
-            "speed (BL/s)",
-            &|m| Some(m.speed_bl_s),
-        ));
-        tables.push(("wavelength".to_string(), rows));
-    }
-    if wants(StudyName::Efficiency) {
-        let rows = table(tbf_curves(&[lambda_ref]));
-        let mut p = plot_of(
-            &rows,
-            StudyName::Efficiency,
-            "efficiency",
-            "Efficiency against TBF",
-            "TBF (Hz)",
-            "efficiency",
-            &|m| Some(m.lighthill_efficiency),
-        );
-        p.curves
-            .iter_mut()
-            .for_each(|(n, _)| *n = format!("Lighthill, {n}"));
-        let froude = plot_of(
-            &rows,
-            StudyName::Efficiency,
-            "efficiency",
-            "",
-            "",
-            "",
-            &|m| m.froude_efficiency,
-        );
-        p.curves.extend(
-            froude
-                .curves
-                .into_iter()
-                .map(|(n, c)| (format!("Froude, {n}"), c)),
-        );
-        plots.push(p);
-        tables.push(("efficiency".to_string(), rows));
-    }
+    let results = &assembly.results;
     let simulated_s = results
         .iter()
         .filter_map(|(_, r)| r.as_ref().ok().map(|o| o.duration_run_s))
