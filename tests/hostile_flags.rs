@@ -11,6 +11,17 @@ fn robofish(args: &[&str]) -> Output {
     robofish_in(&std::env::temp_dir(), args)
 }
 
+/// `robofish sim --headless --no-record --fish PATH`.
+fn sim_with_fish(path: &std::path::Path) -> Output {
+    robofish(&[
+        "sim",
+        "--headless",
+        "--no-record",
+        "--fish",
+        path.to_str().unwrap(),
+    ])
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -198,13 +209,7 @@ fn a_light_link_in_dense_water_that_the_step_cannot_follow_is_refused() {
     let path = dir.join("stiff.toml");
     std::fs::write(&path, text).unwrap();
     refused(
-        &robofish(&[
-            "sim",
-            "--headless",
-            "--no-record",
-            "--fish",
-            path.to_str().unwrap(),
-        ]),
+        &sim_with_fish(&path),
         "a stiff fish",
         "simulation.dt_s = 0.001 is not allowed: the tail link's sideways motion has a time scale",
     );
@@ -219,13 +224,7 @@ fn presets_beyond_the_limits_or_the_keys_are_refused() {
     let path = dir.join("beyond.toml");
     std::fs::write(&path, beyond).unwrap();
     refused(
-        &robofish(&[
-            "sim",
-            "--headless",
-            "--no-record",
-            "--fish",
-            path.to_str().unwrap(),
-        ]),
+        &sim_with_fish(&path),
         "a preset at 5 Hz",
         "frequency_hz = 5 is not allowed: it must be from 0.05 to limits.max_frequency_hz = 3",
     );
@@ -240,13 +239,7 @@ fn presets_beyond_the_limits_or_the_keys_are_refused() {
     std::fs::write(&path, many).unwrap();
     let started = std::time::Instant::now();
     refused(
-        &robofish(&[
-            "sim",
-            "--headless",
-            "--no-record",
-            "--fish",
-            path.to_str().unwrap(),
-        ]),
+        &sim_with_fish(&path),
         "80 000 presets",
         "a fish file holds at most 9 presets",
     );

@@ -9,6 +9,13 @@ use std::path::Path;
 mod common;
 use common::{output_text as text, robofish_in, temp_dir};
 
+/// `robofish play FILE --headless --no-record [EXTRA]` run in `dir`.
+fn play_in(dir: &Path, file: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["play", file.to_str().unwrap(), "--headless", "--no-record"];
+    args.extend_from_slice(extra);
+    robofish_in(dir, &args)
+}
+
 const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/profiles");
 
 #[test]
@@ -25,15 +32,7 @@ fn a_profile_finds_its_fish_file_beside_it_from_any_directory() {
     .unwrap();
     std::fs::copy(format!("{SHIPPED}/cruise.toml"), kit.join("cruise.toml")).unwrap();
     let profile = kit.join("cruise.toml");
-    let o = robofish_in(
-        &elsewhere,
-        &[
-            "play",
-            profile.to_str().unwrap(),
-            "--headless",
-            "--no-record",
-        ],
-    );
+    let o = play_in(&elsewhere, &profile, &[]);
     assert!(o.status.success(), "{}", text(&o));
     // Every shipped profile plays from another directory too.
     for entry in std::fs::read_dir(SHIPPED).unwrap() {
@@ -42,30 +41,12 @@ fn a_profile_finds_its_fish_file_beside_it_from_any_directory() {
         if name.starts_with("fish-") || path.extension().is_none_or(|e| e != "toml") {
             continue;
         }
-        let o = robofish_in(
-            &elsewhere,
-            &[
-                "play",
-                path.to_str().unwrap(),
-                "--headless",
-                "--no-record",
-                "--duration",
-                "1",
-            ],
-        );
+        let o = play_in(&elsewhere, &path, &["--duration", "1"]);
         assert!(o.status.success(), "{name}: {}", text(&o));
     }
     // A profile whose fish file is missing says which file it looked for.
     std::fs::remove_file(kit.join("fish-74cm.toml")).unwrap();
-    let o = robofish_in(
-        &elsewhere,
-        &[
-            "play",
-            profile.to_str().unwrap(),
-            "--headless",
-            "--no-record",
-        ],
-    );
+    let o = play_in(&elsewhere, &profile, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(
         text(&o).contains(&kit.join("fish-74cm.toml").display().to_string()),

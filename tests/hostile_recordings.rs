@@ -12,6 +12,19 @@ fn robofish(args: &[&str]) -> std::process::Output {
     robofish_in(&std::env::temp_dir(), args)
 }
 
+/// `robofish play PROFILE --headless --record RRD`, read back.
+fn play_recorded(profile: &str, rrd: &Path) -> RecordingData {
+    let o = robofish(&[
+        "play",
+        profile,
+        "--headless",
+        "--record",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    RecordingData::read(rrd).unwrap()
+}
+
 fn headless_recording(dir: &Path) -> PathBuf {
     let rrd = dir.join("run.rrd");
     let o = robofish(&["sim", "--headless", "--record", rrd.to_str().unwrap()]);
@@ -42,15 +55,7 @@ fn two_headless_recordings_of_the_tbf_sweep_are_complete_and_identical() {
     let mut series = vec![];
     for n in 0..2 {
         let rrd = dir.join(format!("sweep-{n}.rrd"));
-        let o = robofish(&[
-            "play",
-            profile,
-            "--headless",
-            "--record",
-            rrd.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", text(&o));
-        let data = RecordingData::read(&rrd).unwrap();
+        let data = play_recorded(profile, &rrd);
         assert!(data.damage.is_none(), "{:?}", data.damage);
         let ticks = data.scalars("/params/frequency_hz", "tick");
         let x = data.scalars("/state/x_m", "tick");
@@ -195,15 +200,7 @@ fn a_headless_play_recording_carries_the_live_metrics_once_a_second() {
     let dir = temp_dir("live-metrics");
     let rrd = dir.join("turn.rrd");
     let profile = concat!(env!("CARGO_MANIFEST_DIR"), "/profiles/turn.toml");
-    let o = robofish(&[
-        "play",
-        profile,
-        "--headless",
-        "--record",
-        rrd.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let data = RecordingData::read(&rrd).unwrap();
+    let data = play_recorded(profile, &rrd);
     let speed = data.scalars("/metrics/speed_m_s", "time");
     let seconds = data
         .scalars("/params/frequency_hz", "time")

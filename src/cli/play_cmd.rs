@@ -5,7 +5,7 @@ use super::UsageError;
 use super::args::{HydroArg, ServoArg, check_rate_hz, load_fish};
 use super::output::outln;
 use super::report_table::swim_rows;
-use super::session::{RecordArgs, static_info};
+use super::session::{RateArgs, RecordArgs, static_info};
 use crate::backends::sim::SimBackend;
 use crate::config::FishFile;
 use crate::config::profile::Profile;
@@ -57,14 +57,8 @@ pub struct PlayArgs {
     pub hydro: HydroArg,
     #[arg(long, value_enum, default_value_t = ServoArg::Lag)]
     pub servo: ServoArg,
-    /// Control rate in Hz
-    #[arg(
-        long,
-        value_name = "HZ",
-        default_value_t = 50.0,
-        allow_negative_numbers = true
-    )]
-    pub rate_hz: f64,
+    #[command(flatten)]
+    pub rate: RateArgs,
     #[command(flatten)]
     pub record: RecordArgs,
 }
@@ -116,7 +110,7 @@ pub fn load(args: &PlayArgs) -> anyhow::Result<(FishFile, Profile)> {
         ))
         .into());
     }
-    check_rate_hz(args.rate_hz)?;
+    check_rate_hz(args.rate.rate_hz)?;
     check_duration(args.duration)?;
     let file = fish_for(args)?;
     let profile = Profile::load(&args.file, &file.fish, &file.limits)
@@ -140,7 +134,7 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
             SwimSettings::defaults(&file.fish),
             args.hydro.into(),
             args.servo.into(),
-            args.rate_hz,
+            args.rate.rate_hz,
             args.record.target("sim"),
             Some((profile, args.speed, args.looped)),
         );
@@ -151,7 +145,7 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
         )
         .into());
     }
-    let dt_tick = 1.0 / args.rate_hz;
+    let dt_tick = 1.0 / args.rate.rate_hz;
     let model = FishModel::new(file.fish.clone(), args.hydro.into(), args.servo.into());
     let start = SwimSettings::defaults(&file.fish);
     let backend = SimBackend::new(model, &start, file.dt_s, file.calibration)?.with_report_window();
@@ -159,7 +153,7 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     let mut stepper = Stepper::new(controller, backend);
     let recorder = Recorder::start_lossless(
         &args.record.target("sim"),
-        static_info(&file, "sim", args.rate_hz),
+        static_info(&file, "sim", args.rate.rate_hz),
     )?;
     let log = recorder.handle();
     stepper.apply(OperatorCommand::Arm);
@@ -172,7 +166,13 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     let mut last;
     loop {
         let s = stepper.step(dt_tick)?;
-        record_snapshot(&log, &s, file.fish.links[0].length_m, false, args.rate_hz);
+        record_snapshot(
+            &log,
+            &s,
+            file.fish.links[0].length_m,
+            false,
+            args.rate.rate_hz,
+        );
         printed.extend(
             s.events
                 .iter()
@@ -248,9 +248,9 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
             start,
             hydro,
             backend: Box::new(backend),
-            control_rate_hz: args.rate_hz,
+            control_rate_hz: args.rate.rate_hz,
             recording: args.record.target("tank"),
-            info: static_info(file, "tank", args.rate_hz),
+            info: static_info(file, "tank", args.rate.rate_hz),
             fish: file.clone(),
             profile: Some((profile, args.speed, args.looped)),
         });
@@ -267,7 +267,7 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
     }
     let recorder = Recorder::start(
         &args.record.target("tank"),
-        static_info(file, "tank", args.rate_hz),
+        static_info(file, "tank", args.rate.rate_hz),
     )?;
     let controller = Controller::new(file.fish.clone(), file.limits, start, hydro);
     let (tx, rx) = std::sync::mpsc::sync_channel(1024);
@@ -275,7 +275,7 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
         controller,
         Box::new(backend),
         recorder.handle(),
-        args.rate_hz,
+        args.rate.rate_hz,
         file.fish.links[0].length_m,
         tx,
     );

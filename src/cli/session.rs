@@ -6,6 +6,19 @@ use crate::recording::{RecordingTarget, StaticInfo, default_recording_path};
 use clap::Args;
 use std::path::PathBuf;
 
+/// `--rate-hz`, for every command with a control loop.
+#[derive(Clone, Debug, Args)]
+pub struct RateArgs {
+    /// Control loop rate in Hz (1 to 1000)
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 50.0,
+        allow_negative_numbers = true
+    )]
+    pub rate_hz: f64,
+}
+
 #[derive(Clone, Debug, Args)]
 pub struct RecordArgs {
     /// Write the recording here [default: logs/YYYYmmdd-HHMMSS-<backend>.rrd]

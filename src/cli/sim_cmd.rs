@@ -5,7 +5,7 @@ use super::UsageError;
 use super::args::{GaitArgs, check_rate_hz, parse_point};
 use super::output::{out, outln};
 use super::report_table;
-use super::session::{RecordArgs, live_on_sim, static_info};
+use super::session::{RateArgs, RecordArgs, live_on_sim, static_info};
 use crate::model::Vec2;
 use crate::recording::writer::Recorder;
 use crate::recording::{Record, TickRecord};
@@ -36,14 +36,8 @@ pub struct SimArgs {
     /// Print the report as one JSON object
     #[arg(long)]
     pub json: bool,
-    /// Control loop rate of the interactive view, in Hz
-    #[arg(
-        long,
-        value_name = "HZ",
-        default_value_t = 50.0,
-        allow_negative_numbers = true
-    )]
-    pub rate_hz: f64,
+    #[command(flatten)]
+    pub rate: RateArgs,
     #[command(flatten)]
     pub gait: GaitArgs,
     #[command(flatten)]
@@ -146,7 +140,7 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
     super::args::require_terminal()?;
     let file = args.gait.fish_file()?;
     let start = args.gait.settings(&file)?;
-    check_rate_hz(args.rate_hz)?;
+    check_rate_hz(args.rate.rate_hz)?;
     if args.goal.is_some() || args.json {
         return Err(UsageError("--goal and --json go with --headless".into()).into());
     }
@@ -157,7 +151,7 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
         start,
         args.gait.hydro.into(),
         args.gait.servo.into(),
-        args.rate_hz,
+        args.rate.rate_hz,
         args.record.target("sim"),
         None,
     )

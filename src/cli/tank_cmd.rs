@@ -4,7 +4,7 @@
 use super::UsageError;
 use super::args::{check_rate_hz, load_fish, require_terminal};
 use super::output::outln;
-use super::session::{RecordArgs, static_info};
+use super::session::{RateArgs, RecordArgs, static_info};
 use crate::backends::tank::TankBackend;
 use crate::sim::SwimSettings;
 use crate::tank::emulator::Emulator;
@@ -20,14 +20,8 @@ pub struct TankArgs {
     /// Fish description file (with the servo calibration) [default: the built-in one]
     #[arg(long, value_name = "FILE")]
     pub fish: Option<PathBuf>,
-    /// Control rate in Hz
-    #[arg(
-        long,
-        value_name = "HZ",
-        default_value_t = 50.0,
-        allow_negative_numbers = true
-    )]
-    pub rate_hz: f64,
+    #[command(flatten)]
+    pub rate: RateArgs,
     #[command(flatten)]
     pub record: RecordArgs,
 }
@@ -45,7 +39,7 @@ pub struct EmulateArgs {
 pub fn tank(args: TankArgs) -> anyhow::Result<()> {
     require_terminal()?;
     let file = load_fish(args.fish.as_deref())?;
-    check_rate_hz(args.rate_hz)?;
+    check_rate_hz(args.rate.rate_hz)?;
     let backend = TankBackend::connect(&args.port, file.fish.clone(), file.calibration)
         .map_err(|e| UsageError(e.to_string()))?;
     let start = SwimSettings::defaults(&file.fish);
@@ -54,9 +48,9 @@ pub fn tank(args: TankArgs) -> anyhow::Result<()> {
         start,
         hydro,
         backend: Box::new(backend),
-        control_rate_hz: args.rate_hz,
+        control_rate_hz: args.rate.rate_hz,
         recording: args.record.target("tank"),
-        info: static_info(&file, "tank", args.rate_hz),
+        info: static_info(&file, "tank", args.rate.rate_hz),
         fish: file,
         profile: None,
     })
