@@ -5,7 +5,7 @@ use super::UsageError;
 use super::args::{HydroArg, ServoArg, check_rate_hz, load_fish};
 use super::output::outln;
 use super::report_table::swim_rows;
-use super::session::{RateArgs, RecordArgs, static_info};
+use super::session::{RateArgs, RecordArgs, finish_headless, static_info};
 use crate::backends::sim::SimBackend;
 use crate::config::FishFile;
 use crate::config::profile::Profile;
@@ -13,7 +13,6 @@ use crate::control::{Controller, OperatorCommand};
 use crate::live::Stepper;
 use crate::live::control_loop::record_snapshot;
 use crate::model::FishModel;
-use crate::recording::Record;
 use crate::recording::writer::Recorder;
 use crate::sim::SwimSettings;
 use crate::sim::run::MAX_RUN_S;
@@ -190,21 +189,7 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     }
     let report = stepper.backend().report(last.applied.wavelength_m);
     let tick = stepper.ticks();
-    if let Some(r) = &report {
-        log.log(Record::Metrics {
-            tick,
-            time_s: last.time_s,
-            report: Box::new(r.clone()),
-        });
-    }
-    log.log(Record::Dropped {
-        tick,
-        time_s: last.time_s,
-        count: log.dropped(),
-    });
-    drop(log);
-    let path = recorder.path.clone();
-    recorder.finish();
+    let path = finish_headless(recorder, log, tick, last.time_s, report.as_ref());
     outln!(
         "robofish play: profile '{}' ({}), {:.2} s of profile at speed x{}; ran {:.2} simulated s",
         profile.name,

@@ -5,7 +5,7 @@ use super::UsageError;
 use super::args::{GaitArgs, check_rate_hz, parse_point};
 use super::output::{out, outln};
 use super::report_table;
-use super::session::{RateArgs, RecordArgs, live_on_sim, static_info};
+use super::session::{RateArgs, RecordArgs, finish_headless, live_on_sim, static_info};
 use crate::model::Vec2;
 use crate::recording::writer::Recorder;
 use crate::recording::{Record, TickRecord};
@@ -106,24 +106,13 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             report.duration_run_s
         );
     }
-    if let Some(w) = &report.swim {
-        log.log(Record::Metrics {
-            tick: step / every,
-            time_s: report.duration_run_s,
-            report: Box::new(w.clone()),
-        });
-    }
-    log.log(Record::Dropped {
-        tick: step / every,
-        time_s: report.duration_run_s,
-        count: log.dropped(),
-    });
-    drop(log);
-    let path = recorder.path.clone();
-    let dropped = recorder.finish();
-    if dropped > 0 {
-        eprintln!("recording: {dropped} records dropped because the writer fell behind");
-    }
+    let path = finish_headless(
+        recorder,
+        log,
+        step / every,
+        report.duration_run_s,
+        report.swim.as_ref(),
+    );
     if args.json {
         let mut value = serde_json::to_value(&report)?;
         value["recording"] = serde_json::json!(path.as_ref().map(|p| p.display().to_string()));
