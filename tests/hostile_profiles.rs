@@ -168,7 +168,7 @@ fn a_profile_of_a_hundred_thousand_keyframes_validates_in_linear_time() {
     let at = profile.settings_at(1000.01, &base);
     let (k0, k1) = (&profile.keyframes[50_000], &profile.keyframes[50_001]);
     let u = (1000.01 + 1e-9 - k0.time_s) / (k1.time_s - k0.time_s);
-    let f0 = k0.frequency_hz.unwrap();
-    let f1 = k1.frequency_hz.unwrap();
+    let f0 = k0.get(robofish::model::Param::Frequency).unwrap();
+    let f1 = k1.get(robofish::model::Param::Frequency).unwrap();
     assert!((at.frequency_hz - (f0 + u * (f1 - f0))).abs() < 1e-9);
 }

@@ -63,10 +63,7 @@ pub fn profile_from_recording(data: &RecordingData, name: &str) -> Option<Profil
     };
     let mut keyframes = vec![];
     for (k, t) in times.iter().enumerate() {
-        let mut frame = Keyframe {
-            time_s: ((t - start) as f64 * 1e-3).round() * 1e-6,
-            ..Keyframe::default()
-        };
+        let mut frame = Keyframe::at(((t - start) as f64 * 1e-3).round() * 1e-6);
         let mut changed = k == 0;
         for (p, s) in &series {
             let v = value_at(s, k)?;
@@ -88,10 +85,7 @@ pub fn profile_from_recording(data: &RecordingData, name: &str) -> Option<Profil
     // End where the recording ended, so playback lasts as long.
     let end = ((times.last()? - start) as f64 * 1e-3).round() * 1e-6;
     if keyframes.last().is_some_and(|k| k.time_s < end) {
-        keyframes.push(Keyframe {
-            time_s: end,
-            ..Keyframe::default()
-        });
+        keyframes.push(Keyframe::at(end));
     }
     Some(Profile {
         name: name.into(),

@@ -25,34 +25,26 @@ pub enum Interpolation {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Keyframe {
     pub time_s: f64,
-    pub frequency_hz: Option<f64>,
-    pub tail_amplitude_bl: Option<f64>,
-    pub wavelength_m: Option<f64>,
-    pub envelope_ratio: Option<f64>,
-    pub steering_deg: Option<f64>,
+    /// The value of each parameter it names (operator units), in [`Param::ALL`] order.
+    values: [Option<f64>; 5],
     pub gait: Option<GaitKind>,
 }
 
 impl Keyframe {
-    pub fn get(&self, p: Param) -> Option<f64> {
-        match p {
-            Param::Frequency => self.frequency_hz,
-            Param::Amplitude => self.tail_amplitude_bl,
-            Param::Wavelength => self.wavelength_m,
-            Param::EnvelopeRatio => self.envelope_ratio,
-            Param::Steering => self.steering_deg,
+    /// A keyframe at `time_s` that names nothing yet.
+    pub fn at(time_s: f64) -> Self {
+        Self {
+            time_s,
+            ..Self::default()
         }
     }
 
+    pub fn get(&self, p: Param) -> Option<f64> {
+        self.values[p.index()]
+    }
+
     pub fn set(&mut self, p: Param, v: f64) {
-        let slot = match p {
-            Param::Frequency => &mut self.frequency_hz,
-            Param::Amplitude => &mut self.tail_amplitude_bl,
-            Param::Wavelength => &mut self.wavelength_m,
-            Param::EnvelopeRatio => &mut self.envelope_ratio,
-            Param::Steering => &mut self.steering_deg,
-        };
-        *slot = Some(v);
+        self.values[p.index()] = Some(v);
     }
 }
 
@@ -159,10 +151,7 @@ impl Profile {
                 ));
             }
             previous_time = t;
-            let mut frame = Keyframe {
-                time_s: t,
-                ..Keyframe::default()
-            };
+            let mut frame = Keyframe::at(t);
             let fields = [
                 (Param::Frequency, &k.frequency_hz),
                 (Param::Amplitude, &k.tail_amplitude_bl),

@@ -91,6 +91,11 @@ impl Param {
         }
     }
 
+    /// The position in [`Param::ALL`].
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
     /// The name in full, for the help.
     pub fn long_name(self) -> &'static str {
         match self {

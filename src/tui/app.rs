@@ -443,10 +443,7 @@ impl App {
         let t = snapshot.time_s;
         if let Some(rec) = &mut self.profile_recording {
             let now = snapshot.target;
-            let mut frame = Keyframe {
-                time_s: ((t - rec.start_time_s) * 1e6).round() / 1e6,
-                ..Keyframe::default()
-            };
+            let mut frame = Keyframe::at(((t - rec.start_time_s) * 1e6).round() / 1e6);
             let mut changed = false;
             for p in Param::ALL {
                 if (p.get(&now) - p.get(&rec.last)).abs() > 1e-12 {
