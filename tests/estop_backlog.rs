@@ -37,12 +37,14 @@ fn space_stops_the_fish_within_a_tick_behind_50_kb_of_queued_keys() {
     );
     arm(&tmux);
     // A paste is one event that changes nothing.
-    let status = std::process::Command::new("tmux")
+    let status = tmux
+        .command()
         .args(["set-buffer", "-b", "robofish-paste", &"]]]]".repeat(500)])
         .status()
         .unwrap();
     assert!(status.success());
-    let status = std::process::Command::new("tmux")
+    let status = tmux
+        .command()
         .args([
             "paste-buffer",
             "-p",

@@ -8,6 +8,14 @@ pub struct Tmux {
 }
 
 impl Tmux {
+    /// A tmux command on this session's own server (`-L`): tests running in parallel never
+    /// share a server, so one that ends cannot take another's down.
+    pub fn command(&self) -> Command {
+        let mut c = Command::new("tmux");
+        c.args(["-L", &self.session]);
+        c
+    }
+
     /// Starts `command` in a new detached session of `width` x `height`; the pane stays open
     /// after the command ends (printing `EXIT=<code>`) so the end can be read.
     pub fn start_sized(name: &str, command: &str, width: u16, height: u16) -> Self {
@@ -18,6 +26,7 @@ impl Tmux {
         );
         let session = format!("robofish-{name}-{}", std::process::id());
         let status = Command::new("tmux")
+            .args(["-L", &session, "-f", "/dev/null"])
             .args(["new-session", "-d", "-s", &session])
             .args(["-x", &width.to_string(), "-y", &height.to_string()])
             .arg(format!("{command}; echo EXIT=$?; sleep 30"))
@@ -48,7 +57,8 @@ impl Tmux {
     }
 
     fn send(&self, args: &[&str]) {
-        let ok = Command::new("tmux")
+        let ok = self
+            .command()
             .args(["send-keys", "-t", &self.session])
             .args(args)
             .status()
@@ -57,7 +67,8 @@ impl Tmux {
     }
 
     pub fn screen(&self) -> String {
-        let o = Command::new("tmux")
+        let o = self
+            .command()
             .args(["capture-pane", "-p", "-t", &self.session])
             .output()
             .unwrap();
@@ -92,8 +103,6 @@ impl Tmux {
 
 impl Drop for Tmux {
     fn drop(&mut self) {
-        let _ = Command::new("tmux")
-            .args(["kill-session", "-t", &self.session])
-            .status();
+        let _ = self.command().arg("kill-server").status();
     }
 }
