@@ -87,7 +87,7 @@ fn tank_interface_on_the_emulator_arms_swims_and_stops() {
         }
     };
     let s = wait_for(&session, "link OK");
-    assert!(s.contains("| tank"), "{s}");
+    assert!(s.contains("robofish tank |"), "{s}");
     keys(&["a"]);
     wait_for(&session, "Arm the fish?");
     keys(&["y"]);

@@ -583,3 +583,54 @@ fn every_key_of_the_map_reaches_its_action() {
         }
     }
 }
+
+/// The swimming fish as the status bar would show it at the tank or on the simulator, with a
+/// long recording path and its size.
+fn status_case(tank: bool) -> Harness {
+    let mut h = swimming();
+    h.app.recording = Some(std::path::PathBuf::from(
+        "/home/operator/experiments/tank-trials/2026-12-14/logs/20261214-161510-tank.rrd",
+    ));
+    h.app.recording_bytes = Some(319_500);
+    if tank {
+        h.app.backend = "tank".into();
+        let mut s = h.app.latest.clone().unwrap();
+        s.telemetry.physics = None;
+        s.telemetry.link = Some(robofish::tank::link::LinkHealth {
+            state: robofish::tank::link::LinkState::Ok,
+            rtt_ms: Some(6.3),
+            host_rx_errors: 0,
+            board_rx_errors: 2,
+            unacknowledged: 1,
+            board_armed: true,
+            board_estop: false,
+            reconnects: 0,
+        });
+        h.app.on_snapshot(s);
+    }
+    h
+}
+
+#[test]
+fn the_status_bar_keeps_safety_and_link_in_sight_at_every_size() {
+    for tank in [true, false] {
+        let h = status_case(tank);
+        let mut bars = String::new();
+        for (w, hgt) in [(120, 40), (100, 30), (80, 24)] {
+            let screen = h.screen(w, hgt);
+            let bar = screen.lines().next().unwrap().to_string();
+            assert!(bar.contains("ARMED"), "{w}x{hgt}: {bar}");
+            if tank {
+                assert!(bar.contains("link OK"), "{w}x{hgt}: {bar}");
+                assert!(bar.contains("6.3 ms"), "{w}x{hgt}: {bar}");
+            }
+            bars.push_str(&format!("{w}x{hgt}: {bar}\n"));
+        }
+        let name = if tank {
+            "status_bar_tank"
+        } else {
+            "status_bar_sim"
+        };
+        insta::assert_snapshot!(name, bars);
+    }
+}

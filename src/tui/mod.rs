@@ -6,4 +6,5 @@ pub mod app;
 pub mod input;
 pub mod keys;
 pub mod runtime;
+pub mod status_bar;
 pub mod view;

@@ -67,82 +67,8 @@ pub fn draw(frame: &mut Frame, app: &App) {
     }
 }
 
-fn safety_span(s: Safety) -> Span<'static> {
-    let label = format!(" {} ", s.label());
-    match s {
-        Safety::Armed => label.black().on_green().bold(),
-        Safety::Disarmed => label.black().on_yellow().bold(),
-        Safety::EStopped => label.white().on_red().bold(),
-    }
-}
-
-fn human_bytes(b: u64) -> String {
-    match b {
-        0..1_000 => format!("{b} B"),
-        1_000..1_000_000 => format!("{:.1} kB", b as f64 / 1e3),
-        _ => format!("{:.1} MB", b as f64 / 1e6),
-    }
-}
-
 fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
-    let time = app.latest.as_ref().map_or(0.0, |s| s.time_s);
-    let recording = match (&app.recording, app.recording_bytes) {
-        (Some(p), Some(b)) => format!("rec {} ({})", p.display(), human_bytes(b)),
-        (Some(p), None) => format!("rec {}", p.display()),
-        (None, _) => "not recording".into(),
-    };
-    let late = app.recent_lateness_us.iter().copied().fold(0.0, f64::max);
-    let mut spans = vec![
-        " robofish ".bold().cyan(),
-        format!("| {} ", app.backend).into(),
-        safety_span(app.safety()),
-        format!(
-            " | t {time:7.2} s | {recording} | tick late max {:.2} ms",
-            late / 1e3
-        )
-        .into(),
-    ];
-    if let Some(p) = app.latest.as_ref().and_then(|s| s.playback.as_ref()) {
-        spans.push(
-            format!(
-                " | profile '{}' {:.1}/{:.1} s{}",
-                p.name,
-                p.elapsed_s,
-                p.duration_s,
-                if p.paused { " PAUSED" } else { "" }
-            )
-            .cyan(),
-        );
-    } else if let Some((p, _, _)) = &app.pending_profile {
-        spans.push(format!(" | profile '{}' loaded: arm to play", p.name).cyan());
-    }
-    if let Some(l) = app.latest.as_ref().and_then(|s| s.telemetry.link.as_ref()) {
-        let text = format!(
-            " | link {} rtt {} err {}/{}{}",
-            l.state.label(),
-            l.rtt_ms.map_or("-".into(), |r| format!("{r:.1} ms")),
-            l.host_rx_errors,
-            l.board_rx_errors,
-            if l.board_armed {
-                " board armed"
-            } else {
-                " board disarmed"
-            }
-        );
-        spans.push(match l.state {
-            crate::tank::link::LinkState::Ok => text.green(),
-            crate::tank::link::LinkState::Lost => text.white().on_red(),
-            _ => text.yellow(),
-        });
-    }
-    if app.profile_recording.is_some() {
-        spans.push(" | REC profile".red().bold());
-    }
-    if let Some(s) = &app.latest
-        && s.dropped_records > 0
-    {
-        spans.push(format!(" | {} records dropped", s.dropped_records).yellow());
-    }
+    let spans = super::status_bar::status_spans(app, area.width);
     frame.render_widget(Paragraph::new(Line::from(spans)), area);
 }
 
