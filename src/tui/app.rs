@@ -19,6 +19,8 @@ pub fn steps(param: Param) -> (f64, f64) {
 
 /// Seconds of history the charts show.
 pub const CHART_SECONDS: f64 = 15.0;
+/// Seconds of tick lateness the status bar's p99 covers.
+pub const LATENESS_WINDOW_S: f64 = 10.0;
 /// Seconds of tail-tip trail in the top view.
 pub const TRAIL_SECONDS: f64 = 2.0;
 const EVENT_LINES: usize = 200;
@@ -134,7 +136,7 @@ pub struct App {
     pub history: History,
     pub events: VecDeque<LogLine>,
     /// Worst tick lateness over the last second, for the status bar.
-    pub recent_lateness_us: VecDeque<f64>,
+    pub recent_lateness_us: VecDeque<(f64, f64)>,
     pub should_quit: bool,
     /// A profile given on the command line, played once armed: `(profile, speed, loop)`.
     pub pending_profile: Option<(Profile, f64, bool)>,
@@ -503,10 +505,12 @@ impl App {
                 }
             }
         }
-        self.recent_lateness_us.push_back(snapshot.lateness_us);
-        while self.recent_lateness_us.len() > 50 {
-            self.recent_lateness_us.pop_front();
-        }
+        push_window(
+            &mut self.recent_lateness_us,
+            t,
+            snapshot.lateness_us,
+            LATENESS_WINDOW_S,
+        );
         self.latest = Some(snapshot);
     }
 

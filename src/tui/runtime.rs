@@ -142,10 +142,11 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
         println!("recording: {}", p.display());
     }
     println!(
-        "control loop: {} ticks, lateness p50 {:.3} ms, p99 {:.3} ms; {} records dropped",
+        "control loop: {} ticks, lateness p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} records dropped",
         summary.ticks,
         summary.lateness.p50_us / 1e3,
         summary.lateness.p99_us / 1e3,
+        summary.lateness.max_us / 1e3,
         dropped
     );
     result

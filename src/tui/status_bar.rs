@@ -156,11 +156,14 @@ fn segments(app: &App) -> Vec<Segment> {
         ),
     };
     out.push(recording);
-    let late = app.recent_lateness_us.iter().copied().fold(0.0, f64::max);
+    // The p99 of the last seconds, not a maximum since the start: one stall long ago says
+    // nothing about the loop now.
+    let recent: Vec<f64> = app.recent_lateness_us.iter().map(|(_, l)| *l).collect();
+    let p99_ms = crate::live::timing::Percentiles::of(&recent).p99_us / 1e3;
     out.push(seg(
         8,
-        vec![format!(" tick late max {:.2} ms ", late / 1e3).into()],
-        Some(vec![format!(" late {:.1} ms ", late / 1e3).into()]),
+        vec![format!(" tick late p99 {p99_ms:.2} ms ").into()],
+        Some(vec![format!(" p99 {p99_ms:.1} ms ").into()]),
     ));
     out
 }
