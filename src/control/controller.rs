@@ -7,7 +7,7 @@ use crate::config::fish_file::{OperatorLimits, PresetParams};
 use crate::config::profile::{Profile, Schedule};
 use crate::model::SwimSettings;
 pub use crate::model::settings::Param;
-use crate::model::{Fish, GaitKind, GaitShape, HydroModel};
+use crate::model::{Fish, GaitKind, GaitShape, HydroModel, ShapeParams};
 
 pub use crate::model::settings::{
     AMPLITUDE_RAMP_BL_PER_S, ENVELOPE_RAMP_PER_S, FREQUENCY_RAMP_HZ_PER_S, STEERING_RAMP_RAD_PER_S,
@@ -136,8 +136,9 @@ pub struct Controller {
     pending_gait: Option<GaitKind>,
     playback: Option<Playback>,
     jog_pulses_us: Option<[f64; 2]>,
-    /// The ramp toward the target wave is held at the last reachable one (told once).
-    shape_held: bool,
+    /// The wave the ramp last refused to step to; while the next step is still that one, the
+    /// ramp stays held without checking the chord fit again every tick.
+    refused_shape: Option<ShapeParams>,
 }
 
 fn approach(current: f64, target: f64, max_step: f64) -> f64 {
@@ -159,7 +160,7 @@ impl Controller {
             pending_gait: None,
             playback: None,
             jog_pulses_us: None,
-            shape_held: false,
+            refused_shape: None,
         }
     }
 
@@ -432,8 +433,15 @@ impl Controller {
     /// (keeping at most a lower amplitude), and the operator is told once. The applied wave
     /// starts reachable (no amplitude), so it stays reachable.
     fn keep_shape_reachable(&mut self, before: &SwimSettings) -> Vec<ControlEvent> {
-        if self.applied.shape() == before.shape() || self.reachable(&self.applied).is_ok() {
-            self.shape_held = false;
+        if self.applied.shape() == before.shape() {
+            return vec![];
+        }
+        if self.refused_shape == Some(self.applied.shape()) {
+            self.hold_shape_at(before);
+            return vec![];
+        }
+        if self.reachable(&self.applied).is_ok() {
+            self.refused_shape = None;
             return vec![];
         }
         let wanted = self.applied;
@@ -445,7 +453,7 @@ impl Controller {
             held.tail_amplitude_bl = before.tail_amplitude_bl;
         }
         self.applied = held;
-        if std::mem::replace(&mut self.shape_held, true) {
+        if self.refused_shape.replace(wanted.shape()).is_some() {
             return vec![];
         }
         vec![ControlEvent::warn(format!(
@@ -457,6 +465,13 @@ impl Controller {
             wanted.tail_amplitude_bl,
             wanted.wavelength_m
         ))]
+    }
+
+    /// Keeps the applied wave's shape where it was (`before`, reachable).
+    fn hold_shape_at(&mut self, before: &SwimSettings) {
+        self.applied.tail_amplitude_bl = before.tail_amplitude_bl;
+        self.applied.wavelength_m = before.wavelength_m;
+        self.applied.envelope_ratio = before.envelope_ratio;
     }
 
     /// Advances the playback and the ramps by `dt_s` and returns this tick's command.
