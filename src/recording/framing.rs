@@ -73,6 +73,16 @@ fn read_exact_at(
     file.read_exact(buf)
 }
 
+/// A scan stopped by corruption at `offset`, with `whole_bytes` of whole messages before it.
+fn corrupt(whole_bytes: u64, messages: u64, offset: u64, detail: String) -> Scan {
+    Scan {
+        whole_bytes,
+        messages,
+        finished: false,
+        damage: Some(Damage::Corrupt { offset, detail }),
+    }
+}
+
 /// Scans the framing of a file of `len` bytes.
 pub fn scan(
     file: &mut (impl Read + Seek),
@@ -110,15 +120,12 @@ pub fn scan(
         let mut magic = [0u8; 4];
         read_exact_at(file, pos, &mut magic)?;
         if &magic != FOURCC {
-            return Ok(Ok(Scan {
-                whole_bytes: pos,
+            return Ok(Ok(corrupt(
+                pos,
                 messages,
-                finished: false,
-                damage: Some(Damage::Corrupt {
-                    offset: pos,
-                    detail: format!("expected a stream header (RRF2), found {magic:02x?}"),
-                }),
-            }));
+                pos,
+                format!("expected a stream header (RRF2), found {magic:02x?}"),
+            )));
         }
         pos += STREAM_HEADER_BYTES;
         loop {
@@ -145,24 +152,16 @@ pub fn scan(
             read_exact_at(file, pos, &mut header)?;
             let kind = u64::from_le_bytes(header[..8].try_into().expect("8 bytes"));
             let size = u64::from_le_bytes(header[8..].try_into().expect("8 bytes"));
-            let corrupt = |detail: String| Scan {
-                whole_bytes: pos,
-                messages,
-                finished: false,
-                damage: Some(Damage::Corrupt {
-                    offset: pos,
-                    detail,
-                }),
-            };
+            let corrupt_here = |detail: String| corrupt(pos, messages, pos, detail);
             if kind > KIND_LAST {
-                return Ok(Ok(corrupt(format!(
+                return Ok(Ok(corrupt_here(format!(
                     "message header of unknown kind {kind} (kinds are 0 to {KIND_LAST})"
                 ))));
             }
             let room = len - pos - MESSAGE_HEADER_BYTES;
             if size > room {
                 return Ok(Ok(if size > MAX_PLAUSIBLE_MESSAGE_BYTES {
-                    corrupt(format!(
+                    corrupt_here(format!(
                         "a message header announces {size} bytes, more than any message and more \
                          than the {room} bytes left in the file"
                     ))
@@ -200,16 +199,12 @@ pub fn scan(
             let mut footer = [0u8; 8];
             read_exact_at(file, end + FOOTER_ENTRY_BYTES, &mut footer)?;
             if &footer[..4] != FOURCC || &footer[4..] != FOOTER_ID {
-                return Ok(Ok(Scan {
-                    whole_bytes: pos,
+                return Ok(Ok(corrupt(
+                    pos,
                     messages,
-                    finished: false,
-                    damage: Some(Damage::Corrupt {
-                        offset: end,
-                        detail: "the stream footer after the end-of-stream message is damaged"
-                            .into(),
-                    }),
-                }));
+                    end,
+                    "the stream footer after the end-of-stream message is damaged".into(),
+                )));
             }
             pos = end + STREAM_FOOTER_BYTES;
             if pos == len {
