@@ -25,6 +25,7 @@ fn telemetry() -> Message {
         armed: true,
         estop_latched: false,
         watchdog_tripped: false,
+        watchdog_reset: false,
         loop_time_us: 412,
     })
 }

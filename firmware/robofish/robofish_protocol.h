@@ -130,12 +130,14 @@ class Board {
     reply_due_ = true;
   }
 
-  // Call every loop: the receive watchdog.
+  // Call every loop: the receive watchdog. When it trips, a TELEMETRY is due at once, so a host
+  // that comes back (or a listener on the line) learns of it without waiting for the next one.
   void tick(uint32_t now_ms) {
     if (heard_ && now_ms - last_valid_ms_ > WATCHDOG_MS) {
       if (armed_) watchdog_tripped_ = true;
       go_neutral();
       heard_ = false;
+      reply_due_ = true;
     }
   }
 
@@ -146,8 +148,12 @@ class Board {
   uint16_t rx_errors() const { return rx_errors_; }
   // A valid frame arrived within the watchdog period (the host is there).
   bool heard() const { return heard_; }
-  // A valid frame arrived since the last telemetry.
+  // A valid frame arrived, or the watchdog tripped, since the last telemetry.
   bool reply_due() const { return reply_due_; }
+  // The board came up from a reset by the AVR watchdog (its loop hung): reported in TELEMETRY
+  // until the next ARM.
+  void note_watchdog_reset() { watchdog_reset_ = true; }
+  bool watchdog_reset() const { return watchdog_reset_; }
 
   // Encodes HELLO into out (delimiter included); returns its length.
   size_t hello(uint8_t* out, uint16_t seq) const {
@@ -172,7 +178,8 @@ class Board {
     for (uint8_t j = 0; j < JOINTS; ++j) put16(body + 7 + 2 * j, pulse_[j]);
     uint8_t* tail = body + 7 + 2 * JOINTS;
     put16(tail, rx_errors_);
-    tail[2] = (uint8_t)((armed_ ? 1 : 0) | (estop_ ? 2 : 0) | (watchdog_tripped_ ? 4 : 0));
+    tail[2] = (uint8_t)((armed_ ? 1 : 0) | (estop_ ? 2 : 0) | (watchdog_tripped_ ? 4 : 0) |
+                        (watchdog_reset_ ? 8 : 0));
     put16(tail + 3, loop_time_us);
     reply_due_ = false;
     return frame(out, TELEMETRY, seq, body, sizeof body);
@@ -225,6 +232,7 @@ class Board {
         armed_ = true;
         estop_ = false;
         watchdog_tripped_ = false;
+        watchdog_reset_ = false;
         return true;
       case DISARM:
         if (n != 0) return false;
@@ -248,6 +256,7 @@ class Board {
   bool armed_ = false;
   bool estop_ = false;
   bool watchdog_tripped_ = false;
+  bool watchdog_reset_ = false;
   bool heard_ = false;
   bool reply_due_ = false;
   uint16_t rx_errors_ = 0;

@@ -141,6 +141,7 @@ mod tests {
                 armed: true,
                 estop_latched: false,
                 watchdog_tripped: true,
+                watchdog_reset: false,
                 loop_time_us: 412,
             }),
         ]

@@ -32,6 +32,8 @@ pub struct Telemetry {
     pub estop_latched: bool,
     /// The receive watchdog has fired since the last ARM.
     pub watchdog_tripped: bool,
+    /// The board came up from a reset by the AVR watchdog (its loop hung); until the next ARM.
+    pub watchdog_reset: bool,
     /// Duration of the firmware's main loop.
     pub loop_time_us: u16,
 }
@@ -124,7 +126,8 @@ impl Message {
                 b.push(
                     u8::from(t.armed)
                         | u8::from(t.estop_latched) << 1
-                        | u8::from(t.watchdog_tripped) << 2,
+                        | u8::from(t.watchdog_tripped) << 2
+                        | u8::from(t.watchdog_reset) << 3,
                 );
                 b.extend(t.loop_time_us.to_le_bytes());
             }
@@ -193,6 +196,7 @@ impl Message {
                     armed: flags & 1 != 0,
                     estop_latched: flags & 2 != 0,
                     watchdog_tripped: flags & 4 != 0,
+                    watchdog_reset: flags & 8 != 0,
                     loop_time_us: u16_at(b, tail + 3),
                 })
             }
