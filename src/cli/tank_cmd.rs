@@ -34,6 +34,11 @@ pub struct EmulateArgs {
     /// Fish description file, for the pulse limits [default: the built-in one]
     #[arg(long, value_name = "FILE")]
     pub fish: Option<PathBuf>,
+    /// Run this compiled firmware (`make -C firmware`: firmware/build/robofish.elf) on a
+    /// simulated Uno instead of the Rust emulator; the board's limits are then the firmware's
+    /// own. Needs robofish built with `--features firmware-sim`
+    #[arg(long, value_name = "ELF")]
+    pub firmware: Option<PathBuf>,
 }
 
 pub fn tank(args: TankArgs) -> anyhow::Result<()> {
@@ -57,25 +62,16 @@ pub fn tank(args: TankArgs) -> anyhow::Result<()> {
 }
 
 pub fn emulate(args: EmulateArgs) -> anyhow::Result<()> {
+    if let Some(elf) = &args.firmware {
+        return emulate_firmware(&args.path, elf);
+    }
     let file = load_fish(args.fish.as_deref())?;
     let emulator = Emulator::start(&args.path, board_limits(&file), servo_rate_us_per_s(&file))
         .map_err(|e| {
             anyhow::anyhow!("cannot start the emulator at {}: {e}", args.path.display())
         })?;
-    // The port for scripts; the emulator goes on whether or not anyone reads it.
-    let _ = super::output::print_line(&args.path.display().to_string());
-    eprintln!(
-        "robofish emulate: a virtual robofish board at {} (pty {}); connect with\n  robofish tank --port {}\nCtrl-C stops it.",
-        args.path.display(),
-        std::fs::read_link(&args.path)
-            .map(|p| p.display().to_string())
-            .unwrap_or_default(),
-        args.path.display()
-    );
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(s, stop.clone())?;
-    }
+    announce_port(&args.path, "a virtual robofish board");
+    let stop = stop_on_signal()?;
     let mut last = None;
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         std::thread::sleep(std::time::Duration::from_millis(200));
@@ -103,6 +99,90 @@ pub fn emulate(args: EmulateArgs) -> anyhow::Result<()> {
         }
     }
     emulator.stop();
+    Ok(())
+}
+
+fn stop_on_signal() -> anyhow::Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(s, stop.clone())?;
+    }
+    Ok(stop)
+}
+
+fn announce_port(path: &std::path::Path, what: &str) {
+    // The port for scripts; the board goes on whether or not anyone reads it.
+    let _ = super::output::print_line(&path.display().to_string());
+    eprintln!(
+        "robofish emulate: {what} at {} (pty {}); connect with\n  robofish tank --port {}\nCtrl-C stops it.",
+        path.display(),
+        std::fs::read_link(path)
+            .map(|p| p.display().to_string())
+            .unwrap_or_default(),
+        path.display()
+    );
+}
+
+#[cfg(not(feature = "firmware-sim"))]
+fn emulate_firmware(_path: &std::path::Path, elf: &std::path::Path) -> anyhow::Result<()> {
+    Err(UsageError(format!(
+        "--firmware {}: this robofish was built without the simulated Uno; build it with\n  \
+         apt-get install -y simavr libsimavr-dev libelf-dev\n  \
+         cargo run --release --features firmware-sim -- emulate --firmware {}",
+        elf.display(),
+        elf.display()
+    ))
+    .into())
+}
+
+#[cfg(feature = "firmware-sim")]
+fn emulate_firmware(path: &std::path::Path, elf: &std::path::Path) -> anyhow::Result<()> {
+    use crate::tank::avr::board::FirmwareBoard;
+    crate::tank::avr::check_firmware_elf(elf).map_err(|e| UsageError(format!("--firmware {e}")))?;
+    let board = FirmwareBoard::start(path, elf, false).map_err(|e| {
+        anyhow::anyhow!("cannot start the simulated Uno at {}: {e}", path.display())
+    })?;
+    announce_port(
+        path,
+        &format!("the firmware {} on a simulated Uno", elf.display()),
+    );
+    let stop = stop_on_signal()?;
+    let mut last = None;
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        let s = board.status();
+        if let Some(e) = &s.crashed {
+            anyhow::bail!("{e}");
+        }
+        let pins = s
+            .pulses_us
+            .map(|p| p.map_or("-".to_string(), |p| format!("{p:.1}")));
+        let state = match &s.telemetry {
+            Some(t) if t.estop_latched => "E-STOP",
+            Some(t) if t.armed => "ARMED",
+            Some(_) => "disarmed",
+            None => "booting",
+        };
+        let line = format!(
+            "{state} pins {} / {} us, {} frames from the host, {} rejected, loop {} us, {} resets",
+            pins[0],
+            pins[1],
+            s.host_frames,
+            s.telemetry.as_ref().map_or(0, |t| t.rx_errors),
+            s.telemetry.as_ref().map_or(0, |t| t.loop_time_us),
+            s.resets,
+        );
+        if last.as_ref() != Some(&line) {
+            eprintln!("{line}");
+            last = Some(line);
+        }
+    }
+    let s = board.status();
+    eprintln!(
+        "simulated {:.1} s; peak stack {} bytes; at most {:.1} ms behind real time",
+        s.sim_time_s, s.peak_stack_bytes, s.max_behind_ms
+    );
+    board.stop();
     Ok(())
 }
 

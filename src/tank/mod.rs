@@ -1,6 +1,8 @@
 //! The robot at the tank: the board's state machine as the emulator runs it, the emulator on a
-//! pseudo-terminal, and the link's health as the host sees it.
+//! pseudo-terminal, the real firmware on a simulated Uno ([`avr`]), and the link's health as the
+//! host sees it.
 
+pub mod avr;
 pub mod board;
 pub mod emulator;
 pub mod fish_limits;
