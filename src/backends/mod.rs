@@ -19,6 +19,9 @@ pub struct Telemetry {
     pub joint_rad: [f64; 2],
     /// Servo pulses driven.
     pub pulse_us: [f64; 2],
+    /// The host's rate limiter held a joint back this tick (at the tank: the pulses asked for
+    /// would move the servo faster than its top speed). The simulator has no host limiter.
+    pub rate_limited: [bool; 2],
     /// The simulator's full physical state (pose, torques, forces); `None` at the tank.
     pub physics: Option<StepSample>,
     /// The serial link's health, at the tank.

@@ -87,6 +87,7 @@ impl Backend for SimBackend {
             physics: Some(s),
             link: None,
             notice: None,
+            rate_limited: [false; 2],
             request_estop: false,
         })
     }

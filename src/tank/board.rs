@@ -8,8 +8,11 @@ use crate::protocol::{
     encode_frame,
 };
 
-/// Telemetry at least this often, as the firmware sends it.
+/// Telemetry at least this often, as the firmware promises it.
 pub const TELEMETRY_MS: u32 = 100;
+/// When the periodic telemetry goes out: early enough that a loop of up to 5 ms (the emulator's
+/// is 2 ms, plus the scheduler's delay) still keeps [`TELEMETRY_MS`].
+const TELEMETRY_DUE_MS: u32 = TELEMETRY_MS - 5;
 /// HELLO repeats this often until a first valid frame arrives.
 pub const HELLO_MS: u32 = 500;
 
@@ -105,6 +108,7 @@ impl EmulatedBoard {
             armed: s.armed,
             estop_latched: s.estop_latched,
             watchdog_tripped: s.watchdog_tripped,
+            watchdog_reset: false,
             loop_time_us: 180,
         };
         let seq = self.next_seq();
@@ -177,6 +181,8 @@ impl EmulatedBoard {
             }
             self.go_neutral();
             self.heard = false;
+            // Reported at once, as the firmware does.
+            out.extend(self.telemetry(now_ms));
         }
         let step = self.servo_rate_us_per_s * dt_s;
         for (horn, &target) in self
@@ -195,9 +201,47 @@ impl EmulatedBoard {
             self.last_hello_ms = Some(now_ms);
             out.extend(self.hello());
         }
-        if now_ms.wrapping_sub(self.last_telemetry_ms) >= TELEMETRY_MS {
+        if now_ms.wrapping_sub(self.last_telemetry_ms) >= TELEMETRY_DUE_MS {
             out.extend(self.telemetry(now_ms));
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn telemetry_comes_at_least_every_100_ms_whatever_the_loop_period() {
+        let limits = vec![
+            JointLimits {
+                min_us: 900,
+                max_us: 2100,
+                neutral_us: 1500,
+            };
+            2
+        ];
+        let mut board = EmulatedBoard::new(limits, 2860.0);
+        let mut decoder = FrameDecoder::default();
+        let (mut now_ms, mut last_at, mut worst) = (0u32, None::<u32>, 0u32);
+        // Loop periods from 1 to 5 ms, as a busy machine schedules the emulator's thread.
+        for i in 0..5000u32 {
+            now_ms += 1 + (i * 7919) % 5;
+            let out = board.tick(now_ms, 0.002);
+            for (_, m) in decoder.push(&out).into_iter().flatten() {
+                if matches!(m, Message::Telemetry(_)) {
+                    if let Some(t) = last_at {
+                        worst = worst.max(now_ms - t);
+                    }
+                    last_at = Some(now_ms);
+                }
+            }
+        }
+        assert!(worst <= TELEMETRY_MS, "a gap of {worst} ms");
+        assert!(
+            worst >= TELEMETRY_DUE_MS,
+            "no more often than needed: {worst} ms"
+        );
     }
 }

@@ -531,6 +531,13 @@ impl App {
                     fish.servo.max_rate_rad_s
                 ));
             }
+            if tel.rate_limited[j] {
+                out.push(format!(
+                    "joint {}: held to the servo's {:.2} rad/s by the host's rate limiter",
+                    j + 1,
+                    fish.servo.max_rate_rad_s
+                ));
+            }
             if tel.joint_clamped[j] {
                 out.push(format!(
                     "joint {}: at its limit of {:.0} deg",

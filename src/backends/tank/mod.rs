@@ -17,6 +17,7 @@ use host_gait::HostGait;
 use pulse_shaper::PulseShaper;
 use serial_link::SerialLink;
 pub use serial_link::{HELLO_TIMEOUT, RECONNECT_EVERY};
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -33,6 +34,8 @@ pub enum TankError {
     Version { path: PathBuf, found: u8 },
     #[error("{}: the board drives {found} joints, the fish has 2", path.display())]
     Joints { path: PathBuf, found: usize },
+    #[error("{}: {message}: fix the calibration in the fish file, or the board's LIMITS", path.display())]
+    Limits { path: PathBuf, message: String },
 }
 
 pub struct TankBackend {
@@ -44,6 +47,12 @@ pub struct TankBackend {
     started: Instant,
     last_safety: Option<Safety>,
     was_lost: bool,
+    /// The HELLO whose limits the shaper holds to (a reconnected board may announce others).
+    board_hello: Hello,
+    /// For the operator, one a tick.
+    notices: VecDeque<String>,
+    /// The board's limits and the calibration do not overlap: nothing may move.
+    limits_refused: bool,
 }
 
 impl TankBackend {
@@ -54,16 +63,55 @@ impl TankBackend {
         calibration: [ServoCalibration; 2],
     ) -> Result<Self, TankError> {
         let link = SerialLink::open(path)?;
+        let hello = link
+            .shared()
+            .hello
+            .clone()
+            .expect("SerialLink::open waits for the HELLO");
+        let mut shaper = PulseShaper::new(calibration, fish.servo.max_rate_rad_s);
+        let warnings =
+            shaper
+                .hold_to_board(&hello.joints)
+                .map_err(|message| TankError::Limits {
+                    path: path.to_path_buf(),
+                    message,
+                })?;
         Ok(Self {
             link,
-            shaper: PulseShaper::new(calibration, fish.servo.max_rate_rad_s),
+            shaper,
             joint_limit_rad: fish.joint_limit_rad,
             gait: HostGait::new(fish),
             calibration,
             started: Instant::now(),
             last_safety: None,
             was_lost: false,
+            board_hello: hello,
+            notices: warnings.into(),
+            limits_refused: false,
         })
+    }
+
+    /// A reconnected board announced other limits: hold to the new ones, and say so.
+    fn follow_board_limits(&mut self) {
+        let Some(hello) = self.link.shared().hello.clone() else {
+            return;
+        };
+        if hello == self.board_hello {
+            return;
+        }
+        match self.shaper.hold_to_board(&hello.joints) {
+            Ok(warnings) => {
+                self.limits_refused = false;
+                self.notices
+                    .push_back("the board announced new limits".to_string());
+                self.notices.extend(warnings);
+            }
+            Err(e) => {
+                self.limits_refused = true;
+                self.notices.push_back(format!("{e}: e-stop"));
+            }
+        }
+        self.board_hello = hello;
     }
 
     pub fn hello(&self) -> Option<Hello> {
@@ -80,9 +128,21 @@ impl Backend for TankBackend {
         if self.link.reconnect_if_lost() {
             self.last_safety = None;
         }
+        self.follow_board_limits();
         let q = self.gait.step(&command.settings, dt_s)?;
         let armed = command.safety == Safety::Armed;
-        if self.last_safety != Some(command.safety) {
+        // A jog is rate-limited by design; only the gait's saturation is worth a warning.
+        let jogging = command.jog_pulses_us.is_some();
+        let shaped = self
+            .shaper
+            .step(q.angle_rad, command.jog_pulses_us, command.safety, dt_s);
+        // DISARM puts the board's pulses at neutral at once; so the board stays armed while the
+        // host ramps its pulses to neutral, and is disarmed once they are there. An E-STOP goes
+        // at once. Nothing here ever arms a board the operator has not armed.
+        let ramping_down = command.safety == Safety::Disarmed
+            && self.last_safety == Some(Safety::Armed)
+            && !self.shaper.at_neutral();
+        if self.last_safety != Some(command.safety) && !ramping_down {
             let m = match command.safety {
                 Safety::Armed => Message::Arm,
                 Safety::Disarmed => Message::Disarm,
@@ -92,15 +152,10 @@ impl Backend for TankBackend {
                 self.last_safety = Some(command.safety);
             }
         }
-        let shaped = self
-            .shaper
-            .step(q.angle_rad, command.jog_pulses_us, command.safety, dt_s);
         let pulses = shaped.pulses_us.map(|p| p.round() as u16);
         self.link.send(&Message::Setpoint(pulses.to_vec()));
-        let host_ms = (self.started.elapsed().as_millis() as u32).max(1);
-        self.link.send(&Message::Heartbeat {
-            host_time_ms: host_ms,
-        });
+        let host_time_ms = self.link.host_time_ms();
+        self.link.send(&Message::Heartbeat { host_time_ms });
 
         let s = self.link.shared();
         let state = self.link.state(&s);
@@ -125,7 +180,7 @@ impl Backend for TankBackend {
         let notice = match (self.was_lost, lost_now) {
             (false, true) => Some(format!("link LOST on {path}: e-stop; recording goes on")),
             (true, false) => Some(format!("link back on {path}: arm again to move")),
-            _ => None,
+            _ => self.notices.pop_front(),
         };
         self.was_lost = lost_now;
         Ok(Telemetry {
@@ -135,10 +190,15 @@ impl Backend for TankBackend {
             joint_clamped: [0, 1].map(|j| q.angle_rad[j].abs() >= self.joint_limit_rad),
             joint_rad,
             pulse_us: shaped.pulses_us,
+            rate_limited: if jogging {
+                [false; 2]
+            } else {
+                shaped.rate_limited
+            },
             physics: None,
             link: Some(link),
             notice,
-            request_estop: lost_now,
+            request_estop: lost_now || self.limits_refused,
         })
     }
 }

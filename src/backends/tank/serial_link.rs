@@ -48,7 +48,13 @@ impl Drop for Connection {
     }
 }
 
-fn open_port(path: &Path, shared: &Arc<Mutex<Shared>>) -> Result<Connection, TankError> {
+/// Opens the port and starts its reader. `epoch` is the link's clock, the one heartbeats carry:
+/// the same for every connection, so a round trip measured after a reconnect is a true one.
+fn open_port(
+    path: &Path,
+    shared: &Arc<Mutex<Shared>>,
+    epoch: Instant,
+) -> Result<Connection, TankError> {
     let port = serialport::new(path.to_string_lossy(), BAUD)
         .timeout(Duration::from_millis(10))
         .open()
@@ -62,7 +68,6 @@ fn open_port(path: &Path, shared: &Arc<Mutex<Shared>>) -> Result<Connection, Tan
     })?;
     let stop = Arc::new(AtomicBool::new(false));
     let (stop2, shared2) = (stop.clone(), shared.clone());
-    let started = Instant::now();
     let reader = std::thread::Builder::new()
         .name("serial-reader".into())
         .spawn(move || {
@@ -81,7 +86,7 @@ fn open_port(path: &Path, shared: &Arc<Mutex<Shared>>) -> Result<Connection, Tan
                             match m {
                                 Message::Hello(h) => s.hello = Some(h),
                                 Message::Telemetry(t) => {
-                                    let now_ms = started.elapsed().as_secs_f64() * 1e3;
+                                    let now_ms = epoch.elapsed().as_secs_f64() * 1e3;
                                     // The first telemetry that carries a new heartbeat's time
                                     // measures its round trip; later ones echo it again.
                                     if t.echo_ms > 0 && t.echo_ms != s.last_echo_ms {
@@ -124,6 +129,8 @@ pub struct SerialLink {
     connection: Option<Connection>,
     next_attempt: Instant,
     seq: u16,
+    /// The clock heartbeats carry, from the first open.
+    epoch: Instant,
     pub reconnects: u64,
 }
 
@@ -131,7 +138,8 @@ impl SerialLink {
     /// Opens the port and waits for the board's HELLO, checking its protocol and joints.
     pub fn open(path: &Path) -> Result<Self, TankError> {
         let shared = Arc::new(Mutex::new(Shared::default()));
-        let connection = open_port(path, &shared)?;
+        let epoch = Instant::now();
+        let connection = open_port(path, &shared, epoch)?;
         let deadline = Instant::now() + HELLO_TIMEOUT;
         let hello = loop {
             if let Some(h) = shared
@@ -167,8 +175,15 @@ impl SerialLink {
             connection: Some(connection),
             next_attempt: Instant::now(),
             seq: 0,
+            epoch,
             reconnects: 0,
         })
+    }
+
+    /// The time a heartbeat carries: milliseconds on the link's clock, never 0 (0 is what a
+    /// board that has not yet heard a heartbeat echoes).
+    pub fn host_time_ms(&self) -> u32 {
+        (self.epoch.elapsed().as_millis() as u32).max(1)
     }
 
     pub fn path(&self) -> &Path {
@@ -194,7 +209,7 @@ impl SerialLink {
         }
         self.connection = None;
         *self.shared() = Shared::default();
-        match open_port(&self.path, &self.shared) {
+        match open_port(&self.path, &self.shared, self.epoch) {
             Ok(c) => {
                 self.connection = Some(c);
                 self.reconnects += 1;
