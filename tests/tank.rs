@@ -1,7 +1,12 @@
-//! The host backend against the emulated board on a pseudo-terminal, in real time: arm, stream
+//! The host backend against both boards on a pseudo-terminal, in real time: the Rust emulator
+//! and the compiled firmware on a simulated ATmega328P (measured at its pins). Arm, stream
 //! set-points, e-stop; the host goes silent and the board is neutral within 300 ms; the port
 //! closes and the host reports LOST, then reconnects; garbage on the line is counted and
-//! survived; set-points never leave the calibrated limits.
+//! survived; set-points never leave the calibrated limits nor the board's own.
+
+mod common;
+
+use common::boards::{Board, BoardKind};
 
 use robofish::backends::tank::TankBackend;
 use robofish::config::FishFile;
@@ -9,8 +14,6 @@ use robofish::control::{Controller, OperatorCommand, Param, Safety};
 use robofish::live::{Snapshot, Stepper};
 use robofish::model::HydroModel;
 use robofish::sim::SwimSettings;
-use robofish::tank::emulator::Emulator;
-use robofish::tank::fish_limits::{board_limits, servo_rate_us_per_s};
 use robofish::tank::link::LinkState;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -38,19 +41,22 @@ impl Rig {
     }
 }
 
-fn start_emulator(file: &FishFile, path: &std::path::Path) -> Emulator {
-    Emulator::start(path, board_limits(file), servo_rate_us_per_s(file)).unwrap()
+fn port_path(kind: BoardKind, name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!(
+        "robofish-tank-{}-{kind:?}-{name}",
+        std::process::id()
+    ))
 }
 
-fn rig(name: &str) -> (Rig, Emulator) {
-    rig_with(name, |_| {})
+fn rig(kind: BoardKind, name: &str) -> (Rig, Board) {
+    rig_with(kind, name, |_| {})
 }
 
 /// A rig whose host calibration is edited (the board keeps the shipped limits).
-fn rig_with(name: &str, edit: impl FnOnce(&mut FishFile)) -> (Rig, Emulator) {
+fn rig_with(kind: BoardKind, name: &str, edit: impl FnOnce(&mut FishFile)) -> (Rig, Board) {
     let mut file = FishFile::prototype();
-    let path = std::env::temp_dir().join(format!("robofish-tank-{}-{name}", std::process::id()));
-    let emulator = start_emulator(&file, &path);
+    let path = port_path(kind, name);
+    let emulator = Board::start(kind, &file, &path);
     edit(&mut file);
     let backend = TankBackend::connect(&path, file.fish.clone(), file.calibration).unwrap();
     let start = SwimSettings::defaults(&file.fish);
@@ -65,12 +71,45 @@ fn rig_with(name: &str, edit: impl FnOnce(&mut FishFile)) -> (Rig, Emulator) {
     )
 }
 
+on_both_boards!(
+    arm_stream_and_estop,
+    disarm_ramps_the_servos_to_neutral_before_the_board_lets_go,
+    a_silent_host_leaves_the_board_neutral_within_300_ms,
+    a_closed_port_is_lost_then_reconnected_and_garbage_is_survived,
+    set_points_never_leave_the_calibrated_limits,
+    calibration_jogs_reach_the_board_rate_limited,
+    a_profile_plays_headless_on_the_tank_and_ends_stopped,
+    the_tank_reports_the_commanded_joint_rates_of_the_shared_gait,
+    the_host_holds_to_the_limits_the_board_announces_and_warns,
+);
+
 #[test]
-fn arm_stream_and_estop_through_the_emulated_board() {
-    let (mut rig, emu) = rig("arm");
+fn a_board_whose_limits_miss_the_calibration_is_refused_by_name() {
+    use robofish::protocol::JointLimits;
+    use robofish::tank::emulator::Emulator;
+    let path = port_path(BoardKind::Emulator, "disjoint");
+    let off = JointLimits {
+        min_us: 2200,
+        max_us: 2400,
+        neutral_us: 2300,
+    };
+    let _emu = Emulator::start(&path, vec![off; 2], 2860.0).unwrap();
+    let file = FishFile::prototype();
+    let err = TankBackend::connect(&path, file.fish.clone(), file.calibration)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("do not overlap") && err.contains("2200-2400"),
+        "{err}"
+    );
+}
+
+fn arm_stream_and_estop(kind: BoardKind) {
+    let (mut rig, emu) = rig(kind, "arm");
     assert_eq!(rig.stepper.backend().hello().unwrap().joints.len(), 2);
     rig.drive(10);
-    assert!(!emu.status().armed, "boots disarmed");
+    assert!(!emu.view().armed, "boots disarmed");
     rig.stepper.apply(OperatorCommand::Arm);
     let s = rig.drive(75);
     let link = s.telemetry.link.unwrap();
@@ -78,36 +117,75 @@ fn arm_stream_and_estop_through_the_emulated_board() {
     assert!(link.board_armed);
     let rtt = link.rtt_ms.unwrap();
     assert!(rtt < 100.0, "round trip {rtt} ms");
-    let st = emu.status();
+    let st = emu.view();
     assert!(st.armed);
     assert!(
-        st.commanded_us.iter().any(|&p| p != 1500),
+        st.pulses_us.iter().any(|&p| p != 1500),
         "the board moves: {:?}",
-        st.commanded_us
+        st.pulses_us
     );
     // The reported pulses come back as joint angles near the commands.
     assert!(s.telemetry.joint_rad.iter().any(|q| q.abs() > 0.01));
     rig.stepper.apply(OperatorCommand::EStop);
     rig.drive(5);
-    let st = emu.status();
+    let st = emu.view();
     assert!(st.estop_latched && !st.armed);
-    assert_eq!(st.commanded_us, vec![1500, 1500]);
+    assert_eq!(st.pulses_us, vec![1500, 1500]);
     // Latched: set-points do nothing until an explicit ARM.
     rig.drive(10);
-    assert_eq!(emu.status().commanded_us, vec![1500, 1500]);
+    assert_eq!(emu.view().pulses_us, vec![1500, 1500]);
 }
 
-#[test]
-fn a_silent_host_leaves_the_board_neutral_within_300_ms() {
-    let (mut rig, emu) = rig("silent");
+fn disarm_ramps_the_servos_to_neutral_before_the_board_lets_go(kind: BoardKind) {
+    let (mut rig, emu) = rig(kind, "disarm");
+    rig.stepper.apply(OperatorCommand::Arm);
+    for (param, value) in [(Param::Amplitude, 0.2), (Param::Steering, 15.0)] {
+        rig.stepper.apply(OperatorCommand::Set { param, value });
+    }
+    rig.drive(100);
+    let swimming = emu.view().pulses_us;
+    assert!(
+        swimming.iter().any(|&p| p.abs_diff(1500) > 50),
+        "{swimming:?}"
+    );
+    rig.stepper.apply(OperatorCommand::Disarm);
+    // The servo's top speed is about 2860 us/s: 57 us a tick; the firmware's pins lag the host
+    // by up to a servo frame, so two ticks' worth between two looks.
+    let mut last = swimming;
+    let mut disarmed_after = None;
+    for tick in 0..50 {
+        rig.drive(1);
+        let v = emu.view();
+        for j in 0..2 {
+            let step = v.pulses_us[j].abs_diff(last[j]);
+            assert!(
+                step <= 2 * 58,
+                "joint {j} jumped {step} us at tick {tick}: {v:?}"
+            );
+        }
+        last = v.pulses_us.clone();
+        if !v.armed {
+            disarmed_after = Some(tick);
+            break;
+        }
+    }
+    assert!(disarmed_after.is_some(), "the board was never disarmed");
+    std::thread::sleep(Duration::from_millis(60));
+    let v = emu.view();
+    assert!(!v.armed && !v.estop_latched, "{v:?}");
+    assert_eq!(v.pulses_us, vec![1500, 1500]);
+}
+
+fn a_silent_host_leaves_the_board_neutral_within_300_ms(kind: BoardKind) {
+    let (mut rig, emu) = rig(kind, "silent");
     rig.stepper.apply(OperatorCommand::Arm);
     rig.drive(60);
-    assert!(emu.status().armed);
+    assert!(emu.view().armed);
     let silent_from = Instant::now();
     let mut neutral_after = None;
     while silent_from.elapsed() < Duration::from_millis(600) {
-        let st = emu.status();
-        if !st.armed && st.commanded_us == vec![1500, 1500] {
+        let st = emu.view();
+        if !st.armed && st.pulses_us == vec![1500, 1500] {
             neutral_after = Some(silent_from.elapsed());
             break;
         }
@@ -118,12 +196,11 @@ fn a_silent_host_leaves_the_board_neutral_within_300_ms() {
         after <= Duration::from_millis(300 + 40),
         "neutral after {after:?}"
     );
-    assert!(emu.status().watchdog_tripped);
+    assert!(emu.view().watchdog_tripped);
 }
 
-#[test]
-fn a_closed_port_is_lost_then_reconnected_and_garbage_is_survived() {
-    let (mut rig, emu) = rig("lost");
+fn a_closed_port_is_lost_then_reconnected_and_garbage_is_survived(kind: BoardKind) {
+    let (mut rig, emu) = rig(kind, "lost");
     rig.stepper.apply(OperatorCommand::Arm);
     rig.drive(30);
     // Line noise toward the host: counted, and the link stays up.
@@ -148,7 +225,7 @@ fn a_closed_port_is_lost_then_reconnected_and_garbage_is_survived() {
         "a lost link e-stops"
     );
     // It comes back at the same path.
-    let emu = start_emulator(&rig.file, &rig.path);
+    let emu = Board::start(kind, &rig.file, &rig.path);
     let mut back = false;
     for _ in 0..150 {
         if rig.link() == LinkState::Ok {
@@ -158,18 +235,28 @@ fn a_closed_port_is_lost_then_reconnected_and_garbage_is_survived() {
     }
     assert!(back, "the host never reconnected");
     assert!(
-        !emu.status().armed,
+        !emu.view().armed,
         "a reconnected board stays disarmed until armed again"
     );
     rig.stepper.apply(OperatorCommand::Arm);
-    rig.drive(30);
-    assert!(emu.status().armed);
+    let s = rig.drive(30);
+    assert!(emu.view().armed);
+    // The round trip is measured again on the new connection (it once read 0.0 ms forever).
+    let rtt = s
+        .telemetry
+        .link
+        .unwrap()
+        .rtt_ms
+        .expect("a round trip after the reconnect");
+    assert!(
+        rtt > 0.0 && rtt < 100.0,
+        "round trip {rtt} ms after the reconnect"
+    );
 }
 
-#[test]
-fn set_points_never_leave_the_calibrated_limits() {
+fn set_points_never_leave_the_calibrated_limits(kind: BoardKind) {
     // A calibration tighter than the joint limit, so the host's clamp is what holds.
-    let (mut rig, emu) = rig_with("limits", |f| {
+    let (mut rig, emu) = rig_with(kind, "limits", |f| {
         for c in &mut f.calibration {
             c.min_us = 1250.0;
             c.max_us = 1750.0;
@@ -184,7 +271,7 @@ fn set_points_never_leave_the_calibrated_limits() {
         rig.stepper.apply(OperatorCommand::Set { param, value });
     }
     rig.drive(150);
-    let st = emu.status();
+    let st = emu.view();
     let c = rig.file.calibration;
     assert!(st.frames > 100);
     assert!(
@@ -201,9 +288,8 @@ fn set_points_never_leave_the_calibrated_limits() {
     );
 }
 
-#[test]
-fn calibration_jogs_reach_the_board_rate_limited() {
-    let (mut rig, emu) = rig("jog");
+fn calibration_jogs_reach_the_board_rate_limited(kind: BoardKind) {
+    let (mut rig, emu) = rig(kind, "jog");
     rig.stepper.apply(OperatorCommand::Arm);
     rig.drive(5);
     rig.stepper
@@ -216,18 +302,17 @@ fn calibration_jogs_reach_the_board_rate_limited() {
         s.telemetry.pulse_us
     );
     rig.drive(40);
-    assert_eq!(emu.status().commanded_us, vec![1700, 1300]);
+    assert_eq!(emu.view().pulses_us, vec![1700, 1300]);
     rig.stepper.apply(OperatorCommand::Jog(None));
     rig.drive(40);
     // Back to the gait: amplitude ramps back up from zero.
-    assert!(emu.status().armed);
+    assert!(emu.view().armed);
 }
 
-#[test]
-fn a_profile_plays_headless_on_the_tank_and_ends_stopped() {
+fn a_profile_plays_headless_on_the_tank_and_ends_stopped(kind: BoardKind) {
     let file = FishFile::prototype();
-    let path = std::env::temp_dir().join(format!("robofish-tank-{}-play", std::process::id()));
-    let emu = start_emulator(&file, &path);
+    let path = port_path(kind, "play");
+    let emu = Board::start(kind, &file, &path);
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_robofish"))
         .args([
             "play",
@@ -256,9 +341,11 @@ fn a_profile_plays_headless_on_the_tank_and_ends_stopped() {
     ] {
         assert!(out.contains(needle), "no '{needle}' in\n{out}");
     }
-    let st = emu.status();
+    // The firmware's pins show the E-STOP from the next servo frame on.
+    std::thread::sleep(Duration::from_millis(60));
+    let st = emu.view();
     assert!(
-        st.frames > 100 && st.estop_latched && st.commanded_us == vec![1500, 1500],
+        st.frames > 100 && st.estop_latched && st.pulses_us == vec![1500, 1500],
         "{st:?}"
     );
     // --on tank without a port is refused.
@@ -270,9 +357,8 @@ fn a_profile_plays_headless_on_the_tank_and_ends_stopped() {
     assert_eq!(o.status.code(), Some(2));
 }
 
-#[test]
-fn the_tank_reports_the_commanded_joint_rates_of_the_shared_gait() {
-    let (mut rig, _emu) = rig("rates");
+fn the_tank_reports_the_commanded_joint_rates_of_the_shared_gait(kind: BoardKind) {
+    let (mut rig, _emu) = rig(kind, "rates");
     rig.stepper.apply(OperatorCommand::Arm);
     let mut peak = [0.0f64; 2];
     for _ in 0..60 {
@@ -284,4 +370,55 @@ fn the_tank_reports_the_commanded_joint_rates_of_the_shared_gait() {
     // At 1 Hz and 0.10 BL (ramping up from zero over the first second) the joints move at
     // several tenths of a radian per second: the feasibility panel has rates to check.
     assert!(peak.iter().all(|p| *p > 0.1), "{peak:?}");
+    // A gait faster than the servos: the host's rate limiter holds them, and says so.
+    for (param, value) in [(Param::Frequency, 3.0), (Param::Amplitude, 0.25)] {
+        rig.stepper.apply(OperatorCommand::Set { param, value });
+    }
+    let limited = (0..150).any(|_| rig.drive(1).telemetry.rate_limited.iter().any(|&l| l));
+    assert!(limited, "the rate limiter never reported saturating");
+}
+
+fn the_host_holds_to_the_limits_the_board_announces_and_warns(kind: BoardKind) {
+    let file = FishFile::prototype();
+    let path = port_path(kind, "narrow");
+    let emu = Board::start_narrow(kind, &file, &path);
+    let backend = TankBackend::connect(&path, file.fish.clone(), file.calibration).unwrap();
+    let start = SwimSettings::defaults(&file.fish);
+    let controller = Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
+    let mut rig = Rig {
+        file,
+        path,
+        stepper: Stepper::new(controller, backend),
+    };
+    rig.stepper.apply(OperatorCommand::Arm);
+    for (param, value) in [
+        (Param::Frequency, 2.0),
+        (Param::Amplitude, 0.25),
+        (Param::Steering, 20.0),
+    ] {
+        rig.stepper.apply(OperatorCommand::Set { param, value });
+    }
+    let mut notices = vec![];
+    for _ in 0..150 {
+        if let Some(n) = rig.drive(1).telemetry.notice {
+            notices.push(n);
+        }
+    }
+    let st = emu.view();
+    assert!(
+        st.min_received_us >= 1300 && st.max_received_us <= 1700,
+        "the host sent {}-{} us to a board of 1300-1700 us",
+        st.min_received_us,
+        st.max_received_us
+    );
+    assert!(
+        st.max_received_us == 1700 || st.min_received_us == 1300,
+        "{st:?}"
+    );
+    assert!(
+        notices
+            .iter()
+            .any(|n| n.contains("the board only 1300-1700 us")),
+        "no warning in {notices:?}"
+    );
 }
