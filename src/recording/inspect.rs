@@ -68,14 +68,15 @@ impl Inspection {
                 .find_map(|l| l.strip_prefix("backend: ").map(str::to_string))
         });
         let mut parameter_changes = vec![];
-        let mut duration_s: f64 = 0.0;
-        let mut ticks = 0;
+        // The joints are recorded every tick; the parameters when they change.
+        let joints = data.scalars(super::schema::JOINT_ANGLES, TIMELINE_TIME);
+        let ticks = joints.len();
+        let mut duration_s: f64 = joints.last().map_or(0.0, |(t, _)| seconds(*t));
         for key in param_keys() {
             let series = data.scalars(
                 &entities::param(entities::TARGET_PARAMS, key),
                 TIMELINE_TIME,
             );
-            ticks = ticks.max(series.len());
             if let Some((t, _)) = series.last() {
                 duration_s = duration_s.max(seconds(*t));
             }

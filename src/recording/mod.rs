@@ -2,6 +2,8 @@
 //! over a bounded channel and never waits: when the writer falls behind, records are dropped and
 //! counted instead of delaying the control loop.
 
+pub mod blueprint;
+pub mod compact;
 pub mod entities;
 pub mod framing;
 pub mod inspect;

@@ -23,9 +23,22 @@ pub enum ReadError {
     Empty { path: PathBuf },
 }
 
+/// One view of the recording's blueprint, as the viewer will read it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BlueprintView {
+    pub name: String,
+    /// `2D`, `TimeSeries`, `TextLog`, `TextDocument`.
+    pub class: String,
+    pub origin: String,
+    /// Its entity queries, `$origin` already replaced.
+    pub queries: Vec<String>,
+}
+
 /// One recording's data.
 pub struct RecordingData {
     store: ChunkStore,
+    /// The layout it opens on, if it has one.
+    blueprint: Option<ChunkStore>,
     /// What is wrong with the file, if anything: a file cut short (a crash, `kill -9`, a full
     /// disk) or corrupted is read up to its last whole message, and this says which and where.
     pub damage: Option<Damage>,
@@ -121,6 +134,11 @@ impl RecordingData {
                 LogMsg::BlueprintActivationCommand(_) => {}
             }
         }
+        let blueprint = stores
+            .iter()
+            .find(|(id, _)| id.kind() == StoreKind::Blueprint)
+            .map(|(id, _)| id.clone())
+            .and_then(|id| stores.remove(&id));
         let store = stores
             .into_iter()
             .find(|(id, _)| id.kind() == StoreKind::Recording)
@@ -131,7 +149,62 @@ impl RecordingData {
                     path: path.to_path_buf(),
                 },
             })?;
-        Ok(Self { store, damage })
+        Ok(Self {
+            store,
+            blueprint,
+            damage,
+        })
+    }
+
+    /// The views of the recording's blueprint: name, class, origin and queries.
+    pub fn blueprint_views(&self) -> Vec<BlueprintView> {
+        let Some(bp) = &self.blueprint else {
+            return vec![];
+        };
+        let strings = |entity: &str, name: &'static str| -> Vec<String> {
+            bp.iter_physical_chunks()
+                .filter(|c| c.entity_path().to_string() == entity)
+                .flat_map(|c| c.iter_slices::<String>(component(name)).collect::<Vec<_>>())
+                .flat_map(|v| v.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+                .collect()
+        };
+        let mut views: Vec<String> = bp
+            .all_entities()
+            .into_iter()
+            .map(|e| e.to_string())
+            .filter(|e| e.starts_with("/view/") && e.matches('/').count() == 2)
+            .collect();
+        views.sort();
+        views
+            .into_iter()
+            .map(|path| {
+                let origin = strings(&path, "ViewBlueprint:space_origin")
+                    .pop()
+                    .unwrap_or_else(|| "/".into());
+                BlueprintView {
+                    name: strings(&path, "ViewBlueprint:display_name")
+                        .pop()
+                        .unwrap_or_default(),
+                    class: strings(&path, "ViewBlueprint:class_identifier")
+                        .pop()
+                        .unwrap_or_default(),
+                    queries: strings(&format!("{path}/ViewContents"), "ViewContents:query")
+                        .into_iter()
+                        .map(|q| q.replace("$origin", &origin))
+                        .collect(),
+                    origin,
+                }
+            })
+            .collect()
+    }
+
+    /// Entities with data on a timeline (not only static styling or documents).
+    pub fn entities_over_time(&self) -> BTreeSet<String> {
+        self.store
+            .iter_physical_chunks()
+            .filter(|c| !c.is_static())
+            .map(|c| c.entity_path().to_string())
+            .collect()
     }
 
     /// The text of a static `TextDocument` entity.
@@ -166,8 +239,18 @@ impl RecordingData {
     }
 
     /// `(time on timeline, value)` of a `Scalars` entity, in time order. Duration timelines
-    /// are in nanoseconds.
+    /// are in nanoseconds. An entity of several series gives its first.
     pub fn scalars(&self, entity: &str, timeline: &'static str) -> Vec<(i64, f64)> {
+        self.scalars_at(entity, 0, timeline)
+    }
+
+    /// Series `instance` of a `Scalars` entity that holds several (joint 1 and joint 2...).
+    pub fn scalars_at(
+        &self,
+        entity: &str,
+        instance: usize,
+        timeline: &'static str,
+    ) -> Vec<(i64, f64)> {
         let entity = stored(entity);
         let c = component("Scalars:scalars");
         let timeline = TimelineName::from_static_str(timeline);
@@ -179,7 +262,7 @@ impl RecordingData {
             let times = chunk.iter_component_indices(timeline, c);
             let values = chunk.iter_slices::<f64>(c);
             for ((t, _), v) in times.zip(values) {
-                if let Some(x) = v.first() {
+                if let Some(x) = v.get(instance) {
                     out.push((t.as_i64(), *x));
                 }
             }

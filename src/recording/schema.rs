@@ -1,17 +1,14 @@
 //! Where each record goes in the Rerun data model: entity paths, timelines and the blueprint.
 //! Documented for users in `docs/recording.md`; change both together.
 
+use super::blueprint::{History, Layout, ViewKind, ViewSpec};
 use super::entities;
 use super::records::{EventLevel, PhysicsRecord, Record, StaticInfo, TickRecord};
 use crate::model::Vec2;
 use crate::model::wave::{BodyWave, WaveFrame};
 use crate::sim::SwimSettings;
 use rerun::RecordingStream;
-use rerun::blueprint::{
-    Blueprint, BlueprintActivation, BlueprintOpts, Horizontal, Spatial2DView, TextLogView,
-    TimeSeriesView, Vertical,
-};
-use std::collections::VecDeque;
+use rerun::components::InterpolationMode;
 
 /// Time since the start of the run (simulated time in simulation).
 pub const TIMELINE_TIME: &str = "time";
@@ -39,60 +36,244 @@ fn set_time(rec: &RecordingStream, tick: u64, time_s: f64) {
     rec.set_duration_secs(TIMELINE_TIME, time_s);
 }
 
-/// The layout the viewer opens on.
-pub fn blueprint() -> Blueprint {
-    Blueprint::new(Vertical::new([
-        Horizontal::new([
-            Spatial2DView::new("Top view: fish, target wave, trail and path")
-                .with_origin("/world")
-                .into(),
-            Vertical::new([
-                TimeSeriesView::new("Speed (m/s)")
-                    .with_origin("/state/speed_m_s")
-                    .into(),
-                TimeSeriesView::new("Heading (deg)")
-                    .with_origin("/state/heading_deg")
-                    .into(),
-            ])
-            .into(),
-        ])
-        .into(),
-        Horizontal::new([
-            TimeSeriesView::new("Operator parameters")
-                .with_origin(format!("/{}", entities::TARGET_PARAMS))
-                .into(),
-            TimeSeriesView::new("Joints: command vs actual (deg)")
-                .with_origin("/joints")
-                .with_contents(["+ /joints/*/command_deg", "+ /joints/*/actual_deg"])
-                .into(),
-            TextLogView::new("Events")
-                .with_origin(format!("/{}", entities::EVENTS))
-                .into(),
-        ])
-        .into(),
-    ]))
+/// How often values that change rarely (the parameters, the safety state, the link's counters)
+/// are logged again when they have not changed, so a live viewer's plots keep up with the time.
+const UNCHANGED_EVERY_S: f64 = 1.0;
+/// How often each part of the simulated fish is logged. The joints go every tick; the pose at
+/// 25 Hz (smooth enough to watch), the speed and heading at 20 Hz (above twice the fastest
+/// oscillation, the speed's at twice a 3 Hz tail beat), the trail's points at 12.5 Hz; the
+/// torque, the target wave and the path less often, and the centre of mass as numbers once a
+/// second (for `inspect`; the path has it drawn). A file of a live session on the simulator
+/// stays under 30 MB an hour.
+const POSE_EVERY_S: f64 = 0.04;
+const MOTION_EVERY_S: f64 = 0.05;
+const TRAIL_EVERY_S: f64 = 0.08;
+const TORQUE_EVERY_S: f64 = 0.1;
+const WAVE_EVERY_S: f64 = 0.2;
+const PATH_EVERY_S: f64 = 0.2;
+const CENTRE_EVERY_S: f64 = 1.0;
+/// The link's round trip, at the tank.
+const RTT_EVERY_S: f64 = 0.1;
+/// Points along the target wave.
+const WAVE_POINTS: u32 = 16;
+
+/// Entities of the top view. `world/fish` is the fish's frame (a translation to its centre of
+/// mass, so the view that takes it as origin follows the fish without turning) and holds the
+/// links, in that frame; the tail tip and the path are in the world frame, so their history
+/// stays where it was swum.
+const FISH: &str = "world/fish";
+const TARGET_WAVE: &str = "world/fish/target_wave";
+const TAIL_TIP: &str = "world/tail_tip";
+const PATH: &str = "world/path";
+/// The closing report, as markdown.
+pub const REPORT: &str = "report";
+/// Joint 1 commanded and actual, joint 2 commanded and actual, in degrees.
+pub const JOINT_ANGLES: &str = "joints/angle_deg";
+/// The pulses sent to the servos (at the tank; on the simulator they follow from the commands).
+pub const PULSES: &str = "joints/pulse_us";
+pub const TORQUES: &str = "joints/torque_n_m";
+
+fn series_view(name: &str, entities: &[&str]) -> Layout {
+    let contents: Vec<String> = entities.iter().map(|e| format!("+ /{e}")).collect();
+    let contents: Vec<&str> = contents.iter().map(String::as_str).collect();
+    Layout::View(ViewSpec::new(ViewKind::TimeSeries, name, "/", &contents))
 }
 
-/// Turns records into Rerun calls; keeps the little state that drawing needs (the trail).
+/// The operator parameters, one view per quantity: the target and the applied value.
+fn gait_views() -> Vec<Layout> {
+    crate::model::Param::ALL
+        .into_iter()
+        .map(|p| {
+            let target = entities::param(entities::TARGET_PARAMS, p.key());
+            let applied = entities::param(entities::APPLIED_PARAMS, p.key());
+            series_view(
+                &format!("{} ({})", p.long_name(), p.unit()),
+                &[&target, &applied],
+            )
+        })
+        .collect()
+}
+
+/// The layout the viewer opens on. Only views that have data with this backend: at the tank
+/// there is no pose (the robot has no pose sensor), so no top view and no speed.
+pub fn layout(info: &StaticInfo) -> Layout {
+    let tank = info.backend == "tank";
+    let joints = Layout::Horizontal(
+        [series_view(
+            "Joints (deg): commanded and actual",
+            &[JOINT_ANGLES],
+        )]
+        .into_iter()
+        .chain(tank.then(|| series_view("Servo pulses (us)", &[PULSES])))
+        .chain((!tank).then(|| series_view("Joint torque (N m)", &[TORQUES])))
+        .collect(),
+        vec![2.0, 1.0],
+    );
+    let events = Layout::View(ViewSpec::new(
+        ViewKind::TextLog,
+        "Events",
+        &format!("/{}", entities::EVENTS),
+        &["+ $origin"],
+    ));
+    let gait = Layout::Named(
+        "Gait parameters",
+        Box::new(Layout::Horizontal(gait_views(), vec![])),
+    );
+    if tank {
+        let link = Layout::Horizontal(
+            vec![
+                series_view("Link round trip (ms)", &["link/rtt_ms"]),
+                series_view(
+                    "Link errors and reconnects",
+                    &[
+                        "link/host_rx_errors",
+                        "link/board_rx_errors",
+                        "link/reconnects",
+                    ],
+                ),
+            ],
+            vec![],
+        );
+        return Layout::Vertical(vec![joints, link, gait, events], vec![3.0, 2.0, 2.0, 2.0]);
+    }
+    let top = Layout::View(
+        ViewSpec::new(
+            ViewKind::Spatial2D,
+            "Top view (follows the fish): links, target wave, 2 s of tail trail, path",
+            &format!("/{FISH}"),
+            &["+ /world/**"],
+        )
+        .with_history(TAIL_TIP, History::Seconds(TRAIL_S))
+        .with_history(PATH, History::All)
+        .with_bounds([-0.75, 0.75, -0.45, 0.45]),
+    );
+    let motion = Layout::Vertical(
+        vec![
+            series_view("Speed (m/s)", &[entities::SPEED_M_S]),
+            series_view("Heading (deg)", &[entities::HEADING_DEG]),
+        ],
+        vec![],
+    );
+    let per_beat = Layout::Named(
+        "Per tail beat",
+        Box::new(Layout::Horizontal(
+            vec![
+                series_view("Per tail beat: speed (m/s)", &["metrics/speed_m_s"]),
+                series_view(
+                    "Per tail beat: Strouhal number and efficiencies",
+                    &[
+                        "metrics/strouhal",
+                        "metrics/lighthill_efficiency",
+                        "metrics/froude_efficiency",
+                    ],
+                ),
+                series_view(
+                    "Per tail beat: joint power (W)",
+                    &["metrics/mean_joint_power_w"],
+                ),
+                Layout::View(ViewSpec::new(
+                    ViewKind::TextDocument,
+                    "Report",
+                    &format!("/{REPORT}"),
+                    &["+ $origin"],
+                )),
+            ],
+            vec![],
+        )),
+    );
+    Layout::Vertical(
+        vec![
+            Layout::Horizontal(vec![top, motion], vec![3.0, 2.0]),
+            joints,
+            Layout::Horizontal(
+                vec![Layout::Tabs(vec![gait, per_beat]), events],
+                vec![3.0, 2.0],
+            ),
+        ],
+        vec![4.0, 2.0, 3.0],
+    )
+}
+
+/// What was last logged of a value that is logged only when it changes (and every
+/// [`UNCHANGED_EVERY_S`]): the value and its time.
+#[derive(Default)]
+struct OnChange {
+    last: Option<(Vec<f64>, f64)>,
+}
+
+impl OnChange {
+    fn due(&mut self, value: Vec<f64>, time_s: f64) -> bool {
+        let due = match &self.last {
+            Some((v, t)) => *v != value || time_s - t >= UNCHANGED_EVERY_S,
+            None => true,
+        };
+        if due {
+            self.last = Some((value, time_s));
+        }
+        due
+    }
+}
+
+/// When a decimated value was last logged.
+#[derive(Default)]
+struct Every {
+    last_s: Option<f64>,
+}
+
+impl Every {
+    fn due(&mut self, time_s: f64, every_s: f64) -> bool {
+        let due = self
+            .last_s
+            .is_none_or(|t| time_s - t >= every_s - 1e-9 || time_s < t);
+        if due {
+            self.last_s = Some(time_s);
+        }
+        due
+    }
+}
+
+/// Turns records into Rerun calls. What never changes is logged once as static (names, colours,
+/// the layout); what changes rarely is logged when it changes; the per-tick set is what a user
+/// plots, and the top view's trail and path come from the view's time ranges, not from
+/// re-logging them.
 pub struct SchemaWriter {
     info: StaticInfo,
-    trail: VecDeque<(f64, Vec2)>,
+    params: OnChange,
+    /// The last tick's parameters, and whether they were logged: the last values are logged at
+    /// the end, so every parameter's series reaches the recording's end.
+    last_params: Option<(Box<TickRecord>, bool)>,
+    link_counters: OnChange,
+    rtt: Every,
+    pose: Every,
+    motion: Every,
+    trail: Every,
+    centre: Every,
+    torque: Every,
+    wave: Every,
+    path: Every,
 }
 
 impl SchemaWriter {
     pub fn new(info: StaticInfo) -> Self {
         Self {
             info,
-            trail: VecDeque::new(),
+            params: OnChange::default(),
+            last_params: None,
+            link_counters: OnChange::default(),
+            rtt: Every::default(),
+            pose: Every::default(),
+            motion: Every::default(),
+            trail: Every::default(),
+            centre: Every::default(),
+            torque: Every::default(),
+            wave: Every::default(),
+            path: Every::default(),
         }
     }
 
     pub fn log_static(&self, rec: &RecordingStream) -> Result {
         let info = &self.info;
-        rec.send_blueprint_opts(&BlueprintOpts {
-            blueprint: blueprint(),
-            activation: BlueprintActivation::default(),
-        })?;
+        super::blueprint::send(rec, &layout(info), info.tick_rate_hz)?;
         rec.log_static(
             entities::META_ABOUT,
             &rerun::TextDocument::new(format!(
@@ -107,6 +288,99 @@ impl SchemaWriter {
         rec.log_static(
             entities::META_FISH_FILE,
             &rerun::TextDocument::from_markdown(format!("```toml\n{}\n```", info.fish_file_text)),
+        )?;
+        Self::log_styles(rec)?;
+        set_time(rec, 0, 0.0);
+        rec.log(
+            EVENTS,
+            &rerun::TextLog::new(format!(
+                "started: robofish {} on the {} backend at {} Hz; fish file {}; {}",
+                info.version,
+                info.backend,
+                info.tick_rate_hz,
+                info.fish_file_path,
+                info.command_line
+            ))
+            .with_level(rerun::TextLogLevel::INFO),
+        )
+    }
+
+    /// Series names, colours and line styles, once for the whole recording.
+    fn log_styles(rec: &RecordingStream) -> Result {
+        const COMMANDED: u32 = 0x4C9AFFFF;
+        const ACTUAL: u32 = 0xFFA040FF;
+        const JOINT_1: u32 = 0x40C0E0FF;
+        const JOINT_2: u32 = 0x40E080FF;
+        rec.log_static(
+            JOINT_ANGLES,
+            &rerun::SeriesLines::new()
+                .with_names([
+                    "joint 1 commanded",
+                    "joint 1 actual",
+                    "joint 2 commanded",
+                    "joint 2 actual",
+                ])
+                .with_colors([COMMANDED, ACTUAL, 0x40E0C0FF, 0xFF60A0FF]),
+        )?;
+        for e in [PULSES, TORQUES] {
+            rec.log_static(
+                e,
+                &rerun::SeriesLines::new()
+                    .with_names(["joint 1", "joint 2"])
+                    .with_colors([JOINT_1, JOINT_2]),
+            )?;
+        }
+        // Logged when they change: drawn as steps.
+        for p in crate::model::Param::ALL {
+            for (prefix, name, color) in [
+                (entities::TARGET_PARAMS, "target", COMMANDED),
+                (entities::APPLIED_PARAMS, "applied", ACTUAL),
+            ] {
+                rec.log_static(
+                    entities::param(prefix, p.key()),
+                    &rerun::SeriesLines::new()
+                        .with_names([name])
+                        .with_colors([color])
+                        .with_interpolation_mode(InterpolationMode::StepAfter),
+                )?;
+            }
+        }
+        for (e, name) in [
+            ("link/host_rx_errors", "rejected by the host"),
+            ("link/board_rx_errors", "rejected by the board"),
+            ("link/reconnects", "reconnects"),
+        ] {
+            rec.log_static(
+                e,
+                &rerun::SeriesLines::new()
+                    .with_names([name])
+                    .with_interpolation_mode(InterpolationMode::StepAfter),
+            )?;
+        }
+        rec.log_static(
+            FISH,
+            &rerun::LineStrips2D::update_fields()
+                .with_colors([0xE0E0E0FF, JOINT_1, JOINT_2])
+                .with_labels(["head", "body", "tail"])
+                .with_radii([0.004]),
+        )?;
+        rec.log_static(
+            TARGET_WAVE,
+            &rerun::LineStrips2D::update_fields()
+                .with_colors([0x4060FFFF])
+                .with_radii([0.002]),
+        )?;
+        rec.log_static(
+            TAIL_TIP,
+            &rerun::Points2D::update_fields()
+                .with_colors([0xB0B0B0FF])
+                .with_radii([0.005]),
+        )?;
+        rec.log_static(
+            PATH,
+            &rerun::Points2D::update_fields()
+                .with_colors([0xF0C040FF])
+                .with_radii([0.008]),
         )?;
         Ok(())
     }
@@ -140,7 +414,18 @@ impl SchemaWriter {
                         scalar(rec, path, v)?;
                     }
                 }
-                Ok(())
+                rec.log(
+                    REPORT,
+                    &rerun::TextDocument::from_markdown(report_markdown(r, *time_s)),
+                )?;
+                rec.log(
+                    EVENTS,
+                    &rerun::TextLog::new(format!(
+                        "report: {:.3} m/s ({:.2} BL/s) over the last {} tail beats",
+                        r.speed_m_s, r.speed_bl_s, r.window_periods
+                    ))
+                    .with_level(rerun::TextLogLevel::INFO),
+                )
             }
             Record::Event {
                 tick,
@@ -205,38 +490,77 @@ impl SchemaWriter {
         )
     }
 
+    fn log_settings(rec: &RecordingStream, t: &TickRecord) -> Result {
+        Self::log_params(rec, entities::TARGET_PARAMS, &t.target)?;
+        Self::log_params(rec, entities::APPLIED_PARAMS, &t.applied)?;
+        scalar(rec, entities::SAFETY, f64::from(t.safety_code))
+    }
+
+    /// The end of the recording: the parameters as they were at the last tick.
+    pub fn finish(&mut self, rec: &RecordingStream) -> Result {
+        if let Some((t, false)) = self.last_params.take() {
+            set_time(rec, t.tick, t.time_s);
+            if let Some(wall) = t.unix_time_s {
+                rec.set_timestamp_secs_since_epoch(TIMELINE_WALL, wall);
+            }
+            Self::log_settings(rec, &t)?;
+        }
+        Ok(())
+    }
+
     fn log_tick(&mut self, rec: &RecordingStream, t: &TickRecord) -> Result {
         set_time(rec, t.tick, t.time_s);
         if let Some(wall) = t.unix_time_s {
             rec.set_timestamp_secs_since_epoch(TIMELINE_WALL, wall);
         }
-        Self::log_params(rec, entities::TARGET_PARAMS, &t.target)?;
-        Self::log_params(rec, entities::APPLIED_PARAMS, &t.applied)?;
-        scalar(rec, entities::SAFETY, f64::from(t.safety_code))?;
-        for j in 0..2 {
-            let n = j + 1;
-            scalar(
-                rec,
-                &format!("joints/q{n}/command_deg"),
-                t.joint_command_rad[j].to_degrees(),
-            )?;
-            scalar(
-                rec,
-                &format!("joints/q{n}/actual_deg"),
-                t.joint_rad[j].to_degrees(),
-            )?;
-            scalar(rec, &format!("joints/q{n}/pulse_us"), t.pulse_us[j])?;
+        let settings: Vec<f64> = [&t.target, &t.applied]
+            .into_iter()
+            .flat_map(|p| {
+                crate::model::Param::ALL
+                    .into_iter()
+                    .map(|param| param.get(p))
+                    .chain([f64::from(p.gait as u8)])
+            })
+            .chain([f64::from(t.safety_code)])
+            .collect();
+        let due = self.params.due(settings, t.time_s);
+        if due {
+            Self::log_settings(rec, t)?;
         }
+        let mut last = Box::new(t.clone());
+        last.physics = None;
+        self.last_params = Some((last, due));
+        rec.log(
+            JOINT_ANGLES,
+            &rerun::Scalars::new([
+                t.joint_command_rad[0].to_degrees(),
+                t.joint_rad[0].to_degrees(),
+                t.joint_command_rad[1].to_degrees(),
+                t.joint_rad[1].to_degrees(),
+            ]),
+        )?;
         if let Some(l) = &t.link {
-            // 0 connecting, 1 OK, 2 stale, 3 lost.
-            scalar(rec, "link/state", f64::from(l.state as u8))?;
-            if let Some(rtt) = l.rtt_ms {
+            rec.log(PULSES, &rerun::Scalars::new(t.pulse_us))?;
+            if let Some(rtt) = l.rtt_ms
+                && self.rtt.due(t.time_s, RTT_EVERY_S)
+            {
                 scalar(rec, "link/rtt_ms", rtt)?;
             }
-            scalar(rec, "link/host_rx_errors", l.host_rx_errors as f64)?;
-            scalar(rec, "link/board_rx_errors", f64::from(l.board_rx_errors))?;
-            scalar(rec, "link/unacknowledged", l.unacknowledged as f64)?;
-            scalar(rec, "link/reconnects", l.reconnects as f64)?;
+            // The frames in flight change every tick; they are sampled with the rest.
+            let counters = vec![
+                f64::from(l.state as u8),
+                l.host_rx_errors as f64,
+                f64::from(l.board_rx_errors),
+                l.reconnects as f64,
+            ];
+            if self.link_counters.due(counters, t.time_s) {
+                // 0 connecting, 1 OK, 2 stale, 3 lost.
+                scalar(rec, "link/state", f64::from(l.state as u8))?;
+                scalar(rec, "link/host_rx_errors", l.host_rx_errors as f64)?;
+                scalar(rec, "link/board_rx_errors", f64::from(l.board_rx_errors))?;
+                scalar(rec, "link/unacknowledged", l.unacknowledged as f64)?;
+                scalar(rec, "link/reconnects", l.reconnects as f64)?;
+            }
         }
         match &t.physics {
             Some(p) => self.log_physics(rec, t, p),
@@ -245,74 +569,89 @@ impl SchemaWriter {
     }
 
     fn log_physics(&mut self, rec: &RecordingStream, t: &TickRecord, p: &PhysicsRecord) -> Result {
-        for j in 0..2 {
-            let n = j + 1;
-            scalar(
-                rec,
-                &format!("joints/q{n}/rate_rad_s"),
-                p.joint_rate_rad_s[j],
-            )?;
-            scalar(
-                rec,
-                &format!("joints/q{n}/torque_n_m"),
-                p.joint_torque_n_m[j],
-            )?;
+        if self.torque.due(t.time_s, TORQUE_EVERY_S) {
+            rec.log(TORQUES, &rerun::Scalars::new(p.joint_torque_n_m))?;
         }
-        scalar(rec, entities::SPEED_M_S, p.head_velocity_m_s.norm())?;
-        scalar(rec, entities::HEADING_DEG, p.heading_rad.to_degrees())?;
-        scalar(rec, entities::CENTRE_X_M, p.centre_of_mass_m.x)?;
-        scalar(rec, entities::CENTRE_Y_M, p.centre_of_mass_m.y)?;
-        scalar(rec, "state/vx_m_s", p.head_velocity_m_s.x)?;
-        scalar(rec, "state/vy_m_s", p.head_velocity_m_s.y)?;
-        let o = p.outline_m;
-        rec.log(
-            "world/fish/links",
-            &rerun::LineStrips2D::new([
-                [point(o[0]), point(o[1])],
-                [point(o[1]), point(o[2])],
-                [point(o[2]), point(o[3])],
-            ])
-            .with_colors([0xE0E0E0FF, 0x40C0E0FF, 0x40E080FF])
-            .with_labels(["head", "body", "tail"]),
-        )?;
-        let info = &self.info;
-        let [_, l1, l2] = info.link_lengths_m;
-        let frame = WaveFrame {
-            joint1_m: p.joint1_m,
-            forward: p.head_forward,
-            left: p.head_left,
-            theta_rad: p.phase_rad,
-        };
-        let strip: Vec<[f32; 2]> = BodyWave::of_settings(info.body_length_m, l1 + l2, &t.applied)
-            .world_line(l1 + l2, &frame, 32)
-            .into_iter()
-            .map(point)
-            .collect();
-        rec.log(
-            "world/fish/target_wave",
-            &rerun::LineStrips2D::new([strip]).with_colors([0x4060FFFF]),
-        )?;
-        self.trail.push_back((t.time_s, p.tail_tip_m));
-        while self
-            .trail
-            .front()
-            .is_some_and(|(t0, _)| *t0 < t.time_s - TRAIL_S)
-        {
-            self.trail.pop_front();
+        let c = p.centre_of_mass_m;
+        if self.motion.due(t.time_s, MOTION_EVERY_S) {
+            scalar(rec, entities::SPEED_M_S, p.head_velocity_m_s.norm())?;
+            scalar(rec, entities::HEADING_DEG, p.heading_rad.to_degrees())?;
         }
-        rec.log(
-            "world/fish/tail_trail",
-            &rerun::LineStrips2D::new([self
-                .trail
-                .iter()
-                .map(|(_, v)| point(*v))
-                .collect::<Vec<_>>()])
-            .with_colors([0x808080FF]),
-        )?;
-        rec.log(
-            "world/path",
-            &rerun::Points2D::new([point(p.centre_of_mass_m)]).with_radii([0.01]),
-        )?;
+        if self.trail.due(t.time_s, TRAIL_EVERY_S) {
+            rec.log(TAIL_TIP, &rerun::Points2D::new([point(p.tail_tip_m)]))?;
+        }
+        if self.centre.due(t.time_s, CENTRE_EVERY_S) {
+            scalar(rec, entities::CENTRE_X_M, c.x)?;
+            scalar(rec, entities::CENTRE_Y_M, c.y)?;
+        }
+        if self.pose.due(t.time_s, POSE_EVERY_S) {
+            let local = |v: Vec2| point(v - c);
+            let o = p.outline_m;
+            // The fish's frame and its links in it: one row.
+            let frame = rerun::Transform3D::from_translation([c.x as f32, c.y as f32, 0.0]);
+            let links = rerun::LineStrips2D::new([
+                [local(o[0]), local(o[1])],
+                [local(o[1]), local(o[2])],
+                [local(o[2]), local(o[3])],
+            ]);
+            rec.log(FISH, &[&frame as &dyn rerun::AsComponents, &links])?;
+        }
+        if self.path.due(t.time_s, PATH_EVERY_S) {
+            rec.log(PATH, &rerun::Points2D::new([point(c)]))?;
+        }
+        if self.wave.due(t.time_s, WAVE_EVERY_S) {
+            let info = &self.info;
+            let [_, l1, l2] = info.link_lengths_m;
+            let frame = WaveFrame {
+                joint1_m: p.joint1_m,
+                forward: p.head_forward,
+                left: p.head_left,
+                theta_rad: p.phase_rad,
+            };
+            let strip: Vec<[f32; 2]> =
+                BodyWave::of_settings(info.body_length_m, l1 + l2, &t.applied)
+                    .world_line(l1 + l2, &frame, WAVE_POINTS)
+                    .into_iter()
+                    .map(|v| point(v - c))
+                    .collect();
+            rec.log(TARGET_WAVE, &rerun::LineStrips2D::new([strip]))?;
+        }
         Ok(())
     }
+}
+
+/// The closing report as a markdown table.
+fn report_markdown(r: &crate::sim::SwimReport, time_s: f64) -> String {
+    let opt =
+        |v: Option<f64>, digits: usize| v.map_or("n/a".to_string(), |x| format!("{x:.digits$}"));
+    format!(
+        "## Report at {time_s:.1} s\n\nOver {} tail beats ({:.1} to {:.1} s)\n\n\
+         | quantity | value |\n|---|---|\n\
+         | tail-beat frequency | {:.2} Hz |\n\
+         | speed | {:.3} m/s ({:.2} BL/s) |\n\
+         | Strouhal number | {} |\n\
+         | yaw amplitude | {:.2} deg |\n\
+         | Lighthill efficiency | {:.3} |\n\
+         | Froude efficiency | {} |\n\
+         | mean joint power | {:.3} W |\n\
+         | cost of transport | {} J/m |\n\
+         | peak joint torque | {:.3} N m ({:.0} % of stall) |\n\
+         | peak servo rate | {:.2} rad/s ({:.0} % of top speed) |\n",
+        r.window_periods,
+        r.window_start_s,
+        r.window_end_s,
+        r.frequency_hz,
+        r.speed_m_s,
+        r.speed_bl_s,
+        opt(r.strouhal, 3),
+        r.yaw_amplitude_deg,
+        r.lighthill_efficiency,
+        opt(r.froude_efficiency, 3),
+        r.mean_joint_power_w,
+        opt(r.cost_of_transport_j_m, 2),
+        r.peak_joint_torque_n_m,
+        100.0 * r.torque_to_stall_ratio,
+        r.peak_servo_rate_rad_s,
+        100.0 * r.servo_rate_to_max_ratio,
+    )
 }
