@@ -31,21 +31,33 @@ pub struct RecordArgs {
     /// Do not write a recording
     #[arg(long)]
     pub no_record: bool,
-    /// Also stream the recording live to a running Rerun viewer (start it with `rerun`)
-    #[arg(long, conflicts_with = "no_record")]
-    pub connect: bool,
+    /// Also stream the recording live to a running Rerun viewer (start one with `rerun`); the
+    /// file is written all the same
+    #[arg(
+        long,
+        value_name = "URL",
+        num_args = 0..=1,
+        default_missing_value = rerun::DEFAULT_CONNECT_URL,
+        conflicts_with = "no_record"
+    )]
+    pub connect: Option<String>,
 }
 
 impl RecordArgs {
     pub fn target(&self, backend: &str) -> RecordingTarget {
         if self.no_record {
-            RecordingTarget::None
-        } else {
-            RecordingTarget::File(
-                self.record.clone().unwrap_or_else(|| {
-                    default_recording_path(std::path::Path::new("logs"), backend)
-                }),
-            )
+            return RecordingTarget::None;
+        }
+        let path = self
+            .record
+            .clone()
+            .unwrap_or_else(|| default_recording_path(std::path::Path::new("logs"), backend));
+        match &self.connect {
+            Some(url) => RecordingTarget::FileAndViewer {
+                path,
+                url: url.clone(),
+            },
+            None => RecordingTarget::File(path),
         }
     }
 }

@@ -19,6 +19,11 @@ pub enum RecordingError {
     Directory { path: PathBuf, cause: String },
     #[error("cannot write the recording {}: {cause}", path.display())]
     Open { path: PathBuf, cause: String },
+    #[error(
+        "--connect {url}: {cause} (give a viewer's URL, e.g. {})",
+        rerun::DEFAULT_CONNECT_URL
+    )]
+    Viewer { url: String, cause: String },
 }
 
 /// Opens `path` for writing and writes a few bytes before Rerun's sink takes over, so that a
@@ -61,8 +66,11 @@ fn rerun_magic() -> [u8; 4] {
 #[derive(Clone, Debug, PartialEq)]
 pub enum RecordingTarget {
     File(PathBuf),
-    /// A file, and live to a Rerun viewer already running on this machine (`rerun`).
-    FileAndViewer(PathBuf),
+    /// A file, and live to a Rerun viewer (`rerun`) at a `rerun+http://HOST:PORT/proxy` URL.
+    FileAndViewer {
+        path: PathBuf,
+        url: String,
+    },
     None,
 }
 
@@ -194,7 +202,11 @@ impl Recorder {
                     path: None,
                 });
             }
-            RecordingTarget::File(p) | RecordingTarget::FileAndViewer(p) => p.clone(),
+            RecordingTarget::File(p) | RecordingTarget::FileAndViewer { path: p, .. } => p.clone(),
+        };
+        let viewer = match target {
+            RecordingTarget::FileAndViewer { url, .. } => viewer_sink(url)?,
+            _ => None,
         };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| RecordingError::Directory {
@@ -216,11 +228,13 @@ impl Recorder {
                 ..rerun::log::ChunkBatcherConfig::DEFAULT
             },
         );
-        let rec = if matches!(target, RecordingTarget::FileAndViewer(_)) {
-            let file = rerun::sink::FileSink::new(&path).map_err(|e| open_error(&e))?;
-            builder.set_sinks((file, rerun::sink::GrpcSink::default()))
-        } else {
-            builder.save(&path)
+        let streaming = viewer.is_some();
+        let rec = match viewer {
+            Some(grpc) => {
+                let file = rerun::sink::FileSink::new(&path).map_err(|e| open_error(&e))?;
+                builder.set_sinks((file, grpc))
+            }
+            None => builder.save(&path),
         }
         .map_err(|e| open_error(&e))?;
         // Our own timelines carry the times; the SDK's automatic log_time would add 8 bytes to
@@ -230,7 +244,7 @@ impl Recorder {
         let dropped = Arc::new(AtomicU64::new(0));
         let thread = std::thread::Builder::new()
             .name("rerun-writer".into())
-            .spawn(move || write_loop(rec, info, receiver))
+            .spawn(move || write_loop(rec, info, receiver, streaming))
             .map_err(|e| open_error(&e))?;
         Ok(Self {
             handle: RecorderHandle {
@@ -260,9 +274,55 @@ impl Recorder {
         }
         if let Some(t) = self.thread.take() {
             let _ = t.join();
+            // The stream is closed and the file finished: merge its small chunks.
+            if let Some(path) = &self.path
+                && let Err(e) = super::compact::compact(path)
+            {
+                eprintln!(
+                    "recording: {} is complete but could not be compacted: {e}",
+                    path.display()
+                );
+            }
         }
         self.handle.dropped()
     }
+}
+
+/// The live stream to a viewer at `url`, checked before the run starts. A malformed URL is an
+/// error; a viewer that does not answer is a warning, and the run records to its file alone (a
+/// stream to nobody would only hold data in memory, and stall the writer at the end).
+fn viewer_sink(url: &str) -> Result<Option<rerun::sink::GrpcSink>, RecordingError> {
+    use rerun::external::re_uri::RedapUri;
+    let bad = |why: String| RecordingError::Viewer {
+        url: url.to_string(),
+        cause: why,
+    };
+    let uri = match url.parse::<RedapUri>() {
+        Ok(RedapUri::Proxy(uri)) => uri,
+        Ok(_) => return Err(bad("not a viewer's proxy URL".into())),
+        Err(e) => return Err(bad(e.to_string())),
+    };
+    let address = viewer_address(url).ok_or_else(|| bad("no host:port in it".into()))?;
+    let reachable = std::net::ToSocketAddrs::to_socket_addrs(&address)
+        .ok()
+        .and_then(|mut a| a.next())
+        .is_some_and(|a| {
+            std::net::TcpStream::connect_timeout(&a, std::time::Duration::from_millis(500)).is_ok()
+        });
+    if !reachable {
+        eprintln!(
+            "recording: no Rerun viewer answers at {url} (start one with `rerun`); recording to the file only"
+        );
+        return Ok(None);
+    }
+    Ok(Some(rerun::sink::GrpcSink::new(uri)))
+}
+
+/// `HOST:PORT` of a `scheme://HOST:PORT/path` URL.
+fn viewer_address(url: &str) -> Option<String> {
+    let rest = url.split_once("://")?.1;
+    let authority = rest.split('/').next()?;
+    authority.contains(':').then(|| authority.to_string())
 }
 
 /// How old the newest data on disk may be: after a `kill -9` the file is readable up to the
@@ -276,7 +336,12 @@ impl Drop for Recorder {
     }
 }
 
-fn write_loop(rec: rerun::RecordingStream, info: StaticInfo, receiver: Receiver<Message>) {
+fn write_loop(
+    rec: rerun::RecordingStream,
+    info: StaticInfo,
+    receiver: Receiver<Message>,
+    streaming: bool,
+) {
     let mut writer = schema::SchemaWriter::new(info);
     if let Err(e) = writer.log_static(&rec) {
         eprintln!("recording: {e}");
@@ -298,7 +363,15 @@ fn write_loop(rec: rerun::RecordingStream, info: StaticInfo, receiver: Receiver<
             last_flush = std::time::Instant::now();
         }
     }
-    let _ = rec.flush_blocking();
+    if let Err(e) = writer.finish(&rec) {
+        eprintln!("recording: {e}");
+    }
+    if streaming {
+        // Bounded: a viewer that went away mid-run must not hold the file's end hostage.
+        let _ = rec.flush_with_timeout(std::time::Duration::from_secs(5));
+    } else {
+        let _ = rec.flush_blocking();
+    }
 }
 
 #[cfg(test)]
