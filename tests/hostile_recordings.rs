@@ -57,7 +57,7 @@ fn two_headless_recordings_of_the_tbf_sweep_are_complete_and_identical() {
         let rrd = dir.join(format!("sweep-{n}.rrd"));
         let data = play_recorded(profile, &rrd);
         assert!(data.damage.is_none(), "{:?}", data.damage);
-        let ticks = data.scalars("/params/frequency_hz", "tick");
+        let ticks = data.scalars("/joints/angle_deg", "tick");
         let x = data.scalars("/state/x_m", "tick");
         let dropped = data.scalars("/recording/dropped_records", "tick");
         assert_eq!(dropped.last().map(|d| d.1), Some(0.0), "records dropped");

@@ -208,15 +208,20 @@ fn headless_playback_is_deterministic_and_reports() {
         RecordingData::read(&a).unwrap(),
         RecordingData::read(&b).unwrap(),
     );
-    for entity in [
-        "/state/x_m",
-        "/state/y_m",
-        "/state/heading_deg",
-        "/joints/q1/actual_deg",
-        "/joints/q2/command_deg",
+    // Each series at the rate it is recorded: the joints every tick, the heading at 20 Hz, the
+    // centre of mass once a second.
+    for (entity, instance, rows) in [
+        ("/state/x_m", 0, 40),
+        ("/state/y_m", 0, 40),
+        ("/state/heading_deg", 0, 700),
+        ("/joints/angle_deg", 1, 2000),
+        ("/joints/angle_deg", 2, 2000),
     ] {
-        let (sa, sb) = (ra.scalars(entity, "tick"), rb.scalars(entity, "tick"));
-        assert!(sa.len() > 2000, "{entity}: {} rows", sa.len());
+        let (sa, sb) = (
+            ra.scalars_at(entity, instance, "tick"),
+            rb.scalars_at(entity, instance, "tick"),
+        );
+        assert!(sa.len() > rows, "{entity}: {} rows", sa.len());
         assert_eq!(sa, sb, "{entity} differs between two runs");
     }
 }

@@ -47,7 +47,7 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
                 &file.calibration,
                 spec.fish.links[0].length_m,
             );
-            xs.push(r.physics.as_ref().unwrap().centre_of_mass_m.x);
+            xs.push(r.joint_rad[0].to_degrees());
             log.log(Record::Tick(Box::new(r)));
         }
         step += 1;
@@ -65,17 +65,16 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
         "/params/wavelength_m",
         "/params/steering_deg",
         "/applied/frequency_hz",
-        "/joints/q1/command_deg",
-        "/joints/q2/actual_deg",
-        "/joints/q1/pulse_us",
-        "/joints/q2/torque_n_m",
+        "/joints/angle_deg",
+        "/joints/torque_n_m",
         "/state/speed_m_s",
         "/state/heading_deg",
         "/state/x_m",
-        "/world/fish/links",
+        "/world/fish",
         "/world/fish/target_wave",
-        "/world/fish/tail_trail",
+        "/world/tail_tip",
         "/world/path",
+        "/events",
         "/meta/robofish",
         "/meta/fish_file",
     ] {
@@ -86,12 +85,18 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
         timelines.contains("time") && timelines.contains("tick"),
         "{timelines:?}"
     );
-    let recorded = data.scalars("/state/x_m", "tick");
+    // The joints every tick (the first value is joint 1's actual angle... after its command).
+    let recorded = data.scalars("/joints/angle_deg", "tick");
     assert_eq!(recorded.len(), xs.len(), "one row per recorded tick");
-    for (k, ((tick, x), expected)) in recorded.iter().zip(&xs).enumerate() {
+    let actual = data.scalars_at("/joints/angle_deg", 1, "tick");
+    for (k, ((tick, q), expected)) in actual.iter().zip(&xs).enumerate() {
         assert_eq!(*tick, k as i64);
-        assert_eq!(x, expected, "x at tick {k}");
+        assert_eq!(q, expected, "joint 1 at tick {k}");
     }
+    assert_eq!(
+        recorded.iter().map(|r| r.0).collect::<Vec<_>>(),
+        actual.iter().map(|r| r.0).collect::<Vec<_>>()
+    );
     let f = data.scalars("/params/frequency_hz", "time");
     assert_eq!(
         f.last().unwrap().0,
@@ -239,7 +244,7 @@ fn a_recording_killed_with_sigkill_is_readable_up_to_its_last_second() {
     assert!(start.elapsed() < Duration::from_secs(10));
 
     let data = RecordingData::read(&path).expect("readable after SIGKILL");
-    let wall = data.scalars("/params/frequency_hz", "wall_time");
+    let wall = data.scalars("/joints/angle_deg", "wall_time");
     let last = wall.last().expect("some ticks were written").0 as f64 * 1e-9;
     eprintln!(
         "after SIGKILL the newest tick on disk is {:.3} s old",

@@ -101,6 +101,12 @@ fn every_study_on_a_reduced_grid_has_the_expected_shape() {
         "{:?}",
         rec.entities()
     );
+    // Its start and its report, as in every recording.
+    assert!(rec.entities().contains("/events"), "{:?}", rec.entities());
+    assert!(
+        rec.text_document("/report")
+            .is_some_and(|r| r.contains("robofish study"))
+    );
     assert!(written.len() >= 15);
     let _ = std::fs::remove_dir_all(dir);
 }

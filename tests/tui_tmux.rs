@@ -58,8 +58,9 @@ fn operator_session_in_tmux_is_recorded() {
     }
     assert!(events.last().unwrap().starts_with("E-STOP"), "{events:?}");
     // The applied frequency ramps to the typed value.
+    let ticks = data.scalars("/joints/angle_deg", "tick");
+    assert!(ticks.len() > 100, "{} ticks recorded", ticks.len());
     let f = data.scalars("/params/frequency_hz", "tick");
-    assert!(f.len() > 100, "{} ticks recorded", f.len());
     assert!(
         f.iter().any(|(_, v)| (v - 1.1).abs() < 1e-9),
         "frequency never reached 1.1 Hz"

@@ -198,6 +198,20 @@ pub fn write_all(r: &StudyResults, claims: &[Claim], dir: &Path) -> anyhow::Resu
 fn write_recording(plots: &[Plot], summary: &str, path: &Path) -> anyhow::Result<()> {
     let rec = rerun::RecordingStreamBuilder::new("robofish-study").save(path)?;
     rec.log_static("study/summary", &rerun::TextDocument::new(summary))?;
+    // As every robofish recording: how it started, and its report, in the event log.
+    let command_line = std::env::args().collect::<Vec<_>>().join(" ");
+    rec.log_static(
+        "events",
+        &rerun::TextLog::new(format!(
+            "started: robofish {} study; {command_line}",
+            env!("CARGO_PKG_VERSION")
+        ))
+        .with_level(rerun::TextLogLevel::INFO),
+    )?;
+    rec.log_static(
+        "report",
+        &rerun::TextDocument::from_markdown(format!("```text\n{summary}\n```")),
+    )?;
     for plot in plots {
         for (i, (name, pts)) in plot.curves.iter().enumerate() {
             let strip: Vec<[f32; 2]> = pts.iter().map(|(x, y)| [*x as f32, *y as f32]).collect();

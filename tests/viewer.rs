@@ -1,0 +1,351 @@
+//! Recordings against the real Rerun parts: the blueprint read back from the file (every view's
+//! query must match recorded data, so no view can silently go empty again), a live stream to a
+//! real receiver (`rerun --port P --save FILE`), and the real viewer rendering a recording under
+//! Xvfb (`rerun FILE --screenshot-to PNG`). The viewer comes from `pip install
+//! rerun-sdk==0.36.3`; `.ci/test-deps` installs it with Xvfb and Mesa's software Vulkan.
+
+mod common;
+
+use common::{output_text, robofish_in, temp_dir};
+use robofish::recording::reader::{BlueprintView, RecordingData};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const VIEWER: &str = "rerun-sdk==0.36.3";
+
+/// The `rerun` command of the pinned version, or a failure that says how to install it.
+fn rerun_cli() -> Command {
+    let version = Command::new("rerun").arg("--version").output();
+    let ok = version
+        .as_ref()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).contains("0.36.3"));
+    assert!(
+        ok,
+        "these tests need the Rerun viewer 0.36.3 on the PATH: pip install {VIEWER} \
+         (or run .ci/test-deps); found {version:?}"
+    );
+    Command::new("rerun")
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn wait_for_port(port: u16) {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(Instant::now() < deadline, "nothing listens on port {port}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Ends a child as Ctrl-C does, so it finishes its files.
+fn interrupt(child: &mut Child) {
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while child.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < deadline, "it did not stop");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn sim_recording(dir: &Path) -> PathBuf {
+    let rrd = dir.join("sim.rrd");
+    let o = robofish_in(
+        dir,
+        &[
+            "sim",
+            "--headless",
+            "--duration",
+            "5",
+            "--record",
+            rrd.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    rrd
+}
+
+fn tank_recording(dir: &Path) -> PathBuf {
+    use robofish::config::FishFile;
+    use robofish::tank::emulator::Emulator;
+    use robofish::tank::fish_limits::{board_limits, servo_rate_us_per_s};
+    let file = FishFile::prototype();
+    let port = dir.join("port");
+    let _emulator =
+        Emulator::start(&port, board_limits(&file), servo_rate_us_per_s(&file)).unwrap();
+    let rrd = dir.join("tank.rrd");
+    let profile = concat!(env!("CARGO_MANIFEST_DIR"), "/profiles/turn.toml");
+    let o = robofish_in(
+        dir,
+        &[
+            "play",
+            profile,
+            "--on",
+            "tank",
+            "--port",
+            port.to_str().unwrap(),
+            "--headless",
+            "--speed",
+            "15",
+            "--record",
+            rrd.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    rrd
+}
+
+/// Whether a view query (`+ /a/b` or `+ /a/**`) takes the entity `e`.
+fn matches(query: &str, e: &str) -> bool {
+    let q = query.trim_start_matches("+ ").trim();
+    match q.strip_suffix("/**") {
+        Some("") => true,
+        Some(prefix) => e == prefix || e.starts_with(&format!("{prefix}/")),
+        None => e == q,
+    }
+}
+
+fn check_views(rrd: &Path, want: &[&str]) -> Vec<BlueprintView> {
+    let data = RecordingData::read(rrd).unwrap();
+    let views = data.blueprint_views();
+    assert!(!views.is_empty(), "{}: no blueprint", rrd.display());
+    let recorded = data.entities_over_time();
+    for v in &views {
+        for q in &v.queries {
+            assert!(
+                q.starts_with("+ /") && !q.trim_end_matches("/**").contains('*'),
+                "view '{}': the query '{q}' is not one Rerun's filters have",
+                v.name
+            );
+        }
+        let hits: Vec<&String> = recorded
+            .iter()
+            .filter(|e| v.queries.iter().any(|q| matches(q, e)))
+            .collect();
+        assert!(
+            !hits.is_empty(),
+            "view '{}' ({}) shows nothing: its queries {:?} match none of {recorded:?}",
+            v.name,
+            v.class,
+            v.queries
+        );
+    }
+    for name in want {
+        assert!(
+            views.iter().any(|v| v.name.starts_with(name)),
+            "no view '{name}' in {:?}",
+            views.iter().map(|v| &v.name).collect::<Vec<_>>()
+        );
+    }
+    views
+}
+
+#[test]
+fn every_view_of_the_blueprint_shows_recorded_data_on_the_simulator_and_at_the_tank() {
+    let dir = temp_dir("viewer-blueprint");
+    let sim = check_views(
+        &sim_recording(&dir),
+        &[
+            "Top view",
+            "Speed (m/s)",
+            "Heading (deg)",
+            "Joints (deg)",
+            "Joint torque",
+            "tail-beat frequency (Hz)",
+            "Events",
+            "Report",
+        ],
+    );
+    let top = sim.iter().find(|v| v.class == "2D").unwrap();
+    assert_eq!(top.origin, "/world/fish", "the top view follows the fish");
+    let tank = check_views(
+        &tank_recording(&dir),
+        &[
+            "Joints (deg)",
+            "Servo pulses (us)",
+            "Link round trip (ms)",
+            "Events",
+        ],
+    );
+    // No pose at the tank: no top view and no speed to show empty.
+    assert!(
+        tank.iter()
+            .all(|v| v.class != "2D" && !v.name.starts_with("Speed")),
+        "{tank:?}"
+    );
+    // One quantity per view: no view mixes the gait parameters.
+    for v in sim.iter().chain(&tank) {
+        let params = v
+            .queries
+            .iter()
+            .filter(|q| q.contains("/params/") || q.contains("/applied/"))
+            .map(|q| q.rsplit('/').next().unwrap().to_string())
+            .collect::<std::collections::BTreeSet<_>>();
+        assert!(params.len() <= 1, "view '{}' mixes {params:?}", v.name);
+    }
+}
+
+#[test]
+fn every_recording_has_its_start_and_its_report_as_events() {
+    let dir = temp_dir("viewer-events");
+    let data = RecordingData::read(&sim_recording(&dir)).unwrap();
+    let events: Vec<String> = data
+        .text_log("/events", "time")
+        .into_iter()
+        .map(|(_, t)| t)
+        .collect();
+    assert!(
+        events
+            .first()
+            .is_some_and(|e| e.starts_with("started: robofish")
+                && e.contains("sim backend")
+                && e.contains("--headless")),
+        "{events:?}"
+    );
+    assert!(
+        events.iter().any(|e| e.starts_with("report: ")),
+        "{events:?}"
+    );
+    let report = data.text_document("/report").expect("the closing report");
+    assert!(report.contains("| speed |"), "{report}");
+}
+
+#[test]
+fn connect_streams_to_a_real_receiver_what_the_file_holds() {
+    let dir = temp_dir("viewer-connect");
+    let port = free_port();
+    let received = dir.join("received.rrd");
+    let mut receiver = rerun_cli()
+        .args(["--port", &port.to_string(), "--save"])
+        .arg(&received)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for_port(port);
+    let file = dir.join("file.rrd");
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let o = robofish_in(
+        &dir,
+        &[
+            "sim",
+            "--headless",
+            "--duration",
+            "5",
+            "--record",
+            file.to_str().unwrap(),
+            "--connect",
+            &url,
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    assert!(
+        !output_text(&o).contains("no Rerun viewer"),
+        "{}",
+        output_text(&o)
+    );
+    std::thread::sleep(Duration::from_millis(500));
+    interrupt(&mut receiver);
+    let (a, b) = (
+        RecordingData::read(&file).unwrap(),
+        RecordingData::read(&received).expect("the receiver saved the stream"),
+    );
+    assert_eq!(a.entities(), b.entities(), "the stream and the file differ");
+    let (ja, jb) = (
+        a.scalars("/joints/angle_deg", "tick"),
+        b.scalars("/joints/angle_deg", "tick"),
+    );
+    assert!(ja.len() > 1000, "{} ticks", ja.len());
+    assert_eq!(ja, jb, "the joints streamed are the joints written");
+    assert_eq!(b.blueprint_views().len(), a.blueprint_views().len());
+
+    // Nobody listening: a warning, and the file is written all the same.
+    let port = free_port();
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let alone = dir.join("alone.rrd");
+    let o = robofish_in(
+        &dir,
+        &[
+            "sim",
+            "--headless",
+            "--duration",
+            "5",
+            "--record",
+            alone.to_str().unwrap(),
+            "--connect",
+            &url,
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    assert!(
+        output_text(&o).contains(&format!("no Rerun viewer answers at {url}")),
+        "{}",
+        output_text(&o)
+    );
+    assert!(RecordingData::read(&alone).is_ok());
+    // A URL that is not a viewer's is refused before anything runs.
+    let o = robofish_in(
+        &dir,
+        &["sim", "--headless", "--connect", "http://example/x"],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", output_text(&o));
+    assert!(
+        output_text(&o).contains("--connect http://example/x"),
+        "{}",
+        output_text(&o)
+    );
+}
+
+#[test]
+fn the_real_viewer_renders_a_recording() {
+    let dir = temp_dir("viewer-screenshot");
+    let rrd = sim_recording(&dir);
+    let shot = dir.join("viewer.png");
+    let display = format!(":{}", 90 + std::process::id() % 100);
+    let mut xvfb = Command::new("Xvfb")
+        .args([display.as_str(), "-screen", "0", "1600x1000x24"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("Xvfb: apt-get install -y xvfb mesa-vulkan-drivers (or run .ci/test-deps)");
+    std::thread::sleep(Duration::from_millis(500));
+    let o = rerun_cli()
+        .arg(&rrd)
+        .arg("--screenshot-to")
+        .arg(&shot)
+        .args([
+            "--window-size",
+            "1600x1000",
+            "--port",
+            &free_port().to_string(),
+        ])
+        .env("DISPLAY", &display)
+        .output()
+        .unwrap();
+    let _ = xvfb.kill();
+    let _ = xvfb.wait();
+    let log = output_text(&o);
+    // The viewer 0.36.3 panics on its way out after a screenshot ("Failed to take store hub");
+    // the picture is written before that.
+    assert!(log.contains("Screenshot saved"), "{log}");
+    let png = std::fs::read(&shot).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let width = u32::from_be_bytes(png[16..20].try_into().unwrap());
+    let height = u32::from_be_bytes(png[20..24].try_into().unwrap());
+    // 1600x1000 logical points, at the display's scale factor.
+    assert_eq!(width * 1000, height * 1600, "{width}x{height}");
+    assert!(width >= 1600, "{width}x{height}");
+    // A blank window compresses to a few kB; plots, text and the fish do not.
+    assert!(png.len() > 100_000, "{} bytes: a blank picture?", png.len());
+    if let Ok(out) = std::env::var("ROBOFISH_SCREENSHOT_TO") {
+        std::fs::copy(&shot, out).unwrap();
+    }
+}
