@@ -425,7 +425,24 @@ impl SchemaWriter {
                         r.speed_m_s, r.speed_bl_s, r.window_periods
                     ))
                     .with_level(rerun::TextLogLevel::INFO),
-                )
+                )?;
+                // What the real servos would not do, as warnings.
+                for (ratio, what) in [
+                    (r.torque_to_stall_ratio, "peak joint torque"),
+                    (r.servo_rate_to_max_ratio, "peak servo rate"),
+                ] {
+                    if ratio > 1.0 {
+                        rec.log(
+                            EVENTS,
+                            &rerun::TextLog::new(format!(
+                                "warning: the {what} is {:.0} % of what the servo can do",
+                                100.0 * ratio
+                            ))
+                            .with_level(rerun::TextLogLevel::WARN),
+                        )?;
+                    }
+                }
+                Ok(())
             }
             Record::Event {
                 tick,
