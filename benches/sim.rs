@@ -14,10 +14,7 @@ fn simulation() -> (Simulation, StepInputs) {
     let settings = SwimSettings::defaults(&fish);
     let model = FishModel::new(fish, HydroModel::Lighthill, ServoModel::Lag);
     let sim = Simulation::new(model, settings.shape(), 1e-3).expect("default gait");
-    let inputs = StepInputs {
-        frequency_hz: settings.frequency_hz,
-        bias_command_rad: 0.0,
-    };
+    let inputs = StepInputs::gait(settings.frequency_hz, 0.0);
     (sim, inputs)
 }
 

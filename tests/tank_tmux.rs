@@ -88,6 +88,11 @@ fn tank_interface_on_the_emulator_arms_swims_and_stops() {
     };
     let s = wait_for(&session, "link OK");
     assert!(s.contains("robofish tank |"), "{s}");
+    // The robot has no pose sensor: the top view and the path are the model's, and say so.
+    assert!(
+        s.contains("PREDICTED top view") && s.contains("PREDICTED path"),
+        "{s}"
+    );
     keys(&["a"]);
     wait_for(&session, "Arm the fish?");
     keys(&["y"]);

@@ -166,20 +166,42 @@ fn every_view_of_the_blueprint_shows_recorded_data_on_the_simulator_and_at_the_t
     );
     let top = sim.iter().find(|v| v.class == "2D").unwrap();
     assert_eq!(top.origin, "/world/fish", "the top view follows the fish");
+    let tank_rrd = tank_recording(&dir);
+    // The tank recording carries the predicted pose and path, under their own root.
+    let recorded = RecordingData::read(&tank_rrd).unwrap().entities_over_time();
+    for e in [
+        "/predicted/world/fish",
+        "/predicted/world/path",
+        "/predicted/world/tail_tip",
+        "/predicted/state/speed_m_s",
+    ] {
+        assert!(recorded.contains(e), "no {e} in {recorded:?}");
+    }
+    assert!(
+        !recorded.contains("/world/fish"),
+        "the prediction is never the fish itself"
+    );
     let tank = check_views(
-        &tank_recording(&dir),
+        &tank_rrd,
         &[
+            "PREDICTED top view",
+            "Predicted speed (m/s)",
             "Joints (deg)",
             "Servo pulses (us)",
             "Link round trip (ms)",
             "Events",
         ],
     );
-    // No pose at the tank: no top view and no speed to show empty.
+    // No pose sensor at the tank: the top view is the predicted fish's, and says so.
+    let top = tank
+        .iter()
+        .find(|v| v.class == "2D")
+        .expect("a predicted top view");
+    assert!(top.name.starts_with("PREDICTED"), "{top:?}");
+    assert_eq!(top.origin, "/predicted/world/fish");
     assert!(
-        tank.iter()
-            .all(|v| v.class != "2D" && !v.name.starts_with("Speed")),
-        "{tank:?}"
+        tank.iter().all(|v| !v.name.starts_with("Speed")),
+        "no speed of the robot itself: {tank:?}"
     );
     // One quantity per view: no view mixes the gait parameters.
     for v in sim.iter().chain(&tank) {

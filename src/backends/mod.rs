@@ -22,8 +22,12 @@ pub struct Telemetry {
     /// The host's rate limiter held a joint back this tick (at the tank: the pulses asked for
     /// would move the servo faster than its top speed). The simulator has no host limiter.
     pub rate_limited: [bool; 2],
-    /// The simulator's full physical state (pose, torques, forces); `None` at the tank.
+    /// The simulator's full physical state (pose, torques, forces). At the tank, the predicted
+    /// fish's (see `predicted`).
     pub physics: Option<StepSample>,
+    /// `physics` is a model's prediction beside the robot, not the fish itself: at the tank,
+    /// where the robot has no pose sensor.
+    pub predicted: bool,
     /// The serial link's health, at the tank.
     pub link: Option<crate::tank::link::LinkHealth>,
     /// Something the operator must know (link lost, link back).

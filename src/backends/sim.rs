@@ -65,10 +65,7 @@ impl Backend for SimBackend {
     fn tick(&mut self, command: &TickCommand, dt_s: f64) -> Result<Telemetry, BackendError> {
         self.sim.model.hydro = command.hydro;
         self.sim.set_shape(command.settings.shape())?;
-        let inputs = StepInputs {
-            frequency_hz: command.settings.frequency_hz,
-            bias_command_rad: command.settings.steering_rad,
-        };
+        let inputs = StepInputs::gait(command.settings.frequency_hz, command.settings.steering_rad);
         let steps = (dt_s / self.sim.dt_s()).round().max(1.0) as usize;
         for _ in 0..steps {
             let sample = self.sim.step(&inputs);
@@ -85,6 +82,7 @@ impl Backend for SimBackend {
             joint_rad: s.joint_rad,
             pulse_us: [0, 1].map(|j| self.calibration[j].pulse_us(s.joint_command_rad[j])),
             physics: Some(s),
+            predicted: false,
             link: None,
             notice: None,
             rate_limited: [false; 2],

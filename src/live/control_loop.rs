@@ -95,10 +95,10 @@ pub fn tick_record(snapshot: &Snapshot, head_length_m: f64, real_time: bool) -> 
         joint_command_rad: t.joint_command_rad,
         joint_rad: t.joint_rad,
         pulse_us: t.pulse_us,
-        physics: t
-            .physics
-            .as_ref()
-            .map(|p| PhysicsRecord::from_sample(p, head_length_m)),
+        physics: t.physics.as_ref().map(|p| PhysicsRecord {
+            predicted: t.predicted,
+            ..PhysicsRecord::from_sample(p, head_length_m)
+        }),
         link: t.link,
     }
 }

@@ -17,6 +17,28 @@ pub struct StepInputs {
     pub frequency_hz: f64,
     /// `b_cmd`, what the bias follows.
     pub bias_command_rad: f64,
+    /// Joint commands from outside instead of the gait's (docs/model.md, "the predicted fish"):
+    /// the commands a board acknowledged, for the model to swim beside the robot. The servo model
+    /// follows them as it follows the gait's.
+    pub prescribed: Option<PrescribedCommand>,
+}
+
+impl StepInputs {
+    /// The gait's own commands at `frequency_hz`, steered by `bias_command_rad`.
+    pub fn gait(frequency_hz: f64, bias_command_rad: f64) -> Self {
+        Self {
+            frequency_hz,
+            bias_command_rad,
+            prescribed: None,
+        }
+    }
+}
+
+/// Joint commands held over a step: angles at its start, and the rate they move at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrescribedCommand {
+    pub angle_rad: [f64; 2],
+    pub rate_rad_s: [f64; 2],
 }
 
 /// Everything computed in one evaluation of the derivative.
@@ -65,13 +87,16 @@ impl FishModel {
         let tau_b = self.fish.steering.time_constant_s;
         let bias_rate = (inputs.bias_command_rad - s.bias_rad) / tau_b;
         let phase_rate = TAU * inputs.frequency_hz;
-        let command = joint_command(
-            shape,
-            s.phase_rad,
-            phase_rate,
-            [s.bias_rad, bias_rate, -bias_rate / tau_b],
-            self.fish.joint_limit_rad,
-        );
+        let command = match inputs.prescribed {
+            None => joint_command(
+                shape,
+                s.phase_rad,
+                phase_rate,
+                [s.bias_rad, bias_rate, -bias_rate / tau_b],
+                self.fish.joint_limit_rad,
+            ),
+            Some(p) => prescribed_command(&p, self.fish.joint_limit_rad),
+        };
         let (joint_rad, joint_rate, joint_acc) = match self.servo {
             ServoModel::Ideal => (
                 command.angle_rad,
@@ -163,4 +188,16 @@ impl FishModel {
     pub fn invariants(&self, e: &Evaluation) -> ChainInvariants {
         dynamics::invariants(&self.mass, &e.chain)
     }
+}
+
+/// An outside command as the joints take it: clamped to the joint limit like the gait's.
+fn prescribed_command(p: &PrescribedCommand, joint_limit_rad: f64) -> JointCommand {
+    let mut out = JointCommand::default();
+    for j in 0..2 {
+        let a = p.angle_rad[j];
+        out.clamped[j] = a.abs() > joint_limit_rad;
+        out.angle_rad[j] = a.clamp(-joint_limit_rad, joint_limit_rad);
+        out.rate_rad_s[j] = if out.clamped[j] { 0.0 } else { p.rate_rad_s[j] };
+    }
+    out
 }

@@ -17,7 +17,7 @@ pub mod state;
 pub mod wave;
 
 pub use fish::{Fish, GaitParams};
-pub use fish_model::{Evaluation, FishModel, StepInputs};
+pub use fish_model::{Evaluation, FishModel, PrescribedCommand, StepInputs};
 pub use gait::{GaitKind, GaitShape, ShapeParams};
 pub use hydro::HydroModel;
 pub use kinematics::Vec2;

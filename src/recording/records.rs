@@ -48,6 +48,8 @@ pub struct TickRecord {
 /// The simulated fish's state at a tick.
 #[derive(Clone, Debug)]
 pub struct PhysicsRecord {
+    /// A model's prediction beside the robot (at the tank), recorded under `predicted/`.
+    pub predicted: bool,
     pub phase_rad: f64,
     pub joint_rate_rad_s: [f64; 2],
     pub joint_torque_n_m: [f64; 2],
@@ -100,6 +102,7 @@ pub const SAFETY_ESTOPPED: u8 = 2;
 impl PhysicsRecord {
     pub fn from_sample(s: &StepSample, head_length_m: f64) -> Self {
         Self {
+            predicted: false,
             phase_rad: s.phase_rad,
             joint_rate_rad_s: s.joint_rate_rad_s,
             joint_torque_n_m: s.joint_torque_n_m,

@@ -67,6 +67,8 @@ const TAIL_TIP: &str = "world/tail_tip";
 const PATH: &str = "world/path";
 /// The closing report, as markdown.
 pub const REPORT: &str = "report";
+/// Where the predicted fish of the tank goes: `predicted/world/fish`, `predicted/state/...`.
+pub const PREDICTED: &str = "predicted";
 /// Joint 1 commanded and actual, joint 2 commanded and actual, in degrees.
 pub const JOINT_ANGLES: &str = "joints/angle_deg";
 /// The pulses sent to the servos (at the tank; on the simulator they follow from the commands).
@@ -86,16 +88,18 @@ fn gait_views() -> Vec<Layout> {
         .map(|p| {
             let target = entities::param(entities::TARGET_PARAMS, p.key());
             let applied = entities::param(entities::APPLIED_PARAMS, p.key());
-            series_view(
-                &format!("{} ({})", p.long_name(), p.unit()),
-                &[&target, &applied],
-            )
+            let name = match p.unit() {
+                "" => p.long_name().to_string(),
+                unit => format!("{} ({unit})", p.long_name()),
+            };
+            series_view(&name, &[&target, &applied])
         })
         .collect()
 }
 
-/// The layout the viewer opens on. Only views that have data with this backend: at the tank
-/// there is no pose (the robot has no pose sensor), so no top view and no speed.
+/// The layout the viewer opens on, with only views that have data with this backend. At the
+/// tank the robot has no pose sensor: the top view and the motion are the predicted fish's,
+/// and named so.
 pub fn layout(info: &StaticInfo) -> Layout {
     let tank = info.backend == "tank";
     let joints = Layout::Horizontal(
@@ -119,6 +123,29 @@ pub fn layout(info: &StaticInfo) -> Layout {
         "Gait parameters",
         Box::new(Layout::Horizontal(gait_views(), vec![])),
     );
+    let top_view = |root: &str, name: &str| {
+        let at = |e: &str| format!("{root}{e}");
+        Layout::View(
+            ViewSpec::new(
+                ViewKind::Spatial2D,
+                name,
+                &format!("/{}", at(FISH)),
+                &[&format!("+ /{}/**", at("world"))],
+            )
+            .with_history(&at(TAIL_TIP), History::Seconds(TRAIL_S))
+            .with_history(&at(PATH), History::All)
+            .with_bounds([-0.75, 0.75, -0.45, 0.45]),
+        )
+    };
+    let motion = |root: &str, speed: &str, heading: &str| {
+        Layout::Vertical(
+            vec![
+                series_view(speed, &[&format!("{root}{}", entities::SPEED_M_S)]),
+                series_view(heading, &[&format!("{root}{}", entities::HEADING_DEG)]),
+            ],
+            vec![],
+        )
+    };
     if tank {
         let link = Layout::Horizontal(
             vec![
@@ -134,26 +161,38 @@ pub fn layout(info: &StaticInfo) -> Layout {
             ],
             vec![],
         );
-        return Layout::Vertical(vec![joints, link, gait, events], vec![3.0, 2.0, 2.0, 2.0]);
+        // The robot has no pose sensor: what the top view shows is the model's prediction.
+        let root = format!("{PREDICTED}/");
+        let predicted = Layout::Horizontal(
+            vec![
+                top_view(
+                    &root,
+                    "PREDICTED top view (a model on the acknowledged commands, not a measurement)",
+                ),
+                motion(&root, "Predicted speed (m/s)", "Predicted heading (deg)"),
+            ],
+            vec![3.0, 2.0],
+        );
+        return Layout::Vertical(
+            vec![
+                predicted,
+                joints,
+                Layout::Horizontal(
+                    vec![
+                        Layout::Tabs(vec![gait, Layout::Named("Link", Box::new(link))]),
+                        events,
+                    ],
+                    vec![3.0, 2.0],
+                ),
+            ],
+            vec![4.0, 2.0, 3.0],
+        );
     }
-    let top = Layout::View(
-        ViewSpec::new(
-            ViewKind::Spatial2D,
-            "Top view (follows the fish): links, target wave, 2 s of tail trail, path",
-            &format!("/{FISH}"),
-            &["+ /world/**"],
-        )
-        .with_history(TAIL_TIP, History::Seconds(TRAIL_S))
-        .with_history(PATH, History::All)
-        .with_bounds([-0.75, 0.75, -0.45, 0.45]),
+    let top = top_view(
+        "",
+        "Top view (follows the fish): links, target wave, 2 s of tail trail, path",
     );
-    let motion = Layout::Vertical(
-        vec![
-            series_view("Speed (m/s)", &[entities::SPEED_M_S]),
-            series_view("Heading (deg)", &[entities::HEADING_DEG]),
-        ],
-        vec![],
-    );
+    let motion = motion("", "Speed (m/s)", "Heading (deg)");
     let per_beat = Layout::Named(
         "Per tail beat",
         Box::new(Layout::Horizontal(
@@ -289,7 +328,12 @@ impl SchemaWriter {
             entities::META_FISH_FILE,
             &rerun::TextDocument::from_markdown(format!("```toml\n{}\n```", info.fish_file_text)),
         )?;
-        Self::log_styles(rec)?;
+        let root = if info.backend == "tank" {
+            format!("{PREDICTED}/")
+        } else {
+            String::new()
+        };
+        Self::log_styles(rec, &root)?;
         set_time(rec, 0, 0.0);
         rec.log(
             EVENTS,
@@ -305,8 +349,10 @@ impl SchemaWriter {
         )
     }
 
-    /// Series names, colours and line styles, once for the whole recording.
-    fn log_styles(rec: &RecordingStream) -> Result {
+    /// Series names, colours and line styles, once for the whole recording; the fish's under
+    /// `root` (`predicted/` for the predicted fish at the tank).
+    fn log_styles(rec: &RecordingStream, root: &str) -> Result {
+        let at = |e: &str| format!("{root}{e}");
         const COMMANDED: u32 = 0x4C9AFFFF;
         const ACTUAL: u32 = 0xFFA040FF;
         const JOINT_1: u32 = 0x40C0E0FF;
@@ -358,26 +404,26 @@ impl SchemaWriter {
             )?;
         }
         rec.log_static(
-            FISH,
+            at(FISH),
             &rerun::LineStrips2D::update_fields()
                 .with_colors([0xE0E0E0FF, JOINT_1, JOINT_2])
                 .with_labels(["head", "body", "tail"])
                 .with_radii([0.004]),
         )?;
         rec.log_static(
-            TARGET_WAVE,
+            at(TARGET_WAVE),
             &rerun::LineStrips2D::update_fields()
                 .with_colors([0x4060FFFF])
                 .with_radii([0.002]),
         )?;
         rec.log_static(
-            TAIL_TIP,
+            at(TAIL_TIP),
             &rerun::Points2D::update_fields()
                 .with_colors([0xB0B0B0FF])
                 .with_radii([0.005]),
         )?;
         rec.log_static(
-            PATH,
+            at(PATH),
             &rerun::Points2D::update_fields()
                 .with_colors([0xF0C040FF])
                 .with_radii([0.008]),
@@ -586,20 +632,28 @@ impl SchemaWriter {
     }
 
     fn log_physics(&mut self, rec: &RecordingStream, t: &TickRecord, p: &PhysicsRecord) -> Result {
+        // A prediction goes under its own root, so it is never taken for the fish itself.
+        let at = |path: &str| {
+            if p.predicted {
+                format!("{PREDICTED}/{path}")
+            } else {
+                path.to_string()
+            }
+        };
         if self.torque.due(t.time_s, TORQUE_EVERY_S) {
-            rec.log(TORQUES, &rerun::Scalars::new(p.joint_torque_n_m))?;
+            rec.log(at(TORQUES), &rerun::Scalars::new(p.joint_torque_n_m))?;
         }
         let c = p.centre_of_mass_m;
         if self.motion.due(t.time_s, MOTION_EVERY_S) {
-            scalar(rec, entities::SPEED_M_S, p.head_velocity_m_s.norm())?;
-            scalar(rec, entities::HEADING_DEG, p.heading_rad.to_degrees())?;
+            scalar(rec, &at(entities::SPEED_M_S), p.head_velocity_m_s.norm())?;
+            scalar(rec, &at(entities::HEADING_DEG), p.heading_rad.to_degrees())?;
         }
         if self.trail.due(t.time_s, TRAIL_EVERY_S) {
-            rec.log(TAIL_TIP, &rerun::Points2D::new([point(p.tail_tip_m)]))?;
+            rec.log(at(TAIL_TIP), &rerun::Points2D::new([point(p.tail_tip_m)]))?;
         }
         if self.centre.due(t.time_s, CENTRE_EVERY_S) {
-            scalar(rec, entities::CENTRE_X_M, c.x)?;
-            scalar(rec, entities::CENTRE_Y_M, c.y)?;
+            scalar(rec, &at(entities::CENTRE_X_M), c.x)?;
+            scalar(rec, &at(entities::CENTRE_Y_M), c.y)?;
         }
         if self.pose.due(t.time_s, POSE_EVERY_S) {
             let local = |v: Vec2| point(v - c);
@@ -611,10 +665,10 @@ impl SchemaWriter {
                 [local(o[1]), local(o[2])],
                 [local(o[2]), local(o[3])],
             ]);
-            rec.log(FISH, &[&frame as &dyn rerun::AsComponents, &links])?;
+            rec.log(at(FISH), &[&frame as &dyn rerun::AsComponents, &links])?;
         }
         if self.path.due(t.time_s, PATH_EVERY_S) {
-            rec.log(PATH, &rerun::Points2D::new([point(c)]))?;
+            rec.log(at(PATH), &rerun::Points2D::new([point(c)]))?;
         }
         if self.wave.due(t.time_s, WAVE_EVERY_S) {
             let info = &self.info;
@@ -631,7 +685,7 @@ impl SchemaWriter {
                     .into_iter()
                     .map(|v| point(v - c))
                     .collect();
-            rec.log(TARGET_WAVE, &rerun::LineStrips2D::new([strip]))?;
+            rec.log(at(TARGET_WAVE), &rerun::LineStrips2D::new([strip]))?;
         }
         Ok(())
     }

@@ -113,10 +113,7 @@ pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunO
     let mut navigator = spec
         .goal_m
         .map(|g| Navigator::new(g, spec.navigation_gains()));
-    let mut inputs = StepInputs {
-        frequency_hz: spec.settings.frequency_hz,
-        bias_command_rad: spec.settings.steering_rad,
-    };
+    let mut inputs = StepInputs::gait(spec.settings.frequency_hz, spec.settings.steering_rad);
     let mut previous: Option<StepSample> = None;
     let mut start_centre = None;
     let mut displacement_30s = None;

@@ -113,6 +113,11 @@ fn draw_params(frame: &mut Frame, app: &App, area: Rect) {
     );
 }
 
+/// What the top view, the path and the live figures show is the predicted fish (at the tank).
+fn predicted(app: &App) -> bool {
+    app.latest.as_ref().is_some_and(|s| s.telemetry.predicted)
+}
+
 fn fmt_opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("n/a".into(), |x| format!("{x:.digits$}"))
 }
@@ -156,7 +161,11 @@ fn draw_metrics(frame: &mut Frame, app: &App, area: Rect) {
     frame.render_widget(
         Paragraph::new(lines)
             .wrap(Wrap { trim: true })
-            .block(Block::bordered().title(" Live (last tail beat) ")),
+            .block(Block::bordered().title(if predicted(app) {
+                " Live, PREDICTED (last tail beat) "
+            } else {
+                " Live (last tail beat) "
+            })),
         area,
     );
 }
@@ -198,7 +207,11 @@ fn draw_top_view(frame: &mut Frame, app: &App, area: Rect) {
         .map(|(_, v)| (v.x, v.y))
         .collect();
     let canvas = Canvas::default()
-        .block(Block::bordered().title(" Top view: links, target wave (blue), tail trail "))
+        .block(Block::bordered().title(if predicted(app) {
+            " PREDICTED top view: a model on the acknowledged commands, not a measurement "
+        } else {
+            " Top view: links, target wave (blue), tail trail "
+        }))
         .marker(Marker::Braille)
         .x_bounds([centre.x - half_w, centre.x + half_w])
         .y_bounds([centre.y - half_h, centre.y + half_h])
@@ -243,7 +256,10 @@ fn draw_path(frame: &mut Frame, app: &App, area: Rect) {
         / f64::from(area.width.saturating_sub(2).max(1));
     let here = path.last().copied();
     let canvas = Canvas::default()
-        .block(Block::bordered().title(format!(" Path (+-{span:.0} m) ")))
+        .block(Block::bordered().title(format!(
+            " {}ath (+-{span:.0} m) ",
+            if predicted(app) { "PREDICTED p" } else { "P" }
+        )))
         .marker(Marker::Braille)
         .x_bounds([cx - span, cx + span])
         .y_bounds([cy - span * aspect, cy + span * aspect])

@@ -15,10 +15,7 @@ pub fn simulation(fish: Fish, hydro: HydroModel, servo: ServoModel, dt_s: f64) -
 }
 
 pub fn inputs(frequency_hz: f64, bias_command_rad: f64) -> StepInputs {
-    StepInputs {
-        frequency_hz,
-        bias_command_rad,
-    }
+    StepInputs::gait(frequency_hz, bias_command_rad)
 }
 
 /// Runs `steps` steps and returns every sample, plus the closing one.

@@ -4,6 +4,7 @@
 //! pulses). This file ties them into a tick: pulses and a heartbeat out, telemetry back.
 
 pub mod host_gait;
+pub mod predictor;
 pub mod pulse_shaper;
 pub mod serial_link;
 
@@ -14,6 +15,7 @@ use crate::model::Fish;
 use crate::protocol::{Hello, Message, PROTOCOL_VERSION};
 use crate::tank::link::{LinkHealth, LinkState};
 use host_gait::HostGait;
+use predictor::Predictor;
 use pulse_shaper::PulseShaper;
 use serial_link::SerialLink;
 pub use serial_link::{HELLO_TIMEOUT, RECONNECT_EVERY};
@@ -53,6 +55,8 @@ pub struct TankBackend {
     notices: VecDeque<String>,
     /// The board's limits and the calibration do not overlap: nothing may move.
     limits_refused: bool,
+    /// The model swimming beside the robot, on the commands the board acknowledges.
+    predictor: Predictor,
 }
 
 impl TankBackend {
@@ -69,6 +73,8 @@ impl TankBackend {
             .clone()
             .expect("SerialLink::open waits for the HELLO");
         let mut shaper = PulseShaper::new(calibration, fish.servo.max_rate_rad_s);
+        let predictor = Predictor::new(fish.clone(), &crate::sim::SwimSettings::defaults(&fish))
+            .expect("the fish's default gait is swimmable");
         let warnings =
             shaper
                 .hold_to_board(&hello.joints)
@@ -88,6 +94,7 @@ impl TankBackend {
             board_hello: hello,
             notices: warnings.into(),
             limits_refused: false,
+            predictor,
         })
     }
 
@@ -164,6 +171,7 @@ impl Backend for TankBackend {
                 .get(j)
                 .map_or(0.0, |&p| self.calibration[j].angle_rad(f64::from(p)))
         });
+        let acknowledged = (s.pulses_us.len() == 2).then_some(joint_rad);
         let link = LinkHealth {
             state,
             rtt_ms: s.rtt_ms,
@@ -175,6 +183,9 @@ impl Backend for TankBackend {
             reconnects: self.link.reconnects,
         };
         drop(s);
+        let predicted = self
+            .predictor
+            .step(acknowledged, &command.settings, command.hydro, dt_s);
         let lost_now = state == LinkState::Lost;
         let path = self.link.path().display();
         let notice = match (self.was_lost, lost_now) {
@@ -195,7 +206,8 @@ impl Backend for TankBackend {
             } else {
                 shaped.rate_limited
             },
-            physics: None,
+            physics: Some(predicted),
+            predicted: true,
             link: Some(link),
             notice,
             request_estop: lost_now || self.limits_refused,

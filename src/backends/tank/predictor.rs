@@ -1,0 +1,98 @@
+//! The predicted fish at the tank. The robot has no pose sensor, so the simulator swims beside
+//! it: the same fish model (drag, Lighthill's tail force, the servos' lag), driven by the joint
+//! commands the board acknowledges in TELEMETRY (its pulses back through the calibration), each
+//! held over the control tick with the rate it moved at since the last. Open loop: what the
+//! model says the robot does with those commands, never a measurement.
+
+use crate::model::{FishModel, HydroModel, PrescribedCommand, ServoModel, StepInputs};
+use crate::sim::{Simulation, StepSample, SwimSettings};
+
+/// The predictor's integration step: the simulator's default, stable for the prototype fish.
+pub const PREDICTOR_DT_S: f64 = 1e-3;
+
+pub struct Predictor {
+    sim: Simulation,
+    last_rad: Option<[f64; 2]>,
+}
+
+impl Predictor {
+    pub fn new(
+        fish: crate::model::Fish,
+        start: &SwimSettings,
+    ) -> Result<Self, crate::model::gait::GaitError> {
+        let model = FishModel::new(fish, HydroModel::Lighthill, ServoModel::Lag);
+        Ok(Self {
+            sim: Simulation::new(model, start.shape(), PREDICTOR_DT_S)?,
+            last_rad: None,
+        })
+    }
+
+    /// One control tick of `dt_s` on the acknowledged joint commands `acknowledged_rad` (none
+    /// before the board's first TELEMETRY: the joints stay where they are). The settings give
+    /// the wave the target is drawn from and the hydrodynamic model.
+    pub fn step(
+        &mut self,
+        acknowledged_rad: Option<[f64; 2]>,
+        settings: &SwimSettings,
+        hydro: HydroModel,
+        dt_s: f64,
+    ) -> StepSample {
+        self.sim.model.hydro = hydro;
+        // The shape only draws the target wave here; a shape the fish cannot swim keeps the last.
+        let _ = self.sim.set_shape(settings.shape());
+        let angle = acknowledged_rad.or(self.last_rad).unwrap_or([0.0; 2]);
+        let previous = self.last_rad.unwrap_or(angle);
+        let rate = [0, 1].map(|j| (angle[j] - previous[j]) / dt_s.max(1e-6));
+        self.last_rad = Some(angle);
+        let inputs = StepInputs {
+            prescribed: Some(PrescribedCommand {
+                angle_rad: angle,
+                rate_rad_s: rate,
+            }),
+            ..StepInputs::gait(settings.frequency_hz, 0.0)
+        };
+        let steps = (dt_s / self.sim.dt_s()).round().max(1.0) as usize;
+        for _ in 0..steps {
+            self.sim.step(&inputs);
+        }
+        self.sim.observe(&inputs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::FishFile;
+
+    #[test]
+    fn the_predicted_fish_swims_on_acknowledged_commands_and_rests_without_them() {
+        let file = FishFile::prototype();
+        let settings = SwimSettings::defaults(&file.fish);
+        let mut p = Predictor::new(file.fish.clone(), &settings).unwrap();
+        // No telemetry yet: it does not move.
+        for _ in 0..50 {
+            let s = p.step(None, &settings, HydroModel::Lighthill, 0.02);
+            assert!(
+                s.head_velocity_m_s.norm() < 1e-9,
+                "{:?}",
+                s.head_velocity_m_s
+            );
+        }
+        // The joints beating at 1 Hz, as a board would acknowledge them: it swims forward.
+        let mut last = None;
+        for k in 0..1500 {
+            let t = k as f64 * 0.02;
+            let w = std::f64::consts::TAU * t;
+            let q = [0.15 * w.sin(), 0.35 * (w - 1.0).sin()];
+            last = Some(p.step(Some(q), &settings, HydroModel::Lighthill, 0.02));
+        }
+        let s = last.unwrap();
+        assert!(
+            s.centre_of_mass_m.norm() > 1.0,
+            "swam {:?}",
+            s.centre_of_mass_m
+        );
+        // It follows the commands through the servo's lag, not exactly.
+        assert!(s.joint_rad[1].abs() <= 0.36, "{:?}", s.joint_rad);
+    }
+}
