@@ -1,6 +1,9 @@
 //! The live interface's costs: the time to draw one frame (120x40, a swimming fish), and, with
-//! the real control loop, recording and 30 fps drawing all running, the control loop's tick
-//! lateness (p50, p99) and the delay from a key press to the tick that carries its command.
+//! the real control loop, recording and 30 fps drawing all running for a 60 s session, the
+//! control loop's tick lateness (p50, p99, max) and the delay from a key press to the tick that
+//! carries its command: on the simulator and at the tank (the Rust emulator on a pty), each on
+//! an idle machine and with both cores loaded by a competing process. `ROBOFISH_BENCH_SECONDS`
+//! shortens the sessions.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ratatui::Terminal;
@@ -49,11 +52,58 @@ fn draw_time(c: &mut Criterion) {
     });
 }
 
-/// Ten seconds of the real loop at 50 Hz with recording on, the interface drawing at 30 fps
-/// and a key press every 70 to 130 ms.
-fn live_loop_figures() {
-    let (file, mut controller, backend) = parts();
+/// Two busy processes, one a core, until dropped.
+struct Load(std::process::Child);
+
+impl Load {
+    fn start() -> Self {
+        use std::os::unix::process::CommandExt;
+        Load(
+            std::process::Command::new("sh")
+                .args(["-c", "yes > /dev/null & yes > /dev/null & wait"])
+                .process_group(0)
+                .spawn()
+                .expect("sh"),
+        )
+    }
+}
+
+impl Drop for Load {
+    fn drop(&mut self) {
+        // The whole group: the shell and both of its `yes`.
+        // SAFETY: a signal to the process group this struct started.
+        unsafe { libc::kill(-(self.0.id() as i32), libc::SIGTERM) };
+        let _ = self.0.wait();
+    }
+}
+
+/// A session of the real loop at 50 Hz with recording on, the interface drawing at 30 fps and a
+/// key press every 70 to 130 ms, on `backend`.
+fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
+    let (file, mut controller, sim_backend) = parts();
     controller.apply(OperatorCommand::Arm);
+    let port = std::env::temp_dir().join(format!("robofish-bench-port-{}", std::process::id()));
+    let emulator = at_tank.then(|| {
+        robofish::tank::emulator::Emulator::start(
+            &port,
+            robofish::tank::fish_limits::board_limits(&file),
+            robofish::tank::fish_limits::servo_rate_us_per_s(&file),
+        )
+        .unwrap()
+    });
+    let backend: Box<dyn robofish::backends::Backend> = if at_tank {
+        Box::new(
+            robofish::backends::tank::TankBackend::connect(
+                &port,
+                file.fish.clone(),
+                file.calibration,
+            )
+            .unwrap(),
+        )
+    } else {
+        Box::new(sim_backend)
+    };
+    let _load = loaded.then(Load::start);
     let rrd = std::env::temp_dir().join(format!("robofish-bench-{}.rrd", std::process::id()));
     let recorder = Recorder::start(
         &RecordingTarget::File(rrd.clone()),
@@ -63,7 +113,7 @@ fn live_loop_figures() {
     let (tx, rx) = std::sync::mpsc::sync_channel::<Snapshot>(256);
     let control = spawn(
         controller,
-        Box::new(backend),
+        backend,
         recorder.handle(),
         50.0,
         file.fish.links[0].length_m,
@@ -82,7 +132,8 @@ fn live_loop_figures() {
         seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
         Duration::from_micros(70_000 + (seed >> 33) % 60_000)
     };
-    while start.elapsed() < Duration::from_secs(10) {
+    let priority = control.priority.label();
+    while start.elapsed() < Duration::from_secs(seconds) {
         while let Ok(s) = rx.try_recv() {
             app.on_snapshot(s);
         }
@@ -105,12 +156,19 @@ fn live_loop_figures() {
         std::thread::sleep(Duration::from_millis(1));
     }
     let summary = control.stop();
+    drop(emulator);
     let dropped = recorder.finish();
     let size = std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0);
     let _ = std::fs::remove_file(&rrd);
     let d = Percentiles::of(&draws);
     println!(
-        "live loop, 10 s at 50 Hz with recording and 30 fps drawing: {} ticks, tick lateness p50 {:.3} ms p99 {:.3} ms max {:.3} ms, overruns {}",
+        "live loop on the {}, {}, {seconds} s at 50 Hz with recording and 30 fps drawing, loop at {priority}: {} ticks, tick lateness p50 {:.3} ms p99 {:.3} ms max {:.3} ms, overruns {}",
+        if at_tank {
+            "tank (emulator)"
+        } else {
+            "simulator"
+        },
+        if loaded { "both cores loaded" } else { "idle" },
         summary.ticks,
         summary.lateness.p50_us / 1e3,
         summary.lateness.p99_us / 1e3,
@@ -136,7 +194,15 @@ fn live_loop_figures() {
 
 fn bench(c: &mut Criterion) {
     draw_time(c);
-    live_loop_figures();
+    let seconds = std::env::var("ROBOFISH_BENCH_SECONDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60);
+    for at_tank in [false, true] {
+        for loaded in [false, true] {
+            live_loop_figures(at_tank, loaded, seconds);
+        }
+    }
 }
 
 criterion_group!(benches, bench);

@@ -37,6 +37,8 @@ pub struct LoopSummary {
 pub struct LoopHandle {
     pub commands: Sender<LoopMessage>,
     pub thread: JoinHandle<LoopSummary>,
+    /// The scheduling the loop thread got (real time where the system allows).
+    pub priority: super::priority::LoopPriority,
 }
 
 impl LoopHandle {
@@ -113,10 +115,12 @@ pub fn spawn(
     mut sink: impl SnapshotSink,
 ) -> LoopHandle {
     let (sender, receiver) = channel();
+    let (priority_tx, priority_rx) = channel();
     let mut stepper = Stepper::new(controller, backend);
     let thread = std::thread::Builder::new()
         .name("control-loop".into())
         .spawn(move || {
+            let _ = priority_tx.send(super::priority::raise_current_thread());
             run(
                 &mut stepper,
                 &recorder,
@@ -127,9 +131,13 @@ pub fn spawn(
             )
         })
         .expect("spawn the control loop thread");
+    let priority = priority_rx
+        .recv()
+        .unwrap_or_else(|_| super::priority::LoopPriority::Normal("the loop did not start".into()));
     LoopHandle {
         commands: sender,
         thread,
+        priority,
     }
 }
 

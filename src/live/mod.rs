@@ -2,6 +2,7 @@
 //! operator commands and feeding the interface and the recording.
 
 pub mod control_loop;
+pub mod priority;
 pub mod stepper;
 pub mod timing;
 

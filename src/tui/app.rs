@@ -141,6 +141,8 @@ pub struct App {
     /// A profile given on the command line, played once armed: `(profile, speed, loop)`.
     pub pending_profile: Option<(Profile, f64, bool)>,
     pub profile_recording: Option<ProfileRecording>,
+    /// The control loop's scheduling, for the status bar (none before the loop runs).
+    pub loop_priority: Option<crate::live::priority::LoopPriority>,
 }
 
 impl App {
@@ -158,6 +160,7 @@ impl App {
             should_quit: false,
             pending_profile: None,
             profile_recording: None,
+            loop_priority: None,
         }
     }
 

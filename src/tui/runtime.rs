@@ -67,6 +67,13 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
         false,
         "disarmed: press a to arm, Space for E-STOP at any time, ? for help",
     );
+    match &control.priority {
+        crate::live::priority::LoopPriority::Normal(why) => {
+            app.log(true, format!("control loop at normal priority: {why}"))
+        }
+        p => app.log(false, format!("control loop priority: {}", p.label())),
+    }
+    app.loop_priority = Some(control.priority.clone());
 
     let mut terminal = ratatui::init();
     // A paste arrives as one event (ignored) instead of a key per character.

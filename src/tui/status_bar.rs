@@ -160,11 +160,23 @@ fn segments(app: &App) -> Vec<Segment> {
     // nothing about the loop now.
     let recent: Vec<f64> = app.recent_lateness_us.iter().map(|(_, l)| *l).collect();
     let p99_ms = crate::live::timing::Percentiles::of(&recent).p99_us / 1e3;
+    let rt = match &app.loop_priority {
+        Some(p @ crate::live::priority::LoopPriority::RealTime(_)) => format!(" ({})", p.label()),
+        _ => String::new(),
+    };
     out.push(seg(
         8,
-        vec![format!(" tick late p99 {p99_ms:.2} ms ").into()],
+        vec![format!(" tick late p99 {p99_ms:.2} ms{rt} ").into()],
         Some(vec![format!(" p99 {p99_ms:.1} ms ").into()]),
     ));
+    // A loop the system would not raise competes with everything else: say so.
+    if let Some(p @ crate::live::priority::LoopPriority::Normal(_)) = &app.loop_priority {
+        out.push(seg(
+            7,
+            vec![format!(" {} ", p.label()).yellow()],
+            Some(vec![" normal prio ".yellow()]),
+        ));
+    }
     out
 }
 
