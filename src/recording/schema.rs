@@ -271,6 +271,18 @@ impl Every {
     }
 }
 
+/// The last tick's parameters, and whether they were logged at it.
+#[derive(Clone, Copy)]
+struct LastSettings {
+    tick: u64,
+    time_s: f64,
+    unix_time_s: Option<f64>,
+    target: SwimSettings,
+    applied: SwimSettings,
+    safety_code: u8,
+    logged: bool,
+}
+
 /// Turns records into Rerun calls. What never changes is logged once as static (names, colours,
 /// the layout); what changes rarely is logged when it changes; the per-tick set is what a user
 /// plots, and the top view's trail and path come from the view's time ranges, not from
@@ -280,7 +292,7 @@ pub struct SchemaWriter {
     params: OnChange,
     /// The last tick's parameters, and whether they were logged: the last values are logged at
     /// the end, so every parameter's series reaches the recording's end.
-    last_params: Option<(Box<TickRecord>, bool)>,
+    last_params: Option<LastSettings>,
     link_counters: OnChange,
     rtt: Every,
     pose: Every,
@@ -553,7 +565,7 @@ impl SchemaWriter {
         )
     }
 
-    fn log_settings(rec: &RecordingStream, t: &TickRecord) -> Result {
+    fn log_settings(rec: &RecordingStream, t: &LastSettings) -> Result {
         Self::log_params(rec, entities::TARGET_PARAMS, &t.target)?;
         Self::log_params(rec, entities::APPLIED_PARAMS, &t.applied)?;
         scalar(rec, entities::SAFETY, f64::from(t.safety_code))
@@ -561,7 +573,7 @@ impl SchemaWriter {
 
     /// The end of the recording: the parameters as they were at the last tick.
     pub fn finish(&mut self, rec: &RecordingStream) -> Result {
-        if let Some((t, false)) = self.last_params.take() {
+        if let Some(t) = self.last_params.take().filter(|t| !t.logged) {
             set_time(rec, t.tick, t.time_s);
             if let Some(wall) = t.unix_time_s {
                 rec.set_timestamp_secs_since_epoch(TIMELINE_WALL, wall);
@@ -586,13 +598,19 @@ impl SchemaWriter {
             })
             .chain([f64::from(t.safety_code)])
             .collect();
-        let due = self.params.due(settings, t.time_s);
-        if due {
-            Self::log_settings(rec, t)?;
+        let last = LastSettings {
+            tick: t.tick,
+            time_s: t.time_s,
+            unix_time_s: t.unix_time_s,
+            target: t.target,
+            applied: t.applied,
+            safety_code: t.safety_code,
+            logged: self.params.due(settings, t.time_s),
+        };
+        if last.logged {
+            Self::log_settings(rec, &last)?;
         }
-        let mut last = Box::new(t.clone());
-        last.physics = None;
-        self.last_params = Some((last, due));
+        self.last_params = Some(last);
         rec.log(
             JOINT_ANGLES,
             &rerun::Scalars::new([

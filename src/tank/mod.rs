@@ -7,3 +7,4 @@ pub mod board;
 pub mod emulator;
 pub mod fish_limits;
 pub mod link;
+pub mod pty_board;

@@ -10,15 +10,12 @@ use super::mcu::{Mcu, McuEvent};
 use super::pin_meter::{PinMeter, Pulse};
 use super::{CPU_HZ, cycles_to_ns};
 use crate::protocol::{BAUD, FrameDecoder, Message, Telemetry};
-use serialport::{SerialPort, TTYPort};
+use crate::tank::pty_board::{BoardLine, PtyBoard};
 use std::collections::VecDeque;
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, Sender, channel};
+use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
-use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// One 8N1 byte on the line (start, eight data bits, stop), in cycles.
 const BYTE_CYCLES: u64 = 10 * CPU_HZ / BAUD as u64;
@@ -78,11 +75,8 @@ struct Shared {
 }
 
 pub struct FirmwareBoard {
-    pub path: PathBuf,
     shared: Arc<Mutex<Shared>>,
-    inject: Sender<Vec<u8>>,
-    stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
+    port: PtyBoard,
 }
 
 impl FirmwareBoard {
@@ -90,42 +84,20 @@ impl FirmwareBoard {
     /// `keep_timeline`, every pulse and frame is kept for [`Self::timeline`].
     pub fn start(path: &Path, elf: &Path, keep_timeline: bool) -> std::io::Result<Self> {
         let mcu = Mcu::load(elf).map_err(std::io::Error::other)?;
-        let (mut master, slave) = TTYPort::pair().map_err(std::io::Error::other)?;
-        master
-            .set_timeout(Duration::from_millis(1))
-            .map_err(std::io::Error::other)?;
-        let pts = slave
-            .name()
-            .ok_or_else(|| std::io::Error::other("the pty has no name"))?;
-        let _ = std::fs::remove_file(path);
-        std::os::unix::fs::symlink(&pts, path)?;
         let shared = Arc::new(Mutex::new(Shared::default()));
-        let stop = Arc::new(AtomicBool::new(false));
-        let (inject, injected) = channel();
-        let thread = {
-            let (shared, stop) = (shared.clone(), stop.clone());
-            let bridge = Bridge {
-                mcu,
-                meter: PinMeter::default(),
-                from_host: FrameDecoder::default(),
-                from_board: FrameDecoder::default(),
-                pending: VecDeque::new(),
-                next_byte_cycle: 0,
-                keep_timeline,
-                events: vec![],
-                shared,
-            };
-            std::thread::Builder::new()
-                .name("firmware-board".into())
-                .spawn(move || bridge.run(master, slave, stop, injected))?
+        let bridge = Bridge {
+            mcu,
+            meter: PinMeter::default(),
+            from_host: FrameDecoder::default(),
+            from_board: FrameDecoder::default(),
+            pending: VecDeque::new(),
+            next_byte_cycle: 0,
+            keep_timeline,
+            events: vec![],
+            shared: shared.clone(),
         };
-        Ok(Self {
-            path: path.to_path_buf(),
-            shared,
-            inject,
-            stop,
-            thread: Some(thread),
-        })
+        let port = PtyBoard::start(path, "firmware-board", move |line| bridge.run(line))?;
+        Ok(Self { shared, port })
     }
 
     fn lock(&self) -> MutexGuard<'_, Shared> {
@@ -145,26 +117,12 @@ impl FirmwareBoard {
 
     /// Writes raw bytes toward the host (line noise).
     pub fn inject(&self, bytes: Vec<u8>) {
-        let _ = self.inject.send(bytes);
+        self.port.inject(bytes);
     }
 
     /// Closes the port, as a pulled cable does; the published path disappears.
-    pub fn stop(mut self) {
-        self.shutdown();
-    }
-
-    fn shutdown(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-        let _ = std::fs::remove_file(&self.path);
-    }
-}
-
-impl Drop for FirmwareBoard {
-    fn drop(&mut self) {
-        self.shutdown();
+    pub fn stop(self) {
+        self.port.stop();
     }
 }
 
@@ -182,19 +140,12 @@ struct Bridge {
 }
 
 impl Bridge {
-    fn run(
-        mut self,
-        mut master: TTYPort,
-        slave: TTYPort,
-        stop: Arc<AtomicBool>,
-        injected: Receiver<Vec<u8>>,
-    ) {
-        // Keeping the slave open means the master never sees a hang-up between host connections.
-        let _slave = slave;
+    fn run(mut self, line: BoardLine) {
+        let mut master = line.master;
         let start = Instant::now();
         let mut buf = [0u8; 512];
         let mut max_behind_ms: f64 = 0.0;
-        while !stop.load(Ordering::Relaxed) {
+        while !line.stop.load(std::sync::atomic::Ordering::Relaxed) {
             if let Ok(n) = master.read(&mut buf) {
                 let now = Instant::now();
                 self.pending.extend(buf[..n].iter().map(|&b| (b, now)));
@@ -276,7 +227,7 @@ impl Bridge {
             }
             self.events = events;
             self.events.clear();
-            while let Ok(noise) = injected.try_recv() {
+            while let Ok(noise) = line.injected.try_recv() {
                 to_host.extend(noise);
             }
             if !to_host.is_empty() {
