@@ -47,7 +47,7 @@ fn bench(c: &mut Criterion) {
             for i in 0..iters {
                 let r = records[(i as usize) % records.len()].clone();
                 let t = Instant::now();
-                log.log(Record::Tick(Box::new(r)));
+                log.log(Record::Tick(r));
                 total += t.elapsed();
                 if i % 2048 == 2047 {
                     std::thread::sleep(std::time::Duration::from_millis(20));
@@ -127,7 +127,7 @@ fn session_sizes(file: &FishFile) {
                     reconnects: 0,
                 });
             }
-            log.log(Record::Tick(Box::new(r)));
+            log.log(Record::Tick(r));
             if tick.is_multiple_of(50) && backend == "sim" {
                 log.log(Record::LiveMetrics {
                     tick,

@@ -176,6 +176,14 @@ fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
         summary.overruns
     );
     println!(
+        "tick work (wake-up to snapshot handed on): p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms at tick {}; the latest start was tick {}",
+        summary.work.p50_us / 1e3,
+        summary.work.p99_us / 1e3,
+        summary.work.max_us / 1e3,
+        summary.longest_tick,
+        summary.latest_tick
+    );
+    println!(
         "key press to the tick that sends its command: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms over {} presses (one tick is 20 ms)",
         summary.command_latency.p50_us / 1e3,
         summary.command_latency.p99_us / 1e3,

@@ -48,7 +48,7 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
                 spec.fish.links[0].length_m,
             );
             xs.push(r.joint_rad[0].to_degrees());
-            log.log(Record::Tick(Box::new(r)));
+            log.log(Record::Tick(r));
         }
         step += 1;
     })
@@ -163,7 +163,7 @@ fn session_with_changes(path: &std::path::Path) {
                 text: e.text.clone(),
             });
         }
-        log.log(Record::Tick(Box::new(live_tick_record(&s, 0.27, false))));
+        log.log(Record::Tick(live_tick_record(&s, 0.27, false)));
     }
     drop(log);
     recorder.finish();

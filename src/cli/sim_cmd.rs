@@ -83,13 +83,13 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let mut step = 0u64;
     let mut observer = |s: &StepSample| {
         if step.is_multiple_of(every) {
-            log.log(Record::Tick(Box::new(TickRecord::from_headless_step(
+            log.log(Record::Tick(TickRecord::from_headless_step(
                 step / every,
                 s,
                 &spec.settings,
                 &file.calibration,
                 spec.fish.links[0].length_m,
-            ))));
+            )));
         }
         step += 1;
     };

@@ -3,7 +3,7 @@
 //! hands the result to the interface and the recording without ever waiting on either.
 
 use super::stepper::{Snapshot, Stepper};
-use super::timing::{Percentiles, sleep_until};
+use super::timing::{Histogram, Percentiles, sleep_until};
 use crate::backends::Backend;
 use crate::control::{ControlEvent, Controller, OperatorCommand, Safety};
 use crate::recording::records::{self, PhysicsRecord};
@@ -28,6 +28,12 @@ pub enum LoopMessage {
 pub struct LoopSummary {
     pub ticks: u64,
     pub lateness: Percentiles,
+    /// The tick whose start was latest (what to look at first when the maximum is high).
+    pub latest_tick: u64,
+    /// How long a tick's work took, from its wake-up to its snapshot handed on.
+    pub work: Percentiles,
+    /// The tick whose work took longest.
+    pub longest_tick: u64,
     pub command_latency: Percentiles,
     /// Deadlines missed by more than a whole period (ticks skipped).
     pub overruns: u64,
@@ -112,23 +118,23 @@ pub fn spawn(
     recorder: RecorderHandle,
     rate_hz: f64,
     head_length_m: f64,
-    mut sink: impl SnapshotSink,
+    sink: impl SnapshotSink,
 ) -> LoopHandle {
     let (sender, receiver) = channel();
     let (priority_tx, priority_rx) = channel();
-    let mut stepper = Stepper::new(controller, backend);
+    let stepper = Stepper::new(controller, backend);
     let thread = std::thread::Builder::new()
         .name("control-loop".into())
         .spawn(move || {
             let _ = priority_tx.send(super::priority::raise_current_thread());
-            run(
-                &mut stepper,
-                &recorder,
+            run(ControlLoop::new(
+                stepper,
+                recorder,
                 rate_hz,
                 head_length_m,
-                &mut sink,
+                sink,
                 receiver,
-            )
+            ))
         })
         .expect("spawn the control loop thread");
     let priority = priority_rx
@@ -151,11 +157,11 @@ pub fn record_snapshot(
     ticks_per_s: f64,
 ) {
     log_events(recorder, snapshot.tick, snapshot.time_s, &snapshot.events);
-    recorder.log(Record::Tick(Box::new(tick_record(
+    recorder.log(Record::Tick(tick_record(
         snapshot,
         head_length_m,
         real_time,
-    ))));
+    )));
     let every = ticks_per_s.round().max(1.0) as u64;
     if let Some(values) = snapshot.live
         && snapshot.tick.is_multiple_of(every)
@@ -183,34 +189,79 @@ pub fn log_events(recorder: &RecorderHandle, tick: u64, time_s: f64, events: &[C
     }
 }
 
-fn run(
-    stepper: &mut Stepper<Box<dyn Backend>>,
-    recorder: &RecorderHandle,
+/// The loop's state between ticks: what it owns so that a tick allocates nothing in steady
+/// running (the command queue and the statistics have their storage from the start).
+pub struct ControlLoop<B: Backend, S: SnapshotSink> {
+    stepper: Stepper<B>,
+    recorder: RecorderHandle,
     rate_hz: f64,
     head_length_m: f64,
-    sink: &mut dyn SnapshotSink,
+    sink: S,
     receiver: Receiver<LoopMessage>,
-) -> LoopSummary {
-    let period = Duration::from_secs_f64(1.0 / rate_hz);
-    let dt_s = period.as_secs_f64();
-    let start = Instant::now();
-    let mut deadline = start;
-    let mut summary = LoopSummary::default();
-    let mut lateness_all = Vec::new();
-    let mut latency_all = Vec::new();
-    let mut reported_drops = 0;
-    let mut stopping = false;
-    let mut backlog: VecDeque<(OperatorCommand, Instant)> = VecDeque::new();
-    loop {
-        sleep_until(deadline);
+    backlog: VecDeque<(OperatorCommand, Instant)>,
+    lateness: Histogram,
+    work: Histogram,
+    latency: Histogram,
+    reported_drops: u64,
+    stopping: bool,
+    summary: LoopSummary,
+}
+
+/// How many queued commands the loop holds without growing its queue.
+const BACKLOG_CAPACITY: usize = 4096;
+
+impl<B: Backend, S: SnapshotSink> ControlLoop<B, S> {
+    pub fn new(
+        stepper: Stepper<B>,
+        recorder: RecorderHandle,
+        rate_hz: f64,
+        head_length_m: f64,
+        sink: S,
+        receiver: Receiver<LoopMessage>,
+    ) -> Self {
+        Self {
+            stepper,
+            recorder,
+            rate_hz,
+            head_length_m,
+            sink,
+            receiver,
+            backlog: VecDeque::with_capacity(BACKLOG_CAPACITY),
+            lateness: Histogram::default(),
+            work: Histogram::default(),
+            latency: Histogram::default(),
+            reported_drops: 0,
+            stopping: false,
+            summary: LoopSummary::default(),
+        }
+    }
+
+    /// One tick, started `lateness_us` after its deadline: the commands that arrived (an
+    /// E-STOP first), the stepper, the recording and the interface. False once stopped.
+    pub fn tick(&mut self, lateness_us: f64) -> bool {
         let woke = Instant::now();
-        let lateness_us = (woke - deadline).as_secs_f64() * 1e6;
+        let running = self.tick_work(lateness_us);
+        let work_us = woke.elapsed().as_secs_f64() * 1e6;
+        let tick = self.stepper.ticks().saturating_sub(1);
+        if work_us > self.work.max_us() {
+            self.summary.longest_tick = tick;
+        }
+        if lateness_us > self.lateness.max_us() {
+            self.summary.latest_tick = tick;
+        }
+        self.work.record(work_us);
+        self.lateness.record(lateness_us);
+        running
+    }
+
+    fn tick_work(&mut self, lateness_us: f64) -> bool {
+        let dt_s = 1.0 / self.rate_hz;
         let mut pressed = vec![];
         loop {
-            match receiver.try_recv() {
-                Ok(LoopMessage::Command(c, at)) => backlog.push_back((c, at)),
+            match self.receiver.try_recv() {
+                Ok(LoopMessage::Command(c, at)) => self.backlog.push_back((c, at)),
                 Ok(LoopMessage::Stop) | Err(TryRecvError::Disconnected) => {
-                    stopping = true;
+                    self.stopping = true;
                     break;
                 }
                 Err(TryRecvError::Empty) => break,
@@ -218,38 +269,39 @@ fn run(
         }
         // An E-STOP goes ahead of everything queued: it is applied this tick, and the commands
         // queued before it are dropped.
-        if let Some(last) = backlog
+        if let Some(last) = self
+            .backlog
             .iter()
             .rposition(|(c, _)| *c == OperatorCommand::EStop)
         {
-            let queued: Vec<(OperatorCommand, Instant)> = backlog.drain(..=last).collect();
+            let queued: Vec<(OperatorCommand, Instant)> = self.backlog.drain(..=last).collect();
             let commands: Vec<OperatorCommand> = queued.iter().map(|(c, _)| c.clone()).collect();
-            stepper.stop_first(&commands);
+            self.stepper.stop_first(&commands);
             // Only the E-STOP's key press counts toward the latency.
             pressed.push(queued[last].1);
         }
-        if stopping {
-            stepper.apply(OperatorCommand::EStop);
-            backlog.clear();
+        if self.stopping {
+            self.stepper.apply(OperatorCommand::EStop);
+            self.backlog.clear();
         }
         // The rest within a budget, so that a storm of commands (each may check the chord fit)
         // never holds up the tick: what is left waits for the next one.
         let budget_start = Instant::now();
-        while let Some((c, at)) = backlog.pop_front() {
-            stepper.apply(c);
+        while let Some((c, at)) = self.backlog.pop_front() {
+            self.stepper.apply(c);
             pressed.push(at);
             if budget_start.elapsed() >= COMMAND_BUDGET {
                 break;
             }
         }
-        let tick = stepper.ticks();
-        let mut snapshot = match stepper.step(dt_s) {
+        let tick = self.stepper.ticks();
+        let mut snapshot = match self.stepper.step(dt_s) {
             Ok(s) => s,
             Err(e) => {
-                summary.backend_errors += 1;
+                self.summary.backend_errors += 1;
                 let text = format!("backend: {e}");
                 log_events(
-                    recorder,
+                    &self.recorder,
                     tick,
                     0.0,
                     &[ControlEvent {
@@ -257,8 +309,7 @@ fn run(
                         text,
                     }],
                 );
-                deadline += period;
-                continue;
+                return !self.stopping;
             }
         };
         let sent = Instant::now();
@@ -266,40 +317,70 @@ fn run(
             .iter()
             .map(|at| (sent - *at).as_secs_f64() * 1e6)
             .collect();
-        let dropped = recorder.dropped();
-        if dropped > reported_drops {
+        let dropped = self.recorder.dropped();
+        if dropped > self.reported_drops {
             snapshot.events.push(ControlEvent {
                 warning: true,
                 text: format!("recording fell behind: {} records dropped so far", dropped),
             });
-            reported_drops = dropped;
+            self.reported_drops = dropped;
         }
-        record_snapshot(recorder, &snapshot, head_length_m, true, rate_hz);
-        lateness_all.push(lateness_us);
-        latency_all.extend_from_slice(&command_latency_us);
+        record_snapshot(
+            &self.recorder,
+            &snapshot,
+            self.head_length_m,
+            true,
+            self.rate_hz,
+        );
+        command_latency_us
+            .iter()
+            .for_each(|&us| self.latency.record(us));
         snapshot.lateness_us = lateness_us;
         snapshot.command_latency_us = command_latency_us;
         snapshot.dropped_records = dropped;
-        sink.offer(snapshot);
-        summary.ticks = stepper.ticks();
-        if stopping {
+        self.sink.offer(snapshot);
+        self.summary.ticks = self.stepper.ticks();
+        !self.stopping
+    }
+
+    /// Counts ticks skipped because the machine stalled.
+    fn overran(&mut self, missed: u32) {
+        self.summary.overruns += u64::from(missed);
+    }
+
+    /// The statistics, once the loop has stopped (and the recording told how many it dropped).
+    pub fn finish(mut self) -> LoopSummary {
+        let ticks = self.summary.ticks;
+        self.recorder.log(Record::Dropped {
+            tick: ticks,
+            time_s: ticks as f64 / self.rate_hz,
+            count: self.recorder.dropped(),
+        });
+        self.summary.lateness = self.lateness.percentiles();
+        self.summary.work = self.work.percentiles();
+        self.summary.command_latency = self.latency.percentiles();
+        self.summary
+    }
+}
+
+/// The clock around [`ControlLoop::tick`]: a tick every period, each started at its deadline.
+fn run<B: Backend, S: SnapshotSink>(mut control: ControlLoop<B, S>) -> LoopSummary {
+    let period = Duration::from_secs_f64(1.0 / control.rate_hz);
+    let mut deadline = Instant::now();
+    loop {
+        sleep_until(deadline);
+        let lateness_us = (Instant::now() - deadline).as_secs_f64() * 1e6;
+        if !control.tick(lateness_us) {
             break;
         }
         deadline += period;
         let now = Instant::now();
         if now > deadline + period {
             // Far behind (the machine stalled): skip the missed ticks rather than burst.
-            let missed = ((now - deadline).as_secs_f64() / dt_s).floor() as u32;
-            summary.overruns += u64::from(missed);
+            let missed = ((now - deadline).as_secs_f64() / period.as_secs_f64()).floor() as u32;
+            control.overran(missed);
             deadline += period * missed;
         }
     }
-    recorder.log(Record::Dropped {
-        tick: summary.ticks,
-        time_s: summary.ticks as f64 * dt_s,
-        count: recorder.dropped(),
-    });
-    summary.lateness = Percentiles::of(&lateness_all);
-    summary.command_latency = Percentiles::of(&latency_all);
-    summary
+    control.finish()
 }

@@ -12,12 +12,84 @@ pub const CRC16: Crc<u16> = Crc::<u16>::new(&CRC_16_IBM_3740);
 pub fn encode_frame(seq: u16, message: &Message) -> Vec<u8> {
     let mut packet = vec![PROTOCOL_VERSION, message.kind()];
     packet.extend(seq.to_le_bytes());
-    packet.extend(message.body());
+    message.write_body(&mut packet);
     let crc = CRC16.checksum(&packet);
     packet.extend(crc.to_le_bytes());
     let mut out = cobs::encode_vec(&packet);
     out.push(0);
     out
+}
+
+/// The longest frame on the line: the longest packet, COBS-encoded, and its delimiter.
+pub const MAX_FRAME: usize = cobs::max_encoding_length(MAX_PACKET) + 1;
+
+/// One frame in a fixed buffer: what the control loop sends every tick without allocating.
+#[derive(Clone, Debug)]
+pub struct FrameBytes {
+    bytes: [u8; MAX_FRAME],
+    len: usize,
+}
+
+impl std::ops::Deref for FrameBytes {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        &self.bytes[..self.len]
+    }
+}
+
+/// A packet being written into a fixed buffer; what does not fit is noted, not written.
+pub struct PacketBuffer {
+    bytes: [u8; MAX_PACKET],
+    len: usize,
+    overflow: bool,
+}
+
+impl Extend<u8> for PacketBuffer {
+    fn extend<I: IntoIterator<Item = u8>>(&mut self, iter: I) {
+        for b in iter {
+            match self.bytes.get_mut(self.len) {
+                Some(slot) => {
+                    *slot = b;
+                    self.len += 1;
+                }
+                None => self.overflow = true,
+            }
+        }
+    }
+}
+
+/// [`encode_frame`] into a fixed buffer; `None` when the packet is too long for the line.
+pub fn encode_message_bytes(seq: u16, message: &Message) -> Option<FrameBytes> {
+    encode_frame_bytes(seq, message.kind(), |b| message.write_body(b))
+}
+
+/// The frame for a packet of `kind` whose body `write_body` writes, in a fixed buffer; `None`
+/// when the packet is longer than [`MAX_PACKET`] (the board would refuse it).
+pub fn encode_frame_bytes(
+    seq: u16,
+    kind: u8,
+    write_body: impl FnOnce(&mut PacketBuffer),
+) -> Option<FrameBytes> {
+    let mut packet = PacketBuffer {
+        bytes: [0; MAX_PACKET],
+        len: 0,
+        overflow: false,
+    };
+    packet.extend([PROTOCOL_VERSION, kind]);
+    packet.extend(seq.to_le_bytes());
+    write_body(&mut packet);
+    let crc = CRC16.checksum(&packet.bytes[..packet.len]);
+    packet.extend(crc.to_le_bytes());
+    if packet.overflow {
+        return None;
+    }
+    let mut out = FrameBytes {
+        bytes: [0; MAX_FRAME],
+        len: 0,
+    };
+    // The buffer holds the longest packet's encoding and the delimiter (zeroed above).
+    out.len = cobs::encode(&packet.bytes[..packet.len], &mut out.bytes) + 1;
+    Some(out)
 }
 
 /// Why a frame was rejected.
@@ -104,7 +176,7 @@ fn decode_packet(encoded: &[u8]) -> Result<(u16, Message), FrameError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::protocol::message::{Hello, JointLimits, Telemetry};
+    use crate::protocol::message::{Hello, JointLimits, SETPOINT_KIND, Telemetry};
     use proptest::prelude::*;
 
     pub fn every_message() -> Vec<Message> {
@@ -159,6 +231,30 @@ mod tests {
             let mut d = FrameDecoder::default();
             assert_eq!(d.push(&bytes), vec![Ok((i as u16 * 257, m))]);
         }
+    }
+
+    #[test]
+    fn the_fixed_buffer_encoder_writes_the_same_bytes() {
+        for (i, m) in every_message().into_iter().enumerate() {
+            let seq = i as u16 * 4099;
+            let fixed = encode_message_bytes(seq, &m).expect("fits");
+            assert_eq!(&*fixed, encode_frame(seq, &m).as_slice(), "{m:?}");
+        }
+        let setpoint = encode_frame_bytes(7, SETPOINT_KIND, |b| {
+            crate::protocol::message::write_setpoint_body(&[1500, 1712], b)
+        })
+        .unwrap();
+        assert_eq!(
+            &*setpoint,
+            encode_frame(7, &Message::Setpoint(vec![1500, 1712])).as_slice()
+        );
+        // A packet longer than the line allows is refused, not cut.
+        let long = Message::Setpoint(vec![1500; 30]);
+        assert!(encode_message_bytes(1, &long).is_none());
+        let mut longest = vec![1500; (MAX_PACKET - 7) / 2];
+        assert!(encode_message_bytes(1, &Message::Setpoint(longest.clone())).is_some());
+        longest.push(1500);
+        assert!(encode_message_bytes(1, &Message::Setpoint(longest)).is_none());
     }
 
     #[test]

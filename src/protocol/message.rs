@@ -78,6 +78,17 @@ fn u32_at(b: &[u8], i: usize) -> u32 {
     u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]])
 }
 
+/// A SETPOINT's body: the count, then each pulse (little-endian microseconds).
+pub fn write_setpoint_body(pulses_us: &[u16], b: &mut impl Extend<u8>) {
+    b.extend([pulses_us.len() as u8]);
+    for v in pulses_us {
+        b.extend(v.to_le_bytes());
+    }
+}
+
+/// The kind byte of a SETPOINT.
+pub const SETPOINT_KIND: u8 = SETPOINT;
+
 impl Message {
     pub fn kind(&self) -> u8 {
         match self {
@@ -93,6 +104,12 @@ impl Message {
 
     pub fn body(&self) -> Vec<u8> {
         let mut b = vec![];
+        self.write_body(&mut b);
+        b
+    }
+
+    /// Writes the body into `b`: a `Vec`, or a frame's fixed buffer on the control loop's path.
+    pub fn write_body(&self, b: &mut impl Extend<u8>) {
         match self {
             Message::Hello(h) => {
                 b.extend([
@@ -107,32 +124,24 @@ impl Message {
                     }
                 }
             }
-            Message::Setpoint(p) => {
-                b.push(p.len() as u8);
-                for v in p {
-                    b.extend(v.to_le_bytes());
-                }
-            }
+            Message::Setpoint(p) => write_setpoint_body(p, b),
             Message::Heartbeat { host_time_ms } => b.extend(host_time_ms.to_le_bytes()),
             Message::Arm | Message::Disarm | Message::EStop => {}
             Message::Telemetry(t) => {
                 b.extend(t.last_seq.to_le_bytes());
                 b.extend(t.echo_ms.to_le_bytes());
-                b.push(t.pulses_us.len() as u8);
+                b.extend([t.pulses_us.len() as u8]);
                 for v in &t.pulses_us {
                     b.extend(v.to_le_bytes());
                 }
                 b.extend(t.rx_errors.to_le_bytes());
-                b.push(
-                    u8::from(t.armed)
-                        | u8::from(t.estop_latched) << 1
-                        | u8::from(t.watchdog_tripped) << 2
-                        | u8::from(t.watchdog_reset) << 3,
-                );
+                b.extend([u8::from(t.armed)
+                    | u8::from(t.estop_latched) << 1
+                    | u8::from(t.watchdog_tripped) << 2
+                    | u8::from(t.watchdog_reset) << 3]);
                 b.extend(t.loop_time_us.to_le_bytes());
             }
         }
-        b
     }
 
     pub fn parse(kind: u8, b: &[u8]) -> Result<Self, BodyError> {

@@ -6,7 +6,9 @@
 pub mod frame;
 pub mod message;
 
-pub use frame::{FrameDecoder, FrameError, encode_frame};
+pub use frame::{
+    FrameBytes, FrameDecoder, FrameError, encode_frame, encode_frame_bytes, encode_message_bytes,
+};
 pub use message::{Hello, JointLimits, Message, Telemetry};
 
 /// Protocol version carried in every frame; both ends refuse another.

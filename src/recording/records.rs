@@ -127,8 +127,11 @@ pub enum EventLevel {
 }
 
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)]
 pub enum Record {
-    Tick(Box<TickRecord>),
+    /// Not boxed: a tick is nearly every record sent, and boxing it would allocate on the
+    /// control loop's path every tick (the writer's queue holds the records inline instead).
+    Tick(TickRecord),
     /// A section-6 report as it updates.
     Metrics {
         tick: u64,
@@ -148,9 +151,5 @@ pub enum Record {
         values: LiveValues,
     },
     /// Records dropped so far because the writer fell behind (written at the end of a run).
-    Dropped {
-        tick: u64,
-        time_s: f64,
-        count: u64,
-    },
+    Dropped { tick: u64, time_s: f64, count: u64 },
 }

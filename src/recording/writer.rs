@@ -106,6 +106,7 @@ pub fn utc_stamp(unix_s: i64) -> String {
 }
 
 /// What travels to the writer thread.
+#[allow(clippy::large_enum_variant)] // a record inline: see `Record::Tick`
 enum Message {
     Record(Record),
     /// Write what is queued, close the file and stop, whatever handles are still alive.

@@ -68,7 +68,7 @@ impl TankBackend {
     ) -> Result<Self, TankError> {
         let link = SerialLink::open(path)?;
         let hello = link
-            .shared()
+            .view()
             .hello
             .clone()
             .expect("SerialLink::open waits for the HELLO");
@@ -100,12 +100,13 @@ impl TankBackend {
 
     /// A reconnected board announced other limits: hold to the new ones, and say so.
     fn follow_board_limits(&mut self) {
-        let Some(hello) = self.link.shared().hello.clone() else {
+        let Some(hello) = &self.link.view().hello else {
             return;
         };
-        if hello == self.board_hello {
+        if *hello == self.board_hello {
             return;
         }
+        let hello = hello.clone();
         match self.shaper.hold_to_board(&hello.joints) {
             Ok(warnings) => {
                 self.limits_refused = false;
@@ -122,7 +123,7 @@ impl TankBackend {
     }
 
     pub fn hello(&self) -> Option<Hello> {
-        self.link.shared().hello.clone()
+        self.link.view().hello.clone()
     }
 }
 
@@ -132,6 +133,7 @@ impl Backend for TankBackend {
     }
 
     fn tick(&mut self, command: &TickCommand, dt_s: f64) -> Result<Telemetry, BackendError> {
+        self.link.poll();
         if self.link.reconnect_if_lost() {
             self.last_safety = None;
         }
@@ -160,18 +162,16 @@ impl Backend for TankBackend {
             }
         }
         let pulses = shaped.pulses_us.map(|p| p.round() as u16);
-        self.link.send(&Message::Setpoint(pulses.to_vec()));
+        self.link.send_setpoint(&pulses);
         let host_time_ms = self.link.host_time_ms();
         self.link.send(&Message::Heartbeat { host_time_ms });
 
-        let s = self.link.shared();
-        let state = self.link.state(&s);
-        let joint_rad = [0, 1].map(|j| {
-            s.pulses_us
-                .get(j)
-                .map_or(0.0, |&p| self.calibration[j].angle_rad(f64::from(p)))
-        });
-        let acknowledged = (s.pulses_us.len() == 2).then_some(joint_rad);
+        let state = self.link.state();
+        let s = self.link.view();
+        let acknowledged = s
+            .pulses_us
+            .map(|p| [0, 1].map(|j| self.calibration[j].angle_rad(f64::from(p[j]))));
+        let joint_rad = acknowledged.unwrap_or([0.0; 2]);
         let link = LinkHealth {
             state,
             rtt_ms: s.rtt_ms,
@@ -182,7 +182,6 @@ impl Backend for TankBackend {
             board_estop: s.board_estop,
             reconnects: self.link.reconnects,
         };
-        drop(s);
         let predicted = self
             .predictor
             .step(acknowledged, &command.settings, command.hydro, dt_s);

@@ -38,8 +38,8 @@ impl Predictor {
         dt_s: f64,
     ) -> StepSample {
         self.sim.model.hydro = hydro;
-        // The shape only draws the target wave here; a shape the fish cannot swim keeps the last.
-        let _ = self.sim.set_shape(settings.shape());
+        // The joints follow the prescribed commands, never the gait: the shape is not rebuilt
+        // when the operator changes it (a chord fit of a millisecond or more on the loop's path).
         let angle = acknowledged_rad.or(self.last_rad).unwrap_or([0.0; 2]);
         let previous = self.last_rad.unwrap_or(angle);
         let rate = [0, 1].map(|j| (angle[j] - previous[j]) / dt_s.max(1e-6));

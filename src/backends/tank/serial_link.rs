@@ -2,12 +2,15 @@
 //! the link's state (OK, STALE, LOST) and reopening a lost port.
 
 use super::TankError;
-use crate::protocol::{BAUD, FrameDecoder, Hello, Message, PROTOCOL_VERSION, encode_frame};
+use crate::protocol::frame::PacketBuffer;
+use crate::protocol::message::{SETPOINT_KIND, write_setpoint_body};
+use crate::protocol::{BAUD, FrameDecoder, Hello, Message, PROTOCOL_VERSION, encode_frame_bytes};
 use crate::tank::link::{LINK_LOST_MS, LinkState, STALE_MS};
 use serialport::SerialPort;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -16,45 +19,153 @@ pub const HELLO_TIMEOUT: Duration = Duration::from_secs(3);
 /// Between attempts to reopen a lost port.
 pub const RECONNECT_EVERY: Duration = Duration::from_millis(500);
 
-/// What the reader thread learns.
+/// What the board last said, as the control loop sees it. The reader thread never touches
+/// this: it sends [`Update`]s, and the loop applies them at the start of its tick, so the loop
+/// takes no lock that a thread of normal priority could be holding.
 #[derive(Debug, Default)]
-pub struct Shared {
+pub struct LinkView {
     pub hello: Option<Hello>,
     pub last_rx: Option<Instant>,
-    pub pulses_us: Vec<u16>,
+    /// The pulses the board last reported driving, when it reported the fish's two joints.
+    pub pulses_us: Option<[u16; 2]>,
     pub rtt_ms: Option<f64>,
     pub errors: u64,
     pub board_errors: u16,
     pub board_armed: bool,
     pub board_estop: bool,
     pub last_acked_seq: u16,
-    pub last_echo_ms: u32,
     /// The port failed under the reader (unplugged).
     pub failed: bool,
 }
 
+/// What a board's TELEMETRY tells the link (fixed size: it crosses to the loop's thread).
+#[derive(Clone, Copy, Debug)]
+struct BoardReport {
+    pulses_us: Option<[u16; 2]>,
+    rtt_ms: Option<f64>,
+    rx_errors: u16,
+    armed: bool,
+    estop_latched: bool,
+    last_seq: u16,
+}
+
+/// From the reader thread to the loop, as it happens.
+#[derive(Debug)]
+enum Update {
+    /// A valid frame arrived at `at`.
+    Received {
+        at: Instant,
+    },
+    Hello(Hello),
+    Telemetry(BoardReport),
+    /// The decoder's count of rejected frames so far.
+    Errors(u64),
+    Failed,
+}
+
+impl LinkView {
+    fn apply(&mut self, update: Update) {
+        match update {
+            Update::Received { at } => self.last_rx = Some(at),
+            Update::Hello(h) => self.hello = Some(h),
+            Update::Telemetry(t) => {
+                if t.rtt_ms.is_some() {
+                    self.rtt_ms = t.rtt_ms;
+                }
+                self.pulses_us = t.pulses_us;
+                self.board_errors = t.rx_errors;
+                self.board_armed = t.armed;
+                self.board_estop = t.estop_latched;
+                self.last_acked_seq = t.last_seq;
+            }
+            Update::Errors(n) => self.errors = n,
+            Update::Failed => self.failed = true,
+        }
+    }
+}
+
+/// Updates the reader may queue before it waits for the loop (about a second of a full line's
+/// smallest frames; the loop drains them every tick).
+const UPDATE_CAPACITY: usize = 1024;
+
 struct Connection {
     port: Box<dyn SerialPort>,
     stop: Arc<AtomicBool>,
+    updates: Option<Receiver<Update>>,
     reader: Option<JoinHandle<()>>,
 }
 
 impl Drop for Connection {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
+        // First the queue, so that a reader waiting on a full one wakes and ends.
+        self.updates = None;
         if let Some(r) = self.reader.take() {
             let _ = r.join();
         }
     }
 }
 
+/// The reader thread: decodes the board's bytes and sends what they say.
+fn read_board(
+    mut port: Box<dyn SerialPort>,
+    stop: &AtomicBool,
+    updates: &SyncSender<Update>,
+    epoch: Instant,
+) {
+    let mut decoder = FrameDecoder::default();
+    let mut buf = [0u8; 256];
+    let mut last_echo_ms = 0;
+    let mut errors = 0;
+    while !stop.load(Ordering::Relaxed) {
+        let n = match port.read(&mut buf) {
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => continue,
+            Err(_) => {
+                let _ = updates.send(Update::Failed);
+                return;
+            }
+        };
+        for r in decoder.push(&buf[..n]) {
+            let Ok((_, m)) = r else { continue };
+            let sent = updates.send(Update::Received { at: Instant::now() });
+            let update = match m {
+                Message::Hello(h) => Update::Hello(h),
+                Message::Telemetry(t) => {
+                    let now_ms = epoch.elapsed().as_secs_f64() * 1e3;
+                    // The first telemetry that carries a new heartbeat's time measures its
+                    // round trip; later ones echo it again.
+                    let rtt_ms = (t.echo_ms > 0 && t.echo_ms != last_echo_ms).then(|| {
+                        last_echo_ms = t.echo_ms;
+                        (now_ms - f64::from(t.echo_ms)).max(0.0)
+                    });
+                    Update::Telemetry(BoardReport {
+                        pulses_us: <[u16; 2]>::try_from(t.pulses_us.as_slice()).ok(),
+                        rtt_ms,
+                        rx_errors: t.rx_errors,
+                        armed: t.armed,
+                        estop_latched: t.estop_latched,
+                        last_seq: t.last_seq,
+                    })
+                }
+                _ => continue,
+            };
+            if sent.is_err() || updates.send(update).is_err() {
+                return;
+            }
+        }
+        if decoder.errors != errors {
+            errors = decoder.errors;
+            if updates.send(Update::Errors(errors)).is_err() {
+                return;
+            }
+        }
+    }
+}
+
 /// Opens the port and starts its reader. `epoch` is the link's clock, the one heartbeats carry:
 /// the same for every connection, so a round trip measured after a reconnect is a true one.
-fn open_port(
-    path: &Path,
-    shared: &Arc<Mutex<Shared>>,
-    epoch: Instant,
-) -> Result<Connection, TankError> {
+fn open_port(path: &Path, epoch: Instant) -> Result<Connection, TankError> {
     let port = serialport::new(path.to_string_lossy(), BAUD)
         .timeout(Duration::from_millis(10))
         .open()
@@ -62,55 +173,16 @@ fn open_port(
             path: path.to_path_buf(),
             source,
         })?;
-    let mut reader_port = port.try_clone().map_err(|source| TankError::Open {
+    let reader_port = port.try_clone().map_err(|source| TankError::Open {
         path: path.to_path_buf(),
         source,
     })?;
     let stop = Arc::new(AtomicBool::new(false));
-    let (stop2, shared2) = (stop.clone(), shared.clone());
+    let (sender, updates) = sync_channel(UPDATE_CAPACITY);
+    let reader_stop = stop.clone();
     let reader = std::thread::Builder::new()
         .name("serial-reader".into())
-        .spawn(move || {
-            let mut decoder = FrameDecoder::default();
-            let mut buf = [0u8; 256];
-            while !stop2.load(Ordering::Relaxed) {
-                match reader_port.read(&mut buf) {
-                    Ok(0) => {}
-                    Ok(n) => {
-                        let results = decoder.push(&buf[..n]);
-                        let mut s = shared2.lock().unwrap_or_else(|e| e.into_inner());
-                        s.errors = decoder.errors;
-                        for r in results {
-                            let Ok((_, m)) = r else { continue };
-                            s.last_rx = Some(Instant::now());
-                            match m {
-                                Message::Hello(h) => s.hello = Some(h),
-                                Message::Telemetry(t) => {
-                                    let now_ms = epoch.elapsed().as_secs_f64() * 1e3;
-                                    // The first telemetry that carries a new heartbeat's time
-                                    // measures its round trip; later ones echo it again.
-                                    if t.echo_ms > 0 && t.echo_ms != s.last_echo_ms {
-                                        s.rtt_ms = Some((now_ms - f64::from(t.echo_ms)).max(0.0));
-                                        s.last_echo_ms = t.echo_ms;
-                                    }
-                                    s.pulses_us = t.pulses_us;
-                                    s.board_errors = t.rx_errors;
-                                    s.board_armed = t.armed;
-                                    s.board_estop = t.estop_latched;
-                                    s.last_acked_seq = t.last_seq;
-                                }
-                                _ => {}
-                            }
-                        }
-                    }
-                    Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
-                    Err(_) => {
-                        shared2.lock().unwrap_or_else(|e| e.into_inner()).failed = true;
-                        return;
-                    }
-                }
-            }
-        })
+        .spawn(move || read_board(reader_port, &reader_stop, &sender, epoch))
         .map_err(|e| TankError::Open {
             path: path.to_path_buf(),
             source: serialport::Error::from(e),
@@ -118,6 +190,7 @@ fn open_port(
     Ok(Connection {
         port,
         stop,
+        updates: Some(updates),
         reader: Some(reader),
     })
 }
@@ -125,7 +198,7 @@ fn open_port(
 /// The port, its reader, and what the board said.
 pub struct SerialLink {
     path: PathBuf,
-    shared: Arc<Mutex<Shared>>,
+    view: LinkView,
     connection: Option<Connection>,
     next_attempt: Instant,
     seq: u16,
@@ -137,17 +210,20 @@ pub struct SerialLink {
 impl SerialLink {
     /// Opens the port and waits for the board's HELLO, checking its protocol and joints.
     pub fn open(path: &Path) -> Result<Self, TankError> {
-        let shared = Arc::new(Mutex::new(Shared::default()));
         let epoch = Instant::now();
-        let connection = open_port(path, &shared, epoch)?;
+        let mut link = Self {
+            path: path.to_path_buf(),
+            view: LinkView::default(),
+            connection: Some(open_port(path, epoch)?),
+            next_attempt: Instant::now(),
+            seq: 0,
+            epoch,
+            reconnects: 0,
+        };
         let deadline = Instant::now() + HELLO_TIMEOUT;
         let hello = loop {
-            if let Some(h) = shared
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .hello
-                .clone()
-            {
+            link.poll();
+            if let Some(h) = link.view.hello.clone() {
                 break h;
             }
             if Instant::now() > deadline {
@@ -169,15 +245,17 @@ impl SerialLink {
                 found: hello.joints.len(),
             });
         }
-        Ok(Self {
-            path: path.to_path_buf(),
-            shared,
-            connection: Some(connection),
-            next_attempt: Instant::now(),
-            seq: 0,
-            epoch,
-            reconnects: 0,
-        })
+        Ok(link)
+    }
+
+    /// Takes in what the reader learned since the last call: at the start of every tick.
+    pub fn poll(&mut self) {
+        let Some(updates) = self.connection.as_ref().and_then(|c| c.updates.as_ref()) else {
+            return;
+        };
+        while let Ok(update) = updates.try_recv() {
+            self.view.apply(update);
+        }
     }
 
     /// The time a heartbeat carries: milliseconds on the link's clock, never 0 (0 is what a
@@ -190,9 +268,9 @@ impl SerialLink {
         &self.path
     }
 
-    /// What the board last said.
-    pub fn shared(&self) -> MutexGuard<'_, Shared> {
-        self.shared.lock().unwrap_or_else(|e| e.into_inner())
+    /// What the board last said, as of the last [`poll`](Self::poll).
+    pub fn view(&self) -> &LinkView {
+        &self.view
     }
 
     /// The sequence number of the last frame sent.
@@ -203,13 +281,13 @@ impl SerialLink {
     /// Reopens a lost port when it is time to try again; true when it did (the board reset on
     /// opening and waits, disarmed, for a fresh ARM).
     pub fn reconnect_if_lost(&mut self) -> bool {
-        let failed = self.shared().failed;
+        let failed = self.view.failed;
         if !((self.connection.is_none() || failed) && Instant::now() >= self.next_attempt) {
             return false;
         }
         self.connection = None;
-        *self.shared() = Shared::default();
-        match open_port(&self.path, &self.shared, self.epoch) {
+        self.view = LinkView::default();
+        match open_port(&self.path, self.epoch) {
             Ok(c) => {
                 self.connection = Some(c);
                 self.reconnects += 1;
@@ -224,8 +302,20 @@ impl SerialLink {
 
     /// Sends one framed message; false when the port failed (it is then reopened later).
     pub fn send(&mut self, message: &Message) -> bool {
+        self.send_packet(message.kind(), |b| message.write_body(b))
+    }
+
+    /// Sends a SETPOINT of `pulses_us` (without building a [`Message`], which would allocate).
+    pub fn send_setpoint(&mut self, pulses_us: &[u16]) -> bool {
+        self.send_packet(SETPOINT_KIND, |b| write_setpoint_body(pulses_us, b))
+    }
+
+    fn send_packet(&mut self, kind: u8, write_body: impl FnOnce(&mut PacketBuffer)) -> bool {
         self.seq = self.seq.wrapping_add(1);
-        let bytes = encode_frame(self.seq, message);
+        let Some(bytes) = encode_frame_bytes(self.seq, kind, write_body) else {
+            // Longer than the line allows: never sent (the board would count it an error).
+            return false;
+        };
         let Some(c) = &mut self.connection else {
             return false;
         };
@@ -238,7 +328,8 @@ impl SerialLink {
     }
 
     /// OK, STALE or LOST from how long the board has been quiet.
-    pub fn state(&self, s: &Shared) -> LinkState {
+    pub fn state(&self) -> LinkState {
+        let s = &self.view;
         if self.connection.is_none() || s.failed {
             return LinkState::Lost;
         }
