@@ -9,19 +9,34 @@ use robofish::sim::{Simulation, SwimSettings};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-fn simulation() -> (Simulation, StepInputs) {
+fn simulation_at(settings: &SwimSettings, dt_s: f64) -> (Simulation, StepInputs) {
     let fish = Fish::prototype();
-    let settings = SwimSettings::defaults(&fish);
     let model = FishModel::new(fish, HydroModel::Lighthill, ServoModel::Lag);
-    let sim = Simulation::new(model, settings.shape(), 1e-3).expect("default gait");
+    let sim = Simulation::new(model, settings.shape(), dt_s).expect("default gait");
     let inputs = StepInputs::gait(settings.frequency_hz, 0.0);
     (sim, inputs)
 }
 
+fn simulation() -> (Simulation, StepInputs) {
+    simulation_at(&SwimSettings::defaults(&Fish::prototype()), 1e-3)
+}
+
 fn one_second(sim: &mut Simulation, inputs: &StepInputs) {
-    for _ in 0..1000 {
+    let steps = (1.0 / sim.dt_s()).round() as usize;
+    for _ in 0..steps {
         black_box(sim.step(inputs));
     }
+}
+
+/// The real-time factor in steady swimming at the batch step of the studies and the optimiser
+/// (`robofish::sim::batch_dt_s`), at `settings`.
+fn batch_factor(settings: &SwimSettings) -> (f64, f64) {
+    let dt_s = robofish::sim::batch_dt_s(&Fish::prototype(), settings);
+    let (mut steady, inputs) = simulation_at(settings, dt_s);
+    for _ in 0..3 {
+        one_second(&mut steady, &inputs);
+    }
+    (dt_s, median_real_time_factor(&steady, &inputs, 101))
 }
 
 /// The median of `runs` timings of one simulated second starting from `start`.
@@ -65,6 +80,30 @@ fn bench(c: &mut Criterion) {
         median_real_time_factor(&rest, &inputs, 101),
         median_real_time_factor(&steady, &inputs, 101)
     );
+    let defaults = SwimSettings::defaults(&Fish::prototype());
+    for (name, settings) in [
+        ("the defaults (1 Hz)", defaults),
+        (
+            "3 Hz",
+            SwimSettings {
+                frequency_hz: 3.0,
+                ..defaults
+            },
+        ),
+        (
+            "5 Hz",
+            SwimSettings {
+                frequency_hz: 5.0,
+                ..defaults
+            },
+        ),
+    ] {
+        let (dt_s, factor) = batch_factor(&settings);
+        println!(
+            "real-time factor at the batch step (studies, optimiser), steady swimming at {name}: dt = {:.2} ms, {factor:.0}x",
+            dt_s * 1e3
+        );
+    }
 }
 
 criterion_group!(benches, bench);

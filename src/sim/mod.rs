@@ -7,5 +7,5 @@ pub mod simulation;
 pub mod window;
 
 pub use report::SwimReport;
-pub use run::{RunOutcome, RunSpec, SimReport, SwimSettings, run, simulate};
+pub use run::{RunOutcome, RunSpec, SimReport, SwimSettings, batch_dt_s, run, simulate};
 pub use simulation::{Simulation, StepSample};

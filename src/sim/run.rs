@@ -18,6 +18,32 @@ pub const COMPARISON_S: f64 = 30.0;
 /// A run that has not produced its window by this time stops without one.
 pub const MAX_RUN_S: f64 = 4000.0;
 
+/// Steps per tail-beat period at most, in runs faster than real time: RK4's error in the
+/// speed grows as `(f dt)^4`, and 64 steps a period keep it under 1e-4 at 5 Hz.
+pub const BATCH_STEPS_PER_PERIOD: f64 = 64.0;
+/// The batch step is at most this fraction of the fish's fastest time constant (the servo's
+/// lag, the steering's, a link's sideways drag time scale): RK4 is stable to 2.8 times it, and
+/// at a half it follows the lag's decay to 4e-4 of the (small) tracking error a step.
+pub const BATCH_STEP_PER_TIME_CONSTANT: f64 = 0.5;
+
+/// The step for a run faster than real time (the studies, the optimiser): as large as the
+/// accuracy allows, which is several times the live simulator's 1 ms. `U` is within 1e-4 of a
+/// run at dt = 0.1 ms at the defaults and at the studies' corners (tests/sim_accuracy.rs).
+pub fn batch_dt_s(fish: &Fish, settings: &SwimSettings) -> f64 {
+    let tail_speed_m_s = std::f64::consts::TAU
+        * settings.frequency_hz
+        * settings.tail_amplitude_bl
+        * fish.body_length_m();
+    let (_, drag_s) = crate::config::fish_file::drag_time_scale_s(fish, tail_speed_m_s);
+    let fastest_s = fish
+        .servo
+        .time_constant_s
+        .min(fish.steering.time_constant_s)
+        .min(drag_s);
+    let per_period_s = 1.0 / (settings.frequency_hz.max(1e-3) * BATCH_STEPS_PER_PERIOD);
+    per_period_s.min(fastest_s * BATCH_STEP_PER_TIME_CONSTANT)
+}
+
 /// Everything that defines a run.
 #[derive(Clone, Debug)]
 pub struct RunSpec {
@@ -47,6 +73,12 @@ impl RunSpec {
             goal_m: None,
             cancel: None,
         }
+    }
+
+    /// The same run at the batch step ([`batch_dt_s`]).
+    pub fn at_batch_step(mut self) -> Self {
+        self.dt_s = batch_dt_s(&self.fish, &self.settings);
+        self
     }
 
     pub fn with_gait(&self, gait: GaitKind) -> Self {

@@ -16,7 +16,9 @@ pub const MIN_START_S: f64 = 30.0;
 
 /// A phase within this of a multiple of `2 pi` counts as having reached it, so that a run whose
 /// integrated phase lands a rounding error short of a period boundary still closes that period.
-const CROSSING_TOLERANCE_RAD: f64 = 1e-9;
+/// Summing 10^5 to 10^6 steps of phase leaves rounding errors of 1e-8 to 1e-7 rad; at 1e-9 a run
+/// whose end fell on a boundary closed that period or not depending on the step size.
+const CROSSING_TOLERANCE_RAD: f64 = 1e-6;
 
 /// The per-step quantities the report needs.
 #[derive(Clone, Copy, Debug)]

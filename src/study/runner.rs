@@ -128,7 +128,7 @@ fn run_all(
             let mut spec = RunSpec::new(fish.clone());
             spec.settings = s;
             spec.duration_s = 1.0; // lengthened to the minimum window
-            let out = run(&spec, &mut |_| {}).map_err(|e| e.to_string());
+            let out = run(&spec.at_batch_step(), &mut |_| {}).map_err(|e| e.to_string());
             progress();
             (s, out)
         })
