@@ -11,7 +11,8 @@
 //!    serial link (the emulated board, the link's health).
 //! 4. [`backends`]: the one trait for the simulated fish and the robot; [`recording`]: the
 //!    Rerun writer thread, schema, reader and inspection; [`study`]: the paper's studies.
-//! 5. [`live`]: the [`live::Stepper`] that advances a tick, and the real-time control loop.
+//! 5. [`live`]: the [`live::Stepper`] that advances a tick, and the real-time control loop;
+//!    [`optimize`]: the best gait under the servos' limits, searched on the simulator.
 //! 6. [`tui`]: the live interface (state + update + view).
 //! 7. [`cli`]: the command line.
 
@@ -21,6 +22,7 @@ pub mod config;
 pub mod control;
 pub mod live;
 pub mod model;
+pub mod optimize;
 pub mod protocol;
 pub mod recording;
 pub mod sim;

@@ -16,6 +16,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("recording", 4),
     ("study", 4),
     ("live", 5),
+    ("optimize", 5),
     ("tui", 6),
     ("cli", 7),
 ];

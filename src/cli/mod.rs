@@ -1,6 +1,7 @@
 //! The command line: one subcommand per thing an operator or researcher does.
 
 pub mod args;
+pub mod optimize_cmd;
 pub mod output;
 pub mod play_cmd;
 pub mod profile_cmd;
@@ -41,6 +42,8 @@ pub enum Command {
     Profile(profile_cmd::ProfileArgs),
     /// The paper's kinematic studies on the simulator.
     Study(study_cmd::StudyArgs),
+    /// The best gait under the servos' limits: fastest, cheapest at a speed, or the front.
+    Optimize(optimize_cmd::OptimizeArgs),
 }
 
 /// An error in what the user asked for: reported with exit code 2, like clap's own.
@@ -58,6 +61,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Ports) => tank_cmd::ports(),
         Some(Command::Inspect(args)) => recording_cmds::inspect(args),
         Some(Command::Study(args)) => study_cmd::run(args),
+        Some(Command::Optimize(args)) => optimize_cmd::run(args),
         Some(Command::Play(args)) => play_cmd::run(args),
         Some(Command::Profile(args)) => profile_cmd::run(args),
         None => run(Cli::parse_from(["robofish", "sim"])),

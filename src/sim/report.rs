@@ -29,6 +29,11 @@ pub struct SwimReport {
     pub peak_servo_rate_rad_s: f64,
     /// Peak servo rate over its top speed.
     pub servo_rate_to_max_ratio: f64,
+    /// The peak rate the gait commands (`|q_jc'|`): above the servo's top speed, the servo
+    /// cannot follow the wave.
+    pub peak_command_rate_rad_s: f64,
+    /// Peak commanded rate over the servo's top speed (above 1: the servo falls behind).
+    pub command_rate_to_max_ratio: f64,
     /// `a_tip`: half the peak-to-peak excursion of the tail tip across `ê`.
     pub tail_tip_amplitude_m: f64,
     pub strouhal: Option<f64>,
@@ -82,6 +87,7 @@ impl SwimReport {
         let power = w.mean(|s| s.joint_power_w);
         let peak_torque = w.max(|s| s.peak_torque_n_m);
         let peak_rate = w.max(|s| s.peak_rate_rad_s);
+        let peak_command_rate = w.max(|s| s.peak_command_rate_rad_s);
         let c = f * wavelength_m;
         let energy_rate = (w.end().kinetic_energy_j - w.start().kinetic_energy_j) / duration;
         let external = w.mean(|s| s.external_power_w);
@@ -104,6 +110,8 @@ impl SwimReport {
             torque_to_stall_ratio: peak_torque / fish.servo.stall_torque_n_m,
             peak_servo_rate_rad_s: peak_rate,
             servo_rate_to_max_ratio: peak_rate / fish.servo.max_rate_rad_s,
+            peak_command_rate_rad_s: peak_command_rate,
+            command_rate_to_max_ratio: peak_command_rate / fish.servo.max_rate_rad_s,
             tail_tip_amplitude_m: a_tip,
             strouhal: ratio(2.0 * f * a_tip, speed),
             stride_bl: speed / (f * bl),

@@ -34,6 +34,9 @@ pub struct WindowSample {
     pub kinetic_energy_j: f64,
     pub peak_torque_n_m: f64,
     pub peak_rate_rad_s: f64,
+    /// The larger `|q_jc'|`: what the gait asks of the servos (the lag servo's own rate never
+    /// reaches its top speed, so this is what tells whether it can follow).
+    pub peak_command_rate_rad_s: f64,
 }
 
 impl From<&StepSample> for WindowSample {
@@ -50,6 +53,9 @@ impl From<&StepSample> for WindowSample {
             kinetic_energy_j: s.kinetic_energy_j,
             peak_torque_n_m: s.joint_torque_n_m[0].abs().max(s.joint_torque_n_m[1].abs()),
             peak_rate_rad_s: s.joint_rate_rad_s[0].abs().max(s.joint_rate_rad_s[1].abs()),
+            peak_command_rate_rad_s: s.joint_command_rate_rad_s[0]
+                .abs()
+                .max(s.joint_command_rate_rad_s[1].abs()),
         }
     }
 }
@@ -71,6 +77,7 @@ impl WindowSample {
             kinetic_energy_j: l(a.kinetic_energy_j, b.kinetic_energy_j),
             peak_torque_n_m: l(a.peak_torque_n_m, b.peak_torque_n_m),
             peak_rate_rad_s: l(a.peak_rate_rad_s, b.peak_rate_rad_s),
+            peak_command_rate_rad_s: l(a.peak_command_rate_rad_s, b.peak_command_rate_rad_s),
         }
     }
 }

@@ -193,17 +193,18 @@ pub fn write_all(r: &StudyResults, claims: &[Claim], dir: &Path) -> anyhow::Resu
     Ok(written)
 }
 
-/// The same plots in a Rerun recording: each curve a 2D line strip (x, y) under
-/// `study/<plot>/<curve>`, and the summary as a text document.
-fn write_recording(plots: &[Plot], summary: &str, path: &Path) -> anyhow::Result<()> {
-    let rec = rerun::RecordingStreamBuilder::new("robofish-study").save(path)?;
-    rec.log_static("study/summary", &rerun::TextDocument::new(summary))?;
-    // As every robofish recording: how it started, and its report, in the event log.
+/// As every robofish recording: how the batch command `command` started (version and command
+/// line) in the event log, and its `summary` as the report.
+pub fn log_start_and_report(
+    rec: &rerun::RecordingStream,
+    command: &str,
+    summary: &str,
+) -> anyhow::Result<()> {
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
     rec.log_static(
         "events",
         &rerun::TextLog::new(format!(
-            "started: robofish {} study; {command_line}",
+            "started: robofish {} {command}; {command_line}",
             env!("CARGO_PKG_VERSION")
         ))
         .with_level(rerun::TextLogLevel::INFO),
@@ -212,6 +213,15 @@ fn write_recording(plots: &[Plot], summary: &str, path: &Path) -> anyhow::Result
         "report",
         &rerun::TextDocument::from_markdown(format!("```text\n{summary}\n```")),
     )?;
+    Ok(())
+}
+
+/// The same plots in a Rerun recording: each curve a 2D line strip (x, y) under
+/// `study/<plot>/<curve>`, and the summary as a text document.
+fn write_recording(plots: &[Plot], summary: &str, path: &Path) -> anyhow::Result<()> {
+    let rec = rerun::RecordingStreamBuilder::new("robofish-study").save(path)?;
+    rec.log_static("study/summary", &rerun::TextDocument::new(summary))?;
+    log_start_and_report(&rec, "study", summary)?;
     for plot in plots {
         for (i, (name, pts)) in plot.curves.iter().enumerate() {
             let strip: Vec<[f32; 2]> = pts.iter().map(|(x, y)| [*x as f32, *y as f32]).collect();

@@ -1,0 +1,365 @@
+//! `robofish optimize`: the gait that does best under the servos' limits, found on the simulator
+//! (docs/optimize.md). The paper ends on the need for "a compromise / optimization" of TBF,
+//! amplitude and wavelength; this searches those and the envelope ratio within the fish file's
+//! operator limits, for the fastest swimming, the cheapest at a speed, or the front between.
+
+pub mod evaluate;
+pub mod output;
+pub mod search;
+
+use crate::model::{Fish, GaitShape, SwimSettings};
+use crate::study::Grid;
+pub use evaluate::{Binding, Constraints, Evaluated, Figures, SearchSpace};
+pub use search::Goal;
+use search::{Archive, Search, ranked};
+use serde::Serialize;
+
+/// What `robofish optimize` looks for.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub enum Objective {
+    /// The fastest steady swimming.
+    Speed,
+    /// The lowest cost of transport at a speed (m/s) or faster.
+    Cot { speed_m_s: f64 },
+    /// The front of speed against cost of transport: the fastest gait and the cheapest at
+    /// four speeds below it.
+    SpeedAtCot,
+}
+
+/// A search, as asked for.
+#[derive(Clone, Debug)]
+pub struct OptimizeSpec {
+    pub fish: Fish,
+    pub space: SearchSpace,
+    pub objective: Objective,
+    pub constraints: Constraints,
+    /// Candidates to swim, in all.
+    pub budget: usize,
+    pub seed: u64,
+    /// The live simulator's step: each winner is swum again at it before it is returned.
+    pub live_dt_s: f64,
+}
+
+/// A gait the search returns.
+#[derive(Clone, Debug, Serialize)]
+pub struct Winner {
+    /// What it won: "fastest", or "cheapest at 0.40 m/s".
+    pub label: String,
+    pub goal: Goal,
+    /// Its figures at the live step (the batch step's are in the archive).
+    pub evaluated: Evaluated,
+    pub binding: Vec<Binding>,
+}
+
+/// The best point of `robofish study`'s grid under the same constraints, for comparison.
+#[derive(Clone, Debug, Serialize)]
+pub struct GridBest {
+    pub label: String,
+    pub evaluated: Evaluated,
+    /// Grid points inside the search box that were swum.
+    pub points: usize,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct OptimizeOutcome {
+    pub winners: Vec<Winner>,
+    /// Every candidate swum, with the phase of the search that asked for it.
+    pub archive: Vec<(String, Evaluated)>,
+    /// The feasible candidates no other beats in both speed and cost of transport, by speed.
+    pub front: Vec<Evaluated>,
+    pub grid: Vec<GridBest>,
+    pub objective: Objective,
+    pub constraints: Constraints,
+    pub space: SearchSpace,
+    pub seed: u64,
+    pub budget: usize,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum OptimizeError {
+    #[error(
+        "nothing feasible: none of the {swum} gaits swum within the operator's limits keeps {what}; \
+         the closest was TBF {:.2} Hz, amplitude {:.3} BL, wavelength {:.2} m, envelope {:.3} \
+         ({}); relax the limits in the fish file, or try --constraints none",
+        closest.settings.frequency_hz,
+        closest.settings.tail_amplitude_bl,
+        closest.settings.wavelength_m,
+        closest.settings.envelope_ratio,
+        describe(closest)
+    )]
+    NothingFeasible {
+        swum: usize,
+        what: String,
+        closest: Box<Evaluated>,
+    },
+    #[error(
+        "the best {tried} candidates all failed when swum again at the live step, the first at \
+         TBF {:.3} Hz, amplitude {:.4} BL, wavelength {:.3} m ({}): try another --seed or a \
+         larger --budget",
+        first.settings.frequency_hz,
+        first.settings.tail_amplitude_bl,
+        first.settings.wavelength_m,
+        describe(first)
+    )]
+    Unverified { tried: usize, first: Box<Evaluated> },
+    #[error("the search itself failed: {0}")]
+    Search(String),
+}
+
+fn describe(e: &Evaluated) -> String {
+    match (&e.figures, &e.refused) {
+        (Some(f), _) => format!(
+            "{:.3} m/s, commanded rate {:.0} % of the servo's top speed, peak torque {:.0} % of stall",
+            f.speed_m_s,
+            100.0 * f.command_rate_ratio,
+            100.0 * f.torque_ratio
+        ),
+        (None, Some(why)) => why.clone(),
+        (None, None) => "not swum".into(),
+    }
+}
+
+impl OptimizeSpec {
+    fn what(&self, goal: Goal) -> String {
+        let limits = match self.constraints {
+            Constraints::Servo => {
+                "the commanded joint rate within the servo's top speed and the torque within its stall torque"
+            }
+            Constraints::None => "a wave the chord fit can follow",
+        };
+        match goal {
+            Goal::Fastest => limits.to_string(),
+            Goal::Cheapest { speed_m_s } => format!("{limits} at {speed_m_s} m/s or faster"),
+        }
+    }
+
+    /// The winner for `goal` among what `archive` holds: the best acceptable point that stays
+    /// acceptable when swum again at the live step.
+    fn winner(
+        &self,
+        archive: &Archive,
+        goal: Goal,
+        label: String,
+    ) -> Result<Winner, OptimizeError> {
+        let all = archive.sorted();
+        let candidates = ranked(goal, self.constraints, all.iter().map(|(_, e)| e));
+        let mut failed = None;
+        for candidate in candidates.iter().take(VERIFIED_CANDIDATES) {
+            let settings = evaluate::rounded(candidate.settings);
+            let live = evaluate::evaluate(&self.fish, settings, Some(self.live_dt_s));
+            if search::acceptable(goal, &live, self.constraints) {
+                let speed = match goal {
+                    Goal::Cheapest { speed_m_s } => Some(speed_m_s),
+                    Goal::Fastest => None,
+                };
+                return Ok(Winner {
+                    label,
+                    goal,
+                    binding: evaluate::binding(
+                        &self.fish,
+                        &self.space,
+                        &live,
+                        self.constraints,
+                        speed,
+                    ),
+                    evaluated: live,
+                });
+            }
+            failed.get_or_insert(live);
+        }
+        if let Some(live) = failed {
+            return Err(OptimizeError::Unverified {
+                tried: candidates.len().min(VERIFIED_CANDIDATES),
+                first: Box::new(live),
+            });
+        }
+        // Nothing acceptable: the candidate that came closest (the lowest penalised cost).
+        let closest = all
+            .iter()
+            .map(|(_, e)| e)
+            .min_by(|a, b| {
+                search::cost(goal, a, self.constraints).total_cmp(&search::cost(
+                    goal,
+                    b,
+                    self.constraints,
+                ))
+            })
+            .cloned()
+            .ok_or_else(|| OptimizeError::Search("nothing was swum".into()))?;
+        Err(OptimizeError::NothingFeasible {
+            swum: all.len(),
+            what: self.what(goal),
+            closest: Box::new(closest),
+        })
+    }
+}
+
+/// How many of the best candidates are swum again at the live step before giving up.
+pub const VERIFIED_CANDIDATES: usize = 32;
+
+/// The cheapest-at-speed targets of the front, as fractions of the fastest feasible speed.
+pub const FRONT_FRACTIONS: [f64; 4] = [0.3, 0.5, 0.7, 0.9];
+
+/// Runs the search; `progress` is called after each candidate.
+pub fn optimize(
+    spec: &OptimizeSpec,
+    progress: &(dyn Fn() + Sync),
+) -> Result<OptimizeOutcome, OptimizeError> {
+    let archive = Archive::default();
+    let search = Search {
+        fish: &spec.fish,
+        space: spec.space,
+        constraints: spec.constraints,
+        seed: spec.seed,
+        archive: &archive,
+        progress,
+    };
+    let failed = |e: argmin::core::Error| OptimizeError::Search(e.to_string());
+    let mut winners = vec![];
+    match spec.objective {
+        Objective::Speed => {
+            search
+                .run(Goal::Fastest, spec.budget, "fastest")
+                .map_err(failed)?;
+            winners.push(spec.winner(&archive, Goal::Fastest, "fastest".into())?);
+        }
+        Objective::Cot { speed_m_s } => {
+            let goal = Goal::Cheapest { speed_m_s };
+            search.run(goal, spec.budget, "cheapest").map_err(failed)?;
+            winners.push(spec.winner(&archive, goal, format!("cheapest at {speed_m_s} m/s"))?);
+        }
+        Objective::SpeedAtCot => {
+            let share = spec.budget / (1 + FRONT_FRACTIONS.len());
+            search
+                .run(Goal::Fastest, share, "a fastest")
+                .map_err(failed)?;
+            let fastest = spec.winner(&archive, Goal::Fastest, "fastest".into())?;
+            let top = fastest.evaluated.figures.map_or(0.0, |f| f.speed_m_s);
+            winners.push(fastest);
+            for (i, fraction) in FRONT_FRACTIONS.into_iter().enumerate() {
+                let speed_m_s = round_to(fraction * top, 0.01);
+                let goal = Goal::Cheapest { speed_m_s };
+                let phase = format!(
+                    "{} cheapest at {speed_m_s:.2} m/s",
+                    (b'b' + i as u8) as char
+                );
+                search.run(goal, share, &phase).map_err(failed)?;
+                winners.push(spec.winner(
+                    &archive,
+                    goal,
+                    format!("cheapest at {speed_m_s:.2} m/s"),
+                )?);
+            }
+        }
+    }
+    let all = archive.sorted();
+    let front = pareto_front(all.iter().map(|(_, e)| e), spec.constraints);
+    let grid = grid_best(spec, &winners);
+    Ok(OptimizeOutcome {
+        winners,
+        archive: all,
+        front,
+        grid,
+        objective: spec.objective,
+        constraints: spec.constraints,
+        space: spec.space,
+        seed: spec.seed,
+        budget: spec.budget,
+    })
+}
+
+fn round_to(x: f64, step: f64) -> f64 {
+    (x / step).round() * step
+}
+
+/// The feasible points that no other feasible point beats in both speed (higher) and cost of
+/// transport (lower), fastest last.
+pub fn pareto_front<'e>(
+    points: impl IntoIterator<Item = &'e Evaluated>,
+    constraints: Constraints,
+) -> Vec<Evaluated> {
+    let mut ok: Vec<&Evaluated> = points
+        .into_iter()
+        .filter(|e| e.feasible(constraints))
+        .collect();
+    // By cost of transport; a point is on the front if it is faster than every cheaper one.
+    ok.sort_by(|a, b| {
+        let (fa, fb) = (a.figures.unwrap(), b.figures.unwrap());
+        fa.cost_of_transport_j_m
+            .total_cmp(&fb.cost_of_transport_j_m)
+            .then(fb.speed_m_s.total_cmp(&fa.speed_m_s))
+    });
+    let mut front = vec![];
+    let mut fastest = f64::NEG_INFINITY;
+    for e in ok {
+        let u = e.figures.unwrap().speed_m_s;
+        if u > fastest {
+            fastest = u;
+            front.push(e.clone());
+        }
+    }
+    front
+}
+
+/// The points `robofish study` runs (its TBF sweep at the default amplitude, its amplitude sweep
+/// at its TBF, its wavelength sweep at the default TBF), those inside the search box.
+pub fn study_grid(fish: &Fish, space: &SearchSpace) -> Vec<SwimSettings> {
+    let g = Grid::full();
+    let d = SwimSettings::defaults(fish);
+    let mut out = vec![];
+    for &l in &g.tbf_wavelengths_m {
+        for &f in &g.frequencies_hz {
+            out.push(SwimSettings {
+                frequency_hz: f,
+                wavelength_m: l,
+                ..d
+            });
+        }
+    }
+    for &l in &g.amplitude_wavelengths_m {
+        for &a in &g.amplitudes_bl {
+            out.push(SwimSettings {
+                frequency_hz: g.amplitude_frequency_hz,
+                tail_amplitude_bl: a,
+                wavelength_m: l,
+                ..d
+            });
+        }
+    }
+    for &l in &g.wavelengths_m {
+        out.push(SwimSettings {
+            wavelength_m: l,
+            ..d
+        });
+    }
+    out.retain(|s| {
+        let x = SearchSpace::point(s);
+        (0..evaluate::DIMENSIONS).all(|i| x[i] >= space.lower[i] && x[i] <= space.upper[i])
+            && GaitShape::new(fish, s.shape()).is_ok()
+    });
+    out
+}
+
+/// The study grid's best point for each winner's goal, swum at the live step.
+fn grid_best(spec: &OptimizeSpec, winners: &[Winner]) -> Vec<GridBest> {
+    use rayon::prelude::*;
+    let points = study_grid(&spec.fish, &spec.space);
+    let swum: Vec<Evaluated> = points
+        .par_iter()
+        .map(|&s| evaluate::evaluate(&spec.fish, s, Some(spec.live_dt_s)))
+        .collect();
+    winners
+        .iter()
+        .filter_map(|w| {
+            let best = ranked(w.goal, spec.constraints, &swum)
+                .first()
+                .copied()?
+                .clone();
+            Some(GridBest {
+                label: w.label.clone(),
+                evaluated: best,
+                points: swum.len(),
+            })
+        })
+        .collect()
+}
