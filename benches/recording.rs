@@ -25,7 +25,6 @@ fn bench(c: &mut Criterion) {
                 s,
                 &spec.settings,
                 &file.calibration,
-                spec.fish.links[0].length_m,
             ));
         }
         step += 1;
@@ -106,13 +105,7 @@ fn session_sizes(file: &FishFile) {
             }
             let tick = step / 20;
             step += 1;
-            let mut r = TickRecord::from_headless_step(
-                tick,
-                s,
-                &spec.settings,
-                &file.calibration,
-                spec.fish.links[0].length_m,
-            );
+            let mut r = TickRecord::from_headless_step(tick, s, &spec.settings, &file.calibration);
             r.unix_time_s = Some(t0 + r.time_s);
             if backend == "tank" {
                 r.physics = None;

@@ -111,14 +111,7 @@ fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
     )
     .unwrap();
     let (tx, rx) = std::sync::mpsc::sync_channel::<Snapshot>(256);
-    let control = spawn(
-        controller,
-        backend,
-        recorder.handle(),
-        50.0,
-        file.fish.links[0].length_m,
-        tx,
-    );
+    let control = spawn(controller, backend, recorder.handle(), 50.0, tx);
     let mut app = App::new("sim", file, Some(rrd.clone()));
     let mut terminal = Terminal::new(TestBackend::new(120, 40)).unwrap();
     let start = Instant::now();

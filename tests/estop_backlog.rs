@@ -152,7 +152,6 @@ fn the_control_loop_applies_an_e_stop_ahead_of_thousands_of_queued_commands() {
         Box::new(backend),
         RecorderHandle::disabled(),
         50.0,
-        file.fish.links[0].length_m,
         tx,
     );
     control.send(OperatorCommand::Arm);

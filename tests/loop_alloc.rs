@@ -77,7 +77,6 @@ fn allocations_per_tick(file: &FishFile, backend: Box<dyn Backend>, name: &str) 
         Stepper::new(controller, backend),
         recorder.handle(),
         50.0,
-        file.fish.links[0].length_m,
         snapshots,
         receiver,
     );

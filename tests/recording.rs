@@ -7,7 +7,6 @@ use robofish::cli::session::static_info;
 use robofish::config::FishFile;
 use robofish::control::{Controller, OperatorCommand, Param};
 use robofish::live::Stepper;
-use robofish::live::control_loop::tick_record as live_tick_record;
 use robofish::model::{FishModel, HydroModel, ServoModel};
 use robofish::recording::TickRecord;
 use robofish::recording::reader::RecordingData;
@@ -40,13 +39,7 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
     let mut step = 0u64;
     run(&spec, &mut |s| {
         if step.is_multiple_of(20) {
-            let r = TickRecord::from_headless_step(
-                step / 20,
-                s,
-                &spec.settings,
-                &file.calibration,
-                spec.fish.links[0].length_m,
-            );
+            let r = TickRecord::from_headless_step(step / 20, s, &spec.settings, &file.calibration);
             xs.push(r.joint_rad[0].to_degrees());
             log.log(Record::Tick(r));
         }
@@ -163,7 +156,7 @@ fn session_with_changes(path: &std::path::Path) {
                 text: e.text.clone(),
             });
         }
-        log.log(Record::Tick(live_tick_record(&s, 0.27, false)));
+        log.log(Record::Tick(TickRecord::from(&s)));
     }
     drop(log);
     recorder.finish();

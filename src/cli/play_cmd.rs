@@ -5,7 +5,7 @@ use super::UsageError;
 use super::args::{HydroArg, ServoArg, check_rate_hz, load_fish};
 use super::output::outln;
 use super::report_table::swim_rows;
-use super::session::{RateArgs, RecordArgs, finish_headless, static_info};
+use super::session::{RateArgs, RecordArgs, static_info};
 use crate::backends::sim::SimBackend;
 use crate::config::FishFile;
 use crate::config::profile::Profile;
@@ -13,7 +13,7 @@ use crate::control::{Controller, OperatorCommand};
 use crate::live::Stepper;
 use crate::live::control_loop::record_snapshot;
 use crate::model::FishModel;
-use crate::recording::writer::Recorder;
+use crate::recording::{Pace, RecordingSession, RunEnd};
 use crate::sim::SwimSettings;
 use crate::sim::run::MAX_RUN_S;
 use clap::Args;
@@ -150,11 +150,12 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     let backend = SimBackend::new(model, &start, file.dt_s, file.calibration)?.with_report_window();
     let controller = Controller::new(file.fish.clone(), file.limits, start, args.hydro.into());
     let mut stepper = Stepper::new(controller, backend);
-    let recorder = Recorder::start_lossless(
+    let recording = RecordingSession::start(
         &args.record.target("sim"),
         static_info(&file, "sim", args.rate.rate_hz),
+        Pace::FasterThanRealTime,
     )?;
-    let log = recorder.handle();
+    let log = recording.handle();
     stepper.apply(OperatorCommand::Arm);
     stepper.apply(OperatorCommand::Play {
         profile: Box::new(profile.clone()),
@@ -165,13 +166,7 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     let mut last;
     loop {
         let s = stepper.step(dt_tick)?;
-        record_snapshot(
-            &log,
-            &s,
-            file.fish.links[0].length_m,
-            false,
-            args.rate.rate_hz,
-        );
+        record_snapshot(&log, &s, false, args.rate.rate_hz);
         printed.extend(
             s.events
                 .iter()
@@ -189,7 +184,16 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     }
     let report = stepper.backend().report(last.applied.wavelength_m);
     let tick = stepper.ticks();
-    let path = finish_headless(recorder, log, tick, last.time_s, report.as_ref());
+    drop(log);
+    let finished = recording.finish(Some(RunEnd {
+        tick,
+        time_s: last.time_s,
+        report: report.as_ref(),
+    }));
+    if let Some(w) = finished.dropped_warning() {
+        eprintln!("{w}");
+    }
+    let path = finished.path;
     outln!(
         "robofish play: profile '{}' ({}), {:.2} s of profile at speed x{}; ran {:.2} simulated s",
         profile.name,
@@ -250,18 +254,18 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
     for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(s, stop.clone())?;
     }
-    let recorder = Recorder::start(
+    let recording = RecordingSession::start(
         &args.record.target("tank"),
         static_info(file, "tank", args.rate.rate_hz),
+        Pace::RealTime,
     )?;
     let controller = Controller::new(file.fish.clone(), file.limits, start, hydro);
     let (tx, rx) = std::sync::mpsc::sync_channel(1024);
     let control = crate::live::spawn(
         controller,
         Box::new(backend),
-        recorder.handle(),
+        recording.handle(),
         args.rate.rate_hz,
-        file.fish.links[0].length_m,
         tx,
     );
     outln!(
@@ -296,7 +300,9 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
         }
     }
     let summary = control.stop();
-    recorder.finish();
+    if let Some(w) = recording.finish(None).dropped_warning() {
+        eprintln!("{w}");
+    }
     if let Some(link) = last.as_ref().and_then(|s| s.telemetry.link) {
         outln!(
             "  link {} at the end, round trip {}, {} frames rejected by the host, {} by the board",

@@ -1,12 +1,8 @@
 //! What the commands share: the recording flags, the recording's static information, and the
-//! live interface on the simulated fish. Commands use this, never each other.
+//! live interface on the simulated fish (a recording itself is a `recording::RecordingSession`). Commands use this, never each other.
 
 use crate::config::FishFile;
-use crate::recording::writer::Recorder;
-use crate::recording::{
-    Record, RecorderHandle, RecordingTarget, StaticInfo, default_recording_path,
-};
-use crate::sim::SwimReport;
+use crate::recording::{RecordingTarget, StaticInfo, default_recording_path};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -103,34 +99,4 @@ pub fn live_on_sim(
         fish: file.clone(),
         profile,
     })
-}
-
-/// Ends a headless run's recording: the closing report (if the run has one), the count of
-/// dropped records, then the file finalized. Returns where it was written.
-pub fn finish_headless(
-    recorder: Recorder,
-    log: RecorderHandle,
-    tick: u64,
-    time_s: f64,
-    report: Option<&SwimReport>,
-) -> Option<PathBuf> {
-    if let Some(r) = report {
-        log.log(Record::Metrics {
-            tick,
-            time_s,
-            report: Box::new(r.clone()),
-        });
-    }
-    log.log(Record::Dropped {
-        tick,
-        time_s,
-        count: log.dropped(),
-    });
-    drop(log);
-    let path = recorder.path.clone();
-    let dropped = recorder.finish();
-    if dropped > 0 {
-        eprintln!("recording: {dropped} records dropped because the writer fell behind");
-    }
-    path
 }

@@ -5,10 +5,9 @@ use super::UsageError;
 use super::args::{GaitArgs, check_rate_hz, parse_point};
 use super::output::{out, outln};
 use super::report_table;
-use super::session::{RateArgs, RecordArgs, finish_headless, live_on_sim, static_info};
+use super::session::{RateArgs, RecordArgs, live_on_sim, static_info};
 use crate::model::Vec2;
-use crate::recording::writer::Recorder;
-use crate::recording::{Record, TickRecord};
+use crate::recording::{Pace, Record, RecordingSession, RunEnd, TickRecord};
 use crate::sim::{RunSpec, StepSample, simulate};
 use clap::Args;
 use std::sync::Arc;
@@ -74,28 +73,27 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         goal_m: args.goal,
         cancel: Some(interrupted.clone()),
     };
-    let recorder = Recorder::start_lossless(
+    let recording = RecordingSession::start(
         &args.record.target("sim"),
         static_info(&file, "sim", RECORD_RATE_HZ),
+        Pace::FasterThanRealTime,
     )?;
-    let log = recorder.handle();
     let every = ((1.0 / RECORD_RATE_HZ) / spec.dt_s).round().max(1.0) as u64;
     let mut step = 0u64;
     let mut observer = |s: &StepSample| {
         if step.is_multiple_of(every) {
-            log.log(Record::Tick(TickRecord::from_headless_step(
+            recording.log(Record::Tick(TickRecord::from_headless_step(
                 step / every,
                 s,
                 &spec.settings,
                 &file.calibration,
-                spec.fish.links[0].length_m,
             )));
         }
         step += 1;
     };
     let report = simulate(&spec, &mut observer)?;
     if interrupted.load(Ordering::Relaxed) {
-        log.log(Record::Event {
+        recording.log(Record::Event {
             tick: step / every,
             time_s: report.duration_run_s,
             level: crate::recording::EventLevel::Warn,
@@ -106,13 +104,15 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             report.duration_run_s
         );
     }
-    let path = finish_headless(
-        recorder,
-        log,
-        step / every,
-        report.duration_run_s,
-        report.swim.as_ref(),
-    );
+    let finished = recording.finish(Some(RunEnd {
+        tick: step / every,
+        time_s: report.duration_run_s,
+        report: report.swim.as_ref(),
+    }));
+    if let Some(w) = finished.dropped_warning() {
+        eprintln!("{w}");
+    }
+    let path = finished.path;
     if args.json {
         let mut value = serde_json::to_value(&report)?;
         value["recording"] = serde_json::json!(path.as_ref().map(|p| p.display().to_string()));

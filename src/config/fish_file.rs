@@ -117,6 +117,8 @@ struct RawCalibration {
     max_us: Num,
 }
 
+/// A preset as written: the four gait keys again rather than a flattened [`RawGait`], because
+/// serde cannot refuse unknown keys through a flatten, and a misspelt key must be an error.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPreset {

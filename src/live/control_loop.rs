@@ -78,37 +78,44 @@ impl SnapshotSink for std::sync::mpsc::SyncSender<Snapshot> {
     }
 }
 
-/// The record of a tick; `real_time` adds the wall clock (not for runs faster than real time,
-/// whose recordings are then identical run to run).
-pub fn tick_record(snapshot: &Snapshot, head_length_m: f64, real_time: bool) -> TickRecord {
-    let t = &snapshot.telemetry;
-    TickRecord {
-        tick: snapshot.tick,
-        time_s: snapshot.time_s,
-        unix_time_s: real_time
-            .then(|| {
-                std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .ok()
-            })
-            .flatten()
-            .map(|d| d.as_secs_f64()),
-        target: snapshot.target,
-        applied: snapshot.applied,
-        safety_code: match snapshot.safety {
-            Safety::Disarmed => records::SAFETY_DISARMED,
-            Safety::Armed => records::SAFETY_ARMED,
-            Safety::EStopped => records::SAFETY_ESTOPPED,
-        },
-        joint_command_rad: t.joint_command_rad,
-        joint_rad: t.joint_rad,
-        pulse_us: t.pulse_us,
-        physics: t.physics.as_ref().map(|p| PhysicsRecord {
-            predicted: t.predicted,
-            ..PhysicsRecord::from_sample(p, head_length_m)
-        }),
-        link: t.link,
+/// The record of a tick, as the snapshot has it (a run faster than real time records this, and
+/// its recordings are then identical run to run).
+impl From<&Snapshot> for TickRecord {
+    fn from(snapshot: &Snapshot) -> Self {
+        let t = &snapshot.telemetry;
+        TickRecord {
+            tick: snapshot.tick,
+            time_s: snapshot.time_s,
+            unix_time_s: None,
+            target: snapshot.target,
+            applied: snapshot.applied,
+            safety_code: match snapshot.safety {
+                Safety::Disarmed => records::SAFETY_DISARMED,
+                Safety::Armed => records::SAFETY_ARMED,
+                Safety::EStopped => records::SAFETY_ESTOPPED,
+            },
+            joint_command_rad: t.joint_command_rad,
+            joint_rad: t.joint_rad,
+            pulse_us: t.pulse_us,
+            physics: t.physics.as_ref().map(|p| PhysicsRecord {
+                predicted: t.predicted,
+                ..PhysicsRecord::from_sample(p)
+            }),
+            link: t.link,
+        }
     }
+}
+
+/// The record of a tick; `real_time` adds the wall clock.
+pub fn tick_record(snapshot: &Snapshot, real_time: bool) -> TickRecord {
+    let mut record = TickRecord::from(snapshot);
+    if real_time {
+        record.unix_time_s = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .ok()
+            .map(|d| d.as_secs_f64());
+    }
+    record
 }
 
 /// Starts the loop at `rate_hz`.
@@ -117,7 +124,6 @@ pub fn spawn(
     backend: Box<dyn Backend>,
     recorder: RecorderHandle,
     rate_hz: f64,
-    head_length_m: f64,
     sink: impl SnapshotSink,
 ) -> LoopHandle {
     let (sender, receiver) = channel();
@@ -127,14 +133,7 @@ pub fn spawn(
         .name("control-loop".into())
         .spawn(move || {
             let _ = priority_tx.send(super::priority::raise_current_thread());
-            run(ControlLoop::new(
-                stepper,
-                recorder,
-                rate_hz,
-                head_length_m,
-                sink,
-                receiver,
-            ))
+            run(ControlLoop::new(stepper, recorder, rate_hz, sink, receiver))
         })
         .expect("spawn the control loop thread");
     let priority = priority_rx
@@ -152,16 +151,11 @@ pub fn spawn(
 pub fn record_snapshot(
     recorder: &RecorderHandle,
     snapshot: &Snapshot,
-    head_length_m: f64,
     real_time: bool,
     ticks_per_s: f64,
 ) {
     log_events(recorder, snapshot.tick, snapshot.time_s, &snapshot.events);
-    recorder.log(Record::Tick(tick_record(
-        snapshot,
-        head_length_m,
-        real_time,
-    )));
+    recorder.log(Record::Tick(tick_record(snapshot, real_time)));
     let every = ticks_per_s.round().max(1.0) as u64;
     if let Some(values) = snapshot.live
         && snapshot.tick.is_multiple_of(every)
@@ -195,7 +189,6 @@ pub struct ControlLoop<B: Backend, S: SnapshotSink> {
     stepper: Stepper<B>,
     recorder: RecorderHandle,
     rate_hz: f64,
-    head_length_m: f64,
     sink: S,
     receiver: Receiver<LoopMessage>,
     backlog: VecDeque<(OperatorCommand, Instant)>,
@@ -215,7 +208,6 @@ impl<B: Backend, S: SnapshotSink> ControlLoop<B, S> {
         stepper: Stepper<B>,
         recorder: RecorderHandle,
         rate_hz: f64,
-        head_length_m: f64,
         sink: S,
         receiver: Receiver<LoopMessage>,
     ) -> Self {
@@ -223,7 +215,6 @@ impl<B: Backend, S: SnapshotSink> ControlLoop<B, S> {
             stepper,
             recorder,
             rate_hz,
-            head_length_m,
             sink,
             receiver,
             backlog: VecDeque::with_capacity(BACKLOG_CAPACITY),
@@ -325,13 +316,7 @@ impl<B: Backend, S: SnapshotSink> ControlLoop<B, S> {
             });
             self.reported_drops = dropped;
         }
-        record_snapshot(
-            &self.recorder,
-            &snapshot,
-            self.head_length_m,
-            true,
-            self.rate_hz,
-        );
+        record_snapshot(&self.recorder, &snapshot, true, self.rate_hz);
         command_latency_us
             .iter()
             .for_each(|&us| self.latency.record(us));

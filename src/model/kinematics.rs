@@ -123,8 +123,9 @@ impl Chain {
     }
 
     /// The polyline head tip, joint 1, joint 2, tail tip in the world frame.
-    pub fn outline_world_m(&self, head_length_m: f64) -> [Vec2; 4] {
-        let nose = self.head_m + 0.5 * head_length_m * self.links[0].forward;
+    pub fn outline_world_m(&self) -> [Vec2; 4] {
+        // Joint 1 is half the head's length behind `c_0`; the nose as far ahead.
+        let nose = self.head_m - self.joints_m[0];
         [
             nose,
             self.head_m + self.joints_m[0],

@@ -2,7 +2,7 @@
 //! (name, key, unit, key steps, limits and ramp rate) that the controller, the profiles, the
 //! fish file's presets, the interface and its help all read.
 
-use super::{Fish, GaitKind, ShapeParams};
+use super::{Fish, GaitKind, GaitParams, ShapeParams};
 use serde::Serialize;
 
 /// The operator's parameters for a run.
@@ -20,14 +20,28 @@ pub struct SwimSettings {
 impl SwimSettings {
     /// The fish's default gait, straight.
     pub fn defaults(fish: &Fish) -> Self {
-        let g = fish.default_gait;
+        Self::from_gait(fish.default_gait, GaitKind::Lighthill)
+    }
+
+    /// `gait`'s four parameters swum with `kind`, straight.
+    pub fn from_gait(gait: GaitParams, kind: GaitKind) -> Self {
         Self {
-            frequency_hz: g.frequency_hz,
-            tail_amplitude_bl: g.tail_amplitude_bl,
-            wavelength_m: g.wavelength_m,
-            envelope_ratio: g.envelope_ratio,
+            frequency_hz: gait.frequency_hz,
+            tail_amplitude_bl: gait.tail_amplitude_bl,
+            wavelength_m: gait.wavelength_m,
+            envelope_ratio: gait.envelope_ratio,
             steering_rad: 0.0,
-            gait: GaitKind::Lighthill,
+            gait: kind,
+        }
+    }
+
+    /// The four gait parameters (without steering and the gait kind).
+    pub fn gait_params(&self) -> GaitParams {
+        GaitParams {
+            frequency_hz: self.frequency_hz,
+            tail_amplitude_bl: self.tail_amplitude_bl,
+            wavelength_m: self.wavelength_m,
+            envelope_ratio: self.envelope_ratio,
         }
     }
 

@@ -10,7 +10,9 @@ pub mod inspect;
 pub mod reader;
 pub mod records;
 pub mod schema;
+pub mod session;
 pub mod writer;
 
 pub use records::{EventLevel, Record, StaticInfo, TickRecord};
+pub use session::{Pace, RecordingSession, RunEnd};
 pub use writer::{RecorderHandle, RecordingError, RecordingTarget, default_recording_path};

@@ -74,7 +74,6 @@ impl TickRecord {
         s: &StepSample,
         settings: &SwimSettings,
         calibration: &[crate::config::ServoCalibration; 2],
-        head_length_m: f64,
     ) -> Self {
         let mut params = *settings;
         params.steering_rad = s.bias_command_rad;
@@ -88,7 +87,7 @@ impl TickRecord {
             joint_command_rad: s.joint_command_rad,
             joint_rad: s.joint_rad,
             pulse_us: [0, 1].map(|j| calibration[j].pulse_us(s.joint_command_rad[j])),
-            physics: Some(PhysicsRecord::from_sample(s, head_length_m)),
+            physics: Some(PhysicsRecord::from_sample(s)),
             link: None,
         }
     }
@@ -100,7 +99,7 @@ pub const SAFETY_ARMED: u8 = 1;
 pub const SAFETY_ESTOPPED: u8 = 2;
 
 impl PhysicsRecord {
-    pub fn from_sample(s: &StepSample, head_length_m: f64) -> Self {
+    pub fn from_sample(s: &StepSample) -> Self {
         Self {
             predicted: false,
             phase_rad: s.phase_rad,
@@ -111,7 +110,7 @@ impl PhysicsRecord {
             head_velocity_m_s: s.head_velocity_m_s,
             centre_of_mass_m: s.centre_of_mass_m,
             tail_tip_m: s.tail_tip_m,
-            outline_m: s.chain.outline_world_m(head_length_m),
+            outline_m: s.chain.outline_world_m(),
             joint1_m: s.chain.head_m + s.chain.joints_m[0],
             head_forward: s.chain.links[0].forward,
             head_left: s.chain.links[0].left,

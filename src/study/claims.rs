@@ -104,7 +104,7 @@ pub fn evaluate(r: &StudyResults) -> Vec<Claim> {
         if let Some((_, m)) = tbf.last() {
             evidence += &format!(
                 "; at {} Hz the servos run at {:.0} % of their top speed",
-                m.frequency_hz,
+                m.gait.frequency_hz,
                 100.0 * m.servo_rate_ratio
             );
         }

@@ -2,7 +2,7 @@
 //! tables assembled from the results.
 
 use super::grid::{Grid, StudyName};
-use crate::model::{Fish, GaitKind, Vec2};
+use crate::model::{Fish, GaitKind, GaitParams, Vec2};
 use crate::sim::{RunOutcome, RunSpec, SwimSettings, run};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -11,10 +11,9 @@ use std::collections::BTreeSet;
 /// The figures of one run that the studies plot.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct PointMetrics {
-    pub frequency_hz: f64,
-    pub tail_amplitude_bl: f64,
-    pub wavelength_m: f64,
-    pub envelope_ratio: f64,
+    /// The run's gait (flattened: the same four columns in the JSON).
+    #[serde(flatten)]
+    pub gait: GaitParams,
     pub speed_m_s: f64,
     pub speed_bl_s: f64,
     pub yaw_amplitude_deg: f64,
@@ -84,10 +83,7 @@ pub struct StudyResults {
 fn metrics(s: &SwimSettings, out: &RunOutcome) -> Option<PointMetrics> {
     let w = out.swim.as_ref()?;
     Some(PointMetrics {
-        frequency_hz: s.frequency_hz,
-        tail_amplitude_bl: s.tail_amplitude_bl,
-        wavelength_m: s.wavelength_m,
-        envelope_ratio: s.envelope_ratio,
+        gait: s.gait_params(),
         speed_m_s: w.speed_m_s,
         speed_bl_s: w.speed_bl_s,
         yaw_amplitude_deg: w.yaw_amplitude_deg,
@@ -536,7 +532,7 @@ pub fn run_studies(
         .flat_map(|(_, pts)| pts)
         .filter_map(|(_, s)| lookup(&results, &s).0)
         .max_by(|a, b| a.speed_m_s.total_cmp(&b.speed_m_s))
-        .map(|m| m.frequency_hz);
+        .map(|m| m.gait.frequency_hz);
     if wants(StudyName::Wavelength)
         && let Some(f) = peak_tbf_hz
     {

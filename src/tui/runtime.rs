@@ -8,8 +8,7 @@ use crate::config::FishFile;
 use crate::control::Controller;
 use crate::live::{self, Snapshot};
 use crate::model::HydroModel;
-use crate::recording::writer::Recorder;
-use crate::recording::{Record, RecordingTarget, StaticInfo};
+use crate::recording::{Pace, Record, RecordingSession, RecordingTarget, StaticInfo};
 use crate::sim::SwimSettings;
 use crossterm::event::Event;
 use std::time::Duration;
@@ -43,7 +42,7 @@ pub fn run(config: TuiConfig) -> anyhow::Result<()> {
 }
 
 async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
-    let recorder = Recorder::start(&config.recording, config.info)?;
+    let recording = RecordingSession::start(&config.recording, config.info, Pace::RealTime)?;
     let controller = Controller::new(
         config.fish.fish.clone(),
         config.fish.limits,
@@ -55,13 +54,12 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
     let control = live::spawn(
         controller,
         config.backend,
-        recorder.handle(),
+        recording.handle(),
         config.control_rate_hz,
-        config.fish.fish.links[0].length_m,
         snap_tx,
     );
-    let log = recorder.handle();
-    let mut app = App::new(backend_name, config.fish, recorder.path.clone());
+    let log = recording.handle();
+    let mut app = App::new(backend_name, config.fish, recording.path());
     app.pending_profile = config.profile;
     app.log(
         false,
@@ -142,7 +140,7 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
     drop(input);
     let summary = control.stop();
     drop(log);
-    let dropped = recorder.finish();
+    let dropped = recording.finish(None).dropped;
     let _ = crossterm::execute!(std::io::stdout(), crossterm::event::DisableBracketedPaste);
     ratatui::restore();
     if let Some(p) = &app.recording {

@@ -181,8 +181,7 @@ fn draw_top_view(frame: &mut Frame, app: &App, area: Rect) {
     let half_w = 0.75 * bl;
     let half_h = half_w * f64::from(area.height.saturating_sub(2)) * 2.0
         / f64::from(area.width.saturating_sub(2).max(1));
-    let outline: Option<[Vec2; 4]> =
-        physics.map(|p| p.chain.outline_world_m(fish.links[0].length_m));
+    let outline: Option<[Vec2; 4]> = physics.map(|p| p.chain.outline_world_m());
     let wave: Vec<(f64, f64)> = match (physics, latest) {
         (Some(p), Some(s)) => {
             let [l1, l2] = fish.fitted_link_lengths_m();
