@@ -255,19 +255,23 @@ fn connect_streams_to_a_real_receiver_what_the_file_holds() {
     wait_for_port(port);
     let file = dir.join("file.rrd");
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
-    let o = robofish_in(
-        &dir,
-        &[
-            "sim",
-            "--headless",
-            "--duration",
-            "5",
-            "--record",
-            file.to_str().unwrap(),
-            "--connect",
-            &url,
-        ],
-    );
+    // Five headless seconds recorded to `file` and streamed to `url`.
+    let record_and_stream = |file: &std::path::Path, url: &str| {
+        robofish_in(
+            &dir,
+            &[
+                "sim",
+                "--headless",
+                "--duration",
+                "5",
+                "--record",
+                file.to_str().unwrap(),
+                "--connect",
+                url,
+            ],
+        )
+    };
+    let o = record_and_stream(&file, &url);
     assert!(o.status.success(), "{}", output_text(&o));
     assert!(
         !output_text(&o).contains("no Rerun viewer"),
@@ -293,19 +297,7 @@ fn connect_streams_to_a_real_receiver_what_the_file_holds() {
     let port = free_port();
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
     let alone = dir.join("alone.rrd");
-    let o = robofish_in(
-        &dir,
-        &[
-            "sim",
-            "--headless",
-            "--duration",
-            "5",
-            "--record",
-            alone.to_str().unwrap(),
-            "--connect",
-            &url,
-        ],
-    );
+    let o = record_and_stream(&alone, &url);
     assert!(o.status.success(), "{}", output_text(&o));
     assert!(
         output_text(&o).contains(&format!("no Rerun viewer answers at {url}")),

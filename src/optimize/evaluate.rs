@@ -12,9 +12,9 @@ use serde::Serialize;
 pub const DIMENSIONS: usize = 4;
 /// The slowest tail beat searched: below it a run needs minutes to reach its window, and no
 /// objective here prefers it.
-pub const MIN_FREQUENCY_HZ: f64 = 0.25;
+pub const SEARCH_MIN_FREQUENCY_HZ: f64 = 0.25;
 /// The smallest tail amplitude searched (a fish that barely beats swims nowhere).
-pub const MIN_TAIL_AMPLITUDE_BL: f64 = 0.01;
+pub const SEARCH_MIN_TAIL_AMPLITUDE_BL: f64 = 0.01;
 
 /// Which limits a gait must respect beside the operator's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
@@ -38,8 +38,8 @@ impl SearchSpace {
     pub fn from_limits(limits: &OperatorLimits) -> Self {
         Self {
             lower: [
-                MIN_FREQUENCY_HZ.min(limits.max_frequency_hz),
-                MIN_TAIL_AMPLITUDE_BL.min(limits.max_tail_amplitude_bl),
+                SEARCH_MIN_FREQUENCY_HZ.min(limits.max_frequency_hz),
+                SEARCH_MIN_TAIL_AMPLITUDE_BL.min(limits.max_tail_amplitude_bl),
                 limits.min_wavelength_m,
                 0.0,
             ],

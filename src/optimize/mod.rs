@@ -8,7 +8,7 @@ pub mod output;
 pub mod search;
 
 use crate::model::{Fish, GaitShape, SwimSettings};
-use crate::study::Grid;
+use crate::study::{Grid, study_points};
 pub use evaluate::{Binding, Constraints, Evaluated, Figures, SearchSpace};
 pub use search::Goal;
 use search::{Archive, Search, ranked};
@@ -301,37 +301,10 @@ pub fn pareto_front<'e>(
     front
 }
 
-/// The points `robofish study` runs (its TBF sweep at the default amplitude, its amplitude sweep
-/// at its TBF, its wavelength sweep at the default TBF), those inside the search box.
+/// The points `robofish study` runs (its wavelength sweep at the default TBF), those inside the
+/// search box that the chord fit can follow.
 pub fn study_grid(fish: &Fish, space: &SearchSpace) -> Vec<SwimSettings> {
-    let g = Grid::full();
-    let d = SwimSettings::defaults(fish);
-    let mut out = vec![];
-    for &l in &g.tbf_wavelengths_m {
-        for &f in &g.frequencies_hz {
-            out.push(SwimSettings {
-                frequency_hz: f,
-                wavelength_m: l,
-                ..d
-            });
-        }
-    }
-    for &l in &g.amplitude_wavelengths_m {
-        for &a in &g.amplitudes_bl {
-            out.push(SwimSettings {
-                frequency_hz: g.amplitude_frequency_hz,
-                tail_amplitude_bl: a,
-                wavelength_m: l,
-                ..d
-            });
-        }
-    }
-    for &l in &g.wavelengths_m {
-        out.push(SwimSettings {
-            wavelength_m: l,
-            ..d
-        });
-    }
+    let mut out = study_points(fish, &Grid::full(), fish.default_gait.frequency_hz);
     out.retain(|s| {
         let x = SearchSpace::point(s);
         (0..evaluate::DIMENSIONS).all(|i| x[i] >= space.lower[i] && x[i] <= space.upper[i])

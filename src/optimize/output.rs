@@ -259,13 +259,11 @@ pub fn write_all(
     let fish_name = "fish-optimized.toml";
     let fish_text = fish_with_presets(file, &outcome.winners)?;
     // The copy must be a fish file robofish reads, with the winners as its presets.
-    FishFile::parse(&dir.join(fish_name), &fish_text)
+    let fish_copy = FishFile::parse(&dir.join(fish_name), &fish_text)
         .map_err(|e| anyhow::anyhow!("the fish file with the winners does not validate: {e}"))?;
     put(fish_name, fish_text.as_bytes())?;
     let profile = winners_profile(&outcome.winners, fish_name, 30.0);
     let profile_text = profile.to_toml();
-    let fish_copy =
-        FishFile::parse(&dir.join(fish_name), &fish_text).map_err(|e| anyhow::anyhow!("{e}"))?;
     Profile::parse(
         &dir.join("optimized.toml"),
         &profile_text,

@@ -488,6 +488,24 @@ fn gaits_study(fish: &Fish) -> GaitsResult {
 
 /// Runs the named studies on `fish` over `grid`: every distinct parameter set once, in
 /// parallel, then the wavelength study at the TBF of peak speed, then the tables and plots.
+/// Every parameter set `robofish study` runs on `grid` (the straight runs, not the gaits
+/// study's navigation), its wavelength sweep at `wavelength_tbf_hz`: the study itself takes the
+/// TBF of peak speed there, which is known only once the TBF sweep has run.
+pub fn study_points(fish: &Fish, grid: &Grid, wavelength_tbf_hz: f64) -> Vec<SwimSettings> {
+    let plan = Plan {
+        grid,
+        base: SwimSettings::defaults(fish),
+        lambda_ref: grid.tbf_wavelengths_m[0],
+    };
+    let mut points = plan.first_runs(&|_| true);
+    points.extend(
+        plan.wavelength_curve(wavelength_tbf_hz)
+            .into_iter()
+            .flat_map(|(_, pts)| pts.into_iter().map(|(_, s)| s)),
+    );
+    points
+}
+
 pub fn run_studies(
     fish: &Fish,
     names: &[StudyName],

@@ -52,23 +52,44 @@ struct BoardReport {
 /// From the reader thread to the loop, as it happens.
 #[derive(Debug)]
 enum Update {
-    /// A valid frame arrived at `at`.
+    /// A valid frame arrived at `at`, saying `news`.
     Received {
         at: Instant,
+        news: News,
     },
-    Hello(Hello),
-    Telemetry(BoardReport),
     /// The decoder's count of rejected frames so far.
     Errors(u64),
     Failed,
 }
 
+/// What a valid frame from the board told the link.
+#[derive(Debug)]
+enum News {
+    Hello(Hello),
+    Telemetry(BoardReport),
+    /// A frame the host takes no news from (it still shows the board is there).
+    Nothing,
+}
+
 impl LinkView {
     fn apply(&mut self, update: Update) {
-        match update {
-            Update::Received { at } => self.last_rx = Some(at),
-            Update::Hello(h) => self.hello = Some(h),
-            Update::Telemetry(t) => {
+        let news = match update {
+            Update::Received { at, news } => {
+                self.last_rx = Some(at);
+                news
+            }
+            Update::Errors(n) => {
+                self.errors = n;
+                return;
+            }
+            Update::Failed => {
+                self.failed = true;
+                return;
+            }
+        };
+        match news {
+            News::Hello(h) => self.hello = Some(h),
+            News::Telemetry(t) => {
                 if t.rtt_ms.is_some() {
                     self.rtt_ms = t.rtt_ms;
                 }
@@ -78,8 +99,7 @@ impl LinkView {
                 self.board_estop = t.estop_latched;
                 self.last_acked_seq = t.last_seq;
             }
-            Update::Errors(n) => self.errors = n,
-            Update::Failed => self.failed = true,
+            News::Nothing => {}
         }
     }
 }
@@ -128,9 +148,9 @@ fn read_board(
         };
         for r in decoder.push(&buf[..n]) {
             let Ok((_, m)) = r else { continue };
-            let sent = updates.send(Update::Received { at: Instant::now() });
-            let update = match m {
-                Message::Hello(h) => Update::Hello(h),
+            let at = Instant::now();
+            let news = match m {
+                Message::Hello(h) => News::Hello(h),
                 Message::Telemetry(t) => {
                     let now_ms = epoch.elapsed().as_secs_f64() * 1e3;
                     // The first telemetry that carries a new heartbeat's time measures its
@@ -139,7 +159,7 @@ fn read_board(
                         last_echo_ms = t.echo_ms;
                         (now_ms - f64::from(t.echo_ms)).max(0.0)
                     });
-                    Update::Telemetry(BoardReport {
+                    News::Telemetry(BoardReport {
                         pulses_us: <[u16; 2]>::try_from(t.pulses_us.as_slice()).ok(),
                         rtt_ms,
                         rx_errors: t.rx_errors,
@@ -148,9 +168,9 @@ fn read_board(
                         last_seq: t.last_seq,
                     })
                 }
-                _ => continue,
+                _ => News::Nothing,
             };
-            if sent.is_err() || updates.send(update).is_err() {
+            if updates.send(Update::Received { at, news }).is_err() {
                 return;
             }
         }
