@@ -58,7 +58,7 @@ fn broken_profiles_get_exact_errors() {
         ),
         (
             "name = \"x\"\n[[keyframe]]\ntime_s = 0\nfrequency_hz = 7\n",
-            "bad.toml:4:16: keyframe[0].frequency_hz = 7 is not allowed: it must be from 0 to 3 Hz (the fish's limits)",
+            "bad.toml:4:16: keyframe[0].frequency_hz = 7 is not allowed: it must be from 0.05 to 3 Hz (the fish's limits)",
         ),
         (
             "name = \"x\"\n[[keyframe]]\ntime_s = 0\nsteering_deg = -45\n",

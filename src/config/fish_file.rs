@@ -8,6 +8,7 @@
 use super::error::FileError;
 use crate::model::fish::{Fluid, GaitParams, Link, ServoSpec, Steering};
 use crate::model::gait::GaitError;
+use crate::model::settings::Param;
 use crate::model::{Fish, GaitKind, GaitShape, ShapeParams};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -222,8 +223,8 @@ pub const PHYSICAL_RANGES: PhysicalRanges = PhysicalRanges {
     stall_torque_n_m: (0.001, 1000.0),
     steering_time_constant_s: (0.01, 60.0),
     heading_gain: (0.0, 10.0),
-    max_frequency_hz: (0.05, 20.0),
-    wavelength_m: (0.05, 100.0),
+    max_frequency_hz: (MIN_FREQUENCY_HZ, MAX_FREQUENCY_HZ),
+    wavelength_m: WAVELENGTH_RANGE_M,
     dt_s: (1e-4, 0.01),
 };
 
@@ -234,10 +235,9 @@ pub const STEPS_PER_TIME_CONSTANT: f64 = 10.0;
 
 /// Presets reachable from the keyboard (keys 1 to 9).
 pub const MAX_PRESETS: usize = 9;
-/// The lowest tail-beat frequency a gait may start from: below it the report window (five
-/// periods) would outlast any run.
-pub const MIN_FREQUENCY_HZ: f64 = 0.05;
-pub use crate::model::settings::{MAX_ENVELOPE_RATIO, OperatorLimits};
+pub use crate::model::settings::{
+    MAX_ENVELOPE_RATIO, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ, OperatorLimits, WAVELENGTH_RANGE_M,
+};
 
 /// The largest step the fish's own time constants allow: the servo's and the steering's lags.
 pub fn max_dt_s(fish: &Fish) -> f64 {
@@ -361,48 +361,51 @@ impl Checker<'_> {
     }
 
     /// A gait (the defaults or a preset) inside the file's own operator limits: what the
-    /// operator could not dial in, the file may not start from either.
+    /// operator could not dial in, the file may not start from either. The ranges are the
+    /// parameter table's ([`Param::range`]), named here by the keys that set them.
     fn gait_within_limits(
         &self,
         prefix: &str,
         g: &RawGait,
         limits: &OperatorLimits,
     ) -> Result<GaitParams, FileError> {
-        let key = |k: &str| format!("{prefix}.{k}");
+        let check = |param: Param, v: &Num| {
+            let (lo, hi) = param.range(limits);
+            let (lo_name, hi_name) = match param {
+                Param::Frequency => (None, Some("limits.max_frequency_hz")),
+                Param::Amplitude => (None, Some("limits.max_tail_amplitude_bl")),
+                Param::Wavelength => (
+                    Some("limits.min_wavelength_m"),
+                    Some("limits.max_wavelength_m"),
+                ),
+                Param::EnvelopeRatio | Param::Steering => (None, None),
+            };
+            let bound = |name: Option<&str>, x: f64| match name {
+                Some(n) => format!("{n} = {x}"),
+                None => x.to_string(),
+            };
+            let unit = match param {
+                Param::Frequency => " hertz",
+                Param::Amplitude => " BL",
+                Param::Wavelength => " m",
+                _ => "",
+            };
+            self.num(
+                &format!("{prefix}.{}", param.key()),
+                v,
+                |x| Param::within(x, (lo, hi)),
+                &format!(
+                    "it must be from {} to {}{unit}",
+                    bound(lo_name, lo),
+                    bound(hi_name, hi)
+                ),
+            )
+        };
         Ok(GaitParams {
-            frequency_hz: self.num(
-                &key("frequency_hz"),
-                &g.frequency_hz,
-                |x| x >= MIN_FREQUENCY_HZ && x <= limits.max_frequency_hz,
-                &format!(
-                    "it must be from {MIN_FREQUENCY_HZ} to limits.max_frequency_hz = {} hertz",
-                    limits.max_frequency_hz
-                ),
-            )?,
-            tail_amplitude_bl: self.num(
-                &key("tail_amplitude_bl"),
-                &g.tail_amplitude_bl,
-                |x| x >= 0.0 && x <= limits.max_tail_amplitude_bl,
-                &format!(
-                    "it must be from 0 to limits.max_tail_amplitude_bl = {} BL",
-                    limits.max_tail_amplitude_bl
-                ),
-            )?,
-            wavelength_m: self.num(
-                &key("wavelength_m"),
-                &g.wavelength_m,
-                |x| x >= limits.min_wavelength_m && x <= limits.max_wavelength_m,
-                &format!(
-                    "it must be from limits.min_wavelength_m = {} to limits.max_wavelength_m = {} m",
-                    limits.min_wavelength_m, limits.max_wavelength_m
-                ),
-            )?,
-            envelope_ratio: self.num(
-                &key("envelope_ratio"),
-                &g.envelope_ratio,
-                |x| (0.0..=MAX_ENVELOPE_RATIO).contains(&x),
-                &format!("it must be from 0 to {MAX_ENVELOPE_RATIO}"),
-            )?,
+            frequency_hz: check(Param::Frequency, &g.frequency_hz)?,
+            tail_amplitude_bl: check(Param::Amplitude, &g.tail_amplitude_bl)?,
+            wavelength_m: check(Param::Wavelength, &g.wavelength_m)?,
+            envelope_ratio: check(Param::EnvelopeRatio, &g.envelope_ratio)?,
         })
     }
 

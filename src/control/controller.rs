@@ -344,17 +344,18 @@ impl Controller {
                 vec![ControlEvent::info(format!("hydro model -> {}", h.name()))]
             }
             OperatorCommand::Preset(p) => {
+                // Held to the parameter table's ranges, as every target is.
                 let mut next = self.target;
-                next.frequency_hz = p.gait.frequency_hz.min(self.limits.max_frequency_hz);
-                next.tail_amplitude_bl = p
-                    .gait
-                    .tail_amplitude_bl
-                    .min(self.limits.max_tail_amplitude_bl);
-                next.wavelength_m = p
-                    .gait
-                    .wavelength_m
-                    .clamp(self.limits.min_wavelength_m, self.limits.max_wavelength_m);
-                next.envelope_ratio = p.gait.envelope_ratio;
+                let preset = SwimSettings::from_gait(p.gait, p.kind);
+                for param in [
+                    Param::Frequency,
+                    Param::Amplitude,
+                    Param::Wavelength,
+                    Param::EnvelopeRatio,
+                ] {
+                    let (lo, hi) = param.range(&self.limits);
+                    param.set(&mut next, param.get(&preset).clamp(lo, hi));
+                }
                 if let Err(e) = self.reachable(&next) {
                     return vec![ControlEvent::warn(format!(
                         "preset '{}' refused: {e}",

@@ -57,6 +57,15 @@ impl SwimSettings {
 
 /// The envelope ratio's range, as the operator may set it.
 pub const MAX_ENVELOPE_RATIO: f64 = 10.0;
+/// The lowest tail-beat frequency anything may set (the operator, a profile, a preset, the fish
+/// file's default gait, a flag): below it the report window (five periods after twenty) would
+/// outlast any run.
+pub const MIN_FREQUENCY_HZ: f64 = 0.05;
+/// The highest tail-beat frequency the model is asked to swim (a fish file's
+/// `limits.max_frequency_hz`, `--unlimited`).
+pub const MAX_FREQUENCY_HZ: f64 = 20.0;
+/// The propulsive wavelengths the model is asked to swim, `(shortest, longest)`.
+pub const WAVELENGTH_RANGE_M: (f64, f64) = (0.05, 100.0);
 
 /// How fast the applied parameters follow their targets.
 pub const FREQUENCY_RAMP_HZ_PER_S: f64 = 1.0;
@@ -153,10 +162,12 @@ impl Param {
         }
     }
 
-    /// `(low, high)` in the operator's unit.
+    /// `(low, high)` in the operator's unit, within the operator's limits: the one range that
+    /// the interface's keys, profiles, presets, the fish file's default gait and the command
+    /// line's flags all hold to.
     pub fn range(self, limits: &OperatorLimits) -> (f64, f64) {
         match self {
-            Param::Frequency => (0.0, limits.max_frequency_hz),
+            Param::Frequency => (MIN_FREQUENCY_HZ, limits.max_frequency_hz),
             Param::Amplitude => (0.0, limits.max_tail_amplitude_bl),
             Param::Wavelength => (limits.min_wavelength_m, limits.max_wavelength_m),
             Param::EnvelopeRatio => (0.0, MAX_ENVELOPE_RATIO),
@@ -165,6 +176,27 @@ impl Param {
                 (-m, m)
             }
         }
+    }
+
+    /// `(low, high)` in the operator's unit of what the model swims at all, beyond any operator
+    /// limits (`--unlimited`, for studies): up to 20 Hz, the tail amplitude the fitted links
+    /// can reach, the joint limit for the steering.
+    pub fn model_range(self, fish: &Fish) -> (f64, f64) {
+        match self {
+            Param::Frequency => (MIN_FREQUENCY_HZ, MAX_FREQUENCY_HZ),
+            Param::Amplitude => (0.0, super::gait::max_tail_amplitude_bl(fish)),
+            Param::Wavelength => WAVELENGTH_RANGE_M,
+            Param::EnvelopeRatio => (0.0, MAX_ENVELOPE_RATIO),
+            Param::Steering => {
+                let m = fish.joint_limit_rad.to_degrees();
+                (-m, m)
+            }
+        }
+    }
+
+    /// Whether `value` lies in `(low, high)` (finite, both ends included).
+    pub fn within(value: f64, (low, high): (f64, f64)) -> bool {
+        value.is_finite() && value >= low && value <= high
     }
 
     /// How fast the applied value follows its target, in the operator's unit per second.
