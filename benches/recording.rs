@@ -36,8 +36,9 @@ fn bench(c: &mut Criterion) {
     // batch keeps the queue from filling (a full queue drops, which is cheaper still).
     c.bench_function("log one tick (control-loop side)", |b| {
         b.iter_custom(|iters| {
+            let _ = std::fs::remove_file(&path);
             let recorder = Recorder::start(
-                &RecordingTarget::File(path.clone()),
+                &RecordingTarget::file(path.clone()),
                 static_info(&file, "sim", 50.0),
             )
             .unwrap();
@@ -87,7 +88,7 @@ fn session_sizes(file: &FishFile) {
             std::process::id()
         ));
         let recorder = Recorder::start_lossless(
-            &RecordingTarget::File(path.clone()),
+            &RecordingTarget::file(path.clone()),
             static_info(file, backend, 50.0),
         )
         .unwrap();
@@ -144,7 +145,7 @@ fn session_sizes(file: &FishFile) {
         .unwrap();
         drop(log);
         assert_eq!(
-            recorder.finish(),
+            recorder.finish().0,
             0,
             "the size measurement must not drop records"
         );

@@ -106,7 +106,7 @@ fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
     let _load = loaded.then(Load::start);
     let rrd = std::env::temp_dir().join(format!("robofish-bench-{}.rrd", std::process::id()));
     let recorder = Recorder::start(
-        &RecordingTarget::File(rrd.clone()),
+        &RecordingTarget::file(rrd.clone()),
         static_info(&file, "sim", 50.0),
     )
     .unwrap();
@@ -150,7 +150,7 @@ fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
     }
     let summary = control.stop();
     drop(emulator);
-    let dropped = recorder.finish();
+    let dropped = recorder.finish().0;
     let size = std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0);
     let _ = std::fs::remove_file(&rrd);
     let d = Percentiles::of(&draws);

@@ -3,7 +3,8 @@
 //! The modules in layers; each uses only the layers below it (`tests/layers.rs` checks):
 //!
 //! 0. [`model`]: the pure physics (docs/model.md) and the operator's parameters, no I/O and no
-//!    clock; [`protocol`]: the serial protocol (framing, CRC, messages), just as pure.
+//!    clock; [`protocol`]: the serial protocol (framing, CRC, messages), just as pure;
+//!    [`platform`]: the operating system's scheduling for threads that keep time.
 //! 1. [`config`]: the operator's files (the fish file, gait profiles) to validated values.
 //! 2. [`control`]: operator commands to joint commands: targets, ramps, the safety state,
 //!    profile playback, navigation.
@@ -23,6 +24,7 @@ pub mod control;
 pub mod live;
 pub mod model;
 pub mod optimize;
+pub mod platform;
 pub mod protocol;
 pub mod recording;
 pub mod sim;

@@ -292,7 +292,11 @@ fn a_recording_that_cannot_be_written_is_one_clear_message() {
     let dir = temp_dir("record");
     let cases: Vec<(PathBuf, &str)> = vec![
         (dir.clone(), "it is a directory"),
-        (PathBuf::from("/dev/full"), "No space left on device"),
+        // A device is never written to (nor replaced by a file), whatever it is.
+        (
+            PathBuf::from("/dev/full"),
+            "is a character device, not a regular file",
+        ),
         (
             PathBuf::from("/proc/robofish.rrd"),
             "cannot write the recording /proc/robofish.rrd",

@@ -8,6 +8,7 @@ use std::path::Path;
 const LAYERS: &[(&str, u8)] = &[
     ("model", 0),
     ("protocol", 0),
+    ("platform", 0),
     ("config", 1),
     ("control", 2),
     ("sim", 3),

@@ -66,7 +66,7 @@ fn allocations_per_tick(file: &FishFile, backend: Box<dyn Backend>, name: &str) 
     controller.apply(OperatorCommand::Arm);
     let dir = common::temp_dir(&format!("loop-alloc-{name}"));
     let recorder = Recorder::start(
-        &RecordingTarget::File(dir.join("run.rrd")),
+        &RecordingTarget::file(dir.join("run.rrd")),
         static_info(file, name, 50.0),
     )
     .unwrap();

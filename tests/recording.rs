@@ -30,7 +30,7 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
     spec.duration_s = 35.0;
     let path = temp("headless");
     let recorder = Recorder::start(
-        &RecordingTarget::File(path.clone()),
+        &RecordingTarget::file(path.clone()),
         static_info(&file, "sim", 50.0),
     )
     .unwrap();
@@ -47,7 +47,7 @@ fn a_headless_run_reads_back_with_its_schema_rows_and_values() {
     })
     .unwrap();
     drop(log);
-    assert_eq!(recorder.finish(), 0);
+    assert_eq!(recorder.finish().0, 0);
 
     let data = RecordingData::read(&path).unwrap();
     assert!(data.damage.is_none());
@@ -113,7 +113,7 @@ fn session_with_changes(path: &std::path::Path) {
     let backend = SimBackend::new(model, &start, file.dt_s, file.calibration).unwrap();
     let controller = Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
     let recorder = Recorder::start(
-        &RecordingTarget::File(path.to_path_buf()),
+        &RecordingTarget::file(path.to_path_buf()),
         static_info(&file, "sim", 50.0),
     )
     .unwrap();

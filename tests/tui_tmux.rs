@@ -56,7 +56,13 @@ fn operator_session_in_tmux_is_recorded() {
             "no '{expected}' in {events:?}"
         );
     }
-    assert!(events.last().unwrap().starts_with("E-STOP"), "{events:?}");
+    // The session ends with its E-STOP, then its closing report (too short for one here).
+    let n = events.len();
+    assert!(events[n - 2].starts_with("E-STOP"), "{events:?}");
+    assert!(
+        events[n - 1].starts_with("no report: the run lasted"),
+        "{events:?}"
+    );
     // The applied frequency ramps to the typed value.
     let ticks = data.scalars("/joints/angle_deg", "tick");
     assert!(ticks.len() > 100, "{} ticks recorded", ticks.len());

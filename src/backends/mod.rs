@@ -5,7 +5,7 @@ pub mod sim;
 pub mod tank;
 
 use crate::control::TickCommand;
-use crate::sim::StepSample;
+use crate::sim::{ClosingReport, StepSample};
 
 /// What a backend reports each control tick.
 #[derive(Clone, Debug)]
@@ -48,6 +48,12 @@ pub trait Backend: Send {
     fn name(&self) -> &'static str;
     /// Drives the fish for one control tick of `dt_s` seconds.
     fn tick(&mut self, command: &TickCommand, dt_s: f64) -> Result<Telemetry, BackendError>;
+    /// The report of the run so far (docs/model.md section 6, over its last full periods: the
+    /// simulated fish's, or at the tank the predicted fish's), for the end of a session; `None`
+    /// for a backend with no model of the fish.
+    fn closing_report(&self, _settings: &crate::sim::SwimSettings) -> Option<ClosingReport> {
+        None
+    }
 }
 
 /// A boxed backend is a backend: the real-time loop takes whichever the command line chose.
@@ -58,5 +64,9 @@ impl<T: Backend + ?Sized> Backend for Box<T> {
 
     fn tick(&mut self, command: &TickCommand, dt_s: f64) -> Result<Telemetry, BackendError> {
         (**self).tick(command, dt_s)
+    }
+
+    fn closing_report(&self, settings: &crate::sim::SwimSettings) -> Option<ClosingReport> {
+        (**self).closing_report(settings)
     }
 }

@@ -6,13 +6,16 @@ use crate::config::ServoCalibration;
 use crate::control::TickCommand;
 use crate::model::{FishModel, StepInputs};
 use crate::sim::window::{WindowSample, WindowTracker};
-use crate::sim::{Simulation, SwimReport, SwimSettings};
+use crate::sim::{ClosingReport, Simulation, SwimReport, SwimSettings};
 
 pub struct SimBackend {
     sim: Simulation,
     calibration: [ServoCalibration; 2],
-    /// Every step's sample feeds the section-6 window when a report is wanted (headless runs).
+    /// Every step's sample feeds the section-6 window when a report is wanted.
     window: Option<WindowTracker>,
+    /// Each tick at the batch step for its parameters (runs faster than real time), instead of
+    /// the fish file's step.
+    batch_step: bool,
 }
 
 impl SimBackend {
@@ -28,7 +31,15 @@ impl SimBackend {
             sim: Simulation::new(model, shape, dt_s)?,
             calibration,
             window: None,
+            batch_step: false,
         })
+    }
+
+    /// Steps each tick at the batch step of docs/model.md section 6 for that tick's parameters
+    /// (made to divide the tick): as accurate as the live step, several times fewer steps.
+    pub fn with_batch_step(mut self) -> Self {
+        self.batch_step = true;
+        self
     }
 
     /// Keeps the section-6 report window over every step from now on.
@@ -66,6 +77,11 @@ impl Backend for SimBackend {
         self.sim.model.hydro = command.hydro;
         self.sim.set_shape(command.settings.shape())?;
         let inputs = StepInputs::gait(command.settings.frequency_hz, command.settings.steering_rad);
+        if self.batch_step {
+            let fish = &self.sim.model.fish;
+            let dt = crate::sim::run::batch_dt_within_tick_s(fish, &command.settings, dt_s);
+            self.sim.set_dt_s(dt);
+        }
         let steps = (dt_s / self.sim.dt_s()).round().max(1.0) as usize;
         for _ in 0..steps {
             let sample = self.sim.step(&inputs);
@@ -88,5 +104,16 @@ impl Backend for SimBackend {
             rate_limited: [false; 2],
             request_estop: false,
         })
+    }
+
+    fn closing_report(&self, settings: &SwimSettings) -> Option<ClosingReport> {
+        let window = self.window.as_ref()?;
+        Some(ClosingReport::of(
+            window,
+            &self.sim.model.fish,
+            settings.wavelength_m,
+            self.sim.time_s(),
+            settings.frequency_hz,
+        ))
     }
 }

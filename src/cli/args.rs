@@ -3,7 +3,8 @@
 use super::UsageError;
 use crate::config::FishFile;
 use crate::config::error::number;
-use crate::config::fish_file::{MAX_ENVELOPE_RATIO, MIN_FREQUENCY_HZ, PHYSICAL_RANGES, max_dt_s};
+use crate::config::fish_file::{PHYSICAL_RANGES, max_dt_s};
+use crate::model::settings::Param;
 use crate::model::{GaitKind, HydroModel, ServoModel, Vec2};
 use crate::sim::SwimSettings;
 use clap::{Args, ValueEnum};
@@ -149,71 +150,44 @@ impl GaitArgs {
         } else {
             "(the fish file's limits; --unlimited goes beyond them)"
         };
-        let check = |flag: &str, what: &str, value: Option<f64>, lo: f64, hi: f64, unit: &str| {
+        // The parameter table's ranges: the operator's limits, or with --unlimited what the
+        // model swims at all.
+        let range = |param: Param| {
+            if self.unlimited {
+                param.model_range(&file.fish)
+            } else {
+                param.range(limits)
+            }
+        };
+        let check = |flag: &str, param: Param, value: Option<f64>| {
+            let (lo, hi) = range(param);
+            let unit = match param.unit() {
+                "deg" => " degrees",
+                "" => "",
+                u => &format!(" {u}"),
+            };
             match value {
-                Some(v) if !(v.is_finite() && v >= lo && v <= hi) => Err(UsageError(format!(
-                    "{flag} {}: {what} must be from {lo} to {hi} {unit} {how}",
-                    number(v)
+                Some(v) if !Param::within(v, (lo, hi)) => Err(UsageError(format!(
+                    "{flag} {}: the {} must be from {lo} to {hi}{unit} {how}",
+                    number(v),
+                    match param {
+                        Param::Steering => "steering bias",
+                        Param::EnvelopeRatio => "envelope ratio",
+                        p => p.long_name(),
+                    }
                 ))),
                 _ => Ok(()),
             }
         };
-        let joint_limit_deg = file.fish.joint_limit_rad.to_degrees();
-        let (max_f, max_a, (min_l, max_l), max_s) = if self.unlimited {
-            (
-                MAX_FREQUENCY_UNLIMITED_HZ,
-                crate::model::gait::max_tail_amplitude_bl(&file.fish),
-                PHYSICAL_RANGES.wavelength_m,
-                joint_limit_deg,
-            )
-        } else {
-            (
-                limits.max_frequency_hz,
-                limits.max_tail_amplitude_bl,
-                (limits.min_wavelength_m, limits.max_wavelength_m),
-                limits.max_steering_rad.to_degrees(),
-            )
-        };
-        check(
-            "--tbf",
-            "the tail-beat frequency",
-            self.tbf,
-            MIN_FREQUENCY_HZ,
-            max_f,
-            "Hz",
-        )?;
-        check(
-            "--amplitude",
-            "the tail amplitude",
-            self.amplitude,
-            0.0,
-            max_a,
-            "BL",
-        )?;
-        check(
-            "--wavelength",
-            "the wavelength",
-            self.wavelength,
-            min_l,
-            max_l,
-            "m",
-        )?;
+        check("--tbf", Param::Frequency, self.tbf)?;
+        check("--amplitude", Param::Amplitude, self.amplitude)?;
+        check("--wavelength", Param::Wavelength, self.wavelength)?;
         check(
             "--envelope-ratio",
-            "the envelope ratio",
+            Param::EnvelopeRatio,
             self.envelope_ratio,
-            0.0,
-            MAX_ENVELOPE_RATIO,
-            "",
         )?;
-        check(
-            "--steering",
-            "the steering bias",
-            Some(self.steering),
-            -max_s,
-            max_s,
-            "degrees",
-        )?;
+        check("--steering", Param::Steering, Some(self.steering))?;
         let settings = SwimSettings {
             frequency_hz: self.tbf.unwrap_or(defaults.frequency_hz),
             tail_amplitude_bl: self.amplitude.unwrap_or(defaults.tail_amplitude_bl),
@@ -271,9 +245,6 @@ impl GaitArgs {
     }
 }
 
-/// The highest tail-beat frequency with `--unlimited`.
-pub const MAX_FREQUENCY_UNLIMITED_HZ: f64 = 20.0;
-
 /// How far a `--goal` may be: the run gives up after 120 s, and no fish of this size swims
 /// further than this in that time.
 pub const MAX_GOAL_DISTANCE_M: f64 = 1000.0;
@@ -289,8 +260,8 @@ pub fn parse_point(s: &str) -> Result<Vec2, String> {
                     Ok(goal)
                 } else {
                     Err(format!(
-                        "'{s}' is {:.0} m away: a goal must be within {MAX_GOAL_DISTANCE_M} m of the start",
-                        goal.x.hypot(goal.y)
+                        "'{s}' is more than {MAX_GOAL_DISTANCE_M} m away: a goal must be within \
+                         {MAX_GOAL_DISTANCE_M} m of the start"
                     ))
                 }
             }

@@ -3,11 +3,13 @@
 pub mod args;
 pub mod optimize_cmd;
 pub mod output;
+pub mod output_dir;
 pub mod play_cmd;
 pub mod profile_cmd;
 pub mod recording_cmds;
 pub mod report_table;
 pub mod session;
+pub mod signals;
 pub mod sim_cmd;
 pub mod study_cmd;
 pub mod tank_cmd;

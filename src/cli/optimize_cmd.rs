@@ -49,6 +49,9 @@ pub struct OptimizeArgs {
     /// Where the CSV, plot, recording, fish file and profile go [default: logs/optimize-YYYYmmdd-HHMMSS]
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Overwrite an earlier run's results in --out
+    #[arg(long)]
+    pub force: bool,
     /// The search's random seed: the same seed, the same result
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -97,6 +100,8 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
             .map_or(0, |d| d.as_secs() as i64);
         PathBuf::from("logs").join(format!("optimize-{}", utc_stamp(now)))
     });
+    // Before the search: an unusable folder is found now, not after minutes of work.
+    super::output_dir::prepare("--out", &out, &output::FILE_NAMES, args.force)?;
     let bar = indicatif::ProgressBar::new(args.budget as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(

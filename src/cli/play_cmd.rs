@@ -6,6 +6,8 @@ use super::args::{HydroArg, ServoArg, check_rate_hz, load_fish};
 use super::output::outln;
 use super::report_table::swim_rows;
 use super::session::{RateArgs, RecordArgs, static_info};
+use super::signals::StopSignals;
+use crate::backends::Backend as _;
 use crate::backends::sim::SimBackend;
 use crate::config::FishFile;
 use crate::config::profile::Profile;
@@ -14,8 +16,8 @@ use crate::live::Stepper;
 use crate::live::control_loop::record_snapshot;
 use crate::model::FishModel;
 use crate::recording::{Pace, RecordingSession, RunEnd};
-use crate::sim::SwimSettings;
 use crate::sim::run::MAX_RUN_S;
+use crate::sim::{ClosingReport, SwimSettings};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -144,15 +146,24 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
         )
         .into());
     }
+    play_headless_on_sim(&args, &file, profile)
+}
+
+/// A profile on the simulated fish, as fast as the machine goes: every control tick recorded,
+/// the fish stepped at the batch step for the parameters of each tick (docs/model.md section 6).
+fn play_headless_on_sim(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::Result<()> {
+    let signals = StopSignals::install()?;
     let dt_tick = 1.0 / args.rate.rate_hz;
     let model = FishModel::new(file.fish.clone(), args.hydro.into(), args.servo.into());
     let start = SwimSettings::defaults(&file.fish);
-    let backend = SimBackend::new(model, &start, file.dt_s, file.calibration)?.with_report_window();
+    let backend = SimBackend::new(model, &start, file.dt_s, file.calibration)?
+        .with_report_window()
+        .with_batch_step();
     let controller = Controller::new(file.fish.clone(), file.limits, start, args.hydro.into());
     let mut stepper = Stepper::new(controller, backend);
     let recording = RecordingSession::start(
         &args.record.target("sim"),
-        static_info(&file, "sim", args.rate.rate_hz),
+        static_info(file, "sim", args.rate.rate_hz),
         Pace::FasterThanRealTime,
     )?;
     let log = recording.handle();
@@ -165,6 +176,15 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     let mut printed = vec![];
     let mut last;
     loop {
+        // Read once: a signal between two looks would stop the run without a word.
+        let signal = signals.which();
+        if let Some(signal) = signal {
+            stepper.note(crate::control::ControlEvent {
+                warning: true,
+                text: format!("{signal}: the playback stopped early"),
+            });
+            stepper.apply(OperatorCommand::EStop);
+        }
         let s = stepper.step(dt_tick)?;
         record_snapshot(&log, &s, false, args.rate.rate_hz);
         printed.extend(
@@ -172,27 +192,31 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
                 .iter()
                 .map(|e| format!("{:9.2} s  {}", s.time_s, e.text)),
         );
-        let done = match args.duration {
-            Some(d) => s.time_s >= d,
-            None => stepper.controller().playback().is_none() && stepper.backend().report_ready(),
-        };
+        let done = signal.is_some()
+            || match args.duration {
+                Some(d) => s.time_s >= d,
+                None => {
+                    stepper.controller().playback().is_none() && stepper.backend().report_ready()
+                }
+            };
         let time = s.time_s;
         last = s;
         if done || time >= MAX_RUN_S {
             break;
         }
     }
-    let report = stepper.backend().report(last.applied.wavelength_m);
+    let report = stepper
+        .backend()
+        .closing_report(&last.applied)
+        .expect("the playback keeps its report window");
     let tick = stepper.ticks();
     drop(log);
     let finished = recording.finish(Some(RunEnd {
         tick,
         time_s: last.time_s,
-        report: report.as_ref(),
+        report: &report,
     }));
-    if let Some(w) = finished.dropped_warning() {
-        eprintln!("{w}");
-    }
+    finished.print_warnings();
     let path = finished.path;
     outln!(
         "robofish play: profile '{}' ({}), {:.2} s of profile at speed x{}; ran {:.2} simulated s",
@@ -207,12 +231,19 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     }
     outln!();
     match &report {
-        Some(r) => {
+        ClosingReport::Ready(r) => {
             for (k, v) in swim_rows(r) {
                 outln!("  {k:<24}{v}");
             }
         }
-        None => outln!("  no report window: the run was shorter than 30 s plus 5 tail beats"),
+        ClosingReport::TooShort {
+            ran_s,
+            needed_s,
+            frequency_hz,
+        } => outln!(
+            "  {}",
+            ClosingReport::too_short_text(*ran_s, *needed_s, *frequency_hz)
+        ),
     }
     if let Some(p) = path {
         outln!("\n  recording: {}", p.display());
@@ -250,10 +281,7 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
         )
         .into());
     }
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(s, stop.clone())?;
-    }
+    let signals = StopSignals::install()?;
     let recording = RecordingSession::start(
         &args.record.target("tank"),
         static_info(file, "tank", args.rate.rate_hz),
@@ -282,7 +310,10 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
     let started = std::time::Instant::now();
     let mut seen_playing = false;
     let mut last = None;
-    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+    while !signals.stopped() {
+        for notice in recording.handle().take_notices() {
+            let _ = super::output::print_line(&format!("  {notice}"));
+        }
         let Ok(s) = rx.recv_timeout(std::time::Duration::from_millis(200)) else {
             continue;
         };
@@ -299,10 +330,13 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
             break;
         }
     }
-    let summary = control.stop();
-    if let Some(w) = recording.finish(None).dropped_warning() {
-        eprintln!("{w}");
+    if let Some(signal) = signals.which() {
+        let text = format!("{signal}: the playback stopped early");
+        let _ = super::output::print_line(&format!("  {text}"));
+        control.note(text);
     }
+    let summary = control.stop();
+    recording.finish(None).print_warnings();
     if let Some(link) = last.as_ref().and_then(|s| s.telemetry.link) {
         outln!(
             "  link {} at the end, round trip {}, {} frames rejected by the host, {} by the board",

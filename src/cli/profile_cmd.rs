@@ -24,9 +24,12 @@ pub enum ProfileCommand {
     FromRrd {
         /// The recording (.rrd)
         file: PathBuf,
-        /// Where to write the profile (TOML)
+        /// Where to write the profile (TOML), a new file
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
+        /// Overwrite a file already at --output (never the recording itself)
+        #[arg(long)]
+        force: bool,
     },
     /// Print the built-in fish file (profiles/fish-74cm.toml), to save a copy to edit or calibrate
     Fish,
@@ -99,7 +102,11 @@ pub fn profile_from_recording(data: &RecordingData, name: &str) -> Option<Profil
 
 pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     match args.command {
-        ProfileCommand::FromRrd { file, output } => from_rrd(&file, &output),
+        ProfileCommand::FromRrd {
+            file,
+            output,
+            force,
+        } => from_rrd(&file, &output, force),
         ProfileCommand::Fish => {
             out!("{}", crate::config::fish_file::PROTOTYPE_TOML);
             Ok(())
@@ -107,7 +114,30 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     }
 }
 
-fn from_rrd(file: &Path, output: &Path) -> anyhow::Result<()> {
+/// Whether two paths name the same file (through links, `./`, hard links).
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt as _;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+fn from_rrd(file: &Path, output: &Path, force: bool) -> anyhow::Result<()> {
+    if same_file(file, output) {
+        return Err(UsageError(format!(
+            "-o {}: that is the recording being read; give the profile another name",
+            output.display()
+        ))
+        .into());
+    }
+    if std::fs::symlink_metadata(output).is_ok() && !force {
+        return Err(UsageError(format!(
+            "-o {}: it exists already; give another name, or add --force to overwrite it",
+            output.display()
+        ))
+        .into());
+    }
     let data = RecordingData::read(file).map_err(|e| UsageError(e.to_string()))?;
     let name = file
         .file_stem()
@@ -127,7 +157,7 @@ fn from_rrd(file: &Path, output: &Path) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir)
             .map_err(|e| UsageError(format!("cannot create {}: {e}", dir.display())))?;
     }
-    std::fs::write(output, text)
+    crate::config::write::replace_file(output, text.as_bytes())
         .map_err(|e| UsageError(format!("cannot write {}: {e}", output.display())))?;
     outln!(
         "{}: {} keyframes over {:.2} s -> {}",

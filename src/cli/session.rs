@@ -2,7 +2,9 @@
 //! live interface on the simulated fish (a recording itself is a `recording::RecordingSession`). Commands use this, never each other.
 
 use crate::config::FishFile;
-use crate::recording::{RecordingTarget, StaticInfo, default_recording_path};
+use crate::recording::{
+    Existing, RecordingPath, RecordingTarget, StaticInfo, default_recording_path,
+};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -21,9 +23,13 @@ pub struct RateArgs {
 
 #[derive(Clone, Debug, Args)]
 pub struct RecordArgs {
-    /// Write the recording here [default: logs/YYYYmmdd-HHMMSS-<backend>.rrd]
+    /// Write the recording here, a new file [default: logs/YYYYmmdd-HHMMSS-<backend>.rrd]
     #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
     pub record: Option<PathBuf>,
+    /// With --record: overwrite a recording already at PATH (a regular file no other run is
+    /// writing; never a device, a pipe or a link)
+    #[arg(long, requires = "record")]
+    pub force: bool,
     /// Do not write a recording
     #[arg(long)]
     pub no_record: bool,
@@ -44,16 +50,20 @@ impl RecordArgs {
         if self.no_record {
             return RecordingTarget::None;
         }
-        let path = self
-            .record
-            .clone()
-            .unwrap_or_else(|| default_recording_path(std::path::Path::new("logs"), backend));
-        match &self.connect {
-            Some(url) => RecordingTarget::FileAndViewer {
-                path,
-                url: url.clone(),
+        let path = match &self.record {
+            Some(path) => RecordingPath::Given {
+                path: path.clone(),
+                existing: if self.force {
+                    Existing::Replace
+                } else {
+                    Existing::Refuse
+                },
             },
-            None => RecordingTarget::File(path),
+            None => default_recording_path(std::path::Path::new("logs"), backend),
+        };
+        RecordingTarget::File {
+            path,
+            viewer_url: self.connect.clone(),
         }
     }
 }
@@ -62,7 +72,12 @@ pub fn static_info(file: &FishFile, backend: &str, tick_rate_hz: f64) -> StaticI
     StaticInfo {
         version: env!("CARGO_PKG_VERSION").into(),
         backend: backend.into(),
-        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        // A path need not be UTF-8: the command line is recorded as it was typed, as far as
+        // it can be shown.
+        command_line: std::env::args_os()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+            .join(" "),
         fish_file_text: file.text.clone(),
         fish_file_path: if file.builtin {
             format!("(built in: {})", file.path.display())
@@ -88,7 +103,8 @@ pub fn live_on_sim(
 ) -> anyhow::Result<()> {
     let model = crate::model::FishModel::new(file.fish.clone(), hydro, servo);
     let backend =
-        crate::backends::sim::SimBackend::new(model, &start, file.dt_s, file.calibration)?;
+        crate::backends::sim::SimBackend::new(model, &start, file.dt_s, file.calibration)?
+            .with_report_window();
     crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
         start,
         hydro,

@@ -1,17 +1,19 @@
-//! `robofish sim`: the simulated fish. Headless, it runs faster than real time and prints the
-//! section-6 report.
+//! `robofish sim`: the simulated fish. Headless, it runs faster than real time, at the batch step
+//! of docs/model.md section 6 (`--dt` forces another), and prints the section-6 report.
 
 use super::UsageError;
 use super::args::{GaitArgs, check_rate_hz, parse_point};
 use super::output::{out, outln};
 use super::report_table;
 use super::session::{RateArgs, RecordArgs, live_on_sim, static_info};
+use super::signals::StopSignals;
+use crate::config::error::number;
 use crate::model::Vec2;
 use crate::recording::{Pace, Record, RecordingSession, RunEnd, TickRecord};
-use crate::sim::{RunSpec, StepSample, simulate};
+use crate::sim::run::batch_dt_within_tick_s;
+use crate::sim::window::run_needed_for_report_s;
+use crate::sim::{ClosingReport, RunSpec, StepSample, simulate};
 use clap::Args;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Rate at which a headless run writes its state to the recording.
 pub const RECORD_RATE_HZ: f64 = 50.0;
@@ -30,7 +32,7 @@ pub struct SimArgs {
     )]
     pub duration: f64,
     /// Navigate toward this point (metres, X,Y) instead of swimming straight
-    #[arg(long, value_name = "X,Y", value_parser = parse_point, allow_negative_numbers = true)]
+    #[arg(long, value_name = "X,Y", value_parser = parse_point, allow_hyphen_values = true)]
     pub goal: Option<Vec2>,
     /// Print the report as one JSON object
     #[arg(long)]
@@ -44,6 +46,8 @@ pub struct SimArgs {
 }
 
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
+    // A flag given is checked wherever it is used or not.
+    check_rate_hz(args.rate.rate_hz)?;
     if !args.headless {
         return run_interactive(args);
     }
@@ -52,33 +56,36 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     if !(args.duration > 0.0 && args.duration <= crate::sim::run::MAX_RUN_S) {
         return Err(UsageError(format!(
             "--duration {}: must be more than 0 and at most {} simulated seconds",
-            args.duration,
+            number(args.duration),
             crate::sim::run::MAX_RUN_S
         ))
         .into());
     }
-    // Ctrl-C or SIGTERM ends the run early; the report covers what was run and the recording is
+    // A signal ends the run early; the report covers what was run and the recording is
     // finalized.
-    let interrupted = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(signal, interrupted.clone())?;
-    }
+    let signals = StopSignals::install()?;
+    let tick_s = 1.0 / RECORD_RATE_HZ;
+    // The batch step, unless --dt forces one (docs/model.md section 6).
+    let dt_s = match args.gait.dt {
+        Some(_) => args.gait.dt_s(&file)?,
+        None => batch_dt_within_tick_s(&file.fish, &settings, tick_s),
+    };
     let spec = RunSpec {
         fish: file.fish.clone(),
         settings,
         hydro: args.gait.hydro.into(),
         servo: args.gait.servo.into(),
-        dt_s: args.gait.dt_s(&file)?,
+        dt_s,
         duration_s: args.duration,
         goal_m: args.goal,
-        cancel: Some(interrupted.clone()),
+        cancel: Some(signals.flag()),
     };
     let recording = RecordingSession::start(
         &args.record.target("sim"),
         static_info(&file, "sim", RECORD_RATE_HZ),
         Pace::FasterThanRealTime,
     )?;
-    let every = ((1.0 / RECORD_RATE_HZ) / spec.dt_s).round().max(1.0) as u64;
+    let every = (tick_s / spec.dt_s).round().max(1.0) as u64;
     let mut step = 0u64;
     let mut observer = |s: &StepSample| {
         if step.is_multiple_of(every) {
@@ -92,26 +99,32 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         step += 1;
     };
     let report = simulate(&spec, &mut observer)?;
-    if interrupted.load(Ordering::Relaxed) {
+    if let Some(signal) = signals.which() {
         recording.log(Record::Event {
             tick: step / every,
             time_s: report.duration_run_s,
             level: crate::recording::EventLevel::Warn,
-            text: "interrupted: the run ended early".into(),
+            text: format!("{signal}: the run ended early"),
         });
         eprintln!(
-            "robofish: interrupted after {:.2} simulated seconds",
+            "robofish: {signal}: stopped after {:.2} simulated seconds",
             report.duration_run_s
         );
     }
+    let closing = match &report.swim {
+        Some(r) => ClosingReport::Ready(Box::new(r.clone())),
+        None => ClosingReport::TooShort {
+            ran_s: report.duration_run_s,
+            needed_s: run_needed_for_report_s(spec.settings.frequency_hz),
+            frequency_hz: spec.settings.frequency_hz,
+        },
+    };
     let finished = recording.finish(Some(RunEnd {
         tick: step / every,
         time_s: report.duration_run_s,
-        report: report.swim.as_ref(),
+        report: &closing,
     }));
-    if let Some(w) = finished.dropped_warning() {
-        eprintln!("{w}");
-    }
+    finished.print_warnings();
     let path = finished.path;
     if args.json {
         let mut value = serde_json::to_value(&report)?;
@@ -129,7 +142,6 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
     super::args::require_terminal()?;
     let file = args.gait.fish_file()?;
     let start = args.gait.settings(&file)?;
-    check_rate_hz(args.rate.rate_hz)?;
     if args.goal.is_some() || args.json {
         return Err(UsageError("--goal and --json go with --headless".into()).into());
     }

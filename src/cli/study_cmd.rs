@@ -14,6 +14,9 @@ pub struct StudyArgs {
     /// Where the CSVs, plots, recording and summary go [default: logs/study-YYYYmmdd-HHMMSS]
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Overwrite an earlier run's results in --out
+    #[arg(long)]
+    pub force: bool,
     /// Fish description file [default: the built-in profiles/fish-74cm.toml]
     #[arg(long, value_name = "FILE")]
     pub fish: Option<PathBuf>,
@@ -42,6 +45,8 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             .map_or(0, |d| d.as_secs() as i64);
         PathBuf::from("logs").join(format!("study-{}", utc_stamp(now)))
     });
+    // Before the studies: an unusable folder is found now, not after the runs.
+    super::output_dir::prepare("--out", &out, &output::FIXED_FILE_NAMES, args.force)?;
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{spinner} {bar:40} {pos} runs  {elapsed_precise}")

@@ -67,9 +67,7 @@ pub fn emulate(args: EmulateArgs) -> anyhow::Result<()> {
     }
     let file = load_fish(args.fish.as_deref())?;
     let emulator = Emulator::start(&args.path, board_limits(&file), servo_rate_us_per_s(&file))
-        .map_err(|e| {
-            anyhow::anyhow!("cannot start the emulator at {}: {e}", args.path.display())
-        })?;
+        .map_err(|e| board_start_error("the emulator", &args.path, e))?;
     announce_port(&args.path, "a virtual robofish board");
     let stop = stop_on_signal()?;
     let mut last = None;
@@ -102,12 +100,19 @@ pub fn emulate(args: EmulateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn stop_on_signal() -> anyhow::Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(s, stop.clone())?;
+/// A virtual board that could not start: a `--path` that cannot be used is the user's to fix
+/// (exit 2, as every usage error); a pseudo-terminal the system would not give is not.
+fn board_start_error(what: &str, path: &std::path::Path, e: std::io::Error) -> anyhow::Error {
+    use std::io::ErrorKind::*;
+    let text = format!("cannot start {what} at {}: {e}", path.display());
+    match e.kind() {
+        Other | OutOfMemory | Interrupted => anyhow::anyhow!(text),
+        _ => UsageError(text).into(),
     }
-    Ok(stop)
+}
+
+fn stop_on_signal() -> anyhow::Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    Ok(super::signals::StopSignals::install()?.flag())
 }
 
 fn announce_port(path: &std::path::Path, what: &str) {
@@ -139,9 +144,8 @@ fn emulate_firmware(_path: &std::path::Path, elf: &std::path::Path) -> anyhow::R
 fn emulate_firmware(path: &std::path::Path, elf: &std::path::Path) -> anyhow::Result<()> {
     use crate::tank::avr::board::FirmwareBoard;
     crate::tank::avr::check_firmware_elf(elf).map_err(|e| UsageError(format!("--firmware {e}")))?;
-    let board = FirmwareBoard::start(path, elf, false).map_err(|e| {
-        anyhow::anyhow!("cannot start the simulated Uno at {}: {e}", path.display())
-    })?;
+    let board = FirmwareBoard::start(path, elf, false)
+        .map_err(|e| board_start_error("the simulated Uno", path, e))?;
     announce_port(
         path,
         &format!("the firmware {} on a simulated Uno", elf.display()),

@@ -1,12 +1,22 @@
 //! Writing an operator's file without ever replacing one: a session's recorded profile gets a
 //! name of its own even when two are saved within the same second.
 
+use std::fs::File;
 use std::path::{Path, PathBuf};
 
 /// Creates `dir/stem.ext`, or `dir/stem-2.ext`, ... whichever does not exist yet (never
 /// overwriting a file), and writes `bytes` to it.
 pub fn write_new_file(dir: &Path, stem: &str, ext: &str, bytes: &[u8]) -> std::io::Result<PathBuf> {
     use std::io::Write as _;
+    let (path, mut file) = create_new_file(dir, stem, ext)?;
+    file.write_all(bytes)?;
+    Ok(path)
+}
+
+/// Creates and opens `dir/stem.ext`, or `dir/stem-2.ext`, ...: the first name that is free,
+/// taken with `O_EXCL` so that two processes never get the same one.
+pub fn create_new_file(dir: &Path, stem: &str, ext: &str) -> std::io::Result<(PathBuf, File)> {
+    use std::os::unix::fs::OpenOptionsExt as _;
     for n in 1u32.. {
         let name = if n == 1 {
             format!("{stem}.{ext}")
@@ -17,17 +27,44 @@ pub fn write_new_file(dir: &Path, stem: &str, ext: &str, bytes: &[u8]) -> std::i
         match std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
             .open(&path)
         {
-            Ok(mut file) => {
-                file.write_all(bytes)?;
-                return Ok(path);
-            }
+            Ok(file) => return Ok((path, file)),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
             Err(e) => return Err(e),
         }
     }
     unreachable!("some name is free")
+}
+
+/// Makes `path` free for a new file: a regular file there is removed (the caller has made sure
+/// that is what the user asked for); anything else there (a link, a device, a pipe, a
+/// directory) is refused and left as it is.
+pub fn clear_for_new_file(path: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_file() => std::fs::remove_file(path),
+        Ok(_) => Err(std::io::Error::new(
+            std::io::ErrorKind::AlreadyExists,
+            format!("{} is there and is not a regular file", path.display()),
+        )),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e),
+    }
+}
+
+/// Writes `bytes` to a new file at `path`, after [`clear_for_new_file`]: never through a link.
+pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    use std::os::unix::fs::OpenOptionsExt as _;
+    clear_for_new_file(path)?;
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+        .open(path)?;
+    file.write_all(bytes)?;
+    file.sync_data()
 }
 
 #[cfg(test)]

@@ -19,6 +19,8 @@ pub const COMMAND_BUDGET: Duration = Duration::from_millis(3);
 pub enum LoopMessage {
     /// A command, with the instant its key was pressed.
     Command(OperatorCommand, Instant),
+    /// A warning for the event log and the recording, with the next tick.
+    Note(String),
     /// E-stop, one last tick so the fish is told, then stop.
     Stop,
 }
@@ -42,7 +44,7 @@ pub struct LoopSummary {
 
 pub struct LoopHandle {
     pub commands: Sender<LoopMessage>,
-    pub thread: JoinHandle<LoopSummary>,
+    thread: Option<JoinHandle<LoopSummary>>,
     /// The scheduling the loop thread got (real time where the system allows).
     pub priority: super::priority::LoopPriority,
 }
@@ -54,10 +56,34 @@ impl LoopHandle {
             .send(LoopMessage::Command(command, Instant::now()));
     }
 
-    /// Stops the loop (after an e-stop tick) and returns its statistics.
-    pub fn stop(self) -> LoopSummary {
+    /// Puts a warning in the event log and the recording.
+    pub fn note(&self, text: impl Into<String>) {
+        let _ = self.commands.send(LoopMessage::Note(text.into()));
+    }
+
+    /// Stops the loop (after an e-stop tick, and its closing report) and returns its statistics.
+    pub fn stop(mut self) -> LoopSummary {
+        self.halt()
+    }
+
+    /// [`Self::stop`] for a handle that stays (its owner goes on): the statistics the first
+    /// time, defaults after.
+    pub fn halt(&mut self) -> LoopSummary {
         let _ = self.commands.send(LoopMessage::Stop);
-        self.thread.join().unwrap_or_default()
+        self.thread
+            .take()
+            .and_then(|t| t.join().ok())
+            .unwrap_or_default()
+    }
+}
+
+impl Drop for LoopHandle {
+    /// A handle dropped on an error's way out (or a panic's) still stops the fish and waits
+    /// for the loop's last tick, so no process ends with a fish that was never told.
+    fn drop(&mut self) {
+        if self.thread.is_some() {
+            self.halt();
+        }
     }
 }
 
@@ -141,7 +167,7 @@ pub fn spawn(
         .unwrap_or_else(|_| super::priority::LoopPriority::Normal("the loop did not start".into()));
     LoopHandle {
         commands: sender,
-        thread,
+        thread: Some(thread),
         priority,
     }
 }
@@ -251,6 +277,10 @@ impl<B: Backend, S: SnapshotSink> ControlLoop<B, S> {
         loop {
             match self.receiver.try_recv() {
                 Ok(LoopMessage::Command(c, at)) => self.backlog.push_back((c, at)),
+                Ok(LoopMessage::Note(text)) => self.stepper.note(ControlEvent {
+                    warning: true,
+                    text,
+                }),
                 Ok(LoopMessage::Stop) | Err(TryRecvError::Disconnected) => {
                     self.stopping = true;
                     break;
@@ -333,12 +363,18 @@ impl<B: Backend, S: SnapshotSink> ControlLoop<B, S> {
         self.summary.overruns += u64::from(missed);
     }
 
-    /// The statistics, once the loop has stopped (and the recording told how many it dropped).
+    /// The statistics, once the loop has stopped; the recording gets the session's closing
+    /// report (or why there is none) and how many records it dropped.
     pub fn finish(mut self) -> LoopSummary {
         let ticks = self.summary.ticks;
+        let time_s = ticks as f64 / self.rate_hz;
+        let applied = *self.stepper.controller().applied();
+        if let Some(report) = self.stepper.backend().closing_report(&applied) {
+            self.recorder.log(Record::closing(ticks, time_s, &report));
+        }
         self.recorder.log(Record::Dropped {
             tick: ticks,
-            time_s: ticks as f64 / self.rate_hz,
+            time_s,
             count: self.recorder.dropped(),
         });
         self.summary.lateness = self.lateness.percentiles();

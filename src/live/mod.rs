@@ -2,7 +2,7 @@
 //! operator commands and feeding the interface and the recording.
 
 pub mod control_loop;
-pub mod priority;
+pub use crate::platform::priority;
 pub mod stepper;
 pub mod timing;
 

@@ -55,6 +55,7 @@ pub fn points_csv(outcome: &OptimizeOutcome) -> String {
 /// Speed against cost of transport: every feasible candidate, the infeasible ones that swam,
 /// the front, the winners and the study grid's best.
 pub fn front_svg(outcome: &OptimizeOutcome, path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    crate::config::write::clear_for_new_file(path)?;
     let swam: Vec<(&Evaluated, (f64, f64))> = outcome
         .archive
         .iter()
@@ -233,6 +234,17 @@ pub fn winners_profile(winners: &[Winner], fish_file_name: &str, hold_s: f64) ->
     }
 }
 
+/// The files [`write_all`] writes, by name.
+pub const FILE_NAMES: [&str; 7] = [
+    "points.csv",
+    "summary.txt",
+    "results.json",
+    "fish-optimized.toml",
+    "optimized.toml",
+    "front.svg",
+    "optimize.rrd",
+];
+
 /// Writes everything into `dir` and returns the files written.
 pub fn write_all(
     outcome: &OptimizeOutcome,
@@ -245,7 +257,7 @@ pub fn write_all(
     let mut written = vec![];
     let mut put = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
         let path = dir.join(name);
-        std::fs::write(&path, bytes)
+        crate::config::write::replace_file(&path, bytes)
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
         written.push(path);
         Ok(())
@@ -287,6 +299,7 @@ pub fn write_all(
 /// minus the cost of transport in J/m): Rerun's 2D view draws y downward, so the minus puts the
 /// costlier gaits higher, as in `front.svg`.
 fn write_recording(outcome: &OptimizeOutcome, summary: &str, path: &Path) -> anyhow::Result<()> {
+    crate::config::write::clear_for_new_file(path)?;
     let rec = rerun::RecordingStreamBuilder::new("robofish-optimize").save(path)?;
     crate::study::output::log_start_and_report(&rec, "optimize", summary)?;
     let at = |e: &Evaluated| {

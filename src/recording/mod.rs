@@ -7,12 +7,17 @@ pub mod compact;
 pub mod entities;
 pub mod framing;
 pub mod inspect;
+pub mod output_file;
 pub mod reader;
 pub mod records;
 pub mod schema;
 pub mod session;
+pub mod viewer_stream;
 pub mod writer;
 
+pub use output_file::Existing;
 pub use records::{EventLevel, Record, StaticInfo, TickRecord};
 pub use session::{Pace, RecordingSession, RunEnd};
-pub use writer::{RecorderHandle, RecordingError, RecordingTarget, default_recording_path};
+pub use writer::{
+    RecorderHandle, RecordingError, RecordingPath, RecordingTarget, default_recording_path,
+};

@@ -151,4 +151,37 @@ pub enum Record {
     },
     /// Records dropped so far because the writer fell behind (written at the end of a run).
     Dropped { tick: u64, time_s: f64, count: u64 },
+    /// The end of a run too short for a section-6 report: how long it ran, and how long it
+    /// would have needed at the frequency it ended at.
+    NoReport {
+        tick: u64,
+        time_s: f64,
+        ran_s: f64,
+        needed_s: f64,
+        frequency_hz: f64,
+    },
+}
+
+impl Record {
+    /// The record of a run's closing report: the report, or why there is none.
+    pub fn closing(tick: u64, time_s: f64, report: &crate::sim::ClosingReport) -> Self {
+        match report {
+            crate::sim::ClosingReport::Ready(r) => Record::Metrics {
+                tick,
+                time_s,
+                report: r.clone(),
+            },
+            crate::sim::ClosingReport::TooShort {
+                ran_s,
+                needed_s,
+                frequency_hz,
+            } => Record::NoReport {
+                tick,
+                time_s,
+                ran_s: *ran_s,
+                needed_s: *needed_s,
+                frequency_hz: *frequency_hz,
+            },
+        }
+    }
 }

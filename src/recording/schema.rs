@@ -549,6 +549,27 @@ impl SchemaWriter {
                 set_time(rec, *tick, *time_s);
                 scalar(rec, entities::DROPPED_RECORDS, *count as f64)
             }
+            Record::NoReport {
+                tick,
+                time_s,
+                ran_s,
+                needed_s,
+                frequency_hz,
+            } => {
+                set_time(rec, *tick, *time_s);
+                let text =
+                    crate::sim::ClosingReport::too_short_text(*ran_s, *needed_s, *frequency_hz);
+                rec.log(
+                    REPORT,
+                    &rerun::TextDocument::from_markdown(format!(
+                        "## No report at {time_s:.1} s\n\n{text}\n"
+                    )),
+                )?;
+                rec.log(
+                    EVENTS,
+                    &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::INFO),
+                )
+            }
         }
     }
 

@@ -4,7 +4,7 @@
 
 use super::writer::{Recorder, RecorderHandle, RecordingError, RecordingTarget};
 use super::{Record, StaticInfo};
-use crate::sim::SwimReport;
+use crate::sim::ClosingReport;
 use std::path::PathBuf;
 
 /// How the run that feeds the recording is paced.
@@ -21,8 +21,8 @@ pub enum Pace {
 pub struct RunEnd<'a> {
     pub tick: u64,
     pub time_s: f64,
-    /// The section-6 report, if the run reached its window.
-    pub report: Option<&'a SwimReport>,
+    /// The section-6 report, or how far the run was from one.
+    pub report: &'a ClosingReport,
 }
 
 /// What finishing gave.
@@ -32,17 +32,32 @@ pub struct Finished {
     pub path: Option<PathBuf>,
     /// Records dropped because the writer fell behind.
     pub dropped: u64,
+    /// What there is to tell about the file and the live stream (printed by the caller, once
+    /// the terminal is its own again).
+    pub notes: Vec<String>,
 }
 
 impl Finished {
-    /// What to tell the user when records were dropped.
-    pub fn dropped_warning(&self) -> Option<String> {
-        (self.dropped > 0).then(|| {
-            format!(
+    /// What to tell the user: the notes, and a count of records dropped, if any were.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = self.notes.clone();
+        if self.dropped > 0 {
+            out.push(format!(
                 "recording: {} records dropped because the writer fell behind",
                 self.dropped
-            )
-        })
+            ));
+        }
+        out
+    }
+
+    /// Prints [`Self::warnings`] to standard error (never failing: a closed terminal takes
+    /// nothing, and that is no reason to stop).
+    pub fn print_warnings(&self) {
+        use std::io::Write as _;
+        let mut err = std::io::stderr();
+        for w in self.warnings() {
+            let _ = writeln!(err, "{w}");
+        }
     }
 }
 
@@ -87,13 +102,8 @@ impl RecordingSession {
     /// Then everything queued is written and the file finished.
     pub fn finish(self, end: Option<RunEnd>) -> Finished {
         if let Some(end) = end {
-            if let Some(r) = end.report {
-                self.log.log(Record::Metrics {
-                    tick: end.tick,
-                    time_s: end.time_s,
-                    report: Box::new(r.clone()),
-                });
-            }
+            self.log
+                .log(Record::closing(end.tick, end.time_s, end.report));
             self.log.log(Record::Dropped {
                 tick: end.tick,
                 time_s: end.time_s,
@@ -102,7 +112,11 @@ impl RecordingSession {
         }
         drop(self.log);
         let path = self.recorder.path.clone();
-        let dropped = self.recorder.finish();
-        Finished { path, dropped }
+        let (dropped, notes) = self.recorder.finish();
+        Finished {
+            path,
+            dropped,
+            notes,
+        }
     }
 }

@@ -1,11 +1,13 @@
 //! The recording thread and the handle the rest of the program logs through.
 
+use super::output_file::{Existing, OwnedFile, PathRefused};
 use super::records::{Record, StaticInfo};
 use super::schema;
+use super::viewer_stream::{self, ViewerLink};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 /// Records waiting for the writer before new ones are dropped: a few seconds at the control rate.
@@ -19,6 +21,8 @@ pub enum RecordingError {
     Directory { path: PathBuf, cause: String },
     #[error("cannot write the recording {}: {cause}", path.display())]
     Open { path: PathBuf, cause: String },
+    #[error(transparent)]
+    Refused(#[from] PathRefused),
     #[error(
         "--connect {url}: {cause} (give a viewer's URL, e.g. {})",
         rerun::DEFAULT_CONNECT_URL
@@ -26,35 +30,37 @@ pub enum RecordingError {
     Viewer { url: String, cause: String },
 }
 
-/// Opens `path` for writing and writes a few bytes before Rerun's sink takes over, so that a
-/// directory, a read-only place or a full disk (`/dev/full`) is refused at the start, with the
-/// reason, rather than by a writer thread that can only complain in the background.
-fn check_writable(path: &Path) -> Result<(), RecordingError> {
-    use std::io::Write as _;
-    let error = |e: std::io::Error| RecordingError::Open {
-        path: path.to_path_buf(),
-        cause: if path.is_dir() {
-            "it is a directory; give a file name ending in .rrd".into()
-        } else {
-            e.to_string()
-        },
-    };
-    let mut file = std::fs::OpenOptions::new()
-        .write(true)
-        .create(true)
-        .truncate(true)
-        .open(path)
-        .map_err(error)?;
-    file.write_all(&rerun_magic()).map_err(error)?;
-    file.flush().map_err(error)?;
-    file.sync_data().or_else(|e| {
-        // Character devices and pipes cannot be synced; only a real failure counts.
-        if e.kind() == std::io::ErrorKind::InvalidInput {
-            Ok(())
-        } else {
-            Err(error(e))
+/// Things the operator should know that happen inside the recording (a viewer that stalled or
+/// went away, leftovers cleaned up): the live interface shows them in its event log, headless
+/// runs print them. Shared between the writer's threads and whoever reports them.
+#[derive(Clone, Debug, Default)]
+pub struct Notices(Arc<Mutex<Vec<String>>>);
+
+impl Notices {
+    pub fn push(&self, text: String) {
+        if let Ok(mut n) = self.0.lock() {
+            n.push(text);
         }
-    })
+    }
+
+    /// What was said since the last call.
+    pub fn take(&self) -> Vec<String> {
+        self.0
+            .lock()
+            .map(|mut n| std::mem::take(&mut *n))
+            .unwrap_or_default()
+    }
+}
+
+/// Writes the first bytes of a recording to the new file and syncs them, so that a full disk
+/// (`/dev/full`'s kind of failure) is refused at the start, with the reason, rather than by a
+/// writer thread that can only complain in the background.
+fn check_writable(owned: &mut OwnedFile) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let file = owned.file();
+    file.write_all(&rerun_magic())?;
+    file.flush()?;
+    file.sync_data()
 }
 
 /// The first bytes of every recording.
@@ -65,23 +71,75 @@ fn rerun_magic() -> [u8; 4] {
 /// Where a recording goes.
 #[derive(Clone, Debug, PartialEq)]
 pub enum RecordingTarget {
-    File(PathBuf),
-    /// A file, and live to a Rerun viewer (`rerun`) at a `rerun+http://HOST:PORT/proxy` URL.
-    FileAndViewer {
-        path: PathBuf,
-        url: String,
+    /// A file, and optionally live to a Rerun viewer (`rerun`) at a
+    /// `rerun+http://HOST:PORT/proxy` URL.
+    File {
+        path: RecordingPath,
+        viewer_url: Option<String>,
     },
     None,
 }
 
-/// `logs/YYYYmmdd-HHMMSS-<backend>.rrd`, the time in UTC so that names sort the same on every
-/// machine.
-pub fn default_recording_path(logs_dir: &Path, backend: &str) -> PathBuf {
+/// Which file a recording is written to.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RecordingPath {
+    /// `--record PATH`: a new file there; what is already there is refused, but for a regular
+    /// file with [`Existing::Replace`] (`--force`).
+    Given { path: PathBuf, existing: Existing },
+    /// The default: `dir/stem.rrd`, else `dir/stem-2.rrd`, ... (a name no other run has).
+    New { dir: PathBuf, stem: String },
+}
+
+impl RecordingTarget {
+    /// A new file at `path` (refused if anything is there).
+    pub fn file(path: impl Into<PathBuf>) -> Self {
+        Self::File {
+            path: RecordingPath::Given {
+                path: path.into(),
+                existing: Existing::Refuse,
+            },
+            viewer_url: None,
+        }
+    }
+}
+
+impl RecordingPath {
+    /// The directory the file goes in.
+    fn dir(&self) -> PathBuf {
+        match self {
+            RecordingPath::Given { path, .. } => path
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+            RecordingPath::New { dir, .. } => dir.clone(),
+        }
+    }
+
+    /// Creates the file (and its directory).
+    fn create(&self) -> Result<OwnedFile, RecordingError> {
+        let dir = self.dir();
+        std::fs::create_dir_all(&dir).map_err(|e| RecordingError::Directory {
+            path: dir.clone(),
+            cause: e.to_string(),
+        })?;
+        Ok(match self {
+            RecordingPath::Given { path, existing } => OwnedFile::create(path, *existing)?,
+            RecordingPath::New { dir, stem } => OwnedFile::create_unique(dir, stem, "rrd")?,
+        })
+    }
+}
+
+/// `logs/YYYYmmdd-HHMMSS-<backend>.rrd` (then `-2`, `-3`, ... for runs started within the same
+/// second), the time in UTC so that names sort the same on every machine.
+pub fn default_recording_path(logs_dir: &Path, backend: &str) -> RecordingPath {
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs() as i64)
         .unwrap_or(0);
-    logs_dir.join(format!("{}-{backend}.rrd", utc_stamp(now)))
+    RecordingPath::New {
+        dir: logs_dir.to_path_buf(),
+        stem: format!("{}-{backend}", utc_stamp(now)),
+    }
 }
 
 /// `YYYYmmdd-HHMMSS` of a Unix time, UTC (civil-from-days, Howard Hinnant's algorithm).
@@ -129,6 +187,7 @@ pub struct RecorderHandle {
     sender: Option<SyncSender<Message>>,
     dropped: Arc<AtomicU64>,
     delivery: Delivery,
+    notices: Notices,
 }
 
 impl RecorderHandle {
@@ -138,6 +197,7 @@ impl RecorderHandle {
             sender: None,
             dropped: Arc::new(AtomicU64::new(0)),
             delivery: Delivery::DropWhenBehind,
+            notices: Notices::default(),
         }
     }
 
@@ -165,12 +225,19 @@ impl RecorderHandle {
     pub fn dropped(&self) -> u64 {
         self.dropped.load(Ordering::Relaxed)
     }
+
+    /// What the recording had to say since the last call (see [`Notices`]).
+    pub fn take_notices(&self) -> Vec<String> {
+        self.notices.take()
+    }
 }
 
 /// Owns the writer thread; finishing it writes everything queued and closes the file.
 pub struct Recorder {
     handle: RecorderHandle,
     thread: Option<JoinHandle<()>>,
+    /// The file this run created and holds locked until it is finished.
+    file: Option<OwnedFile>,
     pub path: Option<PathBuf>,
 }
 
@@ -195,31 +262,47 @@ impl Recorder {
         info: StaticInfo,
         delivery: Delivery,
     ) -> Result<Self, RecordingError> {
-        let path = match target {
+        let (plan, viewer_url) = match target {
             RecordingTarget::None => {
                 return Ok(Self {
                     handle: RecorderHandle::disabled(),
                     thread: None,
+                    file: None,
                     path: None,
                 });
             }
-            RecordingTarget::File(p) | RecordingTarget::FileAndViewer { path: p, .. } => p.clone(),
+            RecordingTarget::File { path, viewer_url } => (path, viewer_url),
         };
-        let viewer = match target {
-            RecordingTarget::FileAndViewer { url, .. } => viewer_sink(url)?,
-            _ => None,
+        let notices = Notices::default();
+        let viewer = match viewer_url {
+            Some(url) => viewer_target(url)?,
+            None => None,
         };
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| RecordingError::Directory {
-                path: dir.to_path_buf(),
-                cause: e.to_string(),
-            })?;
-        }
-        check_writable(&path)?;
+        let mut owned = plan.create()?;
+        let path = owned.path.clone();
         let open_error = |e: &dyn std::fmt::Display| RecordingError::Open {
             path: path.clone(),
             cause: e.to_string(),
         };
+        if let Err(e) = check_writable(&mut owned) {
+            owned.remove();
+            return Err(open_error(&e));
+        }
+        let dir = plan.dir();
+        let removed = super::output_file::remove_stale_leftovers(&dir);
+        if !removed.is_empty() {
+            notices.push(format!(
+                "removed {} temporary file(s) that interrupted compactions left in {}: {}",
+                removed.len(),
+                dir.display(),
+                removed
+                    .iter()
+                    .filter_map(|p| p.file_name())
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
         // Rows are batched into chunks over the whole flush interval rather than the SDK's
         // default 200 ms: every chunk carries its own schema, so fewer, longer chunks make the
         // file several times smaller, and the interval still bounds what a crash can lose.
@@ -229,31 +312,44 @@ impl Recorder {
                 ..rerun::log::ChunkBatcherConfig::DEFAULT
             },
         );
-        let streaming = viewer.is_some();
-        let rec = match viewer {
-            Some(grpc) => {
-                let file = rerun::sink::FileSink::new(&path).map_err(|e| open_error(&e))?;
-                builder.set_sinks((file, grpc))
+        let file_sink = rerun::sink::FileSink::new(&path).map_err(|e| open_error(&e))?;
+        let (rec, viewer) = match viewer {
+            Some((uri, url, address)) => {
+                let (sink, link) = viewer_stream::start(uri, &url, address, notices.clone())
+                    .map_err(|e| open_error(&e))?;
+                let rec = builder.buffered().map_err(|e| open_error(&e))?;
+                rec.set_sink(Box::new(rerun::sink::MultiSink::new(vec![
+                    Box::new(file_sink),
+                    Box::new(sink),
+                ])));
+                (rec, Some(link))
             }
-            None => builder.save(&path),
-        }
-        .map_err(|e| open_error(&e))?;
+            None => {
+                let rec = builder
+                    .set_sinks((file_sink,))
+                    .map_err(|e| open_error(&e))?;
+                (rec, None)
+            }
+        };
         // Our own timelines carry the times; the SDK's automatic log_time would add 8 bytes to
         // every row for nothing.
         rec.set_log_time_enabled(false);
         let (sender, receiver) = sync_channel(QUEUE_CAPACITY);
         let dropped = Arc::new(AtomicU64::new(0));
+        let thread_notices = notices.clone();
         let thread = std::thread::Builder::new()
             .name("rerun-writer".into())
-            .spawn(move || write_loop(rec, info, receiver, streaming))
+            .spawn(move || write_loop(rec, info, receiver, viewer, &thread_notices))
             .map_err(|e| open_error(&e))?;
         Ok(Self {
             handle: RecorderHandle {
                 sender: Some(sender),
                 dropped,
                 delivery,
+                notices,
             },
             thread: Some(thread),
+            file: Some(owned),
             path: Some(path),
         })
     }
@@ -262,37 +358,67 @@ impl Recorder {
         self.handle.clone()
     }
 
-    /// Stops taking records, writes what is queued and closes the file. Returns how many records
-    /// were dropped over the whole recording.
-    pub fn finish(mut self) -> u64 {
-        self.close()
+    /// Stops taking records, writes what is queued, closes the file and compacts it. Returns how
+    /// many records were dropped over the whole recording and what there is to tell about the
+    /// file (the caller prints it once the terminal is its own again).
+    pub fn finish(mut self) -> (u64, Vec<String>) {
+        let notes = self.close();
+        (self.handle.dropped(), notes)
     }
 
-    fn close(&mut self) -> u64 {
+    fn close(&mut self) -> Vec<String> {
         if let Some(sender) = self.handle.sender.take() {
             // Blocking is right here: the run is over and the queue must drain into the file.
             let _ = sender.send(Message::Finish);
         }
+        let mut notes = vec![];
         if let Some(t) = self.thread.take() {
             let _ = t.join();
             // The stream is closed and the file finished: merge its small chunks.
-            if let Some(path) = &self.path
-                && let Err(e) = super::compact::compact(path)
-            {
-                eprintln!(
-                    "recording: {} is complete but could not be compacted: {e}",
-                    path.display()
-                );
+            if let Some(file) = &mut self.file {
+                notes.extend(compact_finished(file));
             }
         }
-        self.handle.dropped()
+        self.file = None;
+        notes.extend(self.handle.notices.take());
+        notes
     }
 }
 
-/// The live stream to a viewer at `url`, checked before the run starts. A malformed URL is an
-/// error; a viewer that does not answer is a warning, and the run records to its file alone (a
-/// stream to nobody would only hold data in memory, and stall the writer at the end).
-fn viewer_sink(url: &str) -> Result<Option<rerun::sink::GrpcSink>, RecordingError> {
+/// Compacts a finished recording, or says why not and what state the file is in.
+fn compact_finished(file: &mut OwnedFile) -> Option<String> {
+    let path = file.path.display().to_string();
+    if !file.still_ours() {
+        return Some(format!(
+            "recording: {path} was removed or replaced during the run; what is there now was \
+             left as it is"
+        ));
+    }
+    let e = super::compact::compact(file).err()?;
+    let scanned = std::fs::File::open(&file.path).and_then(|mut f| {
+        let len = f.metadata()?.len();
+        super::framing::scan(&mut f, len)
+    });
+    let state = match scanned {
+        Ok(Ok(scan)) if scan.finished && scan.damage.is_none() => "is complete".to_string(),
+        Ok(Ok(scan)) => match scan.damage {
+            Some(d) => format!("is damaged ({d})"),
+            None => "is not finished".to_string(),
+        },
+        Ok(Err(_)) => "is not a readable recording".to_string(),
+        Err(e) => format!("cannot be read back ({e})"),
+    };
+    Some(format!(
+        "recording: {path} {state} but could not be compacted: {e}"
+    ))
+}
+
+/// The live stream's address, checked before the run starts. A malformed URL is an error; a
+/// viewer that does not answer yet is a warning, and the stream starts once one does.
+#[allow(clippy::type_complexity)]
+fn viewer_target(
+    url: &str,
+) -> Result<Option<(rerun::external::re_uri::ProxyUri, String, String)>, RecordingError> {
     use rerun::external::re_uri::RedapUri;
     let bad = |why: String| RecordingError::Viewer {
         url: url.to_string(),
@@ -304,19 +430,13 @@ fn viewer_sink(url: &str) -> Result<Option<rerun::sink::GrpcSink>, RecordingErro
         Err(e) => return Err(bad(e.to_string())),
     };
     let address = viewer_address(url).ok_or_else(|| bad("no host:port in it".into()))?;
-    let reachable = std::net::ToSocketAddrs::to_socket_addrs(&address)
-        .ok()
-        .and_then(|mut a| a.next())
-        .is_some_and(|a| {
-            std::net::TcpStream::connect_timeout(&a, std::time::Duration::from_millis(500)).is_ok()
-        });
-    if !reachable {
+    if !viewer_stream::reachable(&address) {
         eprintln!(
-            "recording: no Rerun viewer answers at {url} (start one with `rerun`); recording to the file only"
+            "recording: no Rerun viewer answers at {url} (start one with `rerun`); recording to \
+             the file, and streaming once a viewer answers there"
         );
-        return Ok(None);
     }
-    Ok(Some(rerun::sink::GrpcSink::new(uri)))
+    Ok(Some((uri, url.to_string(), address)))
 }
 
 /// `HOST:PORT` of a `scheme://HOST:PORT/path` URL.
@@ -333,7 +453,9 @@ pub const FLUSH_INTERVAL: std::time::Duration = std::time::Duration::from_millis
 impl Drop for Recorder {
     /// A recorder dropped by an error return or a panic's unwinding still finalizes its file.
     fn drop(&mut self) {
-        self.close();
+        for note in self.close() {
+            eprintln!("{note}");
+        }
     }
 }
 
@@ -341,11 +463,12 @@ fn write_loop(
     rec: rerun::RecordingStream,
     info: StaticInfo,
     receiver: Receiver<Message>,
-    streaming: bool,
+    viewer: Option<ViewerLink>,
+    notices: &Notices,
 ) {
     let mut writer = schema::SchemaWriter::new(info);
     if let Err(e) = writer.log_static(&rec) {
-        eprintln!("recording: {e}");
+        notices.push(format!("recording: {e}"));
     }
     let mut last_flush = std::time::Instant::now();
     // Runs until told to finish, or until every handle is gone.
@@ -353,7 +476,7 @@ fn write_loop(
         match receiver.recv_timeout(FLUSH_INTERVAL) {
             Ok(Message::Record(record)) => {
                 if let Err(e) = writer.log(&rec, &record) {
-                    eprintln!("recording: {e}");
+                    notices.push(format!("recording: {e}"));
                 }
             }
             Ok(Message::Finish) | Err(RecvTimeoutError::Disconnected) => break,
@@ -365,15 +488,17 @@ fn write_loop(
         }
     }
     if let Err(e) = writer.finish(&rec) {
-        eprintln!("recording: {e}");
+        notices.push(format!("recording: {e}"));
     }
-    if streaming {
-        // Bounded: a viewer that went away mid-run must not hold the file's end hostage.
-        let _ = rec.flush_with_timeout(std::time::Duration::from_secs(5));
-    } else {
-        let _ = rec.flush_blocking();
+    // The file's sink writes everything; the viewer's never waits (its own thread does).
+    let _ = rec.flush_blocking();
+    if let Some(v) = viewer {
+        v.finish(VIEWER_END_WAIT);
     }
 }
+
+/// How long the end of a run waits for a live viewer to take the last of the stream.
+pub const VIEWER_END_WAIT: std::time::Duration = std::time::Duration::from_secs(3);
 
 #[cfg(test)]
 mod tests {

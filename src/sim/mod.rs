@@ -6,6 +6,6 @@ pub mod run;
 pub mod simulation;
 pub mod window;
 
-pub use report::SwimReport;
+pub use report::{ClosingReport, SwimReport};
 pub use run::{RunOutcome, RunSpec, SimReport, SwimSettings, batch_dt_s, run, simulate};
 pub use simulation::{Simulation, StepSample};

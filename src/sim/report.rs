@@ -4,6 +4,53 @@ use super::window::{WINDOW_PERIODS, Window, WindowSample};
 use crate::model::{Fish, Vec2};
 use serde::Serialize;
 
+/// What a run has to report when it ends: the report over its last full periods, or, for a run
+/// too short for one, how long it ran and how long it would have needed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ClosingReport {
+    Ready(Box<SwimReport>),
+    TooShort {
+        ran_s: f64,
+        /// At the frequency it ended at, swum steadily from rest.
+        needed_s: f64,
+        frequency_hz: f64,
+    },
+}
+
+impl ClosingReport {
+    /// The report over `tracker`'s window, or how far the run was from one.
+    pub fn of(
+        tracker: &super::window::WindowTracker,
+        fish: &Fish,
+        wavelength_m: f64,
+        ran_s: f64,
+        frequency_hz: f64,
+    ) -> Self {
+        match tracker.window() {
+            Some(w) => {
+                ClosingReport::Ready(Box::new(SwimReport::from_window(&w, fish, wavelength_m)))
+            }
+            None => ClosingReport::TooShort {
+                ran_s,
+                needed_s: super::window::run_needed_for_report_s(frequency_hz),
+                frequency_hz,
+            },
+        }
+    }
+
+    /// The sentence said of a run too short for a report.
+    pub fn too_short_text(ran_s: f64, needed_s: f64, frequency_hz: f64) -> String {
+        format!(
+            "no report: the run lasted {ran_s:.1} s, and a report needs the last {} tail beats \
+             of a run at least {:.0} s and {} beats long before them ({needed_s:.1} s in all \
+             at {frequency_hz:.2} Hz)",
+            WINDOW_PERIODS,
+            super::window::MIN_START_S,
+            super::window::MIN_START_PERIODS
+        )
+    }
+}
+
 /// Swimming performance over the report window.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct SwimReport {

@@ -44,6 +44,13 @@ pub fn batch_dt_s(fish: &Fish, settings: &SwimSettings) -> f64 {
     per_period_s.min(fastest_s * BATCH_STEP_PER_TIME_CONSTANT)
 }
 
+/// The batch step made to divide a control tick of `tick_s` evenly (at most [`batch_dt_s`]), so
+/// that a run recorded every tick has a sample at each: for headless runs and playback.
+pub fn batch_dt_within_tick_s(fish: &Fish, settings: &SwimSettings, tick_s: f64) -> f64 {
+    let batch = batch_dt_s(fish, settings);
+    tick_s / (tick_s / batch).ceil().max(1.0)
+}
+
 /// Everything that defines a run.
 #[derive(Clone, Debug)]
 pub struct RunSpec {

@@ -44,6 +44,10 @@ pub struct Simulation {
     state: State,
     steps: u64,
     dt_s: f64,
+    /// The time and step count when the step last changed (time is counted from there, so a
+    /// run at one step has exactly `steps * dt_s`).
+    base_time_s: f64,
+    base_steps: u64,
 }
 
 impl Simulation {
@@ -56,11 +60,23 @@ impl Simulation {
             state: State::at_rest(),
             steps: 0,
             dt_s,
+            base_time_s: 0.0,
+            base_steps: 0,
         })
     }
 
     pub fn time_s(&self) -> f64 {
-        self.steps as f64 * self.dt_s
+        self.base_time_s + (self.steps - self.base_steps) as f64 * self.dt_s
+    }
+
+    /// Changes the integration step from the next step on (RK4 is a one-step method: nothing
+    /// else depends on the previous step's length).
+    pub fn set_dt_s(&mut self, dt_s: f64) {
+        if dt_s != self.dt_s {
+            self.base_time_s = self.time_s();
+            self.base_steps = self.steps;
+            self.dt_s = dt_s;
+        }
     }
 
     pub fn dt_s(&self) -> f64 {

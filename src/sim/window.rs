@@ -205,3 +205,11 @@ impl WindowTracker {
         })
     }
 }
+
+/// How long a run from rest needs at a steady `frequency_hz` before the report window closes:
+/// its start at least [`MIN_START_S`] and [`MIN_START_PERIODS`] periods in, then
+/// [`WINDOW_PERIODS`] periods.
+pub fn run_needed_for_report_s(frequency_hz: f64) -> f64 {
+    let period_s = 1.0 / frequency_hz.max(1e-3);
+    MIN_START_S.max(MIN_START_PERIODS as f64 * period_s) + WINDOW_PERIODS as f64 * period_s
+}

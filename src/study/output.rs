@@ -61,6 +61,7 @@ fn x_name(table: &str) -> &'static str {
 }
 
 pub fn plot_svg(plot: &Plot, path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    crate::config::write::clear_for_new_file(path)?;
     let all: Vec<(f64, f64)> = plot
         .curves
         .iter()
@@ -160,6 +161,10 @@ fn gaits_plot(r: &StudyResults) -> Option<Plot> {
     })
 }
 
+/// The files [`write_all`] writes whatever studies ran (the tables and plots are named after
+/// them): an earlier run in a folder has these.
+pub const FIXED_FILE_NAMES: [&str; 3] = ["summary.txt", "results.json", "study.rrd"];
+
 /// Writes every file into `dir`; returns the paths written.
 pub fn write_all(r: &StudyResults, claims: &[Claim], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)
@@ -167,7 +172,7 @@ pub fn write_all(r: &StudyResults, claims: &[Claim], dir: &Path) -> anyhow::Resu
     let mut written = vec![];
     let mut write = |name: &str, text: &str| -> anyhow::Result<()> {
         let p = dir.join(name);
-        std::fs::write(&p, text)
+        crate::config::write::replace_file(&p, text.as_bytes())
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", p.display()))?;
         written.push(p);
         Ok(())
@@ -219,6 +224,7 @@ pub fn log_start_and_report(
 /// The same plots in a Rerun recording: each curve a 2D line strip (x, y) under
 /// `study/<plot>/<curve>`, and the summary as a text document.
 fn write_recording(plots: &[Plot], summary: &str, path: &Path) -> anyhow::Result<()> {
+    crate::config::write::clear_for_new_file(path)?;
     let rec = rerun::RecordingStreamBuilder::new("robofish-study").save(path)?;
     rec.log_static("study/summary", &rerun::TextDocument::new(summary))?;
     log_start_and_report(&rec, "study", summary)?;

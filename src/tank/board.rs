@@ -29,6 +29,8 @@ pub struct BoardStatus {
     /// Every set-point pulse received, before clamping (for checking what the host sends).
     pub max_received_us: u16,
     pub min_received_us: u16,
+    /// The board's clock when it last looked at its line and watchdog (milliseconds).
+    pub now_ms: u64,
 }
 
 pub struct EmulatedBoard {
@@ -60,6 +62,7 @@ impl EmulatedBoard {
                 frames: 0,
                 max_received_us: 0,
                 min_received_us: u16::MAX,
+                now_ms: 0,
             },
             limits,
             decoder: FrameDecoder::default(),

@@ -5,11 +5,12 @@
 
 use super::board::{BoardStatus, EmulatedBoard};
 use super::pty_board::{BoardLine, PtyBoard};
+use crate::platform::clock::SharedClock;
 use crate::protocol::JointLimits;
 use std::io::{Read, Write};
 use std::path::Path;
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// The board loop's period.
 const LOOP: Duration = Duration::from_millis(2);
@@ -20,16 +21,35 @@ pub struct Emulator {
 }
 
 impl Emulator {
-    /// Starts a board (fresh from reset) on a new pty published at `path`.
+    /// Starts a board (fresh from reset) on a new pty published at `path`, on the machine's
+    /// monotonic clock.
     pub fn start(
         path: &Path,
         limits: Vec<JointLimits>,
         servo_rate_us_per_s: f64,
     ) -> std::io::Result<Self> {
+        Self::start_with_clock(
+            path,
+            limits,
+            servo_rate_us_per_s,
+            crate::platform::clock::monotonic(),
+        )
+    }
+
+    /// [`Self::start`] with the board's time read from `clock` (a test's manual clock, shared
+    /// with the host).
+    pub fn start_with_clock(
+        path: &Path,
+        limits: Vec<JointLimits>,
+        servo_rate_us_per_s: f64,
+        clock: SharedClock,
+    ) -> std::io::Result<Self> {
         let board = EmulatedBoard::new(limits, servo_rate_us_per_s);
         let status = Arc::new(Mutex::new(board.status.clone()));
         let shared = status.clone();
-        let port = PtyBoard::start(path, "emulated-board", move |line| run(board, line, shared))?;
+        let port = PtyBoard::start(path, "emulated-board", move |line| {
+            run(board, line, shared, &clock)
+        })?;
         Ok(Self { status, port })
     }
 
@@ -51,20 +71,24 @@ impl Emulator {
     }
 }
 
-fn run(mut board: EmulatedBoard, line: BoardLine, status: Arc<Mutex<BoardStatus>>) {
+fn run(
+    mut board: EmulatedBoard,
+    line: BoardLine,
+    status: Arc<Mutex<BoardStatus>>,
+    clock: &SharedClock,
+) {
     let mut master = line.master;
-    let start = Instant::now();
-    let mut last = start;
+    let mut last = clock.now();
     let mut buf = [0u8; 256];
     while !line.stop.load(std::sync::atomic::Ordering::Relaxed) {
-        let now = Instant::now();
-        let now_ms = (now - start).as_millis() as u32;
+        let now = clock.now();
+        let now_ms = now.as_millis() as u32;
         let mut out = vec![];
         match master.read(&mut buf) {
             Ok(n) if n > 0 => out.extend(board.on_bytes(&buf[..n], now_ms)),
             _ => {}
         }
-        out.extend(board.tick(now_ms, (now - last).as_secs_f64()));
+        out.extend(board.tick(now_ms, now.saturating_sub(last).as_secs_f64()));
         last = now;
         while let Ok(noise) = line.injected.try_recv() {
             out.extend(noise);
@@ -72,6 +96,7 @@ fn run(mut board: EmulatedBoard, line: BoardLine, status: Arc<Mutex<BoardStatus>
         if !out.is_empty() {
             let _ = master.write_all(&out);
         }
+        board.status.now_ms = u64::from(now_ms);
         if let Ok(mut s) = status.lock() {
             *s = board.status.clone();
         }

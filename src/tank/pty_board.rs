@@ -22,6 +22,8 @@ pub struct BoardLine {
 
 pub struct PtyBoard {
     path: PathBuf,
+    /// The pty the published symlink points at: the link is removed only while it still does.
+    published: PathBuf,
     inject: Sender<Vec<u8>>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
@@ -41,8 +43,13 @@ impl PtyBoard {
         let pts = slave
             .name()
             .ok_or_else(|| std::io::Error::other("the pty has no name"))?;
-        let _ = std::fs::remove_file(path);
-        std::os::unix::fs::symlink(&pts, path)?;
+        claim_path(path)?;
+        std::os::unix::fs::symlink(&pts, path).map_err(|e| {
+            std::io::Error::new(
+                e.kind(),
+                format!("cannot publish the port at {}: {e}", path.display()),
+            )
+        })?;
         let stop = Arc::new(AtomicBool::new(false));
         let (inject, injected) = channel();
         let line = BoardLine {
@@ -56,6 +63,7 @@ impl PtyBoard {
             .spawn(move || board(line))?;
         Ok(Self {
             path: path.to_path_buf(),
+            published: PathBuf::from(pts),
             inject,
             stop,
             thread: Some(thread),
@@ -77,8 +85,86 @@ impl PtyBoard {
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
-        let _ = std::fs::remove_file(&self.path);
+        if std::fs::read_link(&self.path).is_ok_and(|t| t == self.published) {
+            let _ = std::fs::remove_file(&self.path);
+        }
     }
+}
+
+/// Whether `target` names a pseudo-terminal (what a virtual board publishes).
+fn is_pty_path(target: &Path) -> bool {
+    target.starts_with("/dev/pts/")
+        && target
+            .file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Makes `path` free for a new symlink, touching nothing that is not a virtual board's: a
+/// symlink to a pseudo-terminal that no longer exists (left by a board that was killed) is
+/// removed; a live board's link, a device node, a file, a directory or anyone else's link is
+/// refused, and stays as it is.
+fn claim_path(path: &Path) -> std::io::Result<()> {
+    use std::io::{Error, ErrorKind};
+    let meta = match std::fs::symlink_metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == ErrorKind::NotFound => return Ok(()),
+        Err(e) => {
+            return Err(Error::new(
+                e.kind(),
+                format!("cannot publish the port at {}: {e}", path.display()),
+            ));
+        }
+    };
+    if !meta.file_type().is_symlink() {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        let kind = if t.is_dir() {
+            "a directory"
+        } else if t.is_char_device() {
+            "a character device (a real serial port?)"
+        } else if t.is_block_device() {
+            "a block device"
+        } else if t.is_fifo() {
+            "a FIFO"
+        } else if t.is_socket() {
+            "a socket"
+        } else {
+            "a file"
+        };
+        return Err(Error::new(
+            ErrorKind::AlreadyExists,
+            format!(
+                "{} is {kind}: a virtual board publishes its port only where nothing is (or \
+                 where a board that stopped left its link); give another --path",
+                path.display()
+            ),
+        ));
+    }
+    let target = std::fs::read_link(path)?;
+    if !is_pty_path(&target) {
+        return Err(Error::new(
+            ErrorKind::AlreadyExists,
+            format!(
+                "{} is a symbolic link to {}, not one a virtual board published; give another \
+                 --path",
+                path.display(),
+                target.display()
+            ),
+        ));
+    }
+    if target.exists() {
+        return Err(Error::new(
+            ErrorKind::AddrInUse,
+            format!(
+                "{} is in use: another virtual board publishes {} there; stop it, or give \
+                 another --path",
+                path.display(),
+                target.display()
+            ),
+        ));
+    }
+    std::fs::remove_file(path)
 }
 
 impl Drop for PtyBoard {

@@ -6,9 +6,12 @@ use super::view;
 use crate::backends::Backend;
 use crate::config::FishFile;
 use crate::control::Controller;
+use crate::live::control_loop::LoopHandle;
 use crate::live::{self, Snapshot};
 use crate::model::HydroModel;
-use crate::recording::{Pace, Record, RecordingSession, RecordingTarget, StaticInfo};
+use crate::recording::{
+    Pace, Record, RecorderHandle, RecordingSession, RecordingTarget, StaticInfo,
+};
 use crate::sim::SwimSettings;
 use crossterm::event::Event;
 use std::time::Duration;
@@ -32,8 +35,8 @@ pub struct TuiConfig {
     pub profile: Option<(crate::config::profile::Profile, f64, bool)>,
 }
 
-/// Runs the interface until the operator quits (or SIGTERM), then stops the fish, finalizes the
-/// recording and restores the terminal.
+/// Runs the interface until the operator quits (or a signal: SIGINT, SIGTERM, SIGHUP), then
+/// stops the fish, finalizes the recording and restores the terminal.
 pub fn run(config: TuiConfig) -> anyhow::Result<()> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -41,129 +44,301 @@ pub fn run(config: TuiConfig) -> anyhow::Result<()> {
     runtime.block_on(run_async(config))
 }
 
-async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
-    let recording = RecordingSession::start(&config.recording, config.info, Pace::RealTime)?;
-    let controller = Controller::new(
-        config.fish.fish.clone(),
-        config.fish.limits,
-        config.start,
-        config.hydro,
-    );
-    let backend_name = config.backend.name();
-    let (snap_tx, mut snap_rx) = tokio::sync::mpsc::channel::<Snapshot>(256);
-    let control = live::spawn(
-        controller,
-        config.backend,
-        recording.handle(),
-        config.control_rate_hz,
-        snap_tx,
-    );
-    let log = recording.handle();
-    let mut app = App::new(backend_name, config.fish, recording.path());
-    app.pending_profile = config.profile;
-    app.log(
-        false,
-        "disarmed: press a to arm, Space for E-STOP at any time, ? for help",
-    );
-    match &control.priority {
-        crate::live::priority::LoopPriority::Normal(why) => {
-            app.log(true, format!("control loop at normal priority: {why}"))
-        }
-        p => app.log(false, format!("control loop priority: {}", p.label())),
-    }
-    app.loop_priority = Some(control.priority.clone());
+/// Why the event loop ended.
+enum Ending {
+    Quit,
+    /// A signal (by name): the operator's terminal may be gone.
+    Signal(&'static str),
+    Failed(anyhow::Error),
+}
 
-    let mut terminal = ratatui::init();
-    // A paste arrives as one event (ignored) instead of a key per character.
-    let _ = crossterm::execute!(std::io::stdout(), crossterm::event::EnableBracketedPaste);
-    let mut input = super::input::Input::start()?;
-    let mut frame = tokio::time::interval(Duration::from_secs_f64(1.0 / FRAME_RATE_HZ));
-    frame.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-    let mut size_check = tokio::time::interval(Duration::from_secs(1));
+/// The running session: what [`run_async`] sets up before it takes the terminal, so that
+/// nothing that can fail is left for after.
+struct Session {
+    app: App,
+    control: LoopHandle,
+    log: RecorderHandle,
+    recording: RecordingSession,
+    snapshots: tokio::sync::mpsc::Receiver<Snapshot>,
+    signals: Signals,
+}
+
+/// The signals that end the interface: each e-stops the fish and ends the session properly.
+struct Signals {
     #[cfg(unix)]
-    let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
-    let result: anyhow::Result<()> = loop {
+    streams: [(tokio::signal::unix::Signal, &'static str); 3],
+}
+
+impl Signals {
+    fn install() -> std::io::Result<Self> {
         #[cfg(unix)]
-        let terminate = sigterm.recv();
+        {
+            use tokio::signal::unix::{SignalKind, signal};
+            Ok(Self {
+                streams: [
+                    (signal(SignalKind::interrupt())?, "SIGINT"),
+                    (signal(SignalKind::terminate())?, "SIGTERM"),
+                    (signal(SignalKind::hangup())?, "SIGHUP"),
+                ],
+            })
+        }
         #[cfg(not(unix))]
-        let terminate = std::future::pending::<Option<()>>();
-        tokio::select! {
-            Some(first) = input.events.recv() => {
-                // Everything already waiting is taken in this one turn, so a Space behind a
-                // storm of keys (or a paste into a terminal without bracketed paste) is acted
-                // on now, not after the storm.
-                let batch = input.drain(first, MAX_EVENTS_PER_TURN);
-                let mut pressed = Vec::with_capacity(batch.len());
-                let mut failure = None;
-                for event in batch {
-                    match event {
-                        Ok(Event::Key(key)) => pressed.push(key),
-                        Ok(Event::Paste(text)) => app.on_paste(text.chars().count()),
-                        Ok(_) => {}
-                        Err(e) => failure = Some(e),
-                    }
-                }
-                for effect in app.on_keys(&pressed) {
-                    match effect {
-                        Effect::Send(c) => control.send(c),
-                        Effect::SaveProfile(p) => save_profile(&mut app, &log, &p),
-                        Effect::WriteCalibration(c) => write_calibration(&mut app, &log, c),
-                        Effect::Quit => {}
-                    }
-                }
-                if let Some(e) = failure {
-                    break Err(e.into());
-                }
-            }
-            Some(snapshot) = snap_rx.recv() => app.on_snapshot(snapshot),
-            _ = frame.tick() => {
-                if let Err(e) = terminal.draw(|f| view::draw(f, &app)) {
-                    break Err(e.into());
-                }
-            }
-            _ = size_check.tick() => {
-                app.recording_bytes = app
-                    .recording
-                    .as_ref()
-                    .and_then(|p| std::fs::metadata(p).ok())
-                    .map(|m| m.len());
-            }
-            _ = terminate => {
-                app.log(true, "SIGTERM: stopping");
-                app.should_quit = true;
+        Ok(Self {})
+    }
+
+    /// The next signal, by name.
+    async fn next(&mut self) -> &'static str {
+        #[cfg(unix)]
+        {
+            let [(int, a), (term, b), (hup, c)] = &mut self.streams;
+            tokio::select! {
+                _ = int.recv() => a,
+                _ = term.recv() => b,
+                _ = hup.recv() => c,
             }
         }
-        if app.should_quit {
-            break Ok(());
+        #[cfg(not(unix))]
+        std::future::pending().await
+    }
+}
+
+/// Set for a test to make one early step after the terminal is taken fail (`input`: the
+/// keyboard reader cannot start; `draw`: the first frame cannot be drawn; `panic`: the event loop
+/// panics), so that the test can see the terminal restored on every way out.
+pub const FAULT_ENV: &str = "ROBOFISH_TEST_FAULT";
+
+fn fault(point: &str) -> bool {
+    std::env::var(FAULT_ENV).is_ok_and(|v| v == point)
+}
+
+/// The terminal in the interface's modes (raw, the alternate screen, bracketed paste) for as
+/// long as this lives: dropped on any way out (an error's `?`, a return, a panic's unwinding),
+/// it puts the terminal back. ratatui's panic hook restores it too, before the message prints.
+struct TerminalGuard {
+    terminal: ratatui::DefaultTerminal,
+}
+
+impl TerminalGuard {
+    fn take() -> std::io::Result<Self> {
+        let terminal = ratatui::try_init()?;
+        // A paste arrives as one event (ignored) instead of a key per character.
+        let _ = crossterm::execute!(std::io::stdout(), crossterm::event::EnableBracketedPaste);
+        Ok(Self { terminal })
+    }
+}
+
+impl Drop for TerminalGuard {
+    fn drop(&mut self) {
+        // After SIGHUP there is no terminal to write to: the errors say nothing worth telling.
+        let _ = crossterm::execute!(std::io::stdout(), crossterm::event::DisableBracketedPaste);
+        let _ = ratatui::try_restore();
+    }
+}
+
+async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
+    let mut session = Session::start(config)?;
+    let ending = match TerminalGuard::take() {
+        Ok(mut terminal) => {
+            let ending = session.event_loop(&mut terminal).await;
+            session.say_why(&ending);
+            let summary = session.control_stop();
+            // The terminal is the operator's again before the recording is compacted.
+            drop(terminal);
+            session.finish(summary);
+            ending
+        }
+        Err(e) => {
+            let summary = session.control_stop();
+            session.finish(summary);
+            Ending::Failed(anyhow::anyhow!("cannot take the terminal: {e}"))
         }
     };
-    drop(input);
-    let summary = control.stop();
-    drop(log);
-    let dropped = recording.finish(None).dropped;
-    let _ = crossterm::execute!(std::io::stdout(), crossterm::event::DisableBracketedPaste);
-    ratatui::restore();
-    if let Some(p) = &app.recording {
-        println!("recording: {}", p.display());
+    match ending {
+        Ending::Failed(e) => Err(e),
+        Ending::Quit | Ending::Signal(_) => Ok(()),
     }
-    println!(
-        "control loop: {} ticks, lateness p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} records dropped",
-        summary.ticks,
-        summary.lateness.p50_us / 1e3,
-        summary.lateness.p99_us / 1e3,
-        summary.lateness.max_us / 1e3,
-        dropped
-    );
-    result
+}
+
+/// Writes a line to standard output, never failing: after SIGHUP nobody reads it, and that is no
+/// reason to stop finishing the recording.
+fn say(text: &str) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stdout(), "{text}");
+}
+
+impl Session {
+    /// The recording, the signals and the control loop: everything that can fail, before the
+    /// terminal is taken.
+    fn start(config: TuiConfig) -> anyhow::Result<Self> {
+        let recording = RecordingSession::start(&config.recording, config.info, Pace::RealTime)?;
+        let signals = Signals::install()?;
+        let controller = Controller::new(
+            config.fish.fish.clone(),
+            config.fish.limits,
+            config.start,
+            config.hydro,
+        );
+        let backend_name = config.backend.name();
+        let (snap_tx, snapshots) = tokio::sync::mpsc::channel::<Snapshot>(256);
+        let control = live::spawn(
+            controller,
+            config.backend,
+            recording.handle(),
+            config.control_rate_hz,
+            snap_tx,
+        );
+        let log = recording.handle();
+        let mut app = App::new(backend_name, config.fish, recording.path());
+        app.pending_profile = config.profile;
+        app.log(
+            false,
+            "disarmed: press a to arm, Space for E-STOP at any time, ? for help",
+        );
+        match &control.priority {
+            crate::live::priority::LoopPriority::Normal(why) => {
+                app.log(true, format!("control loop at normal priority: {why}"))
+            }
+            p => app.log(false, format!("control loop priority: {}", p.label())),
+        }
+        app.loop_priority = Some(control.priority.clone());
+        Ok(Self {
+            app,
+            control,
+            log,
+            recording,
+            snapshots,
+            signals,
+        })
+    }
+
+    /// One event stream merging key presses, control-loop snapshots, redraw ticks, the
+    /// recording's notices and signals, until the operator quits, a signal comes or the
+    /// terminal fails.
+    async fn event_loop(&mut self, terminal: &mut TerminalGuard) -> Ending {
+        let mut input = match super::input::Input::start() {
+            Ok(i) if !fault("input") => i,
+            Ok(_) => return Ending::Failed(anyhow::anyhow!("{FAULT_ENV}=input")),
+            Err(e) => return Ending::Failed(e.into()),
+        };
+        let mut frame = tokio::time::interval(Duration::from_secs_f64(1.0 / FRAME_RATE_HZ));
+        frame.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        let mut slow = tokio::time::interval(Duration::from_secs(1));
+        let mut drawn = false;
+        loop {
+            tokio::select! {
+                Some(first) = input.events.recv() => {
+                    // Everything already waiting is taken in this one turn, so a Space behind a
+                    // storm of keys (or a paste into a terminal without bracketed paste) is
+                    // acted on now, not after the storm.
+                    let batch = input.drain(first, MAX_EVENTS_PER_TURN);
+                    if let Err(e) = self.on_input(batch) {
+                        return Ending::Failed(e);
+                    }
+                }
+                Some(snapshot) = self.snapshots.recv() => self.app.on_snapshot(snapshot),
+                _ = frame.tick() => {
+                    let result = if fault("draw") {
+                        Err(std::io::Error::other(format!("{FAULT_ENV}=draw")))
+                    } else {
+                        terminal.terminal.draw(|f| view::draw(f, &self.app)).map(|_| ())
+                    };
+                    if let Err(e) = result {
+                        return Ending::Failed(e.into());
+                    }
+                    if !drawn && fault("panic") {
+                        panic!("{FAULT_ENV}=panic");
+                    }
+                    drawn = true;
+                }
+                _ = slow.tick() => self.once_a_second(),
+                signal = self.signals.next() => return Ending::Signal(signal),
+            }
+            if self.app.should_quit {
+                return Ending::Quit;
+            }
+        }
+    }
+
+    /// One turn's input: the keys handled as one batch, pastes ignored, the first error kept.
+    fn on_input(&mut self, batch: Vec<std::io::Result<Event>>) -> anyhow::Result<()> {
+        let mut pressed = Vec::with_capacity(batch.len());
+        let mut failure = None;
+        for event in batch {
+            match event {
+                Ok(Event::Key(key)) => pressed.push(key),
+                Ok(Event::Paste(text)) => self.app.on_paste(text.chars().count()),
+                Ok(_) => {}
+                Err(e) => failure = Some(e),
+            }
+        }
+        for effect in self.app.on_keys(&pressed) {
+            match effect {
+                Effect::Send(c) => self.control.send(c),
+                Effect::SaveProfile(p) => save_profile(&mut self.app, &self.log, &p),
+                Effect::WriteCalibration(c) => write_calibration(&mut self.app, &self.log, c),
+                Effect::Quit => {}
+            }
+        }
+        match failure {
+            Some(e) => Err(anyhow::anyhow!("the terminal's input failed: {e}")),
+            None => Ok(()),
+        }
+    }
+
+    /// The recording's size and what it had to say.
+    fn once_a_second(&mut self) {
+        self.app.recording_bytes = self
+            .app
+            .recording
+            .as_ref()
+            .and_then(|p| std::fs::metadata(p).ok())
+            .map(|m| m.len());
+        for notice in self.log.take_notices() {
+            self.app.log(true, notice);
+        }
+    }
+
+    /// Puts the reason the session is ending in the event log and the recording.
+    fn say_why(&mut self, ending: &Ending) {
+        let why = match ending {
+            Ending::Quit => return,
+            Ending::Signal("SIGHUP") => {
+                "SIGHUP: the terminal closed; E-STOP and the session ends".to_string()
+            }
+            Ending::Signal(name) => format!("{name}: E-STOP and the session ends"),
+            Ending::Failed(e) => format!("{e:#}: E-STOP and the session ends"),
+        };
+        self.app.log(true, why.clone());
+        self.control.note(why);
+    }
+
+    /// Stops the control loop: its last tick e-stops the fish and writes the closing report.
+    fn control_stop(&mut self) -> crate::live::control_loop::LoopSummary {
+        self.control.halt()
+    }
+
+    /// Finishes the recording and says how the session went (to a terminal that may be gone).
+    fn finish(self, summary: crate::live::control_loop::LoopSummary) {
+        drop(self.log);
+        let finished = self.recording.finish(None);
+        if let Some(p) = &finished.path {
+            say(&format!("recording: {}", p.display()));
+        }
+        say(&format!(
+            "control loop: {} ticks, lateness p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} records dropped",
+            summary.ticks,
+            summary.lateness.p50_us / 1e3,
+            summary.lateness.p99_us / 1e3,
+            summary.lateness.max_us / 1e3,
+            finished.dropped
+        ));
+        finished.print_warnings();
+    }
 }
 
 /// Writes a recorded profile to `profiles/<time>-session.toml` (a new name every time: two
 /// recorded within one second get `-2`, `-3`, ...) and says so.
-fn save_profile(
-    app: &mut App,
-    log: &crate::recording::RecorderHandle,
-    profile: &crate::config::profile::Profile,
-) {
+fn save_profile(app: &mut App, log: &RecorderHandle, profile: &crate::config::profile::Profile) {
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs() as i64);
@@ -200,7 +375,7 @@ fn save_profile(
 /// a copy to calibrate.
 fn write_calibration(
     app: &mut App,
-    log: &crate::recording::RecorderHandle,
+    log: &RecorderHandle,
     calibration: [crate::config::ServoCalibration; 2],
 ) {
     if app.fish.builtin {
@@ -243,7 +418,7 @@ fn calibration_summary(c: &crate::config::ServoCalibration) -> String {
 }
 
 /// Puts a line in the interface's event log and in the recording.
-fn tell(app: &mut App, log: &crate::recording::RecorderHandle, warning: bool, text: String) {
+fn tell(app: &mut App, log: &RecorderHandle, warning: bool, text: String) {
     let (tick, time_s) = app.latest.as_ref().map_or((0, 0.0), |s| (s.tick, s.time_s));
     log.log(Record::Event {
         tick,

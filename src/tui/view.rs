@@ -20,12 +20,16 @@ pub const MIN_HEIGHT: u16 = 24;
 pub fn draw(frame: &mut Frame, app: &App) {
     let area = frame.area();
     if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+        // The status bar first, at any size: its safety state and link are never dropped.
+        let [status, rest] =
+            Layout::vertical([Constraint::Length(1), Constraint::Min(0)]).areas(area);
+        draw_status(frame, app, status);
         let msg = format!(
             "The terminal is {}x{}: robofish needs at least {MIN_WIDTH}x{MIN_HEIGHT}.\n\
              Enlarge it, or press Space for E-STOP / q to quit.",
             area.width, area.height
         );
-        frame.render_widget(Paragraph::new(msg).wrap(Wrap { trim: true }), area);
+        frame.render_widget(Paragraph::new(msg).wrap(Wrap { trim: true }), rest);
         return;
     }
     let [status, body, charts, events, footer] = Layout::vertical([

@@ -3,11 +3,13 @@
 //! reads of the firmware comes from its pins (pulse widths) and its own TELEMETRY frames.
 
 use robofish::config::FishFile;
+use robofish::platform::clock::{ManualClock, SharedClock};
 use robofish::tank::emulator::Emulator;
 use robofish::tank::fish_limits::{board_limits, servo_rate_us_per_s};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BoardKind {
@@ -26,6 +28,8 @@ pub struct BoardView {
     pub pulses_us: Vec<u16>,
     /// Valid frames from the host.
     pub frames: u64,
+    /// The board's own time (the emulator's clock, the AVR's simulated time), in milliseconds.
+    pub time_ms: f64,
     /// The set-point pulses the host sent, before the board's clamp.
     pub min_received_us: u16,
     pub max_received_us: u16,
@@ -33,50 +37,121 @@ pub struct BoardView {
 
 pub enum Board {
     Emulator(Emulator),
+    /// The simulated Uno, and its clock's reading when it was powered on (its time zero).
     #[cfg(feature = "firmware-sim")]
-    Firmware(robofish::tank::avr::board::FirmwareBoard),
+    Firmware(robofish::tank::avr::board::FirmwareBoard, Duration),
 }
 
 impl Board {
-    /// Powers on a board of `kind` (fresh from reset) and publishes its port at `path`.
+    /// Powers on a board of `kind` (fresh from reset) and publishes its port at `path`, in real
+    /// time (for a host that is a separate process).
     pub fn start(kind: BoardKind, file: &FishFile, path: &Path) -> Board {
-        match kind {
-            BoardKind::Emulator => Board::Emulator(
-                Emulator::start(path, board_limits(file), servo_rate_us_per_s(file)).unwrap(),
-            ),
-            #[cfg(feature = "firmware-sim")]
-            BoardKind::Firmware => Board::Firmware(
-                robofish::tank::avr::board::FirmwareBoard::start(path, &firmware_elf(), true)
-                    .unwrap(),
-            ),
-            #[cfg(not(feature = "firmware-sim"))]
-            BoardKind::Firmware => panic!("{NEEDS_FEATURE}"),
-        }
+        Self::start_on(
+            kind,
+            file,
+            path,
+            robofish::platform::clock::monotonic(),
+            false,
+        )
+    }
+
+    /// A board on `clock`: the emulator reads its time from it, the simulated Uno runs as far
+    /// as it goes.
+    pub fn start_with_clock(
+        kind: BoardKind,
+        file: &FishFile,
+        path: &Path,
+        clock: SharedClock,
+    ) -> Board {
+        Self::start_on(kind, file, path, clock, false)
     }
 
     /// A board whose limits are 1300-1700 us on both joints, narrower than the shipped
     /// calibration: the emulator told so, or the firmware's test build that says so.
-    pub fn start_narrow(kind: BoardKind, file: &FishFile, path: &Path) -> Board {
-        let narrow = robofish::protocol::JointLimits {
+    pub fn start_narrow(
+        kind: BoardKind,
+        file: &FishFile,
+        path: &Path,
+        clock: SharedClock,
+    ) -> Board {
+        Self::start_on(kind, file, path, clock, true)
+    }
+
+    fn start_on(
+        kind: BoardKind,
+        file: &FishFile,
+        path: &Path,
+        clock: SharedClock,
+        narrow: bool,
+    ) -> Board {
+        let narrow_limits = robofish::protocol::JointLimits {
             min_us: 1300,
             max_us: 1700,
             neutral_us: 1500,
         };
         match kind {
-            BoardKind::Emulator => Board::Emulator(
-                Emulator::start(path, vec![narrow; 2], servo_rate_us_per_s(file)).unwrap(),
-            ),
-            #[cfg(feature = "firmware-sim")]
-            BoardKind::Firmware => Board::Firmware(
-                robofish::tank::avr::board::FirmwareBoard::start(
-                    path,
-                    &build_firmware("robofish-narrow.elf"),
-                    true,
+            BoardKind::Emulator => {
+                let limits = if narrow {
+                    vec![narrow_limits; 2]
+                } else {
+                    board_limits(file)
+                };
+                Board::Emulator(
+                    Emulator::start_with_clock(path, limits, servo_rate_us_per_s(file), clock)
+                        .unwrap(),
                 )
-                .unwrap(),
-            ),
+            }
+            #[cfg(feature = "firmware-sim")]
+            BoardKind::Firmware => {
+                let elf = if narrow {
+                    build_firmware("robofish-narrow.elf")
+                } else {
+                    firmware_elf()
+                };
+                let origin = clock.now();
+                Board::Firmware(
+                    robofish::tank::avr::board::FirmwareBoard::start_with_clock(
+                        path, &elf, true, clock,
+                    )
+                    .unwrap(),
+                    origin,
+                )
+            }
             #[cfg(not(feature = "firmware-sim"))]
-            BoardKind::Firmware => panic!("{NEEDS_FEATURE}"),
+            BoardKind::Firmware => {
+                let _ = (clock, narrow_limits);
+                panic!("{NEEDS_FEATURE}")
+            }
+        }
+    }
+
+    /// Moves the shared `clock` on by `by` and waits (on the board's own progress, never on a
+    /// time) until the board has run up to it.
+    pub fn advance(&self, clock: &ManualClock, by: Duration) {
+        use robofish::platform::clock::Clock as _;
+        clock.advance(by);
+        let target = clock.now();
+        let started = Instant::now();
+        loop {
+            let reached = match self {
+                Board::Emulator(e) => u128::from(e.status().now_ms) >= target.as_millis(),
+                #[cfg(feature = "firmware-sim")]
+                Board::Firmware(f, origin) => {
+                    let s = f.status();
+                    assert!(s.crashed.is_none(), "{:?}", s.crashed);
+                    // Up to the clock, less the rounding to a whole cycle (62.5 ns).
+                    let want_s = target.saturating_sub(*origin).as_secs_f64();
+                    s.sim_time_s >= want_s - 1e-7
+                }
+            };
+            if reached {
+                return;
+            }
+            assert!(
+                started.elapsed() < Duration::from_secs(30),
+                "the board never reached {target:?}"
+            );
+            std::thread::yield_now();
         }
     }
 
@@ -90,12 +165,13 @@ impl Board {
                     watchdog_tripped: s.watchdog_tripped,
                     pulses_us: s.commanded_us,
                     frames: s.frames,
+                    time_ms: s.now_ms as f64,
                     min_received_us: s.min_received_us,
                     max_received_us: s.max_received_us,
                 }
             }
             #[cfg(feature = "firmware-sim")]
-            Board::Firmware(f) => {
+            Board::Firmware(f, _) => {
                 let s = f.status();
                 assert!(s.crashed.is_none(), "{:?}", s.crashed);
                 let t = s.telemetry.clone().expect("the firmware sends TELEMETRY");
@@ -109,6 +185,7 @@ impl Board {
                         .map(|p| p.expect("pulses at the pins").round() as u16)
                         .collect(),
                     frames: s.host_frames,
+                    time_ms: s.sim_time_s * 1e3,
                     min_received_us: s.min_received_us.unwrap_or(u16::MAX),
                     max_received_us: s.max_received_us.unwrap_or(0),
                 }
@@ -121,7 +198,7 @@ impl Board {
         match self {
             Board::Emulator(e) => e.inject(bytes),
             #[cfg(feature = "firmware-sim")]
-            Board::Firmware(f) => f.inject(bytes),
+            Board::Firmware(f, _) => f.inject(bytes),
         }
     }
 
@@ -130,7 +207,7 @@ impl Board {
         match self {
             Board::Emulator(e) => e.stop(),
             #[cfg(feature = "firmware-sim")]
-            Board::Firmware(f) => f.stop(),
+            Board::Firmware(f, _) => f.stop(),
         }
     }
 }

@@ -13,6 +13,7 @@ use crate::config::ServoCalibration;
 use crate::control::{Safety, TickCommand};
 use crate::model::Fish;
 use crate::protocol::{Hello, Message, PROTOCOL_VERSION};
+use crate::sim::ClosingReport;
 use crate::tank::link::{LinkHealth, LinkState};
 use host_gait::HostGait;
 use predictor::Predictor;
@@ -21,7 +22,6 @@ use serial_link::SerialLink;
 pub use serial_link::{HELLO_TIMEOUT, RECONNECT_EVERY};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
 pub enum TankError {
@@ -46,7 +46,8 @@ pub struct TankBackend {
     shaper: PulseShaper,
     joint_limit_rad: f64,
     calibration: [ServoCalibration; 2],
-    started: Instant,
+    /// When the backend connected, on the link's clock.
+    started: std::time::Duration,
     last_safety: Option<Safety>,
     was_lost: bool,
     /// The HELLO whose limits the shaper holds to (a reconnected board may announce others).
@@ -60,13 +61,25 @@ pub struct TankBackend {
 }
 
 impl TankBackend {
-    /// Opens the port and waits for the board's HELLO, checking its protocol version.
+    /// Opens the port and waits for the board's HELLO, checking its protocol version; on the
+    /// machine's monotonic clock.
     pub fn connect(
         path: &Path,
         fish: Fish,
         calibration: [ServoCalibration; 2],
     ) -> Result<Self, TankError> {
-        let link = SerialLink::open(path)?;
+        Self::connect_with_clock(path, fish, calibration, crate::platform::clock::monotonic())
+    }
+
+    /// [`Self::connect`] with the link's timing on `clock` (a test's manual clock).
+    pub fn connect_with_clock(
+        path: &Path,
+        fish: Fish,
+        calibration: [ServoCalibration; 2],
+        clock: crate::platform::clock::SharedClock,
+    ) -> Result<Self, TankError> {
+        let link = SerialLink::open(path, clock)?;
+        let link_now = link.now();
         let hello = link
             .view()
             .hello
@@ -88,7 +101,7 @@ impl TankBackend {
             joint_limit_rad: fish.joint_limit_rad,
             gait: HostGait::new(fish),
             calibration,
-            started: Instant::now(),
+            started: link_now,
             last_safety: None,
             was_lost: false,
             board_hello: hello,
@@ -124,6 +137,12 @@ impl TankBackend {
 
     pub fn hello(&self) -> Option<Hello> {
         self.link.view().hello.clone()
+    }
+
+    /// Waits (up to `limit` of real time) for the board to acknowledge the last frame sent: see
+    /// [`SerialLink::wait_for_ack`].
+    pub fn wait_for_ack(&mut self, limit: std::time::Duration) -> bool {
+        self.link.wait_for_ack(limit)
     }
 }
 
@@ -194,7 +213,7 @@ impl Backend for TankBackend {
         };
         self.was_lost = lost_now;
         Ok(Telemetry {
-            time_s: self.started.elapsed().as_secs_f64(),
+            time_s: self.link.now().saturating_sub(self.started).as_secs_f64(),
             joint_command_rad: if armed { q.angle_rad } else { [0.0; 2] },
             joint_command_rate_rad_s: if armed { q.rate_rad_s } else { [0.0; 2] },
             joint_clamped: [0, 1].map(|j| q.angle_rad[j].abs() >= self.joint_limit_rad),
@@ -211,5 +230,9 @@ impl Backend for TankBackend {
             notice,
             request_estop: lost_now || self.limits_refused,
         })
+    }
+
+    fn closing_report(&self, settings: &crate::sim::SwimSettings) -> Option<ClosingReport> {
+        Some(self.predictor.closing_report(settings))
     }
 }

@@ -5,7 +5,8 @@
 //! model says the robot does with those commands, never a measurement.
 
 use crate::model::{FishModel, HydroModel, PrescribedCommand, ServoModel, StepInputs};
-use crate::sim::{Simulation, StepSample, SwimSettings};
+use crate::sim::window::{WindowSample, WindowTracker};
+use crate::sim::{ClosingReport, Simulation, StepSample, SwimSettings};
 
 /// The predictor's integration step: the simulator's default, stable for the prototype fish.
 pub const PREDICTOR_DT_S: f64 = 1e-3;
@@ -13,6 +14,8 @@ pub const PREDICTOR_DT_S: f64 = 1e-3;
 pub struct Predictor {
     sim: Simulation,
     last_rad: Option<[f64; 2]>,
+    /// The section-6 window over every step, for the session's closing report.
+    window: WindowTracker,
 }
 
 impl Predictor {
@@ -24,6 +27,7 @@ impl Predictor {
         Ok(Self {
             sim: Simulation::new(model, start.shape(), PREDICTOR_DT_S)?,
             last_rad: None,
+            window: WindowTracker::default(),
         })
     }
 
@@ -53,9 +57,21 @@ impl Predictor {
         };
         let steps = (dt_s / self.sim.dt_s()).round().max(1.0) as usize;
         for _ in 0..steps {
-            self.sim.step(&inputs);
+            let sample = self.sim.step(&inputs);
+            self.window.push(WindowSample::from(&sample));
         }
         self.sim.observe(&inputs)
+    }
+
+    /// The predicted fish's report over its last full periods, or how far it was from one.
+    pub fn closing_report(&self, settings: &SwimSettings) -> ClosingReport {
+        ClosingReport::of(
+            &self.window,
+            &self.sim.model.fish,
+            settings.wavelength_m,
+            self.sim.time_s(),
+            settings.frequency_hz,
+        )
     }
 }
 

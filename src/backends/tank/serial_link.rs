@@ -2,6 +2,7 @@
 //! the link's state (OK, STALE, LOST) and reopening a lost port.
 
 use super::TankError;
+use crate::platform::clock::SharedClock;
 use crate::protocol::frame::PacketBuffer;
 use crate::protocol::message::{SETPOINT_KIND, write_setpoint_body};
 use crate::protocol::{BAUD, FrameDecoder, Hello, Message, PROTOCOL_VERSION, encode_frame_bytes};
@@ -25,7 +26,8 @@ pub const RECONNECT_EVERY: Duration = Duration::from_millis(500);
 #[derive(Debug, Default)]
 pub struct LinkView {
     pub hello: Option<Hello>,
-    pub last_rx: Option<Instant>,
+    /// When the last valid frame arrived, on the link's clock.
+    pub last_rx: Option<Duration>,
     /// The pulses the board last reported driving, when it reported the fish's two joints.
     pub pulses_us: Option<[u16; 2]>,
     pub rtt_ms: Option<f64>,
@@ -52,9 +54,9 @@ struct BoardReport {
 /// From the reader thread to the loop, as it happens.
 #[derive(Debug)]
 enum Update {
-    /// A valid frame arrived at `at`, saying `news`.
+    /// A valid frame arrived at `at` (the link's clock), saying `news`.
     Received {
-        at: Instant,
+        at: Duration,
         news: News,
     },
     /// The decoder's count of rejected frames so far.
@@ -126,12 +128,12 @@ impl Drop for Connection {
     }
 }
 
-/// The reader thread: decodes the board's bytes and sends what they say.
+/// The reader thread: decodes the board's bytes and sends what they say, stamped on `clock`.
 fn read_board(
     mut port: Box<dyn SerialPort>,
     stop: &AtomicBool,
     updates: &SyncSender<Update>,
-    epoch: Instant,
+    clock: &SharedClock,
 ) {
     let mut decoder = FrameDecoder::default();
     let mut buf = [0u8; 256];
@@ -148,11 +150,11 @@ fn read_board(
         };
         for r in decoder.push(&buf[..n]) {
             let Ok((_, m)) = r else { continue };
-            let at = Instant::now();
+            let at = clock.now();
             let news = match m {
                 Message::Hello(h) => News::Hello(h),
                 Message::Telemetry(t) => {
-                    let now_ms = epoch.elapsed().as_secs_f64() * 1e3;
+                    let now_ms = at.as_secs_f64() * 1e3;
                     // The first telemetry that carries a new heartbeat's time measures its
                     // round trip; later ones echo it again.
                     let rtt_ms = (t.echo_ms > 0 && t.echo_ms != last_echo_ms).then(|| {
@@ -183,9 +185,9 @@ fn read_board(
     }
 }
 
-/// Opens the port and starts its reader. `epoch` is the link's clock, the one heartbeats carry:
-/// the same for every connection, so a round trip measured after a reconnect is a true one.
-fn open_port(path: &Path, epoch: Instant) -> Result<Connection, TankError> {
+/// Opens the port and starts its reader. `clock` is the link's, the one heartbeats carry: the
+/// same for every connection, so a round trip measured after a reconnect is a true one.
+fn open_port(path: &Path, clock: &SharedClock) -> Result<Connection, TankError> {
     let port = serialport::new(path.to_string_lossy(), BAUD)
         .timeout(Duration::from_millis(10))
         .open()
@@ -200,9 +202,10 @@ fn open_port(path: &Path, epoch: Instant) -> Result<Connection, TankError> {
     let stop = Arc::new(AtomicBool::new(false));
     let (sender, updates) = sync_channel(UPDATE_CAPACITY);
     let reader_stop = stop.clone();
+    let reader_clock = clock.clone();
     let reader = std::thread::Builder::new()
         .name("serial-reader".into())
-        .spawn(move || read_board(reader_port, &reader_stop, &sender, epoch))
+        .spawn(move || read_board(reader_port, &reader_stop, &sender, &reader_clock))
         .map_err(|e| TankError::Open {
             path: path.to_path_buf(),
             source: serialport::Error::from(e),
@@ -220,38 +223,39 @@ pub struct SerialLink {
     path: PathBuf,
     view: LinkView,
     connection: Option<Connection>,
-    next_attempt: Instant,
+    /// When to try to reopen a lost port, on the link's clock.
+    next_attempt: Duration,
     seq: u16,
-    /// The clock heartbeats carry, from the first open.
-    epoch: Instant,
+    /// The clock heartbeats carry and every timeout is measured on.
+    clock: SharedClock,
     pub reconnects: u64,
 }
 
 impl SerialLink {
-    /// Opens the port and waits for the board's HELLO, checking its protocol and joints.
-    pub fn open(path: &Path) -> Result<Self, TankError> {
-        let epoch = Instant::now();
+    /// Opens the port and waits for the board's HELLO, checking its protocol and joints. The
+    /// wait is for the reader's news, up to [`HELLO_TIMEOUT`] of real time: an Uno's reset on
+    /// opening is a physical delay, not one on the link's clock.
+    pub fn open(path: &Path, clock: SharedClock) -> Result<Self, TankError> {
         let mut link = Self {
             path: path.to_path_buf(),
             view: LinkView::default(),
-            connection: Some(open_port(path, epoch)?),
-            next_attempt: Instant::now(),
+            connection: Some(open_port(path, &clock)?),
+            next_attempt: clock.now(),
             seq: 0,
-            epoch,
+            clock,
             reconnects: 0,
         };
         let deadline = Instant::now() + HELLO_TIMEOUT;
         let hello = loop {
-            link.poll();
             if let Some(h) = link.view.hello.clone() {
                 break h;
             }
-            if Instant::now() > deadline {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() || !link.wait_for_news(left) {
                 return Err(TankError::NoHello {
                     path: path.to_path_buf(),
                 });
             }
-            std::thread::sleep(Duration::from_millis(5));
         };
         if hello.protocol != PROTOCOL_VERSION {
             return Err(TankError::Version {
@@ -268,6 +272,42 @@ impl SerialLink {
         Ok(link)
     }
 
+    /// Waits up to `limit` (real time) for the reader's next update and takes it in; false if
+    /// none came, or the connection is gone.
+    fn wait_for_news(&mut self, limit: Duration) -> bool {
+        let Some(updates) = self.connection.as_ref().and_then(|c| c.updates.as_ref()) else {
+            return false;
+        };
+        match updates.recv_timeout(limit) {
+            Ok(update) => {
+                self.view.apply(update);
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// Waits up to `limit` (real time) until the board has acknowledged the last frame sent
+    /// (its TELEMETRY carries that sequence number), taking in what the reader learns meanwhile.
+    /// False when it did not, or the connection is gone. For a test that moves the clock
+    /// itself: it waits on the board's answer, never on a time.
+    pub fn wait_for_ack(&mut self, limit: Duration) -> bool {
+        let deadline = Instant::now() + limit;
+        loop {
+            self.poll();
+            if self.view.failed || self.connection.is_none() {
+                return false;
+            }
+            if self.view.last_acked_seq == self.seq {
+                return true;
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() || !self.wait_for_news(left) {
+                return self.view.last_acked_seq == self.seq;
+            }
+        }
+    }
+
     /// Takes in what the reader learned since the last call: at the start of every tick.
     pub fn poll(&mut self) {
         let Some(updates) = self.connection.as_ref().and_then(|c| c.updates.as_ref()) else {
@@ -281,7 +321,12 @@ impl SerialLink {
     /// The time a heartbeat carries: milliseconds on the link's clock, never 0 (0 is what a
     /// board that has not yet heard a heartbeat echoes).
     pub fn host_time_ms(&self) -> u32 {
-        (self.epoch.elapsed().as_millis() as u32).max(1)
+        (self.clock.now().as_millis() as u32).max(1)
+    }
+
+    /// The link's clock.
+    pub fn now(&self) -> Duration {
+        self.clock.now()
     }
 
     pub fn path(&self) -> &Path {
@@ -302,19 +347,19 @@ impl SerialLink {
     /// opening and waits, disarmed, for a fresh ARM).
     pub fn reconnect_if_lost(&mut self) -> bool {
         let failed = self.view.failed;
-        if !((self.connection.is_none() || failed) && Instant::now() >= self.next_attempt) {
+        if !((self.connection.is_none() || failed) && self.clock.now() >= self.next_attempt) {
             return false;
         }
         self.connection = None;
         self.view = LinkView::default();
-        match open_port(&self.path, self.epoch) {
+        match open_port(&self.path, &self.clock) {
             Ok(c) => {
                 self.connection = Some(c);
                 self.reconnects += 1;
                 true
             }
             Err(_) => {
-                self.next_attempt = Instant::now() + RECONNECT_EVERY;
+                self.next_attempt = self.clock.now() + RECONNECT_EVERY;
                 false
             }
         }
@@ -342,7 +387,7 @@ impl SerialLink {
         let ok = c.port.write_all(&bytes).is_ok();
         if !ok {
             self.connection = None;
-            self.next_attempt = Instant::now() + RECONNECT_EVERY;
+            self.next_attempt = self.clock.now() + RECONNECT_EVERY;
         }
         ok
     }
@@ -353,7 +398,8 @@ impl SerialLink {
         if self.connection.is_none() || s.failed {
             return LinkState::Lost;
         }
-        match s.last_rx.map(|t| t.elapsed().as_millis() as u64) {
+        let now = self.clock.now();
+        match s.last_rx.map(|t| now.saturating_sub(t).as_millis() as u64) {
             None => LinkState::Connecting,
             Some(ms) if ms > LINK_LOST_MS => LinkState::Lost,
             Some(ms) if ms > STALE_MS => LinkState::Stale,

@@ -9,18 +9,22 @@
 use super::mcu::{Mcu, McuEvent};
 use super::pin_meter::{PinMeter, Pulse};
 use super::{CPU_HZ, cycles_to_ns};
+use crate::platform::clock::SharedClock;
 use crate::protocol::{BAUD, FrameDecoder, Message, Telemetry};
 use crate::tank::pty_board::{BoardLine, PtyBoard};
 use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// One 8N1 byte on the line (start, eight data bits, stop), in cycles.
 const BYTE_CYCLES: u64 = 10 * CPU_HZ / BAUD as u64;
 /// The longest stretch simulated between two looks at the pty when the line is idle.
 const IDLE_SLICE_CYCLES: u64 = CPU_HZ / 1000;
+/// In real time, the most the simulation catches up in one go after the machine starved it: a
+/// third of the firmware's 300 ms receive watchdog.
+pub const MAX_CATCH_UP: Duration = Duration::from_millis(100);
 /// Events kept for [`FirmwareBoard::timeline`]: enough for minutes of a test at 50 Hz.
 const TIMELINE_MAX: usize = 2_000_000;
 
@@ -62,8 +66,11 @@ pub struct FirmwareStatus {
     pub resets: u64,
     /// The top of RAM less the lowest stack pointer seen since power-on.
     pub peak_stack_bytes: u16,
-    /// How far the simulation ever trailed the wall clock (it cannot run ahead of it).
+    /// How far the simulation ever trailed its clock (it cannot run ahead of it).
     pub max_behind_ms: f64,
+    /// How long the board's time was held because the machine starved the simulation of CPU
+    /// for longer than [`MAX_CATCH_UP`] (in real time only; never on a test's clock).
+    pub held_ms: f64,
     /// The core stopped: the simulation is over.
     pub crashed: Option<String>,
 }
@@ -83,6 +90,34 @@ impl FirmwareBoard {
     /// Powers on a simulated Uno running `elf` and publishes its UART at `path`. With
     /// `keep_timeline`, every pulse and frame is kept for [`Self::timeline`].
     pub fn start(path: &Path, elf: &Path, keep_timeline: bool) -> std::io::Result<Self> {
+        Self::start_paced(
+            path,
+            elf,
+            keep_timeline,
+            crate::platform::clock::monotonic(),
+            Some(MAX_CATCH_UP),
+        )
+    }
+
+    /// [`Self::start`] with the simulation paced to `clock` instead of the wall clock: on a
+    /// test's manual clock the AVR runs exactly as far as the test moves it, in lockstep with
+    /// the host.
+    pub fn start_with_clock(
+        path: &Path,
+        elf: &Path,
+        keep_timeline: bool,
+        clock: SharedClock,
+    ) -> std::io::Result<Self> {
+        Self::start_paced(path, elf, keep_timeline, clock, None)
+    }
+
+    fn start_paced(
+        path: &Path,
+        elf: &Path,
+        keep_timeline: bool,
+        clock: SharedClock,
+        max_catch_up: Option<Duration>,
+    ) -> std::io::Result<Self> {
         let mcu = Mcu::load(elf).map_err(std::io::Error::other)?;
         let shared = Arc::new(Mutex::new(Shared::default()));
         let bridge = Bridge {
@@ -95,6 +130,11 @@ impl FirmwareBoard {
             keep_timeline,
             events: vec![],
             shared: shared.clone(),
+            // Time zero is now, before the thread starts: the board's clock never misses a
+            // step the caller makes meanwhile.
+            origin: clock.now(),
+            clock,
+            max_catch_up,
         };
         let port = PtyBoard::start(path, "firmware-board", move |line| bridge.run(line))?;
         Ok(Self { shared, port })
@@ -137,20 +177,42 @@ struct Bridge {
     keep_timeline: bool,
     events: Vec<(u64, McuEvent)>,
     shared: Arc<Mutex<Shared>>,
+    /// What the simulation is paced to, and its reading at power-on.
+    clock: SharedClock,
+    origin: Duration,
+    /// In real time, how far the simulation may fall behind before the board's time is held.
+    max_catch_up: Option<Duration>,
 }
 
 impl Bridge {
     fn run(mut self, line: BoardLine) {
+        if self.max_catch_up.is_some() {
+            // In real time the simulated Uno must keep up as a real one does, whatever else
+            // the machine runs (it needs about two thirds of a core).
+            let _ = crate::platform::priority::raise_current_thread();
+        }
         let mut master = line.master;
-        let start = Instant::now();
+        let origin = self.origin;
+        let elapsed = |clock: &SharedClock| clock.now().saturating_sub(origin);
         let mut buf = [0u8; 512];
         let mut max_behind_ms: f64 = 0.0;
+        let mut skipped = Duration::ZERO;
         while !line.stop.load(std::sync::atomic::Ordering::Relaxed) {
             if let Ok(n) = master.read(&mut buf) {
                 let now = Instant::now();
                 self.pending.extend(buf[..n].iter().map(|&b| (b, now)));
             }
-            let target = (start.elapsed().as_nanos() as u64) * CPU_HZ / 1_000_000_000;
+            let mut ahead = elapsed(&self.clock).saturating_sub(skipped);
+            let simulated = Duration::from_nanos(cycles_to_ns(self.mcu.cycle()));
+            if let Some(cap) = self.max_catch_up
+                && ahead > simulated + cap
+            {
+                // Starved of CPU: a real Uno never is, so its time is held rather than run
+                // through a silence the host never made (its watchdog would trip on it).
+                skipped += ahead - simulated - cap;
+                ahead = simulated + cap;
+            }
+            let target = (ahead.as_nanos() as u64) * CPU_HZ / 1_000_000_000;
             let mut new_records = vec![];
             let mut to_host = vec![];
             while self.mcu.cycle() < target {
@@ -159,8 +221,8 @@ impl Bridge {
                     return;
                 }
             }
-            let behind_ms =
-                start.elapsed().as_secs_f64() * 1e3 - self.mcu.cycle() as f64 * 1e3 / CPU_HZ as f64;
+            let behind_ms = elapsed(&self.clock).saturating_sub(skipped).as_secs_f64() * 1e3
+                - self.mcu.cycle() as f64 * 1e3 / CPU_HZ as f64;
             max_behind_ms = max_behind_ms.max(behind_ms);
             self.mcu.drain(&mut self.events);
             let events = std::mem::take(&mut self.events);
@@ -205,6 +267,7 @@ impl Bridge {
                 shared.status.sim_time_s = self.mcu.cycle() as f64 / CPU_HZ as f64;
                 shared.status.peak_stack_bytes = self.mcu.peak_stack_bytes();
                 shared.status.max_behind_ms = max_behind_ms;
+                shared.status.held_ms = skipped.as_secs_f64() * 1e3;
                 for r in &new_records {
                     if let BoardEvent::FromHost {
                         message: Some(m), ..

@@ -1,5 +1,7 @@
-//! The control loop's scheduling: a real-time priority where the system grants one, so that the
-//! Rerun viewer, a camera or a build on the same laptop cannot push the loop past its deadline.
+//! The scheduling of the threads that keep time (the control loop; the simulated Uno, which a
+//! real board's CPU never lets fall behind): a real-time priority where the system grants one,
+//! so that the Rerun viewer, a camera or a build on the same laptop cannot push them past their
+//! deadlines.
 //! Linux's `SCHED_FIFO` needs root or `CAP_SYS_NICE` (or an rtprio limit in
 //! `/etc/security/limits.conf`); failing that, a raised nice value; failing that, the loop runs
 //! at normal priority and the status bar says so.
