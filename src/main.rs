@@ -13,7 +13,7 @@ fn main() -> ExitCode {
                 // wanted it has; there is nobody left to tell.
                 return ExitCode::SUCCESS;
             }
-            eprintln!("robofish: {e:#}");
+            robofish::cli::output::warn_line(&format!("robofish: {e:#}"));
             if e.downcast_ref::<UsageError>().is_some()
                 || e.downcast_ref::<RecordingError>().is_some()
             {

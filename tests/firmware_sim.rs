@@ -4,15 +4,12 @@
 //! RAM budget (the RAM with the stack's measured peak). `tests/tank.rs` runs the host against
 //! this board as well as against the Rust emulator.
 
+//!
+//! Built only with the `firmware-sim` feature (Cargo.toml's `required-features`): the README's
+//! test command has it.
+
 mod common;
 
-#[cfg(not(feature = "firmware-sim"))]
-#[test]
-fn the_firmware_tests_need_the_simulator() {
-    panic!("{}", common::boards::NEEDS_FEATURE);
-}
-
-#[cfg(feature = "firmware-sim")]
 mod simulated {
     use super::common::boards::{build_firmware, firmware_elf};
     use robofish::protocol::{Message, Telemetry, encode_frame};

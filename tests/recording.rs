@@ -2,6 +2,8 @@
 //! timelines are there, the rows match the ticks run, the values come back equal; a process
 //! killed with SIGKILL leaves a readable file; `inspect` finds the parameter changes.
 
+mod common;
+
 use robofish::backends::sim::SimBackend;
 use robofish::cli::session::static_info;
 use robofish::config::FishFile;
@@ -15,7 +17,7 @@ use robofish::recording::{Record, RecordingTarget};
 use robofish::sim::{RunSpec, SwimSettings, run};
 use std::path::PathBuf;
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("robofish-rec-{}-{name}", std::process::id()));
@@ -201,40 +203,26 @@ fn inspect_refuses_what_is_not_a_recording() {
 
 #[test]
 fn a_recording_killed_with_sigkill_is_readable_up_to_its_last_second() {
-    let version = Command::new("tmux").arg("-V").output();
-    assert!(
-        version.is_ok_and(|o| o.status.success()),
-        "this test needs tmux"
-    );
     let path = temp("sigkill");
-    let session = format!("robofish-kill-{}", std::process::id());
-    let status = Command::new("tmux")
-        .args(["new-session", "-d", "-s", &session, "-x", "120", "-y", "40"])
-        .arg(format!(
+    let tmux = common::tmux::Tmux::start(
+        "sigkill",
+        &format!(
             "exec {} sim --record {}",
             env!("CARGO_BIN_EXE_robofish"),
             path.display()
-        ))
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let pid_out = Command::new("tmux")
-        .args(["list-panes", "-t", &session, "-F", "#{pane_pid}"])
-        .output()
-        .unwrap();
-    let pid = String::from_utf8_lossy(&pid_out.stdout).trim().to_string();
-    let start = Instant::now();
-    std::thread::sleep(Duration::from_secs(4));
+        ),
+    );
+    let pid = tmux.pane_pid();
+    // Three seconds of ticks on disk (read as a file cut short is), then the kill.
+    common::wait_until("three seconds on disk", Duration::from_secs(30), || {
+        RecordingData::read(&path).is_ok_and(|d| d.scalars("/joints/angle_deg", "tick").len() > 150)
+    });
     let killed_at = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap()
         .as_secs_f64();
-    let ok = Command::new("kill").args(["-9", &pid]).status().unwrap();
-    assert!(ok.success(), "kill -9 {pid}");
-    let _ = Command::new("tmux")
-        .args(["kill-session", "-t", &session])
-        .status();
-    assert!(start.elapsed() < Duration::from_secs(10));
+    common::signal(pid, "KILL");
+    drop(tmux);
 
     let data = RecordingData::read(&path).expect("readable after SIGKILL");
     let wall = data.scalars("/joints/angle_deg", "wall_time");
@@ -243,15 +231,130 @@ fn a_recording_killed_with_sigkill_is_readable_up_to_its_last_second() {
         "after SIGKILL the newest tick on disk is {:.3} s old",
         killed_at - last
     );
+    // The writer flushes every 0.8 s: what the kill loses is less than a flush interval (and
+    // the time the kill took to arrive).
     assert!(
         killed_at - last <= 1.0,
         "the newest tick on disk is {:.3} s older than the kill",
         killed_at - last
     );
-    assert!(
-        wall.len() > 100,
-        "only {} ticks recorded in 4 s",
-        wall.len()
-    );
+    assert!(wall.len() > 150, "only {} ticks recorded", wall.len());
     let _ = std::fs::remove_file(path);
+}
+
+/// A live session as the real-time loop runs it (its ticks driven here, without the clock) for
+/// `ticks`, armed, on `backend`; finished as quitting finishes it. Returns the recording's path.
+fn live_session(
+    name: &str,
+    backend: Box<dyn robofish::backends::Backend>,
+    ticks: usize,
+    between: &mut dyn FnMut(),
+) -> PathBuf {
+    use robofish::live::control_loop::ControlLoop;
+    let file = FishFile::prototype();
+    let start = SwimSettings::defaults(&file.fish);
+    let mut controller =
+        Controller::new(file.fish.clone(), file.limits, start, HydroModel::Lighthill);
+    controller.apply(OperatorCommand::Arm);
+    let path = temp(name);
+    let backend_name = backend.name();
+    let recorder = Recorder::start(
+        &RecordingTarget::file(path.clone()),
+        static_info(&file, backend_name, 50.0),
+    )
+    .unwrap();
+    let (snapshots, interface) = std::sync::mpsc::sync_channel(8);
+    let drain = std::thread::spawn(move || interface.iter().count());
+    let (commands, receiver) = std::sync::mpsc::channel();
+    let mut control = ControlLoop::new(
+        Stepper::new(controller, backend),
+        recorder.handle(),
+        50.0,
+        snapshots,
+        receiver,
+    );
+    for _ in 0..ticks {
+        assert!(control.tick(0.0));
+        between();
+    }
+    commands.send(robofish::live::LoopMessage::Stop).unwrap();
+    assert!(!control.tick(0.0), "the stop tick ends the loop");
+    control.finish();
+    let _ = recorder.finish();
+    drain.join().unwrap();
+    path
+}
+
+#[test]
+fn a_live_session_quit_normally_ends_with_its_closing_report() {
+    let file = FishFile::prototype();
+    let start = SwimSettings::defaults(&file.fish);
+    let sim = || {
+        let model = FishModel::new(file.fish.clone(), HydroModel::Lighthill, ServoModel::Lag);
+        Box::new(
+            SimBackend::new(model, &start, file.dt_s, file.calibration)
+                .unwrap()
+                .with_report_window(),
+        )
+    };
+    // 45 s on the simulator: the report of its last five tail beats.
+    let long = live_session("live-report", sim(), 45 * 50, &mut || {});
+    let inspection = robofish::recording::inspect::Inspection::of(&long).unwrap();
+    let report = inspection.report.clone().expect("a closing report");
+    assert!(
+        report.starts_with("## Report at") && report.contains("| speed |"),
+        "{report}"
+    );
+    assert!(inspection.render().contains("closing report:"));
+    // 5 s: too short, and it says how long a report needs.
+    let short = live_session("live-short", sim(), 5 * 50, &mut || {});
+    let report = robofish::recording::inspect::Inspection::of(&short)
+        .unwrap()
+        .report
+        .expect("the reason there is none");
+    assert!(
+        report.contains("no report: the run lasted 5.0 s") && report.contains("35.0 s in all"),
+        "{report}"
+    );
+
+    // At the tank, on a board and host in lockstep: the predicted fish's report (its report
+    // over a long run is the predictor's own test), here a short session that says why it has
+    // none.
+    use robofish::platform::clock::ManualClock;
+    use robofish::tank::fish_limits::{board_limits, servo_rate_us_per_s};
+    let clock = ManualClock::starting_at(Duration::from_secs(1));
+    let port = temp("live-tank-port").with_extension("tty");
+    let emulator = robofish::tank::emulator::Emulator::start_with_clock(
+        &port,
+        board_limits(&file),
+        servo_rate_us_per_s(&file),
+        clock.clone(),
+    )
+    .unwrap();
+    let backend = robofish::backends::tank::TankBackend::connect_with_clock(
+        &port,
+        file.fish.clone(),
+        file.calibration,
+        clock.clone(),
+    )
+    .unwrap();
+    let tank = live_session("live-tank", Box::new(backend), 5 * 50, &mut || {
+        // The board's turn: the emulator answers, the clock moves on by the tick.
+        let target = clock.now_ms() + 20;
+        clock.advance(Duration::from_millis(20));
+        common::wait_until("the board at the tick", Duration::from_secs(5), || {
+            emulator.status().now_ms >= target
+        });
+    });
+    let report = robofish::recording::inspect::Inspection::of(&tank)
+        .unwrap()
+        .report
+        .expect("the predicted fish's closing report");
+    assert!(
+        report.starts_with("## No report") && report.contains("a report needs"),
+        "{report}"
+    );
+    let _ = std::fs::remove_file(long);
+    let _ = std::fs::remove_file(short);
+    let _ = std::fs::remove_file(tank);
 }

@@ -1,46 +1,22 @@
 //! The dry run an operator does without hardware: `robofish emulate` in one terminal,
 //! `robofish tank --port <its path>` in tmux, arm, swim, quit; the board ends e-stopped at
-//! neutral.
+//! neutral, and the session's recording ends with the predicted fish's closing report.
 
+mod common;
+
+use common::tmux::Tmux;
+use common::wait_until;
+use robofish::recording::reader::RecordingData;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-fn screen(session: &str) -> String {
-    let o = Command::new("tmux")
-        .args(["capture-pane", "-p", "-t", session])
-        .output()
-        .unwrap();
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn wait_for(session: &str, needle: &str) -> String {
-    let start = Instant::now();
-    loop {
-        let s = screen(session);
-        if s.contains(needle) {
-            return s;
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "'{needle}' never appeared:\n{s}"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-}
+const LIMIT: Duration = Duration::from_secs(30);
 
 #[test]
 fn tank_interface_on_the_emulator_arms_swims_and_stops() {
-    assert!(
-        Command::new("tmux")
-            .arg("-V")
-            .output()
-            .is_ok_and(|o| o.status.success()),
-        "needs tmux"
-    );
-    let dir = std::env::temp_dir().join(format!("robofish-tank-e2e-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("tank-e2e");
     let port = dir.join("board");
     let mut emulator = Command::new(env!("CARGO_BIN_EXE_robofish"))
         .args(["emulate", "--path", port.to_str().unwrap()])
@@ -56,69 +32,58 @@ fn tank_interface_on_the_emulator_arms_swims_and_stops() {
             log2.lock().unwrap().push_str(&(line + "\n"));
         }
     });
-    let start = Instant::now();
-    while !port.exists() {
-        assert!(
-            start.elapsed() < Duration::from_secs(10),
-            "the emulator never published its port"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let session = format!("robofish-tank-{}", std::process::id());
+    wait_until("the emulator's port", LIMIT, || port.exists());
     let rrd = dir.join("tank.rrd");
-    let ok = Command::new("tmux")
-        .args(["new-session", "-d", "-s", &session, "-x", "220", "-y", "40"])
-        .arg(format!(
-            "{} tank --port {} --record {}; echo EXIT=$?; sleep 30",
+    let tmux = Tmux::start_sized(
+        "tank",
+        &format!(
+            "{} tank --port {} --record {}",
             env!("CARGO_BIN_EXE_robofish"),
             port.display(),
             rrd.display()
-        ))
-        .status()
-        .unwrap();
-    assert!(ok.success());
-    let keys = |k: &[&str]| {
-        for key in k {
-            Command::new("tmux")
-                .args(["send-keys", "-t", &session, key])
-                .status()
-                .unwrap();
-            std::thread::sleep(Duration::from_millis(80));
-        }
-    };
-    let s = wait_for(&session, "link OK");
+        ),
+        220,
+        40,
+    );
+    let s = tmux.wait_for("link OK");
     assert!(s.contains("robofish tank |"), "{s}");
     // The robot has no pose sensor: the top view and the path are the model's, and say so.
     assert!(
         s.contains("PREDICTED top view") && s.contains("PREDICTED path"),
         "{s}"
     );
-    keys(&["a"]);
-    wait_for(&session, "Arm the fish?");
-    keys(&["y"]);
-    wait_for(&session, "board armed");
-    std::thread::sleep(Duration::from_secs(2));
-    assert!(
-        log.lock().unwrap().contains("ARMED pulses"),
-        "{}",
-        log.lock().unwrap()
-    );
-    keys(&["q"]);
-    wait_for(&session, "E-stop and quit?");
-    keys(&["y"]);
-    let end = wait_for(&session, "EXIT=");
+    tmux.keys(&["a"]);
+    tmux.wait_for("Arm the fish?");
+    tmux.keys(&["y"]);
+    tmux.wait_for("board armed");
+    // The board moves its servos (what it prints when its pulses change).
+    wait_until("the board armed and moving", LIMIT, || {
+        log.lock().unwrap().contains("ARMED pulses")
+    });
+    tmux.keys(&["q"]);
+    tmux.wait_for("E-stop and quit?");
+    tmux.keys(&["y"]);
+    let end = tmux.wait_for("EXIT=");
     assert!(end.contains("EXIT=0"), "{end}");
-    std::thread::sleep(Duration::from_millis(500));
-    let text = log.lock().unwrap().clone();
-    let last = text.lines().last().unwrap_or_default().to_string();
-    assert!(
-        last.starts_with("E-STOP pulses [1500, 1500]"),
-        "the board's last state: {last}\n{text}"
-    );
-    let _ = Command::new("tmux")
-        .args(["kill-session", "-t", &session])
-        .status();
+    wait_until("the board's E-STOP", LIMIT, || {
+        let text = log.lock().unwrap();
+        text.lines()
+            .last()
+            .is_some_and(|l| l.starts_with("E-STOP pulses [1500, 1500]"))
+    });
     let _ = emulator.kill();
     let _ = emulator.wait();
+    // The session quit normally: its closing report is the predicted fish's (or says why
+    // there is none: this one is a few seconds long).
+    let data = RecordingData::read(&rrd).unwrap();
+    let report = data
+        .text_documents("/report", "time")
+        .pop()
+        .expect("a closing report")
+        .1;
+    assert!(
+        report.starts_with("## No report") && report.contains("a report needs"),
+        "{report}"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -365,6 +365,28 @@ fn a_terminal_too_small_gets_a_message() {
 }
 
 #[test]
+fn below_80x24_the_status_bar_keeps_the_safety_state_on_top() {
+    let mut h = swimming();
+    let top = |h: &Harness, w: u16, height: u16| {
+        h.screen(w, height)
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .to_string()
+    };
+    for (w, height) in [(60, 20), (40, 10), (20, 8), (10, 2)] {
+        let line = top(&h, w, height);
+        assert!(line.contains("ARMED"), "{w}x{height}: {line}");
+    }
+    h.press(' ');
+    h.run(1);
+    for (w, height) in [(60, 20), (20, 8), (10, 1)] {
+        let line = top(&h, w, height);
+        assert!(line.contains("E-STOP"), "{w}x{height}: {line}");
+    }
+}
+
+#[test]
 fn profile_keys_start_pause_and_stop_a_loaded_profile() {
     let f = robofish::config::FishFile::prototype();
     let profile = robofish::config::profile::Profile::load(

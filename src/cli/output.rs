@@ -19,6 +19,16 @@ pub fn print(text: &str) -> std::io::Result<()> {
     out.flush()
 }
 
+/// Writes `text` and a newline to standard error, never failing: after SIGHUP the terminal is
+/// gone, and a message nobody can read is no reason to stop finishing a recording (`eprintln!`
+/// would panic there).
+pub fn warn_line(text: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_all(text.as_bytes());
+    let _ = err.write_all(b"\n");
+    let _ = err.flush();
+}
+
 /// Whether an error is (or was caused by) writing to a pipe whose reader has gone.
 pub fn is_broken_pipe(error: &anyhow::Error) -> bool {
     error.chain().any(|cause| {

@@ -72,12 +72,7 @@ pub fn static_info(file: &FishFile, backend: &str, tick_rate_hz: f64) -> StaticI
     StaticInfo {
         version: env!("CARGO_PKG_VERSION").into(),
         backend: backend.into(),
-        // A path need not be UTF-8: the command line is recorded as it was typed, as far as
-        // it can be shown.
-        command_line: std::env::args_os()
-            .map(|a| a.to_string_lossy().into_owned())
-            .collect::<Vec<_>>()
-            .join(" "),
+        command_line: crate::platform::command_line(),
         fish_file_text: file.text.clone(),
         fish_file_path: if file.builtin {
             format!("(built in: {})", file.path.display())

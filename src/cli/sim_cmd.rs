@@ -106,10 +106,10 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             level: crate::recording::EventLevel::Warn,
             text: format!("{signal}: the run ended early"),
         });
-        eprintln!(
+        super::output::warn_line(&format!(
             "robofish: {signal}: stopped after {:.2} simulated seconds",
             report.duration_run_s
-        );
+        ));
     }
     let closing = match &report.swim {
         Some(r) => ClosingReport::Ready(Box::new(r.clone())),

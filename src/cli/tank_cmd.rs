@@ -92,7 +92,7 @@ pub fn emulate(args: EmulateArgs) -> anyhow::Result<()> {
             s.rx_errors
         );
         if last.as_ref() != Some(&line) {
-            eprintln!("{line}");
+            super::output::warn_line(&line);
             last = Some(line);
         }
     }
@@ -118,14 +118,16 @@ fn stop_on_signal() -> anyhow::Result<std::sync::Arc<std::sync::atomic::AtomicBo
 fn announce_port(path: &std::path::Path, what: &str) {
     // The port for scripts; the board goes on whether or not anyone reads it.
     let _ = super::output::print_line(&path.display().to_string());
-    eprintln!(
-        "robofish emulate: {what} at {} (pty {}); connect with\n  robofish tank --port {}\nCtrl-C stops it.",
+    super::output::warn_line(&format!(
+        "robofish emulate: {what} at {} (pty {}); connect with
+  robofish tank --port {}
+Ctrl-C stops it.",
         path.display(),
         std::fs::read_link(path)
             .map(|p| p.display().to_string())
             .unwrap_or_default(),
         path.display()
-    );
+    ));
 }
 
 #[cfg(not(feature = "firmware-sim"))]
@@ -177,15 +179,15 @@ fn emulate_firmware(path: &std::path::Path, elf: &std::path::Path) -> anyhow::Re
             s.resets,
         );
         if last.as_ref() != Some(&line) {
-            eprintln!("{line}");
+            super::output::warn_line(&line);
             last = Some(line);
         }
     }
     let s = board.status();
-    eprintln!(
+    super::output::warn_line(&format!(
         "simulated {:.1} s; peak stack {} bytes; at most {:.1} ms behind real time",
         s.sim_time_s, s.peak_stack_bytes, s.max_behind_ms
-    );
+    ));
     board.stop();
     Ok(())
 }

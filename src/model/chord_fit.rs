@@ -140,8 +140,13 @@ pub fn fit_is_unambiguous(wave: &BodyWave, link_lengths_m: [f64; 2]) -> bool {
             let mut sign_changes = 0;
             let mut previous = -1.0;
             for i in 1..=POINTS {
-                let s = s_from + length * i as f64 / POINTS as f64;
-                let (g, _) = chord_residual(wave, s, s_from, h_from, length, theta, 1.0);
+                // The step along the axis taken as it is, not as `s - s_from`: at the bracket's
+                // end it is exactly `length`, where the residual is `dh^2 >= 0`. Recovered from
+                // `s`, its rounding (about 1e-17 m^2) outweighs `dh^2` for a wave of a
+                // millionth of a body length, and such a wave was refused as too steep.
+                let ds = length * i as f64 / POINTS as f64;
+                let dh = wave.lateral_m(s_from + ds, theta, 1.0) - h_from;
+                let g = ds * ds + dh * dh - length * length;
                 if (g >= 0.0) != (previous >= 0.0) {
                     sign_changes += 1;
                 }
@@ -207,6 +212,14 @@ mod tests {
                     q[j].dd
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_wave_of_a_millionth_of_a_body_length_is_as_unambiguous_as_none() {
+        // Found by tests/ranges.rs: 6.4e-8 BL at 5 m was refused, 1e-8 and 1.3e-7 were not.
+        for a_t in [0.0, 1e-12, 1e-8, 6.4e-8, 1e-6, 1e-3] {
+            assert!(fit_is_unambiguous(&wave(a_t, 5.0), LINKS), "{a_t} BL");
         }
     }
 

@@ -57,6 +57,11 @@ impl ManualClock {
         })
     }
 
+    /// What it reads, in whole milliseconds.
+    pub fn now_ms(&self) -> u64 {
+        self.nanos.load(Ordering::SeqCst) / 1_000_000
+    }
+
     /// Moves the clock forward by `by`.
     pub fn advance(&self, by: Duration) {
         self.nanos.fetch_add(by.as_nanos() as u64, Ordering::SeqCst);

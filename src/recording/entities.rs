@@ -21,6 +21,55 @@ pub const DROPPED_RECORDS: &str = "recording/dropped_records";
 /// The gait of a parameter set: 0 Lighthill, 1 sinusoid.
 pub const GAIT_KEY: &str = "gait";
 
+/// The top view's entities. `world/fish` is the fish's frame (a translation to its centre of
+/// mass, so the view that takes it as origin follows the fish without turning) and holds the
+/// links, in that frame; the tail tip and the path are in the world frame, so their history
+/// stays where it was swum.
+pub const WORLD: &str = "world";
+pub const FISH: &str = "world/fish";
+pub const TARGET_WAVE: &str = "world/fish/target_wave";
+pub const TAIL_TIP: &str = "world/tail_tip";
+pub const PATH: &str = "world/path";
+/// Where the predicted fish of the tank goes: `predicted/world/fish`, `predicted/state/...`.
+pub const PREDICTED: &str = "predicted";
+
+/// The closing report, as markdown (`TextDocument`).
+pub const REPORT: &str = "report";
+/// Joint 1 commanded and actual, joint 2 commanded and actual, in degrees.
+pub const JOINT_ANGLES: &str = "joints/angle_deg";
+/// The pulses sent to the servos (at the tank; on the simulator they follow from the commands).
+pub const PULSES: &str = "joints/pulse_us";
+pub const TORQUES: &str = "joints/torque_n_m";
+
+/// The figures over a tail beat (live) and over the report's window (at the end).
+pub const METRIC_SPEED_M_S: &str = "metrics/speed_m_s";
+pub const METRIC_SPEED_BL_S: &str = "metrics/speed_bl_s";
+pub const METRIC_YAW_AMPLITUDE_DEG: &str = "metrics/yaw_amplitude_deg";
+pub const METRIC_LIGHTHILL_EFFICIENCY: &str = "metrics/lighthill_efficiency";
+pub const METRIC_FROUDE_EFFICIENCY: &str = "metrics/froude_efficiency";
+pub const METRIC_JOINT_POWER_W: &str = "metrics/mean_joint_power_w";
+pub const METRIC_COST_OF_TRANSPORT_J_M: &str = "metrics/cost_of_transport_j_m";
+pub const METRIC_STROUHAL: &str = "metrics/strouhal";
+pub const METRIC_PEAK_TORQUE_N_M: &str = "metrics/peak_joint_torque_n_m";
+
+/// The serial link, at the tank.
+pub const LINK_RTT_MS: &str = "link/rtt_ms";
+/// 0 connecting, 1 OK, 2 stale, 3 lost.
+pub const LINK_STATE: &str = "link/state";
+pub const LINK_HOST_RX_ERRORS: &str = "link/host_rx_errors";
+pub const LINK_BOARD_RX_ERRORS: &str = "link/board_rx_errors";
+pub const LINK_UNACKNOWLEDGED: &str = "link/unacknowledged";
+pub const LINK_RECONNECTS: &str = "link/reconnects";
+
+/// `entity` under the predicted fish's root (`predicted/...`) when `predicted`, else itself.
+pub fn fish_entity(entity: &str, predicted: bool) -> String {
+    if predicted {
+        format!("{PREDICTED}/{entity}")
+    } else {
+        entity.to_string()
+    }
+}
+
 /// `<prefix>/<key>`: a parameter of a parameter set (`params`, `applied`).
 pub fn param(prefix: &str, key: &str) -> String {
     format!("{prefix}/{key}")

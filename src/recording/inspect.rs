@@ -49,6 +49,10 @@ pub struct Inspection {
     pub cut_short: Option<String>,
     /// Set when bytes inside the file are not a recording's: read up to there.
     pub corrupt: Option<String>,
+    /// The closing report (markdown), or why the run had none; absent from a file cut short.
+    pub report: Option<String>,
+    /// Temporary files of compactions that never finished, beside the recording.
+    pub leftovers: Vec<String>,
 }
 
 fn seconds(ns: i64) -> f64 {
@@ -135,6 +139,25 @@ impl Inspection {
                 Some(d @ Damage::Corrupt { .. }) => Some(d.to_string()),
                 _ => None,
             },
+            report: data
+                .text_documents(super::schema::REPORT, TIMELINE_TIME)
+                .pop()
+                .map(|(_, text)| text),
+            leftovers: {
+                let dir = path.parent().unwrap_or(Path::new(""));
+                let found = super::output_file::leftovers(dir);
+                found
+                    .stale
+                    .iter()
+                    .map(|p| format!("{} (of a run that is gone: removable)", p.display()))
+                    .chain(
+                        found
+                            .in_progress
+                            .iter()
+                            .map(|p| format!("{} (a compaction in progress)", p.display())),
+                    )
+                    .collect()
+            },
         }
     }
 
@@ -164,6 +187,9 @@ impl Inspection {
             );
         }
         let _ = writeln!(o, "  dropped records: {}", self.dropped_records);
+        for l in &self.leftovers {
+            let _ = writeln!(o, "  LEFTOVER of an interrupted compaction beside it: {l}");
+        }
         if let Some(s) = &self.speed {
             let _ = writeln!(
                 o,
@@ -186,6 +212,21 @@ impl Inspection {
         let _ = writeln!(o, "\n  events ({}):", self.events.len());
         for (t, e) in &self.events {
             let _ = writeln!(o, "    {t:9.2} s  {e}");
+        }
+        match &self.report {
+            Some(r) => {
+                let _ = writeln!(o, "\n  closing report:");
+                for l in r.lines() {
+                    let _ = writeln!(o, "    {l}");
+                }
+            }
+            None => {
+                let _ = writeln!(
+                    o,
+                    "\n  closing report: none in the file (it was cut short, or written by a \
+                     robofish that recorded none)"
+                );
+            }
         }
         o
     }

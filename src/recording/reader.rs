@@ -273,8 +273,23 @@ impl RecordingData {
 
     /// `(time, text)` of a `TextLog` entity, in time order.
     pub fn text_log(&self, entity: &str, timeline: &'static str) -> Vec<(i64, String)> {
+        self.texts_over_time(entity, "TextLog:text", timeline)
+    }
+
+    /// `(time, text)` of a `TextDocument` entity logged over time (the closing report), in time
+    /// order.
+    pub fn text_documents(&self, entity: &str, timeline: &'static str) -> Vec<(i64, String)> {
+        self.texts_over_time(entity, "TextDocument:text", timeline)
+    }
+
+    fn texts_over_time(
+        &self,
+        entity: &str,
+        component_name: &'static str,
+        timeline: &'static str,
+    ) -> Vec<(i64, String)> {
         let entity = stored(entity);
-        let c = component("TextLog:text");
+        let c = component(component_name);
         let timeline = TimelineName::from_static_str(timeline);
         let mut out = vec![];
         for chunk in self.store.iter_physical_chunks() {

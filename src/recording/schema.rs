@@ -57,23 +57,8 @@ const RTT_EVERY_S: f64 = 0.1;
 /// Points along the target wave.
 const WAVE_POINTS: u32 = 16;
 
-/// Entities of the top view. `world/fish` is the fish's frame (a translation to its centre of
-/// mass, so the view that takes it as origin follows the fish without turning) and holds the
-/// links, in that frame; the tail tip and the path are in the world frame, so their history
-/// stays where it was swum.
-const FISH: &str = "world/fish";
-const TARGET_WAVE: &str = "world/fish/target_wave";
-const TAIL_TIP: &str = "world/tail_tip";
-const PATH: &str = "world/path";
-/// The closing report, as markdown.
-pub const REPORT: &str = "report";
-/// Where the predicted fish of the tank goes: `predicted/world/fish`, `predicted/state/...`.
-pub const PREDICTED: &str = "predicted";
-/// Joint 1 commanded and actual, joint 2 commanded and actual, in degrees.
-pub const JOINT_ANGLES: &str = "joints/angle_deg";
-/// The pulses sent to the servos (at the tank; on the simulator they follow from the commands).
-pub const PULSES: &str = "joints/pulse_us";
-pub const TORQUES: &str = "joints/torque_n_m";
+use super::entities::{FISH, PATH, TAIL_TIP, TARGET_WAVE, WORLD};
+pub use super::entities::{JOINT_ANGLES, PREDICTED, PULSES, REPORT, TORQUES};
 
 fn series_view(name: &str, entities: &[&str]) -> Layout {
     let contents: Vec<String> = entities.iter().map(|e| format!("+ /{e}")).collect();
@@ -101,93 +86,133 @@ fn gait_views() -> Vec<Layout> {
 /// tank the robot has no pose sensor: the top view and the motion are the predicted fish's,
 /// and named so.
 pub fn layout(info: &StaticInfo) -> Layout {
-    let tank = info.backend == "tank";
-    let joints = Layout::Horizontal(
-        [series_view(
-            "Joints (deg): commanded and actual",
-            &[JOINT_ANGLES],
-        )]
-        .into_iter()
-        .chain(tank.then(|| series_view("Servo pulses (us)", &[PULSES])))
-        .chain((!tank).then(|| series_view("Joint torque (N m)", &[TORQUES])))
-        .collect(),
+    if info.backend == "tank" {
+        tank_layout()
+    } else {
+        sim_layout()
+    }
+}
+
+/// The joints, commanded and actual, beside the pulses (at the tank) or the torques.
+fn joints_row(tank: bool) -> Layout {
+    let beside = if tank {
+        series_view("Servo pulses (us)", &[PULSES])
+    } else {
+        series_view("Joint torque (N m)", &[TORQUES])
+    };
+    Layout::Horizontal(
+        vec![
+            series_view("Joints (deg): commanded and actual", &[JOINT_ANGLES]),
+            beside,
+        ],
         vec![2.0, 1.0],
-    );
-    let events = Layout::View(ViewSpec::new(
+    )
+}
+
+fn events_view() -> Layout {
+    Layout::View(ViewSpec::new(
         ViewKind::TextLog,
         "Events",
         &format!("/{}", entities::EVENTS),
         &["+ $origin"],
-    ));
-    let gait = Layout::Named(
+    ))
+}
+
+fn report_view(name: &str) -> Layout {
+    Layout::View(ViewSpec::new(
+        ViewKind::TextDocument,
+        name,
+        &format!("/{REPORT}"),
+        &["+ $origin"],
+    ))
+}
+
+fn gait_tab() -> Layout {
+    Layout::Named(
         "Gait parameters",
         Box::new(Layout::Horizontal(gait_views(), vec![])),
+    )
+}
+
+/// The top view of the fish under `root` (`""`, or `predicted/`): it follows the fish, with the
+/// tail's trail and the path as time ranges of their entities.
+fn top_view(root: &str, name: &str) -> Layout {
+    let at = |e: &str| format!("{root}{e}");
+    Layout::View(
+        ViewSpec::new(
+            ViewKind::Spatial2D,
+            name,
+            &format!("/{}", at(FISH)),
+            &[&format!("+ /{}/**", at(WORLD))],
+        )
+        .with_history(&at(TAIL_TIP), History::Seconds(TRAIL_S))
+        .with_history(&at(PATH), History::All)
+        .with_bounds([-0.75, 0.75, -0.45, 0.45]),
+    )
+}
+
+/// Speed over heading, of the fish under `root`.
+fn motion(root: &str, speed: &str, heading: &str) -> Layout {
+    Layout::Vertical(
+        vec![
+            series_view(speed, &[&format!("{root}{}", entities::SPEED_M_S)]),
+            series_view(heading, &[&format!("{root}{}", entities::HEADING_DEG)]),
+        ],
+        vec![],
+    )
+}
+
+/// The three rows every layout has: the fish on top, the joints, the tabs beside the events.
+fn rows(top: Layout, tabs: Vec<Layout>, tank: bool) -> Layout {
+    Layout::Vertical(
+        vec![
+            top,
+            joints_row(tank),
+            Layout::Horizontal(vec![Layout::Tabs(tabs), events_view()], vec![3.0, 2.0]),
+        ],
+        vec![4.0, 2.0, 3.0],
+    )
+}
+
+fn tank_layout() -> Layout {
+    let link = Layout::Horizontal(
+        vec![
+            series_view("Link round trip (ms)", &[entities::LINK_RTT_MS]),
+            series_view(
+                "Link errors and reconnects",
+                &[
+                    entities::LINK_HOST_RX_ERRORS,
+                    entities::LINK_BOARD_RX_ERRORS,
+                    entities::LINK_RECONNECTS,
+                ],
+            ),
+        ],
+        vec![],
     );
-    let top_view = |root: &str, name: &str| {
-        let at = |e: &str| format!("{root}{e}");
-        Layout::View(
-            ViewSpec::new(
-                ViewKind::Spatial2D,
-                name,
-                &format!("/{}", at(FISH)),
-                &[&format!("+ /{}/**", at("world"))],
-            )
-            .with_history(&at(TAIL_TIP), History::Seconds(TRAIL_S))
-            .with_history(&at(PATH), History::All)
-            .with_bounds([-0.75, 0.75, -0.45, 0.45]),
-        )
-    };
-    let motion = |root: &str, speed: &str, heading: &str| {
-        Layout::Vertical(
-            vec![
-                series_view(speed, &[&format!("{root}{}", entities::SPEED_M_S)]),
-                series_view(heading, &[&format!("{root}{}", entities::HEADING_DEG)]),
-            ],
-            vec![],
-        )
-    };
-    if tank {
-        let link = Layout::Horizontal(
-            vec![
-                series_view("Link round trip (ms)", &["link/rtt_ms"]),
-                series_view(
-                    "Link errors and reconnects",
-                    &[
-                        "link/host_rx_errors",
-                        "link/board_rx_errors",
-                        "link/reconnects",
-                    ],
-                ),
-            ],
-            vec![],
-        );
-        // The robot has no pose sensor: what the top view shows is the model's prediction.
-        let root = format!("{PREDICTED}/");
-        let predicted = Layout::Horizontal(
-            vec![
-                top_view(
-                    &root,
-                    "PREDICTED top view (a model on the acknowledged commands, not a measurement)",
-                ),
-                motion(&root, "Predicted speed (m/s)", "Predicted heading (deg)"),
-            ],
-            vec![3.0, 2.0],
-        );
-        return Layout::Vertical(
-            vec![
-                predicted,
-                joints,
-                Layout::Horizontal(
-                    vec![
-                        Layout::Tabs(vec![gait, Layout::Named("Link", Box::new(link))]),
-                        events,
-                    ],
-                    vec![3.0, 2.0],
-                ),
-            ],
-            vec![4.0, 2.0, 3.0],
-        );
-    }
+    // The robot has no pose sensor: what the top view shows is the model's prediction.
+    let root = format!("{PREDICTED}/");
+    let predicted = Layout::Horizontal(
+        vec![
+            top_view(
+                &root,
+                "PREDICTED top view (a model on the acknowledged commands, not a measurement)",
+            ),
+            motion(&root, "Predicted speed (m/s)", "Predicted heading (deg)"),
+        ],
+        vec![3.0, 2.0],
+    );
+    let tabs = vec![
+        gait_tab(),
+        Layout::Named("Link", Box::new(link)),
+        Layout::Named(
+            "Report (predicted)",
+            Box::new(report_view("Report (the predicted fish)")),
+        ),
+    ];
+    rows(predicted, tabs, true)
+}
+
+fn sim_layout() -> Layout {
     let top = top_view(
         "",
         "Top view (follows the fish): links, target wave, 2 s of tail trail, path",
@@ -197,39 +222,28 @@ pub fn layout(info: &StaticInfo) -> Layout {
         "Per tail beat",
         Box::new(Layout::Horizontal(
             vec![
-                series_view("Per tail beat: speed (m/s)", &["metrics/speed_m_s"]),
+                series_view("Per tail beat: speed (m/s)", &[entities::METRIC_SPEED_M_S]),
                 series_view(
                     "Per tail beat: Strouhal number and efficiencies",
                     &[
-                        "metrics/strouhal",
-                        "metrics/lighthill_efficiency",
-                        "metrics/froude_efficiency",
+                        entities::METRIC_STROUHAL,
+                        entities::METRIC_LIGHTHILL_EFFICIENCY,
+                        entities::METRIC_FROUDE_EFFICIENCY,
                     ],
                 ),
                 series_view(
                     "Per tail beat: joint power (W)",
-                    &["metrics/mean_joint_power_w"],
+                    &[entities::METRIC_JOINT_POWER_W],
                 ),
-                Layout::View(ViewSpec::new(
-                    ViewKind::TextDocument,
-                    "Report",
-                    &format!("/{REPORT}"),
-                    &["+ $origin"],
-                )),
+                report_view("Report"),
             ],
             vec![],
         )),
     );
-    Layout::Vertical(
-        vec![
-            Layout::Horizontal(vec![top, motion], vec![3.0, 2.0]),
-            joints,
-            Layout::Horizontal(
-                vec![Layout::Tabs(vec![gait, per_beat]), events],
-                vec![3.0, 2.0],
-            ),
-        ],
-        vec![4.0, 2.0, 3.0],
+    rows(
+        Layout::Horizontal(vec![top, motion], vec![3.0, 2.0]),
+        vec![gait_tab(), per_beat],
+        false,
     )
 }
 
@@ -404,9 +418,9 @@ impl SchemaWriter {
             }
         }
         for (e, name) in [
-            ("link/host_rx_errors", "rejected by the host"),
-            ("link/board_rx_errors", "rejected by the board"),
-            ("link/reconnects", "reconnects"),
+            (entities::LINK_HOST_RX_ERRORS, "rejected by the host"),
+            (entities::LINK_BOARD_RX_ERRORS, "rejected by the board"),
+            (entities::LINK_RECONNECTS, "reconnects"),
         ] {
             rec.log_static(
                 e,
@@ -452,55 +466,7 @@ impl SchemaWriter {
                 report,
             } => {
                 set_time(rec, *tick, *time_s);
-                let r = report;
-                scalar(rec, "metrics/speed_m_s", r.speed_m_s)?;
-                scalar(rec, "metrics/speed_bl_s", r.speed_bl_s)?;
-                scalar(rec, "metrics/yaw_amplitude_deg", r.yaw_amplitude_deg)?;
-                scalar(rec, "metrics/lighthill_efficiency", r.lighthill_efficiency)?;
-                scalar(rec, "metrics/mean_joint_power_w", r.mean_joint_power_w)?;
-                scalar(
-                    rec,
-                    "metrics/peak_joint_torque_n_m",
-                    r.peak_joint_torque_n_m,
-                )?;
-                for (path, v) in [
-                    ("metrics/strouhal", r.strouhal),
-                    ("metrics/froude_efficiency", r.froude_efficiency),
-                    ("metrics/cost_of_transport_j_m", r.cost_of_transport_j_m),
-                ] {
-                    if let Some(v) = v {
-                        scalar(rec, path, v)?;
-                    }
-                }
-                rec.log(
-                    REPORT,
-                    &rerun::TextDocument::from_markdown(report_markdown(r, *time_s)),
-                )?;
-                rec.log(
-                    EVENTS,
-                    &rerun::TextLog::new(format!(
-                        "report: {:.3} m/s ({:.2} BL/s) over the last {} tail beats",
-                        r.speed_m_s, r.speed_bl_s, r.window_periods
-                    ))
-                    .with_level(rerun::TextLogLevel::INFO),
-                )?;
-                // What the real servos would not do, as warnings.
-                for (ratio, what) in [
-                    (r.torque_to_stall_ratio, "peak joint torque"),
-                    (r.servo_rate_to_max_ratio, "peak servo rate"),
-                ] {
-                    if ratio > 1.0 {
-                        rec.log(
-                            EVENTS,
-                            &rerun::TextLog::new(format!(
-                                "warning: the {what} is {:.0} % of what the servo can do",
-                                100.0 * ratio
-                            ))
-                            .with_level(rerun::TextLogLevel::WARN),
-                        )?;
-                    }
-                }
-                Ok(())
+                self.log_report(rec, report, *time_s)
             }
             Record::Event {
                 tick,
@@ -509,37 +475,15 @@ impl SchemaWriter {
                 text,
             } => {
                 set_time(rec, *tick, *time_s);
-                let level = match level {
-                    EventLevel::Info => rerun::TextLogLevel::INFO,
-                    EventLevel::Warn => rerun::TextLogLevel::WARN,
-                    EventLevel::Error => rerun::TextLogLevel::ERROR,
-                };
-                rec.log(
-                    EVENTS,
-                    &rerun::TextLog::new(text.as_str()).with_level(level),
-                )
+                log_event(rec, text, *level)
             }
             Record::LiveMetrics {
                 tick,
                 time_s,
-                values: v,
+                values,
             } => {
                 set_time(rec, *tick, *time_s);
-                scalar(rec, "metrics/speed_m_s", v.speed_m_s)?;
-                scalar(rec, "metrics/speed_bl_s", v.speed_bl_s)?;
-                scalar(rec, "metrics/yaw_amplitude_deg", v.yaw_amplitude_deg)?;
-                scalar(rec, "metrics/mean_joint_power_w", v.mean_power_w)?;
-                for (path, x) in [
-                    ("metrics/strouhal", v.strouhal),
-                    ("metrics/lighthill_efficiency", v.lighthill_efficiency),
-                    ("metrics/froude_efficiency", v.froude_efficiency),
-                    ("metrics/cost_of_transport_j_m", v.cost_of_transport_j_m),
-                ] {
-                    if let Some(x) = x {
-                        scalar(rec, path, x)?;
-                    }
-                }
-                Ok(())
+                log_figures(rec, &Figures::live(values))
             }
             Record::Dropped {
                 tick,
@@ -565,12 +509,56 @@ impl SchemaWriter {
                         "## No report at {time_s:.1} s\n\n{text}\n"
                     )),
                 )?;
-                rec.log(
-                    EVENTS,
-                    &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::INFO),
-                )
+                log_event(rec, &text, EventLevel::Info)
             }
         }
+    }
+
+    /// The closing report: its figures beside the live ones, the table, an event, and what the
+    /// real servos would not do as warnings.
+    fn log_report(&self, rec: &RecordingStream, r: &crate::sim::SwimReport, time_s: f64) -> Result {
+        log_figures(rec, &Figures::report(r))?;
+        scalar(
+            rec,
+            entities::METRIC_PEAK_TORQUE_N_M,
+            r.peak_joint_torque_n_m,
+        )?;
+        let predicted = self.info.backend == "tank";
+        rec.log(
+            REPORT,
+            &rerun::TextDocument::from_markdown(report_markdown(r, time_s, predicted)),
+        )?;
+        log_event(
+            rec,
+            &format!(
+                "report{}: {:.3} m/s ({:.2} BL/s) over the last {} tail beats",
+                if predicted {
+                    " (the predicted fish)"
+                } else {
+                    ""
+                },
+                r.speed_m_s,
+                r.speed_bl_s,
+                r.window_periods
+            ),
+            EventLevel::Info,
+        )?;
+        for (ratio, what) in [
+            (r.torque_to_stall_ratio, "peak joint torque"),
+            (r.servo_rate_to_max_ratio, "peak servo rate"),
+        ] {
+            if ratio > 1.0 {
+                log_event(
+                    rec,
+                    &format!(
+                        "warning: the {what} is {:.0} % of what the servo can do",
+                        100.0 * ratio
+                    ),
+                    EventLevel::Warn,
+                )?;
+            }
+        }
+        Ok(())
     }
 
     /// A parameter set, one scalar per parameter of the table (in its operator unit) and the
@@ -646,7 +634,7 @@ impl SchemaWriter {
             if let Some(rtt) = l.rtt_ms
                 && self.rtt.due(t.time_s, RTT_EVERY_S)
             {
-                scalar(rec, "link/rtt_ms", rtt)?;
+                scalar(rec, entities::LINK_RTT_MS, rtt)?;
             }
             // The frames in flight change every tick; they are sampled with the rest.
             let counters = vec![
@@ -657,11 +645,15 @@ impl SchemaWriter {
             ];
             if self.link_counters.due(counters, t.time_s) {
                 // 0 connecting, 1 OK, 2 stale, 3 lost.
-                scalar(rec, "link/state", f64::from(l.state as u8))?;
-                scalar(rec, "link/host_rx_errors", l.host_rx_errors as f64)?;
-                scalar(rec, "link/board_rx_errors", f64::from(l.board_rx_errors))?;
-                scalar(rec, "link/unacknowledged", l.unacknowledged as f64)?;
-                scalar(rec, "link/reconnects", l.reconnects as f64)?;
+                scalar(rec, entities::LINK_STATE, f64::from(l.state as u8))?;
+                scalar(rec, entities::LINK_HOST_RX_ERRORS, l.host_rx_errors as f64)?;
+                scalar(
+                    rec,
+                    entities::LINK_BOARD_RX_ERRORS,
+                    f64::from(l.board_rx_errors),
+                )?;
+                scalar(rec, entities::LINK_UNACKNOWLEDGED, l.unacknowledged as f64)?;
+                scalar(rec, entities::LINK_RECONNECTS, l.reconnects as f64)?;
             }
         }
         match &t.physics {
@@ -672,13 +664,7 @@ impl SchemaWriter {
 
     fn log_physics(&mut self, rec: &RecordingStream, t: &TickRecord, p: &PhysicsRecord) -> Result {
         // A prediction goes under its own root, so it is never taken for the fish itself.
-        let at = |path: &str| {
-            if p.predicted {
-                format!("{PREDICTED}/{path}")
-            } else {
-                path.to_string()
-            }
-        };
+        let at = |path: &str| entities::fish_entity(path, p.predicted);
         if self.torque.due(t.time_s, TORQUE_EVERY_S) {
             rec.log(at(TORQUES), &rerun::Scalars::new(p.joint_torque_n_m))?;
         }
@@ -730,12 +716,92 @@ impl SchemaWriter {
     }
 }
 
-/// The closing report as a markdown table.
-fn report_markdown(r: &crate::sim::SwimReport, time_s: f64) -> String {
+fn log_event(rec: &RecordingStream, text: &str, level: EventLevel) -> Result {
+    let level = match level {
+        EventLevel::Info => rerun::TextLogLevel::INFO,
+        EventLevel::Warn => rerun::TextLogLevel::WARN,
+        EventLevel::Error => rerun::TextLogLevel::ERROR,
+    };
+    rec.log(EVENTS, &rerun::TextLog::new(text).with_level(level))
+}
+
+/// What the live metrics (over the last tail beat) and the closing report (over its window)
+/// both give, logged to the same series.
+struct Figures {
+    speed_m_s: f64,
+    speed_bl_s: f64,
+    yaw_amplitude_deg: f64,
+    mean_joint_power_w: f64,
+    strouhal: Option<f64>,
+    lighthill_efficiency: Option<f64>,
+    froude_efficiency: Option<f64>,
+    cost_of_transport_j_m: Option<f64>,
+}
+
+impl Figures {
+    fn live(v: &crate::sim::live_metrics::LiveValues) -> Self {
+        Self {
+            speed_m_s: v.speed_m_s,
+            speed_bl_s: v.speed_bl_s,
+            yaw_amplitude_deg: v.yaw_amplitude_deg,
+            mean_joint_power_w: v.mean_power_w,
+            strouhal: v.strouhal,
+            lighthill_efficiency: v.lighthill_efficiency,
+            froude_efficiency: v.froude_efficiency,
+            cost_of_transport_j_m: v.cost_of_transport_j_m,
+        }
+    }
+
+    fn report(r: &crate::sim::SwimReport) -> Self {
+        Self {
+            speed_m_s: r.speed_m_s,
+            speed_bl_s: r.speed_bl_s,
+            yaw_amplitude_deg: r.yaw_amplitude_deg,
+            mean_joint_power_w: r.mean_joint_power_w,
+            strouhal: r.strouhal,
+            lighthill_efficiency: Some(r.lighthill_efficiency),
+            froude_efficiency: r.froude_efficiency,
+            cost_of_transport_j_m: r.cost_of_transport_j_m,
+        }
+    }
+}
+
+fn log_figures(rec: &RecordingStream, f: &Figures) -> Result {
+    scalar(rec, entities::METRIC_SPEED_M_S, f.speed_m_s)?;
+    scalar(rec, entities::METRIC_SPEED_BL_S, f.speed_bl_s)?;
+    scalar(rec, entities::METRIC_YAW_AMPLITUDE_DEG, f.yaw_amplitude_deg)?;
+    scalar(rec, entities::METRIC_JOINT_POWER_W, f.mean_joint_power_w)?;
+    for (path, value) in [
+        (entities::METRIC_STROUHAL, f.strouhal),
+        (
+            entities::METRIC_LIGHTHILL_EFFICIENCY,
+            f.lighthill_efficiency,
+        ),
+        (entities::METRIC_FROUDE_EFFICIENCY, f.froude_efficiency),
+        (
+            entities::METRIC_COST_OF_TRANSPORT_J_M,
+            f.cost_of_transport_j_m,
+        ),
+    ] {
+        if let Some(v) = value {
+            scalar(rec, path, v)?;
+        }
+    }
+    Ok(())
+}
+
+/// The closing report as a markdown table (of the predicted fish, at the tank).
+fn report_markdown(r: &crate::sim::SwimReport, time_s: f64, predicted: bool) -> String {
     let opt =
         |v: Option<f64>, digits: usize| v.map_or("n/a".to_string(), |x| format!("{x:.digits$}"));
+    let whose = if predicted {
+        "\n\nThe predicted fish: the model swum on the commands the board acknowledged, not \
+         a measurement."
+    } else {
+        ""
+    };
     format!(
-        "## Report at {time_s:.1} s\n\nOver {} tail beats ({:.1} to {:.1} s)\n\n\
+        "## Report at {time_s:.1} s{whose}\n\nOver {} tail beats ({:.1} to {:.1} s)\n\n\
          | quantity | value |\n|---|---|\n\
          | tail-beat frequency | {:.2} Hz |\n\
          | speed | {:.3} m/s ({:.2} BL/s) |\n\

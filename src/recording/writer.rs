@@ -431,7 +431,9 @@ fn viewer_target(
     };
     let address = viewer_address(url).ok_or_else(|| bad("no host:port in it".into()))?;
     if !viewer_stream::reachable(&address) {
-        eprintln!(
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
             "recording: no Rerun viewer answers at {url} (start one with `rerun`); recording to \
              the file, and streaming once a viewer answers there"
         );
@@ -453,8 +455,12 @@ pub const FLUSH_INTERVAL: std::time::Duration = std::time::Duration::from_millis
 impl Drop for Recorder {
     /// A recorder dropped by an error return or a panic's unwinding still finalizes its file.
     fn drop(&mut self) {
+        use std::io::Write as _;
+        let mut err = std::io::stderr();
         for note in self.close() {
-            eprintln!("{note}");
+            // Never a panic here: this may run while one unwinds (a second would abort), or
+            // after the terminal went away.
+            let _ = writeln!(err, "{note}");
         }
     }
 }

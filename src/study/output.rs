@@ -205,7 +205,7 @@ pub fn log_start_and_report(
     command: &str,
     summary: &str,
 ) -> anyhow::Result<()> {
-    let command_line = std::env::args().collect::<Vec<_>>().join(" ");
+    let command_line = crate::platform::command_line();
     rec.log_static(
         "events",
         &rerun::TextLog::new(format!(

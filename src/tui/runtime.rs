@@ -115,7 +115,7 @@ fn fault(point: &str) -> bool {
 /// long as this lives: dropped on any way out (an error's `?`, a return, a panic's unwinding),
 /// it puts the terminal back. ratatui's panic hook restores it too, before the message prints.
 struct TerminalGuard {
-    terminal: ratatui::DefaultTerminal,
+    terminal: std::mem::ManuallyDrop<ratatui::DefaultTerminal>,
 }
 
 impl TerminalGuard {
@@ -123,7 +123,9 @@ impl TerminalGuard {
         let terminal = ratatui::try_init()?;
         // A paste arrives as one event (ignored) instead of a key per character.
         let _ = crossterm::execute!(std::io::stdout(), crossterm::event::EnableBracketedPaste);
-        Ok(Self { terminal })
+        Ok(Self {
+            terminal: std::mem::ManuallyDrop::new(terminal),
+        })
     }
 }
 
@@ -131,7 +133,15 @@ impl Drop for TerminalGuard {
     fn drop(&mut self) {
         // After SIGHUP there is no terminal to write to: the errors say nothing worth telling.
         let _ = crossterm::execute!(std::io::stdout(), crossterm::event::DisableBracketedPaste);
+        let cursor = self.terminal.show_cursor();
         let _ = ratatui::try_restore();
+        if cursor.is_ok() {
+            // SAFETY: dropped once, here; the field is not used after.
+            unsafe { std::mem::ManuallyDrop::drop(&mut self.terminal) };
+        }
+        // Otherwise the terminal is gone: ratatui's own drop would try the cursor again and
+        // panic printing that it failed (to a terminal that is not there); it is left to the
+        // process's end.
     }
 }
 

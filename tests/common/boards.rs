@@ -226,6 +226,9 @@ macro_rules! on_both_boards {
                 fn emulator() {
                     super::$check($crate::common::boards::BoardKind::Emulator)
                 }
+                // The compiled firmware in simavr: with the `firmware-sim` feature (the README's
+                // test command has it).
+                #[cfg(feature = "firmware-sim")]
                 #[test]
                 fn firmware() {
                     super::$check($crate::common::boards::BoardKind::Firmware)

@@ -66,6 +66,35 @@ impl Tmux {
         assert!(ok.success());
     }
 
+    /// The process id of the pane's command (the shell, or what it `exec`s).
+    pub fn pane_pid(&self) -> u32 {
+        self.format("#{pane_pid}").parse().expect("a pane pid")
+    }
+
+    /// Whether the pane is in the alternate screen (a full-screen program has it).
+    pub fn alternate_on(&self) -> bool {
+        self.format("#{alternate_on}") == "1"
+    }
+
+    fn format(&self, format: &str) -> String {
+        let o = self
+            .command()
+            .args(["display-message", "-p", "-t", &self.session, format])
+            .output()
+            .unwrap();
+        String::from_utf8_lossy(&o.stdout).trim().to_string()
+    }
+
+    /// Closes the terminal under the program, as a closed window or a dropped ssh session does
+    /// (the program gets SIGHUP).
+    pub fn hang_up(&self) {
+        let _ = self
+            .command()
+            .arg("kill-server")
+            .stderr(std::process::Stdio::null())
+            .status();
+    }
+
     pub fn screen(&self) -> String {
         let o = self
             .command()
@@ -103,6 +132,6 @@ impl Tmux {
 
 impl Drop for Tmux {
     fn drop(&mut self) {
-        let _ = self.command().arg("kill-server").status();
+        self.hang_up();
     }
 }

@@ -81,6 +81,36 @@ mod tests {
     use crate::config::FishFile;
 
     #[test]
+    fn a_long_enough_session_has_the_predicted_fish_s_report() {
+        let file = FishFile::prototype();
+        let settings = SwimSettings::defaults(&file.fish);
+        let mut p = Predictor::new(file.fish.clone(), &settings).unwrap();
+        let shape = crate::model::GaitShape::new(&file.fish, settings.shape()).unwrap();
+        // The board acknowledges the gait's commands, tick by tick, for 40 s.
+        let omega = std::f64::consts::TAU * settings.frequency_hz;
+        for tick in 0..(40 * 50) {
+            let theta = omega * 0.02 * tick as f64;
+            let q = crate::model::command::joint_command(
+                &shape,
+                theta,
+                omega,
+                [0.0; 3],
+                file.fish.joint_limit_rad,
+            );
+            p.step(Some(q.angle_rad), &settings, HydroModel::Lighthill, 0.02);
+        }
+        match p.closing_report(&settings) {
+            ClosingReport::Ready(r) => assert!(r.speed_m_s > 0.1, "{r:?}"),
+            other => panic!("{other:?}"),
+        }
+        let short = Predictor::new(file.fish.clone(), &settings).unwrap();
+        assert!(matches!(
+            short.closing_report(&settings),
+            ClosingReport::TooShort { .. }
+        ));
+    }
+
+    #[test]
     fn the_predicted_fish_swims_on_acknowledged_commands_and_rests_without_them() {
         let file = FishFile::prototype();
         let settings = SwimSettings::defaults(&file.fish);
