@@ -487,17 +487,22 @@ fn a_viewer_that_never_answers_never_holds_up_the_run_or_its_file() {
         .local_addr()
         .unwrap()
         .port();
-    let mut viewer = std::process::Command::new("rerun")
+    // Python's wrapper and the viewer's binary in a group of their own: SIGSTOP freezes the
+    // viewer itself.
+    let mut viewer = std::process::Command::new("rerun");
+    std::os::unix::process::CommandExt::process_group(&mut viewer, 0);
+    let mut viewer = viewer
         .args(["--port", &port.to_string(), "--save"])
         .arg(dir.join("received.rrd"))
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
+    let group = format!("-{}", viewer.id());
     wait_until("the viewer listening", NO_HANG, || {
         std::net::TcpStream::connect(("127.0.0.1", port)).is_ok()
     });
-    signal(viewer.id(), "STOP");
+    group_signal(&group, "STOP");
     let frozen = dir.join("frozen.rrd");
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
     let o = finish_within(
@@ -517,8 +522,8 @@ fn a_viewer_that_never_answers_never_holds_up_the_run_or_its_file() {
         NO_HANG,
         "a run streaming to a frozen viewer",
     );
-    signal(viewer.id(), "CONT");
-    let _ = viewer.kill();
+    group_signal(&group, "CONT");
+    group_signal(&group, "KILL");
     let _ = viewer.wait();
     assert!(o.status.success(), "{}", output_text(&o));
     let data = assert_complete(&frozen);
@@ -527,6 +532,15 @@ fn a_viewer_that_never_answers_never_holds_up_the_run_or_its_file() {
         300 * 50 + 1
     );
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `kill -SIGNAL -- -PGID`.
+fn group_signal(group: &str, signal: &str) {
+    let ok = std::process::Command::new("kill")
+        .args([&format!("-{signal}"), "--", group])
+        .status()
+        .unwrap();
+    assert!(ok.success(), "kill -{signal} {group}");
 }
 
 #[test]

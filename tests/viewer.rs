@@ -25,7 +25,11 @@ fn rerun_cli() -> Command {
         "these tests need the Rerun viewer 0.36.3 on the PATH: pip install {VIEWER} \
          (or run .ci/test-deps); found {version:?}"
     );
-    Command::new("rerun")
+    // `rerun` is Python's wrapper around the viewer's binary: the two get a process group of
+    // their own, so a signal reaches the viewer itself, not only its wrapper.
+    let mut c = Command::new("rerun");
+    std::os::unix::process::CommandExt::process_group(&mut c, 0);
+    c
 }
 
 fn free_port() -> u16 {
@@ -44,10 +48,11 @@ fn wait_for_port(port: u16) {
     }
 }
 
-/// Ends a child as Ctrl-C does, so it finishes its files.
+/// Ends a child (and its process group: the viewer under its wrapper) as Ctrl-C does, so it
+/// finishes its files.
 fn interrupt(child: &mut Child) {
     let _ = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args(["-INT", "--", &format!("-{}", child.id())])
         .status();
     let deadline = Instant::now() + Duration::from_secs(20);
     while child.try_wait().unwrap().is_none() {

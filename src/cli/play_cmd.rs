@@ -93,11 +93,20 @@ fn fish_for(args: &PlayArgs) -> anyhow::Result<FishFile> {
     }
 }
 
-/// `--duration`, where given: a positive, finite number of seconds within one run's limit.
-fn check_duration(duration: Option<f64>) -> Result<(), UsageError> {
+/// The longest session at the tank, in real time: a week.
+pub const MAX_TANK_RUN_S: f64 = 7.0 * 86_400.0;
+
+/// `--duration`, where given: a positive, finite number of seconds within one run's limit
+/// (a simulated run's, or at the tank, where it is real time, a week).
+fn check_duration(duration: Option<f64>, on: OnArg) -> Result<(), UsageError> {
+    let (limit, what) = match on {
+        OnArg::Sim => (MAX_RUN_S, "simulated seconds"),
+        OnArg::Tank => (MAX_TANK_RUN_S, "seconds (a week) at the tank"),
+    };
     match duration {
-        Some(d) if !(d > 0.0 && d <= MAX_RUN_S) => Err(UsageError(format!(
-            "--duration {d}: must be more than 0 and at most {MAX_RUN_S} seconds"
+        Some(d) if !(d > 0.0 && d <= limit) => Err(UsageError(format!(
+            "--duration {}: must be more than 0 and at most {limit} {what}",
+            crate::config::error::number(d)
         ))),
         _ => Ok(()),
     }
@@ -112,7 +121,7 @@ pub fn load(args: &PlayArgs) -> anyhow::Result<(FishFile, Profile)> {
         .into());
     }
     check_rate_hz(args.rate.rate_hz)?;
-    check_duration(args.duration)?;
+    check_duration(args.duration, args.on)?;
     let file = fish_for(args)?;
     let profile = Profile::load(&args.file, &file.fish, &file.limits)
         .map_err(|e| UsageError(e.to_string()))?;

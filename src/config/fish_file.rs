@@ -409,49 +409,49 @@ impl Checker<'_> {
         })
     }
 
-    fn shape_error(&self, key_prefix: &str, raw: &RawGait, e: GaitError) -> FileError {
-        let (key, v) = match e {
-            GaitError::Wavelength(_) => ("wavelength_m", &raw.wavelength_m),
-            GaitError::EnvelopeRatio(_) => ("envelope_ratio", &raw.envelope_ratio),
-            _ => ("tail_amplitude_bl", &raw.tail_amplitude_bl),
-        };
-        FileError::invalid(
-            self.path,
-            self.text,
-            v.span(),
-            format!("{key_prefix}.{key}"),
-            v.get_ref(),
-            e.to_string(),
-        )
-    }
-}
-
-impl FishFile {
-    /// Reads and validates a fish file.
-    pub fn load(path: &Path) -> Result<Self, FileError> {
-        let text = super::read::read_text(path)?;
-        Self::parse(path, &text)
-    }
-
-    /// The prototype's file as shipped.
-    pub fn prototype() -> Self {
-        let mut file = Self::parse(Path::new(PROTOTYPE_PATH), PROTOTYPE_TOML)
-            .expect("the shipped fish file is valid (tested)");
-        file.builtin = true;
-        file
-    }
-
-    /// Validates `text`, the content of `path` (used in messages only).
-    pub fn parse(path: &Path, text: &str) -> Result<Self, FileError> {
-        let raw: RawFile = toml::from_str(text).map_err(|e| FileError::syntax(path, text, &e))?;
-        let c = Checker { path, text };
+    /// The fish's physical description: links, fin, water, servo, joints, steering (its
+    /// default gait is set once the limits it must lie in are known).
+    fn fish(&self, raw: &RawFile) -> Result<Fish, FileError> {
+        let c = self;
+        let r = &PHYSICAL_RANGES;
         let links = [
             c.link("head", &raw.head)?,
             c.link("body", &raw.body)?,
             c.link("tail", &raw.tail)?,
         ];
-        let r = &PHYSICAL_RANGES;
-        let w = &raw.water;
+        let fluid = c.water(&raw.water)?;
+        let servo = c.servo(&raw.servo)?;
+        let limit_deg = c.num(
+            "joints.limit_deg",
+            &raw.joints.limit_deg,
+            |x| x > 0.0 && x <= 90.0,
+            "it must be more than 0 and at most 90 degrees",
+        )?;
+        let steering = c.steering(&raw.steering, limit_deg)?;
+        Ok(Fish {
+            links,
+            fin_span_m: c.within(
+                "fin.span_m",
+                &raw.fin.span_m,
+                r.fin_span_m.0,
+                r.fin_span_m.1,
+                "metres",
+            )?,
+            fluid,
+            servo,
+            joint_limit_rad: limit_deg.to_radians(),
+            steering,
+            default_gait: GaitParams {
+                frequency_hz: 1.0,
+                tail_amplitude_bl: 0.0,
+                wavelength_m: 1.0,
+                envelope_ratio: 0.0,
+            },
+        })
+    }
+
+    fn water(&self, w: &RawWater) -> Result<Fluid, FileError> {
+        let (c, r) = (self, &PHYSICAL_RANGES);
         let drag = |key: &str, v: &Num| {
             c.within(
                 key,
@@ -461,7 +461,7 @@ impl FishFile {
                 "(dimensionless)",
             )
         };
-        let fluid = Fluid {
+        Ok(Fluid {
             density_kg_m3: c.within(
                 "water.density_kg_m3",
                 &w.density_kg_m3,
@@ -474,9 +474,12 @@ impl FishFile {
                 &w.tangential_drag_coefficient,
             )?,
             normal_drag: drag("water.normal_drag_coefficient", &w.normal_drag_coefficient)?,
-        };
-        let s = &raw.servo;
-        let servo = ServoSpec {
+        })
+    }
+
+    fn servo(&self, s: &RawServo) -> Result<ServoSpec, FileError> {
+        let (c, r) = (self, &PHYSICAL_RANGES);
+        Ok(ServoSpec {
             time_constant_s: c.within(
                 "servo.time_constant_s",
                 &s.time_constant_s,
@@ -498,15 +501,12 @@ impl FishFile {
                 r.stall_torque_n_m.1,
                 "N m",
             )?,
-        };
-        let limit_deg = c.num(
-            "joints.limit_deg",
-            &raw.joints.limit_deg,
-            |x| x > 0.0 && x <= 90.0,
-            "it must be more than 0 and at most 90 degrees",
-        )?;
-        let st = &raw.steering;
-        let steering = Steering {
+        })
+    }
+
+    fn steering(&self, st: &RawSteering, limit_deg: f64) -> Result<Steering, FileError> {
+        let (c, r) = (self, &PHYSICAL_RANGES);
+        Ok(Steering {
             time_constant_s: c.within(
                 "steering.time_constant_s",
                 &st.time_constant_s,
@@ -529,39 +529,30 @@ impl FishFile {
                     &format!("it must be from 0 to the joint limit, {limit_deg} degrees"),
                 )?
                 .to_radians(),
-        };
-        let mut fish = Fish {
-            links,
-            fin_span_m: c.within(
-                "fin.span_m",
-                &raw.fin.span_m,
-                r.fin_span_m.0,
-                r.fin_span_m.1,
-                "metres",
-            )?,
-            fluid,
-            servo,
-            joint_limit_rad: limit_deg.to_radians(),
-            steering,
-            default_gait: GaitParams {
-                frequency_hz: 1.0,
-                tail_amplitude_bl: 0.0,
-                wavelength_m: 1.0,
-                envelope_ratio: 0.0,
-            },
-        };
-        let max_dt = max_dt_s(&fish);
-        let dt_s = c.num(
+        })
+    }
+
+    /// `simulation.dt_s`: within the simulator's range and a tenth of the time constants.
+    fn step(&self, raw: &RawSimulation, fish: &Fish) -> Result<f64, FileError> {
+        let (c, r) = (self, &PHYSICAL_RANGES);
+        let max_dt = max_dt_s(fish);
+        c.num(
             "simulation.dt_s",
-            &raw.simulation.dt_s,
+            &raw.dt_s,
             |x| (r.dt_s.0..=r.dt_s.1.min(max_dt)).contains(&x),
             &format!(
                 "it must be from {} to {} seconds, and at most a tenth of the servo's and the \
                  steering's time constants ({} s here)",
                 r.dt_s.0, r.dt_s.1, max_dt
             ),
-        )?;
-        let l = &raw.limits;
+        )
+    }
+
+    /// The operator's limits, within the physical ranges and the joint limit.
+    fn limits(&self, l: &RawLimits, fish: &Fish) -> Result<OperatorLimits, FileError> {
+        let (c, r) = (self, &PHYSICAL_RANGES);
+        let (path, text) = (self.path, self.text);
+        let limit_deg = fish.joint_limit_rad.to_degrees();
         let limits = OperatorLimits {
             max_frequency_hz: c.within(
                 "limits.max_frequency_hz",
@@ -573,7 +564,7 @@ impl FishFile {
             max_tail_amplitude_bl: c.num(
                 "limits.max_tail_amplitude_bl",
                 &l.max_tail_amplitude_bl,
-                |x| x > 0.0 && x < crate::model::gait::max_tail_amplitude_bl(&fish),
+                |x| x > 0.0 && x < crate::model::gait::max_tail_amplitude_bl(fish),
                 "it must be more than 0 and less than the fitted links' share of the body",
             )?,
             min_wavelength_m: c.within(
@@ -612,12 +603,25 @@ impl FishFile {
                 ),
             ));
         }
-        let (link, scale_s) = drag_time_scale_s(&fish, max_lateral_speed_m_s(&fish, &limits));
+        Ok(limits)
+    }
+
+    /// The step must also resolve each link's sideways motion in the water at the fastest
+    /// tail speed the limits allow (docs/model.md section 7).
+    fn step_follows_the_water(
+        &self,
+        raw: &RawSimulation,
+        dt_s: f64,
+        fish: &Fish,
+        limits: &OperatorLimits,
+    ) -> Result<(), FileError> {
+        let (path, text) = (self.path, self.text);
+        let (link, scale_s) = drag_time_scale_s(fish, max_lateral_speed_m_s(fish, limits));
         if dt_s > scale_s / STEPS_PER_TIME_CONSTANT {
             return Err(FileError::invalid(
                 path,
                 text,
-                raw.simulation.dt_s.span(),
+                raw.dt_s.span(),
                 "simulation.dt_s",
                 super::error::number(dt_s),
                 format!(
@@ -630,32 +634,49 @@ impl FishFile {
                 ),
             ));
         }
-        let g = &raw.gait;
-        let default_gait = c.gait_within_limits("gait", g, &limits)?;
-        fish.default_gait = default_gait;
-        let shape = |gait: GaitParams| ShapeParams {
+        Ok(())
+    }
+
+    /// A gait's wave must be one the chord fit follows.
+    fn swimmable(
+        &self,
+        key: &str,
+        raw: &RawGait,
+        gait: GaitParams,
+        fish: &Fish,
+    ) -> Result<(), FileError> {
+        let shape = ShapeParams {
             tail_amplitude_bl: gait.tail_amplitude_bl,
             wavelength_m: gait.wavelength_m,
             envelope_ratio: gait.envelope_ratio,
             gait: GaitKind::Lighthill,
         };
-        GaitShape::new(&fish, shape(default_gait)).map_err(|e| c.shape_error("gait", g, e))?;
-        let calibration = Self::calibration(&c, &raw.servo_calibration, text, path)?;
+        GaitShape::new(fish, shape)
+            .map(|_| ())
+            .map_err(|e| self.shape_error(key, raw, e))
+    }
+
+    /// The presets (keys 1 to 9): each a gait within the limits that the chord fit follows.
+    fn presets(
+        &self,
+        raw: &[RawPreset],
+        fish: &Fish,
+        limits: &OperatorLimits,
+    ) -> Result<Vec<PresetParams>, FileError> {
+        let (c, path, text) = (self, self.path, self.text);
         // Only nine presets can be reached (keys 1 to 9); more is a mistake, and refusing it
         // keeps validation short whatever the file holds.
-        if let Some(extra) = raw.presets.get(MAX_PRESETS) {
+        if let Some(extra) = raw.get(MAX_PRESETS) {
             return Err(FileError::invalid(
                 path,
                 text,
                 extra.frequency_hz.span(),
                 format!("presets[{MAX_PRESETS}]"),
-                format!("{} presets", raw.presets.len()),
+                format!("{} presets", raw.len()),
                 format!("a fish file holds at most {MAX_PRESETS} presets, one per key 1 to 9"),
             ));
         }
-        let presets = raw
-            .presets
-            .iter()
+        raw.iter()
             .enumerate()
             .map(|(i, p)| {
                 let key = format!("presets[{i}]");
@@ -665,9 +686,8 @@ impl FishFile {
                     wavelength_m: p.wavelength_m.clone(),
                     envelope_ratio: p.envelope_ratio.clone(),
                 };
-                let gait = c.gait_within_limits(&key, &raw_gait, &limits)?;
-                GaitShape::new(&fish, shape(gait))
-                    .map_err(|e| c.shape_error(&key, &raw_gait, e))?;
+                let gait = c.gait_within_limits(&key, &raw_gait, limits)?;
+                c.swimmable(&key, &raw_gait, gait, fish)?;
                 let kind = match &p.gait {
                     None => GaitKind::Lighthill,
                     Some(s) => s.get_ref().parse().map_err(|_| {
@@ -687,7 +707,54 @@ impl FishFile {
                     kind,
                 })
             })
-            .collect::<Result<Vec<_>, FileError>>()?;
+            .collect::<Result<Vec<_>, FileError>>()
+    }
+
+    fn shape_error(&self, key_prefix: &str, raw: &RawGait, e: GaitError) -> FileError {
+        let (key, v) = match e {
+            GaitError::Wavelength(_) => ("wavelength_m", &raw.wavelength_m),
+            GaitError::EnvelopeRatio(_) => ("envelope_ratio", &raw.envelope_ratio),
+            _ => ("tail_amplitude_bl", &raw.tail_amplitude_bl),
+        };
+        FileError::invalid(
+            self.path,
+            self.text,
+            v.span(),
+            format!("{key_prefix}.{key}"),
+            v.get_ref(),
+            e.to_string(),
+        )
+    }
+}
+
+impl FishFile {
+    /// Reads and validates a fish file.
+    pub fn load(path: &Path) -> Result<Self, FileError> {
+        let text = super::read::read_text(path)?;
+        Self::parse(path, &text)
+    }
+
+    /// The prototype's file as shipped.
+    pub fn prototype() -> Self {
+        let mut file = Self::parse(Path::new(PROTOTYPE_PATH), PROTOTYPE_TOML)
+            .expect("the shipped fish file is valid (tested)");
+        file.builtin = true;
+        file
+    }
+
+    /// Validates `text`, the content of `path` (used in messages only).
+    pub fn parse(path: &Path, text: &str) -> Result<Self, FileError> {
+        let raw: RawFile = toml::from_str(text).map_err(|e| FileError::syntax(path, text, &e))?;
+        let c = Checker { path, text };
+        let mut fish = c.fish(&raw)?;
+        let dt_s = c.step(&raw.simulation, &fish)?;
+        let limits = c.limits(&raw.limits, &fish)?;
+        c.step_follows_the_water(&raw.simulation, dt_s, &fish, &limits)?;
+        let default_gait = c.gait_within_limits("gait", &raw.gait, &limits)?;
+        fish.default_gait = default_gait;
+        c.swimmable("gait", &raw.gait, default_gait, &fish)?;
+        let calibration = Self::calibration(&c, &raw.servo_calibration, text, path)?;
+        let presets = c.presets(&raw.presets, &fish, &limits)?;
         Ok(Self {
             path: path.to_path_buf(),
             builtin: false,
@@ -791,54 +858,54 @@ impl FishFile {
 }
 
 /// The fish file's text with each joint's `[[servo_calibration]]` values replaced, everything
-/// else (comments, order, the other tables) kept. The result is validated before it is returned,
-/// so a calibration that the file would refuse never reaches the disk.
+/// else (comments, order, the other tables) kept: edited with `toml_edit`, which keeps a
+/// document's formatting. The result is validated before it is returned, so a calibration that
+/// the file would refuse never reaches the disk.
 pub fn with_calibration(
     path: &Path,
     text: &str,
     calibration: &[ServoCalibration; 2],
 ) -> Result<String, FileError> {
-    let lines: Vec<&str> = text.lines().collect();
-    let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
-    let headers: Vec<usize> = (0..lines.len())
-        .filter(|&i| lines[i].trim_start().starts_with('['))
-        .collect();
-    for (h, &start) in headers.iter().enumerate() {
-        if lines[start].trim() != "[[servo_calibration]]" {
+    let syntax = |message: String| FileError::Invalid {
+        path: path.to_path_buf(),
+        line: 1,
+        column: 1,
+        key: "servo_calibration".into(),
+        value: "the file".into(),
+        allowed: message,
+    };
+    let mut doc: toml_edit::DocumentMut = text
+        .parse()
+        .map_err(|e: toml_edit::TomlError| syntax(e.to_string()))?;
+    let tables = doc
+        .get_mut("servo_calibration")
+        .and_then(toml_edit::Item::as_array_of_tables_mut)
+        .ok_or_else(|| syntax("it needs its [[servo_calibration]] tables".into()))?;
+    for table in tables.iter_mut() {
+        let Some(joint) = table.get("joint").and_then(toml_edit::Item::as_integer) else {
             continue;
-        }
-        let end = headers.get(h + 1).copied().unwrap_or(lines.len());
-        let key_of = |l: &str| l.split('=').next().map(|k| k.trim().to_string());
-        let joint = (start..end)
-            .find(|&i| key_of(lines[i]).as_deref() == Some("joint"))
-            .and_then(|i| lines[i].split('=').nth(1))
-            .and_then(|v| v.split('#').next())
-            .and_then(|v| v.trim().parse::<usize>().ok());
-        let Some(c) = joint
+        };
+        let Some(c) = usize::try_from(joint)
+            .ok()
             .filter(|j| (1..=2).contains(j))
             .map(|j| calibration[j - 1])
         else {
             continue;
         };
-        for i in start..end {
-            let value = match key_of(lines[i]).as_deref() {
-                Some("center_us") => c.center_us,
-                Some("min_us") => c.min_us,
-                Some("max_us") => c.max_us,
-                _ => continue,
-            };
-            let comment = lines[i]
-                .find('#')
-                .map(|p| format!("  {}", &lines[i][p..]))
-                .unwrap_or_default();
-            let key = key_of(lines[i]).unwrap_or_default();
-            out[i] = format!("{key} = {}{comment}", value.round());
+        for (key, v) in [
+            ("center_us", c.center_us),
+            ("min_us", c.min_us),
+            ("max_us", c.max_us),
+        ] {
+            // The value changes, its comment and spacing stay.
+            if let Some(item) = table.get_mut(key).and_then(toml_edit::Item::as_value_mut) {
+                let decor = item.decor().clone();
+                *item = toml_edit::Value::from(v.round() as i64);
+                *item.decor_mut() = decor;
+            }
         }
     }
-    let mut new_text = out.join("\n");
-    if text.ends_with('\n') {
-        new_text.push('\n');
-    }
+    let new_text = doc.to_string();
     FishFile::parse(path, &new_text)?;
     Ok(new_text)
 }

@@ -263,53 +263,9 @@ impl Controller {
                 profile,
                 speed,
                 looped,
-            } => {
-                let text = format!(
-                    "profile '{}' started ({:.1} s{}{})",
-                    profile.name,
-                    profile.duration_s(),
-                    if speed != 1.0 {
-                        format!(", speed x{speed}")
-                    } else {
-                        String::new()
-                    },
-                    if looped { ", looping" } else { "" }
-                );
-                self.playback = Some(Playback {
-                    schedule: Schedule::new(&profile),
-                    profile: *profile,
-                    elapsed_s: 0.0,
-                    speed,
-                    looped,
-                    paused: false,
-                    base: self.target,
-                });
-                vec![ControlEvent::info(text)]
-            }
-            OperatorCommand::Jog(pulses) => {
-                let was = self.jog_pulses_us.is_some();
-                self.jog_pulses_us = pulses;
-                match (was, pulses.is_some()) {
-                    (false, true) => vec![ControlEvent::info(
-                        "calibration: servos follow the jog keys",
-                    )],
-                    (true, false) => {
-                        vec![ControlEvent::info("calibration ended: back to the gait")]
-                    }
-                    _ => vec![],
-                }
-            }
-            OperatorCommand::PauseResume => match &mut self.playback {
-                Some(p) => {
-                    p.paused = !p.paused;
-                    let what = if p.paused { "paused" } else { "resumed" };
-                    vec![ControlEvent::info(format!(
-                        "profile '{}' {what} at {:.2} s",
-                        p.profile.name, p.elapsed_s
-                    ))]
-                }
-                None => vec![],
-            },
+            } => self.start_playback(*profile, speed, looped),
+            OperatorCommand::Jog(pulses) => self.jog(pulses),
+            OperatorCommand::PauseResume => self.pause_resume(),
             OperatorCommand::StopPlayback => match self.playback.take() {
                 Some(p) => vec![ControlEvent::info(format!(
                     "profile '{}' stopped at {:.2} s",
@@ -324,18 +280,9 @@ impl Controller {
             OperatorCommand::Set { param, value } => self.set_target(param, value),
             OperatorCommand::SwitchGait => {
                 let next = self.pending_gait.unwrap_or(self.target.gait).other();
-                self.apply_inner(OperatorCommand::SetGait(next))
+                self.set_gait(next)
             }
-            OperatorCommand::SetGait(gait) => {
-                if gait == self.target.gait && self.pending_gait.is_none() {
-                    return vec![];
-                }
-                self.target.gait = gait;
-                self.pending_gait = (gait != self.applied.gait).then_some(gait);
-                vec![ControlEvent::info(format!(
-                    "gait -> {gait} (amplitude ramps through zero)"
-                ))]
-            }
+            OperatorCommand::SetGait(gait) => self.set_gait(gait),
             OperatorCommand::SetHydro(h) => {
                 if h == self.hydro {
                     return vec![];
@@ -343,30 +290,7 @@ impl Controller {
                 self.hydro = h;
                 vec![ControlEvent::info(format!("hydro model -> {}", h.name()))]
             }
-            OperatorCommand::Preset(p) => {
-                // Held to the parameter table's ranges, as every target is.
-                let mut next = self.target;
-                let preset = SwimSettings::from_gait(p.gait, p.kind);
-                for param in [
-                    Param::Frequency,
-                    Param::Amplitude,
-                    Param::Wavelength,
-                    Param::EnvelopeRatio,
-                ] {
-                    let (lo, hi) = param.range(&self.limits);
-                    param.set(&mut next, param.get(&preset).clamp(lo, hi));
-                }
-                if let Err(e) = self.reachable(&next) {
-                    return vec![ControlEvent::warn(format!(
-                        "preset '{}' refused: {e}",
-                        p.name
-                    ))];
-                }
-                self.target = next;
-                let mut events = vec![ControlEvent::info(format!("preset '{}'", p.name))];
-                events.extend(self.apply_inner(OperatorCommand::SetGait(p.kind)));
-                events
-            }
+            OperatorCommand::Preset(p) => self.apply_preset(&p),
             OperatorCommand::Arm => {
                 if self.safety == Safety::Armed {
                     return vec![];
@@ -381,16 +305,105 @@ impl Controller {
                 self.safety = Safety::Disarmed;
                 vec![ControlEvent::info("disarmed: joints ramp to neutral")]
             }
-            OperatorCommand::EStop => {
-                self.safety = Safety::EStopped;
-                self.jog_pulses_us = None;
-                self.applied.tail_amplitude_bl = 0.0;
-                self.applied.steering_rad = 0.0;
-                vec![ControlEvent::warn(
-                    "E-STOP: amplitude to zero, joints to neutral, disarmed",
-                )]
-            }
+            OperatorCommand::EStop => self.estop(),
         }
+    }
+
+    fn start_playback(&mut self, profile: Profile, speed: f64, looped: bool) -> Vec<ControlEvent> {
+        let text = format!(
+            "profile '{}' started ({:.1} s{}{})",
+            profile.name,
+            profile.duration_s(),
+            if speed != 1.0 {
+                format!(", speed x{speed}")
+            } else {
+                String::new()
+            },
+            if looped { ", looping" } else { "" }
+        );
+        self.playback = Some(Playback {
+            schedule: Schedule::new(&profile),
+            profile,
+            elapsed_s: 0.0,
+            speed,
+            looped,
+            paused: false,
+            base: self.target,
+        });
+        vec![ControlEvent::info(text)]
+    }
+
+    fn jog(&mut self, pulses: Option<[f64; 2]>) -> Vec<ControlEvent> {
+        let was = self.jog_pulses_us.is_some();
+        self.jog_pulses_us = pulses;
+        match (was, pulses.is_some()) {
+            (false, true) => vec![ControlEvent::info(
+                "calibration: servos follow the jog keys",
+            )],
+            (true, false) => vec![ControlEvent::info("calibration ended: back to the gait")],
+            _ => vec![],
+        }
+    }
+
+    fn pause_resume(&mut self) -> Vec<ControlEvent> {
+        let Some(p) = &mut self.playback else {
+            return vec![];
+        };
+        p.paused = !p.paused;
+        let what = if p.paused { "paused" } else { "resumed" };
+        vec![ControlEvent::info(format!(
+            "profile '{}' {what} at {:.2} s",
+            p.profile.name, p.elapsed_s
+        ))]
+    }
+
+    /// A gait switch waits for the amplitude to ramp through zero (see [`Self::tick`]).
+    fn set_gait(&mut self, gait: GaitKind) -> Vec<ControlEvent> {
+        if gait == self.target.gait && self.pending_gait.is_none() {
+            return vec![];
+        }
+        self.target.gait = gait;
+        self.pending_gait = (gait != self.applied.gait).then_some(gait);
+        vec![ControlEvent::info(format!(
+            "gait -> {gait} (amplitude ramps through zero)"
+        ))]
+    }
+
+    /// A preset's four parameters as targets, held to the parameter table's ranges as every
+    /// target is, then its gait.
+    fn apply_preset(&mut self, p: &PresetParams) -> Vec<ControlEvent> {
+        let mut next = self.target;
+        let preset = SwimSettings::from_gait(p.gait, p.kind);
+        for param in [
+            Param::Frequency,
+            Param::Amplitude,
+            Param::Wavelength,
+            Param::EnvelopeRatio,
+        ] {
+            let (lo, hi) = param.range(&self.limits);
+            param.set(&mut next, param.get(&preset).clamp(lo, hi));
+        }
+        if let Err(e) = self.reachable(&next) {
+            return vec![ControlEvent::warn(format!(
+                "preset '{}' refused: {e}",
+                p.name
+            ))];
+        }
+        self.target = next;
+        let mut events = vec![ControlEvent::info(format!("preset '{}'", p.name))];
+        events.extend(self.set_gait(p.kind));
+        events
+    }
+
+    /// Space: the amplitude to zero at once (not ramped), joints to neutral, latched.
+    fn estop(&mut self) -> Vec<ControlEvent> {
+        self.safety = Safety::EStopped;
+        self.jog_pulses_us = None;
+        self.applied.tail_amplitude_bl = 0.0;
+        self.applied.steering_rad = 0.0;
+        vec![ControlEvent::warn(
+            "E-STOP: amplitude to zero, joints to neutral, disarmed",
+        )]
     }
 
     /// The profile's targets for this tick, and its end.
@@ -424,7 +437,7 @@ impl Controller {
         }
         next.gait = self.target.gait;
         self.target = next;
-        events.extend(self.apply_inner(OperatorCommand::SetGait(gait)));
+        events.extend(self.set_gait(gait));
         events
     }
 

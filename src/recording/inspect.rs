@@ -3,7 +3,7 @@
 use super::entities;
 use super::framing::Damage;
 use super::reader::{ReadError, RecordingData};
-use super::schema::TIMELINE_TIME;
+use super::schema::{TIMELINE_TICK, TIMELINE_TIME};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::Path;
@@ -41,6 +41,9 @@ pub struct Inspection {
     pub backend: Option<String>,
     pub duration_s: f64,
     pub ticks: usize,
+    /// Control ticks between the first and the last recorded that are not in the file (records
+    /// a real-time loop dropped because the writer fell behind).
+    pub missing_ticks: u64,
     pub parameter_changes: Vec<ParamChange>,
     pub events: Vec<(f64, String)>,
     pub speed: Option<SpeedStats>,
@@ -75,6 +78,13 @@ impl Inspection {
         // The joints are recorded every tick; the parameters when they change.
         let joints = data.scalars(super::schema::JOINT_ANGLES, TIMELINE_TIME);
         let ticks = joints.len();
+        let tick_numbers = data.scalars(super::schema::JOINT_ANGLES, TIMELINE_TICK);
+        let missing_ticks = match (tick_numbers.first(), tick_numbers.last()) {
+            (Some((first, _)), Some((last, _))) => {
+                (last - first + 1).max(0) as u64 - tick_numbers.len() as u64
+            }
+            _ => 0,
+        };
         let mut duration_s: f64 = joints.last().map_or(0.0, |(t, _)| seconds(*t));
         for key in param_keys() {
             let series = data.scalars(
@@ -127,6 +137,7 @@ impl Inspection {
             backend,
             duration_s,
             ticks,
+            missing_ticks,
             parameter_changes,
             events,
             speed,
@@ -171,8 +182,8 @@ impl Inspection {
         }
         let _ = writeln!(
             o,
-            "  duration {:.2} s, {} ticks",
-            self.duration_s, self.ticks
+            "  duration {:.2} s, {} ticks, {} missing",
+            self.duration_s, self.ticks, self.missing_ticks
         );
         if let Some(t) = &self.cut_short {
             let _ = writeln!(

@@ -87,155 +87,203 @@ fn correlation(points: &[(f64, f64)]) -> f64 {
     sxy / (sxx * syy).sqrt()
 }
 
+/// A verdict from a correlation: strong and positive agrees, positive is partly, else not.
+fn by_correlation(rho: f64) -> Verdict {
+    if rho > 0.8 {
+        Verdict::Agrees
+    } else if rho > 0.0 {
+        Verdict::Partly
+    } else {
+        Verdict::Disagrees
+    }
+}
+
+/// A study table's first curve: `(x, the metrics there)`.
+type Points<'a> = [(f64, &'a PointMetrics)];
+
+/// One claim's check: the claim, the study table it reads (`None`: the gait comparison), and
+/// the verdict with its evidence from that table's first curve.
+struct Check {
+    claim: &'static str,
+    table: Option<&'static str>,
+    judge: fn(&StudyResults, &Points) -> (Verdict, String),
+}
+
+/// The claims in the order they are reported.
+const CHECKS: [Check; 7] = [
+    Check {
+        claim: "speed rises with TBF, then falls",
+        table: Some("tbf"),
+        judge: speed_against_tbf,
+    },
+    Check {
+        claim: "speed against tail amplitude rises, then falls",
+        table: Some("amplitude"),
+        judge: |_, points| rises_then_falls(&speeds(points), "speed", "BL"),
+    },
+    Check {
+        claim: "at the TBF of peak speed, speed falls as the wavelength grows",
+        table: Some("wavelength"),
+        judge: speed_against_wavelength,
+    },
+    Check {
+        claim: "yaw grows with TBF",
+        table: Some("yaw"),
+        judge: yaw_against_tbf,
+    },
+    Check {
+        claim: "speed rises with yaw amplitude",
+        table: Some("yaw"),
+        judge: |_, points| {
+            let sy: Vec<(f64, f64)> = points
+                .iter()
+                .map(|(_, m)| (m.yaw_amplitude_deg, m.speed_bl_s))
+                .collect();
+            let rho = correlation(&sy);
+            (
+                by_correlation(rho),
+                format!("correlation of speed with yaw amplitude over the TBF sweep {rho:+.2}"),
+            )
+        },
+    },
+    Check {
+        claim: "Lighthill efficiency near 0.68",
+        table: Some("efficiency"),
+        judge: lighthill_efficiency,
+    },
+    Check {
+        claim: "the Lighthill gait is ahead of the sinusoid by about 15 %",
+        table: None,
+        judge: gaits,
+    },
+];
+
+/// Every claim of [`CHECKS`], judged on what was run (a study not run says so).
 pub fn evaluate(r: &StudyResults) -> Vec<Claim> {
-    let mut out = vec![];
-    let not_run = |claim| Claim {
-        claim,
-        verdict: Verdict::NotRun,
-        evidence: "study not run".into(),
+    CHECKS
+        .iter()
+        .map(|check| {
+            let points = check.table.map(|t| curve(r, t, true)).unwrap_or_default();
+            let ran = match check.table {
+                Some(_) => !points.is_empty(),
+                None => r.gaits.is_some(),
+            };
+            let (verdict, evidence) = if ran {
+                (check.judge)(r, &points)
+            } else {
+                (Verdict::NotRun, "study not run".into())
+            };
+            Claim {
+                claim: check.claim,
+                verdict,
+                evidence,
+            }
+        })
+        .collect()
+}
+
+fn speeds(points: &Points) -> Vec<(f64, f64)> {
+    points.iter().map(|(x, m)| (*x, m.speed_bl_s)).collect()
+}
+
+fn speed_against_tbf(_: &StudyResults, points: &Points) -> (Verdict, String) {
+    let (verdict, mut evidence) = rises_then_falls(&speeds(points), "speed", "Hz");
+    if let Some((_, m)) = points.last() {
+        evidence += &format!(
+            "; at {} Hz the servos run at {:.0} % of their top speed",
+            m.gait.frequency_hz,
+            100.0 * m.servo_rate_ratio
+        );
+    }
+    (verdict, evidence)
+}
+
+fn speed_against_wavelength(r: &StudyResults, points: &Points) -> (Verdict, String) {
+    let pts = speeds(points);
+    let (x, y, last) = peak(&pts).unwrap_or_default();
+    let rho = correlation(&pts);
+    let verdict = if rho < -0.5 && x <= pts[0].0 {
+        Verdict::Agrees
+    } else if last < y {
+        Verdict::Partly
+    } else {
+        Verdict::Disagrees
     };
-    let tbf = curve(r, "tbf", true);
-    let c = "speed rises with TBF, then falls";
-    if tbf.is_empty() {
-        out.push(not_run(c));
+    (
+        verdict,
+        format!(
+            "at {} Hz: peak {y:.3} BL/s at {x} m, {last:.3} BL/s at {} m; correlation of speed with wavelength {rho:+.2}",
+            r.peak_tbf_hz.unwrap_or(0.0),
+            pts[pts.len() - 1].0
+        ),
+    )
+}
+
+fn yaw_against_tbf(_: &StudyResults, points: &Points) -> (Verdict, String) {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .map(|(x, m)| (*x, m.yaw_amplitude_deg))
+        .collect();
+    let rho = correlation(&pts);
+    let (first, last) = (pts[0], pts[pts.len() - 1]);
+    let (px, py, _) = peak(&pts).unwrap_or_default();
+    (
+        by_correlation(rho),
+        format!(
+            "yaw amplitude {:.2} deg at {} Hz, {py:.2} deg at {px} Hz, {:.2} deg at {} Hz; correlation with TBF {rho:+.2}",
+            first.1, first.0, last.1, last.0
+        ),
+    )
+}
+
+fn lighthill_efficiency(_: &StudyResults, points: &Points) -> (Verdict, String) {
+    let lh: Vec<f64> = points.iter().map(|(_, m)| m.lighthill_efficiency).collect();
+    let at_default = points
+        .iter()
+        .min_by(|a, b| (a.0 - 1.0).abs().total_cmp(&(b.0 - 1.0).abs()))
+        .map(|(x, m)| (*x, m.lighthill_efficiency, m.froude_efficiency));
+    let (lo, hi) = lh
+        .iter()
+        .fold((f64::MAX, f64::MIN), |a, v| (a.0.min(*v), a.1.max(*v)));
+    let (x, eta, froude) = at_default.unwrap_or_default();
+    let verdict = if (eta - 0.68).abs() < 0.05 {
+        Verdict::Agrees
+    } else if lo <= 0.68 && hi >= 0.68 {
+        Verdict::Partly
     } else {
-        let pts: Vec<(f64, f64)> = tbf.iter().map(|(x, m)| (*x, m.speed_bl_s)).collect();
-        let (verdict, mut evidence) = rises_then_falls(&pts, "speed", "Hz");
-        if let Some((_, m)) = tbf.last() {
-            evidence += &format!(
-                "; at {} Hz the servos run at {:.0} % of their top speed",
-                m.gait.frequency_hz,
-                100.0 * m.servo_rate_ratio
-            );
-        }
-        out.push(Claim {
-            claim: c,
-            verdict,
-            evidence,
-        });
-    }
-    let amp = curve(r, "amplitude", true);
-    let c = "speed against tail amplitude rises, then falls";
-    if amp.is_empty() {
-        out.push(not_run(c));
+        Verdict::Disagrees
+    };
+    (
+        verdict,
+        format!(
+            "eta_LH {eta:.3} at {x} Hz (Froude {}), {lo:.3} to {hi:.3} over the sweep",
+            froude.map_or("n/a".into(), |f| format!("{f:.3}"))
+        ),
+    )
+}
+
+fn gaits(r: &StudyResults, _: &Points) -> (Verdict, String) {
+    let Some(g) = &r.gaits else {
+        return (Verdict::NotRun, "study not run".into());
+    };
+    let pi = g.performance_index.unwrap_or(f64::NAN);
+    let verdict = if (pi - 0.1468).abs() < 0.05 {
+        Verdict::Agrees
+    } else if pi > 0.0 {
+        Verdict::Partly
     } else {
-        let pts: Vec<(f64, f64)> = amp.iter().map(|(x, m)| (*x, m.speed_bl_s)).collect();
-        let (verdict, evidence) = rises_then_falls(&pts, "speed", "BL");
-        out.push(Claim {
-            claim: c,
-            verdict,
-            evidence,
-        });
-    }
-    let wl = curve(r, "wavelength", true);
-    let c = "at the TBF of peak speed, speed falls as the wavelength grows";
-    if wl.is_empty() {
-        out.push(not_run(c));
-    } else {
-        let pts: Vec<(f64, f64)> = wl.iter().map(|(x, m)| (*x, m.speed_bl_s)).collect();
-        let (x, y, last) = peak(&pts).unwrap_or_default();
-        let rho = correlation(&pts);
-        let verdict = if rho < -0.5 && x <= pts[0].0 {
-            Verdict::Agrees
-        } else if last < y {
-            Verdict::Partly
-        } else {
-            Verdict::Disagrees
-        };
-        out.push(Claim {
-            claim: c,
-            verdict,
-            evidence: format!(
-                "at {} Hz: peak {y:.3} BL/s at {x} m, {last:.3} BL/s at {} m; correlation of speed with wavelength {rho:+.2}",
-                r.peak_tbf_hz.unwrap_or(0.0),
-                pts[pts.len() - 1].0
-            ),
-        });
-    }
-    let yaw = curve(r, "yaw", true);
-    let c = "yaw grows with TBF";
-    if yaw.is_empty() {
-        out.push(not_run(c));
-        out.push(not_run("speed rises with yaw amplitude"));
-    } else {
-        let pts: Vec<(f64, f64)> = yaw.iter().map(|(x, m)| (*x, m.yaw_amplitude_deg)).collect();
-        let rho = correlation(&pts);
-        let (first, last) = (pts[0], pts[pts.len() - 1]);
-        let (px, py, _) = peak(&pts).unwrap_or_default();
-        out.push(Claim {
-            claim: c,
-            verdict: if rho > 0.8 { Verdict::Agrees } else if rho > 0.0 { Verdict::Partly } else { Verdict::Disagrees },
-            evidence: format!(
-                "yaw amplitude {:.2} deg at {} Hz, {py:.2} deg at {px} Hz, {:.2} deg at {} Hz; correlation with TBF {rho:+.2}",
-                first.1, first.0, last.1, last.0
-            ),
-        });
-        let sy: Vec<(f64, f64)> = yaw
-            .iter()
-            .map(|(_, m)| (m.yaw_amplitude_deg, m.speed_bl_s))
-            .collect();
-        let rho = correlation(&sy);
-        out.push(Claim {
-            claim: "speed rises with yaw amplitude",
-            verdict: if rho > 0.8 {
-                Verdict::Agrees
-            } else if rho > 0.0 {
-                Verdict::Partly
-            } else {
-                Verdict::Disagrees
-            },
-            evidence: format!(
-                "correlation of speed with yaw amplitude over the TBF sweep {rho:+.2}"
-            ),
-        });
-    }
-    let eff = curve(r, "efficiency", true);
-    let c = "Lighthill efficiency near 0.68";
-    if eff.is_empty() {
-        out.push(not_run(c));
-    } else {
-        let lh: Vec<f64> = eff.iter().map(|(_, m)| m.lighthill_efficiency).collect();
-        let at_default = eff
-            .iter()
-            .min_by(|a, b| (a.0 - 1.0).abs().total_cmp(&(b.0 - 1.0).abs()))
-            .map(|(x, m)| (*x, m.lighthill_efficiency, m.froude_efficiency));
-        let (lo, hi) = lh
-            .iter()
-            .fold((f64::MAX, f64::MIN), |a, v| (a.0.min(*v), a.1.max(*v)));
-        let (x, eta, froude) = at_default.unwrap_or_default();
-        out.push(Claim {
-            claim: c,
-            verdict: if (eta - 0.68).abs() < 0.05 {
-                Verdict::Agrees
-            } else if lo <= 0.68 && hi >= 0.68 {
-                Verdict::Partly
-            } else {
-                Verdict::Disagrees
-            },
-            evidence: format!(
-                "eta_LH {eta:.3} at {x} Hz (Froude {}), {lo:.3} to {hi:.3} over the sweep",
-                froude.map_or("n/a".into(), |f| format!("{f:.3}"))
-            ),
-        });
-    }
-    let c = "the Lighthill gait is ahead of the sinusoid by about 15 %";
-    match &r.gaits {
-        None => out.push(not_run(c)),
-        Some(g) => {
-            let pi = g.performance_index.unwrap_or(f64::NAN);
-            out.push(Claim {
-                claim: c,
-                verdict: if (pi - 0.1468).abs() < 0.05 { Verdict::Agrees } else if pi > 0.0 { Verdict::Partly } else { Verdict::Disagrees },
-                evidence: format!(
-                    "performance index {:+.1} % ({:.2} m against {:.2} m in 30 s); to the goal in {} against {}",
-                    100.0 * pi,
-                    g.lighthill.displacement_30s_m,
-                    g.sinusoid.displacement_30s_m,
-                    g.lighthill.time_to_arrive_s.map_or("no arrival".into(), |t| format!("{t:.1} s")),
-                    g.sinusoid.time_to_arrive_s.map_or("no arrival".into(), |t| format!("{t:.1} s")),
-                ),
-            });
-        }
-    }
-    out
+        Verdict::Disagrees
+    };
+    let arrival = |t: Option<f64>| t.map_or("no arrival".into(), |t| format!("{t:.1} s"));
+    (
+        verdict,
+        format!(
+            "performance index {:+.1} % ({:.2} m against {:.2} m in 30 s); to the goal in {} against {}",
+            100.0 * pi,
+            g.lighthill.displacement_30s_m,
+            g.sinusoid.displacement_30s_m,
+            arrival(g.lighthill.time_to_arrive_s),
+            arrival(g.sinusoid.time_to_arrive_s),
+        ),
+    )
 }

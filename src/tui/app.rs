@@ -295,16 +295,7 @@ impl App {
                 HydroModel::Lighthill => HydroModel::Resistive,
                 HydroModel::Resistive => HydroModel::Lighthill,
             })),
-            Action::Preset(i) => match self.fish.presets.get(i) {
-                Some(p) => send(OperatorCommand::Preset(p.clone())),
-                None => {
-                    self.log(
-                        true,
-                        format!("no preset {} in {}", i + 1, self.fish.path.display()),
-                    );
-                    vec![]
-                }
-            },
+            Action::Preset(i) => self.preset(i),
             Action::RequestArm => {
                 if self.safety() != Safety::Armed {
                     self.mode = Mode::ConfirmArm;
@@ -312,71 +303,13 @@ impl App {
                 vec![]
             }
             Action::Disarm => send(OperatorCommand::Disarm),
-            Action::PlayPause => {
-                if self.latest.as_ref().is_some_and(|s| s.playback.is_some()) {
-                    send(OperatorCommand::PauseResume)
-                } else if self.pending_profile.is_some() {
-                    if self.safety() == Safety::Armed {
-                        self.start_pending_profile()
-                    } else {
-                        self.log(true, "arm first (a): the profile starts once armed");
-                        vec![]
-                    }
-                } else {
-                    self.log(true, "no profile to play: start robofish with `play FILE`");
-                    vec![]
-                }
-            }
+            Action::PlayPause => self.play_or_pause(),
             Action::StopPlayback => send(OperatorCommand::StopPlayback),
             Action::ToggleProfileRecording => match self.profile_recording.take() {
-                Some(rec) => {
-                    let profile = Profile {
-                        name: "recorded session".into(),
-                        description: format!(
-                            "recorded from the live interface on {}, {} keyframes",
-                            self.backend,
-                            rec.keyframes.len()
-                        ),
-                        fish: Some(self.fish.path.clone()),
-                        interpolation: Interpolation::Hold,
-                        looped: false,
-                        keyframes: rec.keyframes,
-                    };
-                    // Ready to play back at once with p.
-                    self.pending_profile = Some((profile.clone(), 1.0, false));
-                    self.log(false, "profile recorded: p plays it back");
-                    vec![Effect::SaveProfile(profile)]
-                }
-                None => {
-                    let Some(s) = &self.latest else { return vec![] };
-                    let mut first = Keyframe::default();
-                    for p in Param::ALL {
-                        first.set(p, p.get(&s.target));
-                    }
-                    first.gait = Some(s.target.gait);
-                    self.profile_recording = Some(ProfileRecording {
-                        start_time_s: s.time_s,
-                        last: s.target,
-                        keyframes: vec![first],
-                    });
-                    self.log(false, "recording a profile: every parameter change becomes a keyframe (r to stop)");
-                    vec![]
-                }
+                Some(rec) => self.finish_profile_recording(rec),
+                None => self.start_profile_recording(),
             },
-            Action::ToggleCalibration => {
-                if self.safety() != Safety::Armed {
-                    self.log(true, "calibration drives the servos: arm first (a)");
-                    return vec![];
-                }
-                let values = self.fish.calibration;
-                let pulses_us = values.map(|c| c.center_us);
-                self.mode = Mode::Calibrate(CalibrationSession {
-                    joint: 0,
-                    pulses_us,
-                    values,
-                });
-                send(OperatorCommand::Jog(Some(pulses_us)))
-            }
+            Action::ToggleCalibration => self.start_calibration(),
             Action::Confirm | Action::Cancel => vec![],
             Action::NextJoint
             | Action::Jog(_)
@@ -386,6 +319,92 @@ impl App {
             | Action::WriteCalibration => vec![],
             Action::EStop | Action::ToggleHelp | Action::RequestQuit => unreachable!("handled"),
         }
+    }
+
+    /// Keys 1 to 9: the fish file's presets.
+    fn preset(&mut self, i: usize) -> Vec<Effect> {
+        match self.fish.presets.get(i) {
+            Some(p) => vec![Effect::Send(OperatorCommand::Preset(p.clone()))],
+            None => {
+                self.log(
+                    true,
+                    format!("no preset {} in {}", i + 1, self.fish.path.display()),
+                );
+                vec![]
+            }
+        }
+    }
+
+    /// `p`: pause or resume the profile playing, or start the loaded one once armed.
+    fn play_or_pause(&mut self) -> Vec<Effect> {
+        if self.latest.as_ref().is_some_and(|s| s.playback.is_some()) {
+            vec![Effect::Send(OperatorCommand::PauseResume)]
+        } else if self.pending_profile.is_some() {
+            if self.safety() == Safety::Armed {
+                self.start_pending_profile()
+            } else {
+                self.log(true, "arm first (a): the profile starts once armed");
+                vec![]
+            }
+        } else {
+            self.log(true, "no profile to play: start robofish with `play FILE`");
+            vec![]
+        }
+    }
+
+    /// `r`, recording: every parameter change from now on becomes a keyframe.
+    fn start_profile_recording(&mut self) -> Vec<Effect> {
+        let Some(s) = &self.latest else { return vec![] };
+        let mut first = Keyframe::default();
+        for p in Param::ALL {
+            first.set(p, p.get(&s.target));
+        }
+        first.gait = Some(s.target.gait);
+        self.profile_recording = Some(ProfileRecording {
+            start_time_s: s.time_s,
+            last: s.target,
+            keyframes: vec![first],
+        });
+        self.log(
+            false,
+            "recording a profile: every parameter change becomes a keyframe (r to stop)",
+        );
+        vec![]
+    }
+
+    /// `r` again: the recorded profile is saved, and ready to play back with `p`.
+    fn finish_profile_recording(&mut self, rec: ProfileRecording) -> Vec<Effect> {
+        let profile = Profile {
+            name: "recorded session".into(),
+            description: format!(
+                "recorded from the live interface on {}, {} keyframes",
+                self.backend,
+                rec.keyframes.len()
+            ),
+            fish: Some(self.fish.path.clone()),
+            interpolation: Interpolation::Hold,
+            looped: false,
+            keyframes: rec.keyframes,
+        };
+        self.pending_profile = Some((profile.clone(), 1.0, false));
+        self.log(false, "profile recorded: p plays it back");
+        vec![Effect::SaveProfile(profile)]
+    }
+
+    /// `c`: calibration, armed only (it drives the servos), from the calibrated centres.
+    fn start_calibration(&mut self) -> Vec<Effect> {
+        if self.safety() != Safety::Armed {
+            self.log(true, "calibration drives the servos: arm first (a)");
+            return vec![];
+        }
+        let values = self.fish.calibration;
+        let pulses_us = values.map(|c| c.center_us);
+        self.mode = Mode::Calibrate(CalibrationSession {
+            joint: 0,
+            pulses_us,
+            values,
+        });
+        vec![Effect::Send(OperatorCommand::Jog(Some(pulses_us)))]
     }
 
     fn calibrate(&mut self, action: Action) -> Vec<Effect> {
