@@ -33,10 +33,13 @@ while [ ! -e "$PORT_FILE" ]; do sleep 0.1; done
 HEADLESS=$!
 
 VIEWER_PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+# The viewer in a session (and process group) of its own: `rerun` is Python's wrapper around the
+# viewer's binary, and a kill must reach both.
 start_viewer() {
-  rerun --port "$VIEWER_PORT" --save "$OUT/received-$1.rrd" >/dev/null 2>&1 &
+  setsid rerun --port "$VIEWER_PORT" --save "$OUT/received-$1.rrd" >/dev/null 2>&1 &
   VIEWER=$!
 }
+kill_viewer() { kill "-$1" -- "-$VIEWER" 2>/dev/null || true; }
 start_viewer 0
 sleep 2
 TMUX_SERVER=robofish-soak-$$
@@ -62,7 +65,7 @@ while kill -0 "$HEADLESS" 2>/dev/null; do
     next_report=$(( next_report + 600 ))
   fi
   if [ $live_ended = 0 ] && [ "$t" -ge "$next_restart" ] && [ "$t" -lt "$LIVE_S" ]; then
-    kill -9 "$VIEWER" 2>/dev/null || true
+    kill_viewer KILL
     sleep 5
     restarts=$(( restarts + 1 ))
     start_viewer "$restarts"
@@ -72,7 +75,7 @@ while kill -0 "$HEADLESS" 2>/dev/null; do
     printf '%6d s  live session: closing its terminal (SIGHUP), memory %s\n' "$t" "$(rss "$LIVE")"
     tmux -L "$TMUX_SERVER" kill-server
     while kill -0 "$LIVE" 2>/dev/null; do sleep 0.5; done
-    kill "$VIEWER" 2>/dev/null || true
+    kill_viewer INT
     live_ended=1
   fi
   sleep 5

@@ -66,7 +66,8 @@ fn sim_flags_beyond_the_operator_limits_are_refused_with_the_limit() {
             &["--dt", "1e-7"],
             "--dt 1e-7: the integration step must be from 0.0001",
         ),
-        (&["--dt", "0.005"], "at most a tenth of the servo's"),
+        // Headless runs step at the batch step (half the fastest time constant at most).
+        (&["--dt", "0.011"], "at most half the servo's"),
         (
             &["--tbf", "30", "--unlimited"],
             "must be from 0.05 to 20 Hz (--unlimited)",

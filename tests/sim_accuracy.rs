@@ -3,10 +3,15 @@
 //! defaults and at the corners of the studies' sweeps (the TBF sweep's lowest and highest TBF at
 //! its shortest and longest wavelength, the amplitude sweep's ends at its wavelengths, the
 //! wavelength sweep's ends), and at the corner of the optimiser's space that is hardest for it
-//! (the operator's top TBF and amplitude at a long wave).
+//! (the operator's top TBF and amplitude at a long wave). The same for the step of headless runs
+//! (`sim --headless`, `play --headless`): the batch step made to divide the 20 ms tick.
 
 use robofish::model::{Fish, GaitShape};
+use robofish::sim::run::batch_dt_within_tick_s;
 use robofish::sim::{RunSpec, SwimSettings, batch_dt_s, run};
+
+/// A point's settings, `(step, U)` at the batch and the headless step, and `U` at 0.1 ms.
+type Compared = (SwimSettings, [(f64, f64); 2], f64);
 
 fn speed_m_s(spec: &RunSpec) -> f64 {
     run(spec, &mut |_| {})
@@ -41,7 +46,7 @@ fn the_batch_step_gives_the_speed_of_a_tenth_of_a_millisecond_step() {
         at(3.0, 0.25, 4.0),
     ];
     let mut worst = 0f64;
-    let results: Vec<(SwimSettings, f64, f64, f64)> = std::thread::scope(|scope| {
+    let results: Vec<Compared> = std::thread::scope(|scope| {
         let handles: Vec<_> = points
             .iter()
             .map(|&s| {
@@ -52,24 +57,35 @@ fn the_batch_step_gives_the_speed_of_a_tenth_of_a_millisecond_step() {
                     spec.settings = s;
                     spec.duration_s = 1.0;
                     let batch = spec.clone().at_batch_step();
+                    let mut headless = spec.clone();
+                    headless.dt_s = batch_dt_within_tick_s(&headless.fish, &s, 0.02);
                     spec.dt_s = 1e-4;
-                    (s, batch.dt_s, speed_m_s(&batch), speed_m_s(&spec))
+                    (
+                        s,
+                        [
+                            (batch.dt_s, speed_m_s(&batch)),
+                            (headless.dt_s, speed_m_s(&headless)),
+                        ],
+                        speed_m_s(&spec),
+                    )
                 })
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
-    for (s, dt_s, batch, reference) in results {
-        let error = (batch / reference - 1.0).abs();
-        println!(
-            "f {} Hz, a {} BL, lambda {} m: dt {:.2} ms, U {reference:.6} m/s, relative error {error:.1e}",
-            s.frequency_hz,
-            s.tail_amplitude_bl,
-            s.wavelength_m,
-            dt_s * 1e3
-        );
-        assert!(dt_s >= 2e-3, "the batch step is larger than the live step");
-        worst = worst.max(error);
+    for (s, steps, reference) in results {
+        for ((dt_s, u), what) in steps.into_iter().zip(["batch", "headless"]) {
+            let error = (u / reference - 1.0).abs();
+            println!(
+                "f {} Hz, a {} BL, lambda {} m: {what} dt {:.2} ms, U {reference:.6} m/s, relative error {error:.1e}",
+                s.frequency_hz,
+                s.tail_amplitude_bl,
+                s.wavelength_m,
+                dt_s * 1e3
+            );
+            assert!(dt_s >= 2e-3, "the {what} step is larger than the live step");
+            worst = worst.max(error);
+        }
     }
     assert!(worst < 1e-4, "worst relative error {worst:.2e}");
 }

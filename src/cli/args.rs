@@ -225,20 +225,51 @@ impl GaitArgs {
         Ok(settings)
     }
 
-    /// `--dt`, or the fish file's step: within the simulator's range and at most a tenth of the
-    /// fish's time constants.
+    /// `--dt`, or the fish file's step, for the live simulator: within the simulator's range
+    /// and at most a tenth of the fish's time constants.
     pub fn dt_s(&self, file: &FishFile) -> Result<f64, UsageError> {
         let Some(dt) = self.dt else {
             return Ok(file.dt_s);
         };
-        let (lo, hi) = PHYSICAL_RANGES.dt_s;
-        let hi = hi.min(max_dt_s(&file.fish));
+        let hi = PHYSICAL_RANGES.dt_s.1.min(max_dt_s(&file.fish));
+        self.check_dt(
+            dt,
+            hi,
+            "at most a tenth of the servo's and the steering's time constants",
+        )
+    }
+
+    /// `--dt` for a run faster than real time, if given: up to the batch step's bound of
+    /// docs/model.md section 6 (half the fastest of the fish's time constants), since that is
+    /// what such a run takes by default.
+    pub fn headless_dt_s(&self, file: &FishFile) -> Result<Option<f64>, UsageError> {
+        let Some(dt) = self.dt else {
+            return Ok(None);
+        };
+        let fish = &file.fish;
+        let fastest_s = fish
+            .servo
+            .time_constant_s
+            .min(fish.steering.time_constant_s);
+        let hi = PHYSICAL_RANGES
+            .dt_s
+            .1
+            .min(fastest_s * crate::sim::run::BATCH_STEP_PER_TIME_CONSTANT);
+        self.check_dt(
+            dt,
+            hi,
+            "at most half the servo's and the steering's time constants",
+        )
+        .map(Some)
+    }
+
+    fn check_dt(&self, dt: f64, hi: f64, why: &str) -> Result<f64, UsageError> {
+        let lo = PHYSICAL_RANGES.dt_s.0;
         if dt.is_finite() && dt >= lo && dt <= hi {
             Ok(dt)
         } else {
             Err(UsageError(format!(
-                "--dt {}: the integration step must be from {lo} to {hi} s (at most a tenth of \
-                 the servo's and the steering's time constants)",
+                "--dt {}: the integration step must be from {lo} to {hi} s ({why})",
                 number(dt)
             )))
         }

@@ -23,7 +23,7 @@ pub struct RateArgs {
 
 #[derive(Clone, Debug, Args)]
 pub struct RecordArgs {
-    /// Write the recording here, a new file [default: logs/YYYYmmdd-HHMMSS-<backend>.rrd]
+    /// Write the recording here, a new file [default: logs/YYYYmmdd-HHMMSS-BACKEND.rrd]
     #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
     pub record: Option<PathBuf>,
     /// With --record: overwrite a recording already at PATH (a regular file no other run is

@@ -66,8 +66,8 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let signals = StopSignals::install()?;
     let tick_s = 1.0 / RECORD_RATE_HZ;
     // The batch step, unless --dt forces one (docs/model.md section 6).
-    let dt_s = match args.gait.dt {
-        Some(_) => args.gait.dt_s(&file)?,
+    let dt_s = match args.gait.headless_dt_s(&file)? {
+        Some(dt) => dt,
         None => batch_dt_within_tick_s(&file.fish, &settings, tick_s),
     };
     let spec = RunSpec {

@@ -23,33 +23,48 @@ pub fn number(x: f64) -> String {
 }
 
 #[derive(Debug, thiserror::Error)]
+/// What is wrong with an operator's file, located: the message names the file, the line and column, the key and the value, and what is allowed.
 pub enum FileError {
     #[error("{}: cannot read the file: {source}", path.display())]
+    /// The file could not be read (missing, not a regular file, too large, not UTF-8).
     Io {
+        /// The file.
         path: PathBuf,
+        /// Why it could not be read.
         source: std::io::Error,
     },
     /// Not valid TOML, an unknown key, a missing key or a value of the wrong type.
     #[error("{}:{line}:{column}: {message}", path.display())]
     Syntax {
+        /// The file.
         path: PathBuf,
+        /// Line of the error, from 1.
         line: usize,
+        /// Column of the error, from 1.
         column: usize,
+        /// What the TOML parser said (an unknown key, a missing one, a wrong type).
         message: String,
     },
     /// Well-formed, but a value is outside what it may be.
     #[error("{}:{line}:{column}: {key} = {value} is not allowed: {allowed}", path.display())]
     Invalid {
+        /// The file.
         path: PathBuf,
+        /// Line of the value, from 1.
         line: usize,
+        /// Column of the value, from 1.
         column: usize,
+        /// The key, with its table (`servo.time_constant_s`, `keyframe[2].frequency_hz`).
         key: String,
+        /// The value as written.
         value: String,
+        /// What the value may be.
         allowed: String,
     },
 }
 
 impl FileError {
+    /// A read error of `path`.
     pub fn io(path: &Path, source: std::io::Error) -> Self {
         Self::Io {
             path: path.to_path_buf(),

@@ -138,7 +138,9 @@ pub struct ServoCalibration {
     pub center_us: f64,
     /// Pulse change per radian (negative for a servo mounted the other way round).
     pub us_per_rad: f64,
+    /// The shortest pulse the servo may be sent (its end stop, or the mechanism's).
     pub min_us: f64,
+    /// The longest pulse the servo may be sent.
     pub max_us: f64,
 }
 
@@ -163,8 +165,11 @@ impl ServoCalibration {
 /// A named parameter set the operator can jump to.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct PresetParams {
+    /// Its name, shown when the key is pressed.
     pub name: String,
+    /// The four gait parameters.
     pub gait: GaitParams,
+    /// The gait it swims (Lighthill or sinusoid).
     pub kind: GaitKind,
 }
 
@@ -178,39 +183,62 @@ pub struct FishFile {
     pub builtin: bool,
     /// The text it was parsed from, verbatim (recorded with every run).
     pub text: String,
+    /// `name`, for the interface and the recording.
     pub name: String,
+    /// `servo.model`, for the interface.
     pub servo_model: String,
+    /// The fish's physical description (docs/model.md section 7).
     pub fish: Fish,
+    /// The live simulator's integration step, in seconds.
     pub dt_s: f64,
+    /// Each joint's pulse calibration: joint 1 (head-body), joint 2 (body-tail).
     pub calibration: [ServoCalibration; 2],
+    /// What the operator may set.
     pub limits: OperatorLimits,
+    /// The parameter sets on keys 1 to 9.
     pub presets: Vec<PresetParams>,
 }
 
 /// The fish file shipped with the project, built in so that `robofish` runs from any directory.
 pub const PROTOTYPE_TOML: &str = include_str!("../../profiles/fish-74cm.toml");
+/// The shipped copy's path, for messages (the built-in file names itself by it).
 pub const PROTOTYPE_PATH: &str = "profiles/fish-74cm.toml";
 
 /// The ranges a fish file's physical constants must lie in: wide enough for any fish-sized
 /// robot (a few centimetres to a few metres, grams to hundreds of kilograms), narrow enough that
 /// what passes gives finite dynamics.
 pub struct PhysicalRanges {
+    /// A link's length.
     pub length_m: (f64, f64),
+    /// A link's mass.
     pub mass_kg: (f64, f64),
+    /// A link's side depth.
     pub depth_m: (f64, f64),
+    /// The caudal fin's span (0: no Lighthill force).
     pub fin_span_m: (f64, f64),
+    /// The water's density (0: a vacuum).
     pub density_kg_m3: (f64, f64),
+    /// `C_t` and `C_n`.
     pub drag_coefficient: (f64, f64),
+    /// The servo lag's time constant.
     pub servo_time_constant_s: (f64, f64),
+    /// The servo's top speed.
     pub servo_max_rate_rad_s: (f64, f64),
+    /// The servo's stall torque.
     pub stall_torque_n_m: (f64, f64),
+    /// The steering bias's time constant.
     pub steering_time_constant_s: (f64, f64),
+    /// The navigation's heading gain.
     pub heading_gain: (f64, f64),
+    /// `limits.max_frequency_hz`.
     pub max_frequency_hz: (f64, f64),
+    /// `limits.min_wavelength_m` and `limits.max_wavelength_m`.
     pub wavelength_m: (f64, f64),
+    /// `simulation.dt_s` (further bounded by the fish's own time constants).
     pub dt_s: (f64, f64),
 }
 
+/// The physical ranges (see [`PhysicalRanges`]).
 pub const PHYSICAL_RANGES: PhysicalRanges = PhysicalRanges {
     length_m: (0.02, 3.0),
     mass_kg: (0.01, 200.0),

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! Files the operator edits: the fish description. Parsing is pure (text in, values or a precise
 //! error out); reading from disk is a thin wrapper.
 

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+/// How a parameter moves between two keyframes that set it.
 pub enum Interpolation {
     /// Each value holds until the next keyframe that sets it.
     #[default]
@@ -24,9 +25,11 @@ pub enum Interpolation {
 /// One point of the schedule; a parameter it does not name keeps its value.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Keyframe {
+    /// When, in profile time (seconds from the start).
     pub time_s: f64,
     /// The value of each parameter it names (operator units), in [`Param::ALL`] order.
     values: [Option<f64>; 5],
+    /// The gait from this keyframe on, if it sets one.
     pub gait: Option<GaitKind>,
 }
 
@@ -39,23 +42,31 @@ impl Keyframe {
         }
     }
 
+    /// The value it sets for `p`, if any.
     pub fn get(&self, p: Param) -> Option<f64> {
         self.values[p.index()]
     }
 
+    /// Sets `p` to `v`.
     pub fn set(&mut self, p: Param, v: f64) {
         self.values[p.index()] = Some(v);
     }
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// A gait profile: a timed schedule of operator parameters (docs/profiles.md).
 pub struct Profile {
+    /// Its name, shown while it plays.
     pub name: String,
+    /// What it is for.
     pub description: String,
     /// The fish file it was made for, if it says.
     pub fish: Option<PathBuf>,
+    /// Hold each value until the next keyframe, or move linearly.
     pub interpolation: Interpolation,
+    /// Start again at the end.
     pub looped: bool,
+    /// The keyframes, in time order.
     pub keyframes: Vec<Keyframe>,
 }
 
@@ -86,11 +97,13 @@ struct RawKeyframe {
 }
 
 impl Profile {
+    /// Reads and validates the profile at `path` against the fish and its limits.
     pub fn load(path: &Path, fish: &Fish, limits: &OperatorLimits) -> Result<Self, FileError> {
         let text = super::read::read_text(path)?;
         Self::parse(path, &text, fish, limits)
     }
 
+    /// Validates `text`, the content of `path` (used in messages only), against the fish and its limits.
     pub fn parse(
         path: &Path,
         text: &str,
@@ -290,6 +303,7 @@ pub struct Schedule {
 }
 
 impl Schedule {
+    /// The schedule of `profile`, built once for the ticks to look up.
     pub fn new(profile: &Profile) -> Self {
         let tracks = Param::ALL.map(|p| {
             profile

@@ -17,7 +17,9 @@ const MAX_ITERATIONS: usize = 100;
 /// The fitted link ends: distances behind joint 1 along the head's axis, in metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChordEnds {
+    /// Where link 1 ends: distance behind joint 1 along the head's axis.
     pub s1_m: f64,
+    /// Where link 2 ends (the tail tip), the same way.
     pub s2_m: f64,
 }
 

@@ -6,8 +6,11 @@ use super::gait::GaitShape;
 /// Commanded joint angles `q_jc` and their time derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct JointCommand {
+    /// `q_jc`, each joint's commanded angle.
     pub angle_rad: [f64; 2],
+    /// `q_jc'`.
     pub rate_rad_s: [f64; 2],
+    /// `q_jc''`.
     pub acceleration_rad_s2: [f64; 2],
     /// Whether the joint limit cut the command.
     pub clamped: [bool; 2],

@@ -14,15 +14,18 @@ use nalgebra::{Matrix3, Vector3};
 /// Mass properties per link, computed once from the fish.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MassConstants {
+    /// Each link's mass `m_i`.
     pub mass_kg: [f64; 3],
     /// Sideways added mass `mu_i`.
     pub added_mass_kg: [f64; 3],
     /// `J_i + mu_i l_i^2 / 12`.
     pub inertia_kg_m2: [f64; 3],
+    /// Each link's length `l_i`.
     pub lengths_m: [f64; 3],
 }
 
 impl MassConstants {
+    /// The constants of `fish` (added masses, augmented inertias).
     pub fn new(fish: &Fish) -> Self {
         Self {
             mass_kg: fish.links.map(|l| l.mass_kg),
@@ -193,6 +196,7 @@ pub struct ChainInvariants {
     pub centre_of_mass_m: Vec2,
 }
 
+/// The chain's momentum, angular momentum and kinetic energy (docs/model.md section 8's invariants).
 pub fn invariants(mass: &MassConstants, chain: &Chain) -> ChainInvariants {
     let mut out = ChainInvariants {
         momentum_kg_m_s: Vec2::zeros(),

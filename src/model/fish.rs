@@ -6,7 +6,9 @@ use std::f64::consts::PI;
 /// One rigid link. Its centre of mass is at its midpoint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Link {
+    /// `l_i`.
     pub length_m: f64,
+    /// `m_i`.
     pub mass_kg: f64,
     /// Yaw inertia about the centre of mass.
     pub inertia_kg_m2: f64,
@@ -29,6 +31,7 @@ impl Link {
 /// The surrounding water and the drag coefficients of the resistive model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fluid {
+    /// `rho` (0 is a vacuum: no added mass, no force).
     pub density_kg_m3: f64,
     /// Tangential (skin friction) coefficient `C_t`.
     pub tangential_drag: f64,
@@ -78,10 +81,13 @@ pub struct Fish {
     pub links: [Link; 3],
     /// Caudal fin span at the trailing edge, `s`.
     pub fin_span_m: f64,
+    /// The water.
     pub fluid: Fluid,
+    /// The servos (both joints alike).
     pub servo: ServoSpec,
     /// `q_max`: commands are clamped to `|q| <= q_max`.
     pub joint_limit_rad: f64,
+    /// The steering bias's lag and the navigation's gains.
     pub steering: Steering,
     /// The gait the fish starts with.
     pub default_gait: GaitParams,
@@ -132,6 +138,7 @@ impl Fish {
         [self.links[1].length_m, self.links[2].length_m]
     }
 
+    /// The fish's mass, all links.
     pub fn total_mass_kg(&self) -> f64 {
         self.links.iter().map(|l| l.mass_kg).sum()
     }

@@ -14,6 +14,7 @@ use std::f64::consts::TAU;
 /// What the operator (or navigation) holds constant over one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepInputs {
+    /// `f`, the tail-beat frequency.
     pub frequency_hz: f64,
     /// `b_cmd`, what the bias follows.
     pub bias_command_rad: f64,
@@ -37,35 +38,48 @@ impl StepInputs {
 /// Joint commands held over a step: angles at its start, and the rate they move at.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PrescribedCommand {
+    /// The joint commands `q_jc`.
     pub angle_rad: [f64; 2],
+    /// Their rates `q_jc'`.
     pub rate_rad_s: [f64; 2],
 }
 
 /// Everything computed in one evaluation of the derivative.
 #[derive(Clone, Copy, Debug)]
 pub struct Evaluation {
+    /// The state's time derivative.
     pub rate: StateRate,
+    /// The joint commands at this instant.
     pub command: JointCommand,
     /// Actual joint angles, rates and accelerations (for the ideal servo, the command's).
     pub joint_rad: [f64; 2],
+    /// The joints' rates `q'`.
     pub joint_rate_rad_s: [f64; 2],
+    /// The joints' accelerations `q''`.
     pub joint_acceleration_rad_s2: [f64; 2],
+    /// The links' positions and velocities.
     pub chain: Chain,
+    /// The water's forces and moments on the links.
     pub loads: ExternalLoads,
+    /// The head's and the joints' accelerations solved for.
     pub accelerations: Accelerations,
 }
 
 /// The fish, its fluid model and its servo model, with the constants precomputed.
 #[derive(Clone, Debug)]
 pub struct FishModel {
+    /// The fish described.
     pub fish: Fish,
+    /// Which forces the water exerts.
     pub hydro: HydroModel,
+    /// How the joints follow their commands.
     pub servo: ServoModel,
     mass: MassConstants,
     drag: DragConstants,
 }
 
 impl FishModel {
+    /// The model of `fish` with these choices; its constants computed once.
     pub fn new(fish: Fish, hydro: HydroModel, servo: ServoModel) -> Self {
         Self {
             mass: MassConstants::new(&fish),
@@ -76,6 +90,7 @@ impl FishModel {
         }
     }
 
+    /// The mass constants (masses, added masses, inertias).
     pub fn mass_constants(&self) -> &MassConstants {
         &self.mass
     }

@@ -25,8 +25,10 @@ pub enum GaitKind {
 }
 
 impl GaitKind {
+    /// Both gaits.
     pub const ALL: [GaitKind; 2] = [GaitKind::Lighthill, GaitKind::Sinusoid];
 
+    /// `lighthill` or `sinusoid`, as the flags and files write it.
     pub fn name(self) -> &'static str {
         match self {
             GaitKind::Lighthill => "lighthill",
@@ -62,9 +64,13 @@ impl FromStr for GaitKind {
 /// The parameters that fix the shape of the wave (the frequency and bias only move along it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShapeParams {
+    /// `a_T`, half peak-to-peak at the tail tip, a fraction of BL.
     pub tail_amplitude_bl: f64,
+    /// `lambda`, the propulsive wavelength.
     pub wavelength_m: f64,
+    /// `r = c_2 / c_1`, the envelope's shape.
     pub envelope_ratio: f64,
+    /// Which gait.
     pub gait: GaitKind,
 }
 
@@ -86,18 +92,29 @@ impl ShapeParams {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum GaitError {
     #[error("tail amplitude {value} BL is not allowed: it must be a number from 0 to {max} BL")]
-    Amplitude { value: f64, max: f64 },
+    /// The tail amplitude is beyond what the fitted links can reach.
+    Amplitude {
+        /// The amplitude asked for (BL).
+        value: f64,
+        /// The largest the links reach (BL).
+        max: f64,
+    },
     #[error("wavelength {0} m is not allowed: it must be a positive number of metres")]
+    /// The wavelength is not a positive length.
     Wavelength(f64),
     #[error("envelope ratio {0} is not allowed: it must be a number of at least 0 (c2/c1)")]
+    /// The envelope ratio is negative or not a number.
     EnvelopeRatio(f64),
     #[error(
         "the chord fit cannot follow a wave of tail amplitude {tail_amplitude_bl} BL at wavelength \
          {wavelength_m} m: the wave is too steep for links of this length (lower the amplitude or \
          lengthen the wavelength)"
     )]
+    /// The chord fit has more than one root somewhere over the period: the wave is too steep.
     Unreachable {
+        /// The amplitude asked for.
         tail_amplitude_bl: f64,
+        /// At this wavelength.
         wavelength_m: f64,
     },
 }
@@ -128,7 +145,9 @@ pub fn soft_start(theta_rad: f64) -> Jet {
 /// once here.
 #[derive(Clone, Debug)]
 pub struct GaitShape {
+    /// The parameters it was built from.
     pub params: ShapeParams,
+    /// The body wave they give.
     pub wave: BodyWave,
     link_lengths_m: [f64; 2],
     /// The Lighthill joint angles at full amplitude over one period.
@@ -153,6 +172,7 @@ pub fn max_tail_amplitude_bl(fish: &Fish) -> f64 {
 }
 
 impl GaitShape {
+    /// The gait of `params` on `fish`, checked: refused if the chord fit cannot follow it.
     pub fn new(fish: &Fish, params: ShapeParams) -> Result<Self, GaitError> {
         let max = max_tail_amplitude_bl(fish);
         let a_t = params.tail_amplitude_bl;

@@ -8,6 +8,7 @@ use super::kinematics::{Chain, Vec2, cross};
     Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
 )]
 #[serde(rename_all = "lowercase")]
+/// Which forces the water exerts (docs/model.md section 5).
 pub enum HydroModel {
     /// Resistive drag plus the Lighthill tail force.
     #[default]
@@ -17,6 +18,7 @@ pub enum HydroModel {
 }
 
 impl HydroModel {
+    /// `lighthill` or `resistive`, as the flags write it.
     pub fn name(self) -> &'static str {
         match self {
             HydroModel::Lighthill => "lighthill",
@@ -52,6 +54,7 @@ pub struct DragConstants {
 }
 
 impl DragConstants {
+    /// The drag constants of `fish`.
     pub fn new(fish: &Fish) -> Self {
         let rho = fish.fluid.density_kg_m3;
         let per_link = |f: &dyn Fn(usize) -> f64| [0, 1, 2].map(f);
@@ -76,6 +79,7 @@ impl DragConstants {
 /// Forces of the water on each link, their moments about `c_0`, and their power.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ExternalLoads {
+    /// The force on each link.
     pub force_n: [Vec2; 3],
     /// Moment about the head's centre of mass `c_0`.
     pub moment_n_m: [f64; 3],
@@ -86,16 +90,19 @@ pub struct ExternalLoads {
 }
 
 impl ExternalLoads {
+    /// The sum of the forces.
     pub fn total_force_n(&self) -> Vec2 {
         self.force_n[0] + self.force_n[1] + self.force_n[2]
     }
 
+    /// The sum of the moments about the origin.
     pub fn total_moment_n_m(&self) -> f64 {
         self.moment_n_m.iter().sum()
     }
 }
 
 #[inline]
+/// The water's loads on `chain` under `model`.
 pub fn external_loads(drag: &DragConstants, model: HydroModel, chain: &Chain) -> ExternalLoads {
     let mut loads = ExternalLoads::default();
     for (i, link) in chain.links.iter().enumerate() {

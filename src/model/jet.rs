@@ -11,8 +11,11 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 /// `v + d e + dd e^2 / 2`: a value, its derivative and its second derivative.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Jet {
+    /// The value.
     pub v: f64,
+    /// Its first derivative.
     pub d: f64,
+    /// Its second derivative.
     pub dd: f64,
 }
 
@@ -39,24 +42,28 @@ impl Jet {
     }
 
     #[inline]
+    /// `sin` with its derivatives (chain rule).
     pub fn sin(self) -> Self {
         let (s, c) = self.v.sin_cos();
         self.compose(s, c, -s)
     }
 
     #[inline]
+    /// `cos` with its derivatives.
     pub fn cos(self) -> Self {
         let (s, c) = self.v.sin_cos();
         self.compose(c, -s, -c)
     }
 
     #[inline]
+    /// `1 / x` with its derivatives.
     pub fn recip(self) -> Self {
         let r = 1.0 / self.v;
         self.compose(r, -r * r, 2.0 * r * r * r)
     }
 
     #[inline]
+    /// Multiplied by a constant.
     pub fn scale(self, k: f64) -> Self {
         Self {
             v: self.v * k,

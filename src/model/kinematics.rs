@@ -3,6 +3,7 @@
 
 use nalgebra::Vector2;
 
+/// A point or a vector in the plane, in metres (or its time derivative).
 pub type Vec2 = Vector2<f64>;
 
 /// 2D cross product `a x b = a_x b_y - a_y b_x`.
@@ -22,10 +23,15 @@ pub fn perp(a: Vec2) -> Vec2 {
 pub struct Pose {
     /// Head centre of mass `c_0` in the world.
     pub head_m: Vec2,
+    /// `psi`.
     pub heading_rad: f64,
+    /// The head's centre-of-mass velocity.
     pub head_velocity_m_s: Vec2,
+    /// `psi'`.
     pub heading_rate_rad_s: f64,
+    /// `q_1, q_2`.
     pub joint_rad: [f64; 2],
+    /// `q_1', q_2'`.
     pub joint_rate_rad_s: [f64; 2],
 }
 
@@ -49,16 +55,20 @@ pub struct LinkMotion {
 /// The whole chain at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Chain {
+    /// The head's centre of mass.
     pub head_m: Vec2,
+    /// Each link's motion.
     pub links: [LinkMotion; 3],
     /// Joints 1 and 2 relative to `c_0`.
     pub joints_m: [Vec2; 2],
     /// Tail tip `p_T` relative to `c_0`.
     pub tail_tip_m: Vec2,
+    /// `p_T'`.
     pub tail_tip_velocity_m_s: Vec2,
 }
 
 impl Chain {
+    /// The chain of links of `lengths_m` in `pose`.
     pub fn new(lengths_m: [f64; 3], pose: &Pose) -> Self {
         let [l0, l1, l2] = lengths_m;
         let [q1, q2] = pose.joint_rad;
@@ -118,6 +128,7 @@ impl Chain {
         self.head_m + self.links[i].centre_m
     }
 
+    /// `p_T` in the world frame.
     pub fn tail_tip_world_m(&self) -> Vec2 {
         self.head_m + self.tail_tip_m
     }

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! The pure model of the fish: no I/O, no clock. Time is always a parameter.
 
 pub mod chord_fit;

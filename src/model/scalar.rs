@@ -4,6 +4,7 @@
 use super::jet::Jet;
 use std::ops::{Add, Div, Mul, Sub};
 
+/// What the chord fit and the wave compute with: plain `f64`, or a [`super::jet::Jet`] carrying derivatives.
 pub trait Scalar:
     Copy
     + Add<Output = Self>
@@ -14,7 +15,9 @@ pub trait Scalar:
     + Add<f64, Output = Self>
     + Sub<f64, Output = Self>
 {
+    /// The sine.
     fn sin(self) -> Self;
+    /// The cosine.
     fn cos(self) -> Self;
 }
 

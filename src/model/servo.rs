@@ -7,6 +7,7 @@ use super::fish::ServoSpec;
     Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
 )]
 #[serde(rename_all = "lowercase")]
+/// How the joints follow their commands (docs/model.md section 3).
 pub enum ServoModel {
     /// `q' = w_max tanh((q_c - q) / (tau_s w_max))`.
     #[default]
@@ -16,6 +17,7 @@ pub enum ServoModel {
 }
 
 impl ServoModel {
+    /// `lag` or `ideal`, as the flags write it.
     pub fn name(self) -> &'static str {
         match self {
             ServoModel::Lag => "lag",

@@ -8,12 +8,17 @@ use serde::Serialize;
 /// The operator's parameters for a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SwimSettings {
+    /// The tail-beat frequency `f`.
     pub frequency_hz: f64,
+    /// `a_T`, a fraction of BL.
     pub tail_amplitude_bl: f64,
+    /// `lambda`.
     pub wavelength_m: f64,
+    /// `c_2 / c_1`.
     pub envelope_ratio: f64,
     /// Steering command `b_cmd` (ignored when navigating).
     pub steering_rad: f64,
+    /// Which gait.
     pub gait: GaitKind,
 }
 
@@ -45,6 +50,7 @@ impl SwimSettings {
         }
     }
 
+    /// The parameters that set the wave's shape (not the frequency, not the steering).
     pub fn shape(&self) -> ShapeParams {
         ShapeParams {
             tail_amplitude_bl: self.tail_amplitude_bl,
@@ -69,8 +75,11 @@ pub const WAVELENGTH_RANGE_M: (f64, f64) = (0.05, 100.0);
 
 /// How fast the applied parameters follow their targets.
 pub const FREQUENCY_RAMP_HZ_PER_S: f64 = 1.0;
+/// How fast the applied amplitude follows its target.
 pub const AMPLITUDE_RAMP_BL_PER_S: f64 = 0.1;
+/// How fast the applied wavelength follows its target.
 pub const WAVELENGTH_RAMP_M_PER_S: f64 = 2.0;
+/// How fast the applied envelope ratio follows its target.
 pub const ENVELOPE_RAMP_PER_S: f64 = 2.0;
 /// Steering commands change this fast (the bias itself then follows with `tau_b`).
 pub const STEERING_RAMP_RAD_PER_S: f64 = 0.5;
@@ -78,24 +87,35 @@ pub const STEERING_RAMP_RAD_PER_S: f64 = 0.5;
 /// What the operator may set, and how far.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct OperatorLimits {
+    /// The highest tail-beat frequency.
     pub max_frequency_hz: f64,
+    /// The largest tail amplitude.
     pub max_tail_amplitude_bl: f64,
+    /// The shortest wavelength.
     pub min_wavelength_m: f64,
+    /// The longest wavelength.
     pub max_wavelength_m: f64,
+    /// The largest steering bias either way.
     pub max_steering_rad: f64,
 }
 
 /// The parameters the operator tunes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum Param {
+    /// The tail-beat frequency (Hz).
     Frequency,
+    /// The tail amplitude (BL).
     Amplitude,
+    /// The propulsive wavelength (m).
     Wavelength,
+    /// The envelope ratio `c_2 / c_1`.
     EnvelopeRatio,
+    /// The steering bias (degrees).
     Steering,
 }
 
 impl Param {
+    /// Every parameter, in the interface's order.
     pub const ALL: [Param; 5] = [
         Param::Frequency,
         Param::Amplitude,
@@ -104,6 +124,7 @@ impl Param {
         Param::Steering,
     ];
 
+    /// The short name the interface shows.
     pub fn name(self) -> &'static str {
         match self {
             Param::Frequency => "TBF",
@@ -152,6 +173,7 @@ impl Param {
         }
     }
 
+    /// Sets the value, given in the unit shown to the operator.
     pub fn set(self, s: &mut SwimSettings, v: f64) {
         match self {
             Param::Frequency => s.frequency_hz = v,
@@ -221,6 +243,7 @@ impl Param {
         }
     }
 
+    /// The unit shown to the operator.
     pub fn unit(self) -> &'static str {
         match self {
             Param::Frequency => "Hz",

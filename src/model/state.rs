@@ -8,8 +8,11 @@ use std::ops::{Add, Mul};
 pub struct State {
     /// Head centre of mass `c_0 = (x, y)`.
     pub head_m: Vec2,
+    /// `psi`.
     pub heading_rad: f64,
+    /// The head's centre-of-mass velocity.
     pub head_velocity_m_s: Vec2,
+    /// `psi'`.
     pub heading_rate_rad_s: f64,
     /// Actual joint angles (the servos' outputs).
     pub joint_rad: [f64; 2],
@@ -54,12 +57,19 @@ impl State {
 /// The time derivative of [`State`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StateRate {
+    /// `x', y'`.
     pub head_velocity_m_s: Vec2,
+    /// `psi'`.
     pub heading_rate_rad_s: f64,
+    /// `x'', y''`.
     pub head_acceleration_m_s2: Vec2,
+    /// `psi''`.
     pub heading_acceleration_rad_s2: f64,
+    /// `q_1', q_2'`.
     pub joint_rate_rad_s: [f64; 2],
+    /// `theta' = 2 pi f`.
     pub phase_rate_rad_s: f64,
+    /// `b' = (b_cmd - b) / tau_b`.
     pub bias_rate_rad_s: f64,
 }
 

@@ -11,6 +11,7 @@ use std::f64::consts::PI;
 /// [`BodyWave::lateral_m`] as `amplitude_scale` (the wave is linear in its amplitude).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyWave {
+    /// BL: `h` is scaled by it.
     pub body_length_m: f64,
     /// `k = 2 pi / lambda`.
     pub wavenumber_rad_per_m: f64,
@@ -69,9 +70,13 @@ impl BodyWave {
 /// Where the target wave is drawn: joint 1 and the head's axes in the world, and the phase.
 #[derive(Clone, Copy, Debug)]
 pub struct WaveFrame {
+    /// Joint 1 in the world frame.
     pub joint1_m: super::Vec2,
+    /// The head's forward axis `e_0`.
     pub forward: super::Vec2,
+    /// The head's left axis `n_0`.
     pub left: super::Vec2,
+    /// The wave's phase `theta`.
     pub theta_rad: f64,
 }
 

@@ -96,16 +96,22 @@ pub fn encode_frame_bytes(
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum FrameError {
     #[error("frame longer than {MAX_PACKET} bytes")]
+    /// Longer than any frame of the protocol.
     TooLong,
     #[error("bad COBS encoding")]
+    /// The COBS encoding is broken.
     Cobs,
     #[error("frame of {0} bytes is shorter than a header and CRC")]
+    /// Fewer bytes than a header and a CRC.
     TooShort(usize),
     #[error("CRC mismatch")]
+    /// The CRC does not match.
     Crc,
     #[error("protocol version {0}, expected {PROTOCOL_VERSION}")]
+    /// Another protocol version.
     Version(u8),
     #[error(transparent)]
+    /// The frame is whole but its body is not a message.
     Body(#[from] BodyError),
 }
 
@@ -115,7 +121,9 @@ pub struct FrameDecoder {
     buffer: Vec<u8>,
     /// Dropping bytes until the next delimiter (after an over-long frame).
     skipping: bool,
+    /// Frames rejected so far.
     pub errors: u64,
+    /// Frames decoded so far.
     pub frames: u64,
 }
 

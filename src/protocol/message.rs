@@ -3,17 +3,24 @@
 /// Per-joint pulse limits the board enforces whatever the host sends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct JointLimits {
+    /// The shortest pulse the board drives.
     pub min_us: u16,
+    /// The longest.
     pub max_us: u16,
+    /// Where it holds a joint at rest.
     pub neutral_us: u16,
 }
 
 /// The board introduces itself after reset.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Hello {
+    /// The firmware's major version.
     pub firmware_major: u8,
+    /// The firmware's minor version.
     pub firmware_minor: u8,
+    /// The protocol version it speaks.
     pub protocol: u8,
+    /// Each joint's pulse limits.
     pub joints: Vec<JointLimits>,
 }
 
@@ -28,7 +35,9 @@ pub struct Telemetry {
     pub pulses_us: Vec<u16>,
     /// Frames rejected (bad COBS, CRC, version, length) since boot.
     pub rx_errors: u16,
+    /// The board is armed (it follows set-points).
     pub armed: bool,
+    /// An E-STOP is latched (until the next ARM).
     pub estop_latched: bool,
     /// The receive watchdog has fired since the last ARM.
     pub watchdog_tripped: bool,
@@ -39,17 +48,24 @@ pub struct Telemetry {
 }
 
 #[derive(Clone, Debug, PartialEq, Eq)]
+/// Every message of the protocol (docs/protocol.md).
 pub enum Message {
+    /// Board to host, at boot and until the first valid frame: who it is and its limits.
     Hello(Hello),
     /// Host to board: one pulse per joint, in microseconds.
     Setpoint(Vec<u16>),
     /// Host to board: keeps the link alive; the time comes back in telemetry.
     Heartbeat {
+        /// The host's clock, echoed in TELEMETRY for the round trip.
         host_time_ms: u32,
     },
+    /// Host to board: follow set-points from now on.
     Arm,
+    /// Host to board: neutral, ignore set-points.
     Disarm,
+    /// Host to board: neutral at once, latched until ARM.
     EStop,
+    /// Board to host: its state, after every valid frame and at least every 100 ms.
     Telemetry(Telemetry),
 }
 
@@ -65,9 +81,16 @@ const TELEMETRY: u8 = 0x20;
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum BodyError {
     #[error("unknown message type 0x{0:02x}")]
+    /// A message type the protocol does not have.
     UnknownType(u8),
     #[error("message type 0x{kind:02x} with a body of {len} bytes")]
-    Length { kind: u8, len: usize },
+    /// A body of the wrong length for its type.
+    Length {
+        /// The message type.
+        kind: u8,
+        /// The body's length in bytes.
+        len: usize,
+    },
 }
 
 fn u16_at(b: &[u8], i: usize) -> u16 {
@@ -90,6 +113,7 @@ pub fn write_setpoint_body(pulses_us: &[u16], b: &mut impl Extend<u8>) {
 pub const SETPOINT_KIND: u8 = SETPOINT;
 
 impl Message {
+    /// The type byte of this message.
     pub fn kind(&self) -> u8 {
         match self {
             Message::Hello(_) => HELLO,
@@ -102,6 +126,7 @@ impl Message {
         }
     }
 
+    /// The body's bytes.
     pub fn body(&self) -> Vec<u8> {
         let mut b = vec![];
         self.write_body(&mut b);
@@ -144,6 +169,7 @@ impl Message {
         }
     }
 
+    /// The message of type `kind` with body `b`.
     pub fn parse(kind: u8, b: &[u8]) -> Result<Self, BodyError> {
         let len_error = || BodyError::Length { kind, len: b.len() };
         let need = |n: usize| {

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! The serial protocol between the host and the Arduino (documented in `docs/protocol.md`):
 //! COBS-framed packets, each `[version][type][seq lo][seq hi][body...][crc lo][crc hi]`, with a
 //! CRC-16/CCITT-FALSE over everything before it, terminated by a zero byte. A receiver
@@ -22,4 +23,5 @@ pub const BAUD: u32 = 115_200;
 /// The pulse widths any hobby servo takes, in microseconds: the widest a calibration may hold,
 /// and the range a calibration jog moves in.
 pub const SERVO_PULSE_MIN_US: f64 = 500.0;
+/// The longest servo pulse anything may ask for.
 pub const SERVO_PULSE_MAX_US: f64 = 2500.0;

@@ -158,7 +158,7 @@ const CHECKS: [Check; 7] = [
     },
 ];
 
-/// Every claim of [`CHECKS`], judged on what was run (a study not run says so).
+/// Every claim of `CHECKS`, judged on what was run (a study not run says so).
 pub fn evaluate(r: &StudyResults) -> Vec<Claim> {
     CHECKS
         .iter()

@@ -21,7 +21,7 @@ pub const HELLO_TIMEOUT: Duration = Duration::from_secs(3);
 pub const RECONNECT_EVERY: Duration = Duration::from_millis(500);
 
 /// What the board last said, as the control loop sees it. The reader thread never touches
-/// this: it sends [`Update`]s, and the loop applies them at the start of its tick, so the loop
+/// this: it sends `Update`s, and the loop applies them at the start of its tick, so the loop
 /// takes no lock that a thread of normal priority could be holding.
 #[derive(Debug, Default)]
 pub struct LinkView {
