@@ -75,7 +75,7 @@ while kill -0 "$HEADLESS" 2>/dev/null; do
     printf '%6d s  live session: closing its terminal (SIGHUP), memory %s\n' "$t" "$(rss "$LIVE")"
     tmux -L "$TMUX_SERVER" kill-server
     while kill -0 "$LIVE" 2>/dev/null; do sleep 0.5; done
-    kill_viewer INT
+    kill_viewer TERM
     live_ended=1
   fi
   sleep 5

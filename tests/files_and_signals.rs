@@ -8,7 +8,6 @@ use common::{
     finish_within, output_text, robofish_in, signal, spawn_robofish, temp_dir, wait_until,
 };
 use robofish::recording::reader::RecordingData;
-use std::os::unix::fs::FileTypeExt as _;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -54,6 +53,11 @@ fn null_device(dir: &Path) -> Option<PathBuf> {
     // SAFETY: a path in the test's own directory; makedev(1, 3) is /dev/null's number.
     let made = unsafe { libc::mknod(c.as_ptr(), libc::S_IFCHR | 0o666, libc::makedev(1, 3)) };
     (made == 0).then_some(node)
+}
+
+/// What is at `path` (without following a link).
+fn kind(path: &Path) -> &'static str {
+    robofish::platform::file_kind(std::fs::symlink_metadata(path).unwrap().file_type())
 }
 
 fn mkfifo(path: &Path) {
@@ -122,38 +126,14 @@ fn a_recording_never_replaces_a_device_a_link_or_a_fifo() {
         }
     }
     assert_eq!(std::fs::read(&target).unwrap(), b"someone's data");
-    assert!(
-        std::fs::symlink_metadata(&link)
-            .unwrap()
-            .file_type()
-            .is_symlink()
-    );
-    assert!(
-        std::fs::symlink_metadata(&stdout_like)
-            .unwrap()
-            .file_type()
-            .is_symlink()
-    );
-    assert!(
-        std::fs::symlink_metadata(&fifo)
-            .unwrap()
-            .file_type()
-            .is_fifo()
-    );
+    // Each is still what it was.
+    assert_eq!(kind(&link), "a symbolic link");
+    assert_eq!(kind(&stdout_like), "a symbolic link");
+    assert_eq!(kind(&fifo), "a FIFO (named pipe)");
     if let Some(n) = &null {
-        assert!(
-            std::fs::symlink_metadata(n)
-                .unwrap()
-                .file_type()
-                .is_char_device()
-        );
+        assert_eq!(kind(n), "a character device");
     }
-    assert!(
-        std::fs::symlink_metadata("/dev/null")
-            .unwrap()
-            .file_type()
-            .is_char_device()
-    );
+    assert_eq!(kind(Path::new("/dev/null")), "a character device");
     assert_eq!(
         reader.join().unwrap(),
         0,
@@ -188,12 +168,7 @@ fn emulate_never_removes_what_is_not_its_own_link() {
     }
     assert_eq!(std::fs::read(&file).unwrap(), b"keep me");
     if let Some(n) = &null {
-        assert!(
-            std::fs::symlink_metadata(n)
-                .unwrap()
-                .file_type()
-                .is_char_device()
-        );
+        assert_eq!(kind(n), "a character device");
     }
     // A live board's link is not taken over by a second one; a dead board's is.
     let port = dir.join("port");
@@ -490,7 +465,7 @@ fn a_viewer_that_never_answers_never_holds_up_the_run_or_its_file() {
     // Python's wrapper and the viewer's binary in a group of their own: SIGSTOP freezes the
     // viewer itself.
     let mut viewer = std::process::Command::new("rerun");
-    std::os::unix::process::CommandExt::process_group(&mut viewer, 0);
+    common::own_group_default_signals(&mut viewer);
     let mut viewer = viewer
         .args(["--port", &port.to_string(), "--save"])
         .arg(dir.join("received.rrd"))

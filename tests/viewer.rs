@@ -25,10 +25,8 @@ fn rerun_cli() -> Command {
         "these tests need the Rerun viewer 0.36.3 on the PATH: pip install {VIEWER} \
          (or run .ci/test-deps); found {version:?}"
     );
-    // `rerun` is Python's wrapper around the viewer's binary: the two get a process group of
-    // their own, so a signal reaches the viewer itself, not only its wrapper.
     let mut c = Command::new("rerun");
-    std::os::unix::process::CommandExt::process_group(&mut c, 0);
+    common::own_group_default_signals(&mut c);
     c
 }
 

@@ -5,6 +5,27 @@
 pub mod clock;
 pub mod priority;
 
+/// What kind of thing a file is, for a message that refuses it: `a symbolic link`,
+/// `a directory`, `a character device`, `a FIFO (named pipe)`, ... (`a file` for a regular one).
+pub fn file_kind(file_type: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if file_type.is_symlink() {
+        "a symbolic link"
+    } else if file_type.is_dir() {
+        "a directory"
+    } else if file_type.is_char_device() {
+        "a character device"
+    } else if file_type.is_block_device() {
+        "a block device"
+    } else if file_type.is_fifo() {
+        "a FIFO (named pipe)"
+    } else if file_type.is_socket() {
+        "a socket"
+    } else {
+        "a file"
+    }
+}
+
 /// The command line this process was started with, as far as it can be shown: an argument
 /// that is not UTF-8 (a path can be any bytes) is kept with its bad bytes replaced, never a
 /// panic.

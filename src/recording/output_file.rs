@@ -60,26 +60,6 @@ pub struct OwnedFile {
     inode: u64,
 }
 
-/// What kind of thing a non-regular file is, for the message.
-fn kind_of(file_type: std::fs::FileType) -> &'static str {
-    use std::os::unix::fs::FileTypeExt;
-    if file_type.is_symlink() {
-        "a symbolic link"
-    } else if file_type.is_dir() {
-        "a directory"
-    } else if file_type.is_char_device() {
-        "a character device"
-    } else if file_type.is_block_device() {
-        "a block device"
-    } else if file_type.is_fifo() {
-        "a FIFO (named pipe)"
-    } else if file_type.is_socket() {
-        "a socket"
-    } else {
-        "not a regular file"
-    }
-}
-
 /// Takes an exclusive lock on `file` without waiting; false if another process holds one.
 fn try_lock(file: &File) -> std::io::Result<bool> {
     use std::os::fd::AsRawFd;
@@ -120,7 +100,7 @@ impl OwnedFile {
             Ok(meta) if !meta.file_type().is_file() => {
                 return Err(PathRefused::NotRegular {
                     path: path.to_path_buf(),
-                    kind: kind_of(meta.file_type()),
+                    kind: crate::platform::file_kind(meta.file_type()),
                 });
             }
             Ok(_) if existing == Existing::Refuse => {

@@ -312,7 +312,16 @@ impl Recorder {
                 ..rerun::log::ChunkBatcherConfig::DEFAULT
             },
         );
-        let file_sink = rerun::sink::FileSink::new(&path).map_err(|e| open_error(&e))?;
+        // No footer while the run goes: Rerun's footer keeps every chunk's metadata in memory
+        // until the end (about 130 MB an hour at 50 Hz, rerun-io/rerun#12623). The compaction
+        // at the end writes the file again with its footer.
+        let file_sink = rerun::sink::FileSink::with_options(
+            &path,
+            rerun::sink::FileSinkOptions {
+                write_footer: false,
+            },
+        )
+        .map_err(|e| open_error(&e))?;
         let (rec, viewer) = match viewer {
             Some((uri, url, address)) => {
                 let (sink, link) = viewer_stream::start(uri, &url, address, notices.clone())
@@ -399,8 +408,18 @@ fn compact_finished(file: &mut OwnedFile) -> Option<String> {
         let len = f.metadata()?.len();
         super::framing::scan(&mut f, len)
     });
+    // As written (before compaction) a file has every record but no end-of-stream marker and
+    // footer: those are the compaction's to write.
     let state = match scanned {
         Ok(Ok(scan)) if scan.finished && scan.damage.is_none() => "is complete".to_string(),
+        Ok(Ok(scan))
+            if matches!(&scan.damage, Some(super::framing::Damage::CutShort { offset, .. })
+                if *offset == std::fs::metadata(&file.path).map_or(0, |m| m.len())) =>
+        {
+            "holds every record, but without the end-of-stream marker and footer that the \
+             compaction writes (readable as a file cut short at its very end)"
+                .to_string()
+        }
         Ok(Ok(scan)) => match scan.damage {
             Some(d) => format!("is damaged ({d})"),
             None => "is not finished".to_string(),

@@ -117,26 +117,17 @@ fn claim_path(path: &Path) -> std::io::Result<()> {
         }
     };
     if !meta.file_type().is_symlink() {
-        use std::os::unix::fs::FileTypeExt;
-        let t = meta.file_type();
-        let kind = if t.is_dir() {
-            "a directory"
-        } else if t.is_char_device() {
-            "a character device (a real serial port?)"
-        } else if t.is_block_device() {
-            "a block device"
-        } else if t.is_fifo() {
-            "a FIFO"
-        } else if t.is_socket() {
-            "a socket"
+        let kind = crate::platform::file_kind(meta.file_type());
+        let hint = if kind == "a character device" {
+            " (a real serial port?)"
         } else {
-            "a file"
+            ""
         };
         return Err(Error::new(
             ErrorKind::AlreadyExists,
             format!(
-                "{} is {kind}: a virtual board publishes its port only where nothing is (or \
-                 where a board that stopped left its link); give another --path",
+                "{} is {kind}{hint}: a virtual board publishes its port only where nothing is \
+                 (or where a board that stopped left its link); give another --path",
                 path.display()
             ),
         ));

@@ -137,3 +137,22 @@ pub fn signal(pid: u32, signal: &str) {
         .unwrap();
     assert!(ok.success(), "kill -{signal} {pid}");
 }
+
+/// `command` in a process group of its own (so a signal to the group reaches a wrapper and what
+/// it runs, as `rerun`, Python's wrapper around the viewer's binary) and with SIGINT and SIGTERM
+/// at their default actions: a test run in the background inherits SIGINT ignored, and Python
+/// (the wrapper) keeps an ignored SIGINT ignored, so Ctrl-C would never reach the viewer.
+pub fn own_group_default_signals(
+    command: &mut std::process::Command,
+) -> &mut std::process::Command {
+    use std::os::unix::process::CommandExt as _;
+    command.process_group(0);
+    // SAFETY: between fork and exec only async-signal-safe calls: signal(2).
+    unsafe {
+        command.pre_exec(|| {
+            libc::signal(libc::SIGINT, libc::SIG_DFL);
+            libc::signal(libc::SIGTERM, libc::SIG_DFL);
+            Ok(())
+        })
+    }
+}
