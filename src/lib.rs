@@ -11,7 +11,8 @@
 //! 3. [`sim`]: running the model over time and its report; [`tank`]: the board's side of the
 //!    serial link (the emulated board, the link's health).
 //! 4. [`backends`]: the one trait for the simulated fish and the robot; [`recording`]: the
-//!    Rerun writer thread, schema, reader and inspection; [`study`]: the paper's studies.
+//!    Rerun writer thread, schema, reader and inspection; [`study`]: the paper's studies;
+//!    [`vision`]: the overhead camera (frame sources, markers, the floor, the fish's pose).
 //! 5. [`live`]: the [`live::Stepper`] that advances a tick, and the real-time control loop;
 //!    [`optimize`]: the best gait under the servos' limits, searched on the simulator.
 //! 6. [`tui`]: the live interface (state + update + view).
@@ -31,3 +32,4 @@ pub mod sim;
 pub mod study;
 pub mod tank;
 pub mod tui;
+pub mod vision;

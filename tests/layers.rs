@@ -16,6 +16,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("backends", 4),
     ("recording", 4),
     ("study", 4),
+    ("vision", 4),
     ("live", 5),
     ("optimize", 5),
     ("tui", 6),

@@ -1,6 +1,7 @@
 //! The command line: one subcommand per thing an operator or researcher does.
 
 pub mod args;
+pub mod camera_cmd;
 pub mod optimize_cmd;
 pub mod output;
 pub mod output_dir;
@@ -46,6 +47,8 @@ pub enum Command {
     Study(study_cmd::StudyArgs),
     /// The best gait under the servos' limits: fastest, cheapest at a speed, or the front.
     Optimize(optimize_cmd::OptimizeArgs),
+    /// The overhead camera: calibrate the tank's floor, track the fish in a video.
+    Camera(camera_cmd::CameraArgs),
 }
 
 /// An error in what the user asked for: reported with exit code 2, like clap's own.
@@ -66,6 +69,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Optimize(args)) => optimize_cmd::run(args),
         Some(Command::Play(args)) => play_cmd::run(args),
         Some(Command::Profile(args)) => profile_cmd::run(args),
+        Some(Command::Camera(args)) => camera_cmd::run(args),
         None => run(Cli::parse_from(["robofish", "sim"])),
     }
 }

@@ -34,6 +34,17 @@ struct RawFile {
     servo_calibration: Vec<RawCalibration>,
     #[serde(default)]
     presets: Vec<RawPreset>,
+    camera: Option<RawMarkers>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMarkers {
+    head_tag: Spanned<i64>,
+    tail_tag: Spanned<i64>,
+    tag_size_m: Num,
+    head_tag_offset_m: Num,
+    tail_tag_offset_m: Num,
 }
 
 #[derive(Deserialize)]
@@ -162,6 +173,21 @@ impl ServoCalibration {
     }
 }
 
+/// The fish's markers for the overhead camera: which AprilTag tag36h11 is where.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct FishMarkers {
+    /// The tag on the head.
+    pub head_tag: u32,
+    /// The tag on the tail link.
+    pub tail_tag: u32,
+    /// Both tags' size (the black border's width), m.
+    pub tag_size_m: f64,
+    /// The head tag's centre along the head from the head's centre, toward the nose (m).
+    pub head_tag_offset_m: f64,
+    /// The tail tag's centre along the tail link from its centre, toward the head (m).
+    pub tail_tag_offset_m: f64,
+}
+
 /// A named parameter set the operator can jump to.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct PresetParams {
@@ -197,6 +223,8 @@ pub struct FishFile {
     pub limits: OperatorLimits,
     /// The parameter sets on keys 1 to 9.
     pub presets: Vec<PresetParams>,
+    /// The markers the overhead camera tracks, if the fish carries them (`[camera]`).
+    pub markers: Option<FishMarkers>,
 }
 
 /// The fish file shipped with the project, built in so that `robofish` runs from any directory.
@@ -684,6 +712,55 @@ impl Checker<'_> {
             .map_err(|e| self.shape_error(key, raw, e))
     }
 
+    /// `[camera]`: two different tags, of a size and at offsets that fit on their links.
+    fn markers(&self, m: &RawMarkers, fish: &Fish) -> Result<FishMarkers, FileError> {
+        let tag = |key: &str, v: &Spanned<i64>| -> Result<u32, FileError> {
+            let id = *v.get_ref();
+            if (0..587).contains(&id) {
+                Ok(id as u32)
+            } else {
+                Err(FileError::invalid(
+                    self.path,
+                    self.text,
+                    v.span(),
+                    format!("camera.{key}"),
+                    id,
+                    "it must be a tag36h11 id, from 0 to 586",
+                ))
+            }
+        };
+        let head_tag = tag("head_tag", &m.head_tag)?;
+        let tail_tag = tag("tail_tag", &m.tail_tag)?;
+        if head_tag == tail_tag {
+            return Err(FileError::invalid(
+                self.path,
+                self.text,
+                m.tail_tag.span(),
+                "camera.tail_tag",
+                tail_tag,
+                "it must be another tag than camera.head_tag: the two are told apart by id",
+            ));
+        }
+        let tag_size_m = self.within("camera.tag_size_m", &m.tag_size_m, 0.005, 0.5, "m")?;
+        let offset = |key: &str, v: &Num, link: usize| {
+            let half = fish.links[link].length_m / 2.0;
+            self.within(
+                &format!("camera.{key}"),
+                v,
+                -half,
+                half,
+                "m (within the link)",
+            )
+        };
+        Ok(FishMarkers {
+            head_tag,
+            tail_tag,
+            tag_size_m,
+            head_tag_offset_m: offset("head_tag_offset_m", &m.head_tag_offset_m, 0)?,
+            tail_tag_offset_m: offset("tail_tag_offset_m", &m.tail_tag_offset_m, 2)?,
+        })
+    }
+
     /// The presets (keys 1 to 9): each a gait within the limits that the chord fit follows.
     fn presets(
         &self,
@@ -783,6 +860,11 @@ impl FishFile {
         c.swimmable("gait", &raw.gait, default_gait, &fish)?;
         let calibration = Self::calibration(&c, &raw.servo_calibration, text, path)?;
         let presets = c.presets(&raw.presets, &fish, &limits)?;
+        let markers = raw
+            .camera
+            .as_ref()
+            .map(|m| c.markers(m, &fish))
+            .transpose()?;
         Ok(Self {
             path: path.to_path_buf(),
             builtin: false,
@@ -797,6 +879,7 @@ impl FishFile {
             calibration,
             limits,
             presets,
+            markers,
         })
     }
 

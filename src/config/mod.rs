@@ -6,7 +6,8 @@ pub mod error;
 pub mod fish_file;
 pub mod profile;
 pub mod read;
+pub mod tank_file;
 pub mod write;
 
 pub use error::FileError;
-pub use fish_file::{FishFile, PresetParams, ServoCalibration};
+pub use fish_file::{FishFile, FishMarkers, PresetParams, ServoCalibration};

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod boards;
+pub mod camera_rig;
 pub mod harness;
 pub mod tmux;
 

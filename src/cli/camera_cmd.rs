@@ -1,0 +1,397 @@
+//! `robofish camera`: calibrate the tank's floor from what the camera sees, and track the fish
+//! in a video or a folder of images to a CSV of measured poses.
+
+use super::UsageError;
+use super::args::load_fish;
+use super::output::outln;
+use crate::config::tank_file::{TankFile, with_calibration};
+use crate::vision::detect::TagDetector;
+use crate::vision::floor::{FloorMap, ImagePointOnFloor, calibrate};
+use crate::vision::pose::Measurement;
+use crate::vision::source::{CameraSpec, FrameSource, open_file_source};
+use crate::vision::tracker::Tracker;
+use crate::vision::{Frame, MeasuredPose};
+use clap::{Args, Subcommand};
+use nalgebra::Vector2;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, Args)]
+pub struct CameraArgs {
+    #[command(subcommand)]
+    pub command: CameraCommand,
+}
+
+#[derive(Clone, Debug, Subcommand)]
+pub enum CameraCommand {
+    /// Map the image to the tank's floor (a homography from pixels to metres), from the tank
+    /// file's corner tags seen in a frame, or from four or more points given by hand; written
+    /// into the tank file's [calibration]
+    Calibrate {
+        /// The tank file (tank.toml): the corner tags, the markers' height, the lens if known
+        #[arg(long, value_name = "FILE")]
+        tank: PathBuf,
+        /// What the camera sees: an image (PNG or JPEG), a video, or a folder of images (its
+        /// first frame is used)
+        #[arg(long, value_name = "SOURCE")]
+        from: PathBuf,
+        /// Points by hand instead of the corner tags: `PX,PY=X,Y;...`, pixels to tank metres,
+        /// at least four, no three on a line
+        #[arg(long, value_name = "POINTS")]
+        points: Option<String>,
+        /// Write the calibrated tank file here (a new file) instead of into --tank
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Only report the calibration; write nothing
+        #[arg(long)]
+        dry_run: bool,
+    },
+    /// Track the fish in a video or a folder of images: one CSV row a frame, lost frames
+    /// marked, never guessed
+    Track {
+        /// A video file, or a folder of numbered images (with --fps)
+        source: PathBuf,
+        /// The calibrated tank file
+        #[arg(long, value_name = "FILE")]
+        tank: PathBuf,
+        /// The fish file with its [camera] markers [default: the built-in prototype]
+        #[arg(long, value_name = "FILE")]
+        fish: Option<PathBuf>,
+        /// Frames a second of a folder of images
+        #[arg(long)]
+        fps: Option<f64>,
+        /// The CSV to write (a new file)
+        #[arg(short, long, value_name = "FILE")]
+        out: PathBuf,
+        /// Overwrite a file already at --out
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+pub fn run(args: CameraArgs) -> anyhow::Result<()> {
+    match args.command {
+        CameraCommand::Calibrate {
+            tank,
+            from,
+            points,
+            out,
+            dry_run,
+        } => calibrate_cmd(&tank, &from, points.as_deref(), out.as_deref(), dry_run),
+        CameraCommand::Track {
+            source,
+            tank,
+            fish,
+            fps,
+            out,
+            force,
+        } => track_cmd(&source, &tank, fish.as_deref(), fps, &out, force),
+    }
+}
+
+fn load_tank(path: &Path) -> Result<TankFile, UsageError> {
+    TankFile::load(path).map_err(|e| UsageError(e.to_string()))
+}
+
+/// The first frame of an image, a video or a folder.
+fn first_frame(source: &Path) -> anyhow::Result<Frame> {
+    let is_image = source
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg"));
+    if is_image && source.is_file() {
+        let image = image::open(source).map_err(|e| {
+            UsageError(format!(
+                "{}: not an image that can be read: {e}",
+                source.display()
+            ))
+        })?;
+        let (w, h) = (image.width() as usize, image.height() as usize);
+        return Ok(Frame {
+            width: w,
+            height: h,
+            pixels: image.to_luma8().into_raw(),
+            time_s: 0.0,
+            index: 0,
+        });
+    }
+    let spec = CameraSpec::parse(&source.to_string_lossy(), Some(1.0))
+        .map_err(|e| UsageError(e.to_string()))?;
+    let mut frames = open_file_source(&spec).map_err(|e| UsageError(e.to_string()))?;
+    frames
+        .next_frame()
+        .map_err(|e| UsageError(e.to_string()))?
+        .ok_or_else(|| UsageError(format!("{}: it has no frames", source.display())).into())
+}
+
+/// `PX,PY=X,Y;...`.
+fn parse_points(text: &str) -> Result<Vec<ImagePointOnFloor>, UsageError> {
+    let pair = |s: &str| -> Option<Vector2<f64>> {
+        let (a, b) = s.split_once(',')?;
+        let (a, b) = (a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?);
+        (a.is_finite() && b.is_finite()).then(|| Vector2::new(a, b))
+    };
+    let points: Vec<_> = text
+        .split(';')
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| {
+            let (px, m) = p.split_once('=').ok_or_else(|| {
+                UsageError(format!(
+                    "--points: `{p}` is not PX,PY=X,Y (pixels = tank metres)"
+                ))
+            })?;
+            match (pair(px), pair(m)) {
+                (Some(px), Some(m)) => Ok((px, m)),
+                _ => Err(UsageError(format!(
+                    "--points: `{p}` is not PX,PY=X,Y with four finite numbers"
+                ))),
+            }
+        })
+        .collect::<Result<_, _>>()?;
+    if points.len() < 4 {
+        return Err(UsageError(format!(
+            "--points: {} given; a homography needs at least four",
+            points.len()
+        )));
+    }
+    Ok(points)
+}
+
+/// The corner tags of `tank` found in `frame`, paired with where they lie.
+fn corner_tag_points(tank: &TankFile, frame: &Frame) -> Result<Vec<ImagePointOnFloor>, UsageError> {
+    if tank.corner_tags.is_empty() {
+        return Err(UsageError(format!(
+            "{}: it lists no [[corner_tag]]; give --points PX,PY=X,Y;... instead",
+            tank.path.display()
+        )));
+    }
+    let seen = TagDetector::new().detect(frame, (0, 0), 1.0);
+    let mut pairs = vec![];
+    let mut missing = vec![];
+    for t in &tank.corner_tags {
+        match seen.iter().find(|s| s.id == t.id) {
+            Some(s) => pairs.push((s.centre_px, Vector2::new(t.x_m, t.y_m))),
+            None => missing.push(t.id.to_string()),
+        }
+    }
+    if pairs.len() < 4 {
+        let found: Vec<String> = seen.iter().map(|s| s.id.to_string()).collect();
+        return Err(UsageError(format!(
+            "{} of the tank file's corner tags are seen ({} missing: {}); tags seen: {}. Four \
+             are needed: check the light and that they are in view, or give --points",
+            pairs.len(),
+            missing.len(),
+            missing.join(", "),
+            if found.is_empty() {
+                "none".into()
+            } else {
+                found.join(", ")
+            }
+        )));
+    }
+    Ok(pairs)
+}
+
+fn calibrate_cmd(
+    tank_path: &Path,
+    from: &Path,
+    points: Option<&str>,
+    out: Option<&Path>,
+    dry_run: bool,
+) -> anyhow::Result<()> {
+    let tank = load_tank(tank_path)?;
+    let given = points.map(parse_points).transpose()?;
+    if let Some(out) = out
+        && std::fs::symlink_metadata(out).is_ok()
+    {
+        return Err(UsageError(format!("--out {}: a file is already there", out.display())).into());
+    }
+    let frame = first_frame(from)?;
+    let pairs = match given {
+        Some(p) => p,
+        None => corner_tag_points(&tank, &frame)?,
+    };
+    let size = (frame.width as u32, frame.height as u32);
+    let calibration = calibrate(&tank, &pairs, size).map_err(|e| UsageError(e.to_string()))?;
+    let floor =
+        FloorMap::from_calibration(&tank, &calibration).map_err(|e| UsageError(e.to_string()))?;
+    outln!(
+        "calibrated from {} points in a {}x{} frame of {}",
+        pairs.len(),
+        frame.width,
+        frame.height,
+        from.display()
+    );
+    for (px, m) in &pairs {
+        let back = floor.floor_point(*px, 0.0);
+        outln!(
+            "  ({:8.2}, {:8.2}) px -> ({:.4}, {:.4}) m, given ({:.4}, {:.4}) m: {:.2} mm off",
+            px.x,
+            px.y,
+            back.x,
+            back.y,
+            m.x,
+            m.y,
+            (back - m).norm() * 1e3
+        );
+    }
+    let centre = Vector2::new(frame.width as f64 / 2.0, frame.height as f64 / 2.0);
+    let pixel_mm = (floor.floor_point(centre + Vector2::new(1.0, 0.0), 0.0)
+        - floor.floor_point(centre, 0.0))
+    .norm()
+        * 1e3;
+    outln!(
+        "residual {:.2} mm RMS; {pixel_mm:.3} mm a pixel at the image's centre",
+        calibration.rms_error_mm.unwrap_or(0.0)
+    );
+    if let Some(c) = floor.camera_centre_m() {
+        outln!(
+            "camera centre ({:.3}, {:.3}) m, {:.3} m above the floor",
+            c.x,
+            c.y,
+            c.z
+        );
+    }
+    let text = with_calibration(&tank, &calibration).map_err(|e| UsageError(e.to_string()))?;
+    if dry_run {
+        outln!("--dry-run: nothing written");
+        return Ok(());
+    }
+    match out {
+        Some(out) => {
+            let mut file = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(out)
+                .map_err(|e| UsageError(format!("--out {}: {e}", out.display())))?;
+            file.write_all(text.as_bytes())?;
+            outln!("written to {}", out.display());
+        }
+        None => {
+            crate::config::write::rewrite_in_place(tank_path, text.as_bytes())
+                .map_err(|e| UsageError(format!("{}: {e}", tank_path.display())))?;
+            outln!("[calibration] written into {}", tank_path.display());
+        }
+    }
+    Ok(())
+}
+
+/// The CSV's columns.
+const TRACK_HEADER: &str = "frame,time_s,found,head_x_m,head_y_m,heading_rad,tail_x_m,tail_y_m,\
+                            tail_heading_rad,bend_rad,head_tag_margin,tail_tag_margin,lost";
+
+fn track_row(frame: u64, m: &Measurement) -> String {
+    let opt = |v: Option<f64>| v.map(|x| format!("{x:.6}")).unwrap_or_default();
+    match m {
+        Measurement::Found(p) => {
+            let MeasuredPose {
+                time_s,
+                head_m,
+                heading_rad,
+                tail_m,
+                tail_heading_rad,
+                bend_rad,
+                head_tag,
+                tail_tag,
+            } = p;
+            format!(
+                "{frame},{time_s:.6},1,{:.6},{:.6},{heading_rad:.6},{},{},{},{},{:.1},{},",
+                head_m[0],
+                head_m[1],
+                opt(tail_m.map(|t| t[0])),
+                opt(tail_m.map(|t| t[1])),
+                opt(*tail_heading_rad),
+                opt(*bend_rad),
+                head_tag.decision_margin,
+                tail_tag
+                    .map(|t| format!("{:.1}", t.decision_margin))
+                    .unwrap_or_default()
+            )
+        }
+        Measurement::Lost { time_s, why } => {
+            format!("{frame},{time_s:.6},0,,,,,,,,,,{why:?}")
+        }
+    }
+}
+
+fn track_cmd(
+    source: &Path,
+    tank_path: &Path,
+    fish: Option<&Path>,
+    fps: Option<f64>,
+    out: &Path,
+    force: bool,
+) -> anyhow::Result<()> {
+    let tank = load_tank(tank_path)?;
+    let floor = FloorMap::from_tank(&tank).map_err(|e| UsageError(e.to_string()))?;
+    let file = load_fish(fish)?;
+    let markers = file.markers.ok_or_else(|| {
+        UsageError(format!(
+            "{}: it has no [camera] section naming the fish's marker tags",
+            fish.map_or("the fish file".into(), |p| p.display().to_string())
+        ))
+    })?;
+    if let Some(t) = tank
+        .corner_tags
+        .iter()
+        .find(|t| t.id == markers.head_tag || t.id == markers.tail_tag)
+    {
+        return Err(UsageError(format!(
+            "{}: the floor's tag {} is also one of the fish's markers (head {}, tail {}): each \
+             tag in view must be another",
+            tank.path.display(),
+            t.id,
+            markers.head_tag,
+            markers.tail_tag
+        ))
+        .into());
+    }
+    let spec =
+        CameraSpec::parse(&source.to_string_lossy(), fps).map_err(|e| UsageError(e.to_string()))?;
+    let mut frames: Box<dyn FrameSource> =
+        open_file_source(&spec).map_err(|e| UsageError(e.to_string()))?;
+    let (w, h) = frames.size_px();
+    floor
+        .check_image_size(w, h)
+        .map_err(|e| UsageError(format!("{}: {e}", source.display())))?;
+    if !force && std::fs::symlink_metadata(out).is_ok() {
+        return Err(UsageError(format!(
+            "--out {}: a file is already there (--force replaces it)",
+            out.display()
+        ))
+        .into());
+    }
+    // Tracked into memory first: a source that fails half-way writes nothing.
+    let mut tracker = Tracker::new(floor, markers, tank.marker_height_m, file.fish.clone());
+    let started = std::time::Instant::now();
+    let mut rows = vec![TRACK_HEADER.to_string()];
+    let (mut frames_n, mut found) = (0u64, 0u64);
+    while let Some(frame) = frames.next_frame().map_err(|e| UsageError(e.to_string()))? {
+        let m = tracker.track(&frame);
+        found += u64::from(m.pose().is_some());
+        rows.push(track_row(frame.index, &m));
+        frames_n += 1;
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    let mut text = rows.join("\n");
+    text.push('\n');
+    if force {
+        crate::config::write::replace_file(out, text.as_bytes())
+    } else {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(out)
+            .and_then(|mut f| f.write_all(text.as_bytes()))
+    }
+    .map_err(|e| UsageError(format!("--out {}: {e}", out.display())))?;
+    outln!(
+        "{}: {frames_n} frames, the fish found in {found} ({:.1} %), {:.1} frames a second; \
+         written to {}",
+        frames.describe(),
+        100.0 * found as f64 / frames_n.max(1) as f64,
+        frames_n as f64 / elapsed.max(1e-9),
+        out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,96 @@
+//! Following the fish from frame to frame fast enough for the tank: the whole frame is searched
+//! (decimated) only when the fish was lost; otherwise a window around where the tags were, at
+//! full resolution. A 1080p frame then costs a window of a few hundred pixels.
+
+use super::detect::{TagDetector, TagSighting};
+use super::floor::FloorMap;
+use super::frame::Frame;
+use super::pose::{Measurement, pose_from};
+use crate::config::FishMarkers;
+use crate::model::Fish;
+use nalgebra::Vector2;
+
+/// Decimation of a whole-frame search (quads found at half resolution, bits read at full).
+pub const FULL_FRAME_DECIMATION: f32 = 2.0;
+/// The window's margin around the last sightings, in tag sides: a fish at 1 m/s moves about a
+/// tag's side a frame at 30 fps and 0.8 mm a pixel.
+pub const WINDOW_MARGIN_SIDES: f64 = 3.0;
+
+/// The tracker's state between frames.
+pub struct Tracker {
+    detector: TagDetector,
+    floor: FloorMap,
+    markers: FishMarkers,
+    marker_height_m: f64,
+    fish: Fish,
+    /// The tags' pixels and sides in the last frame where the fish was found.
+    last: Option<Vec<(Vector2<f64>, f64)>>,
+}
+
+impl Tracker {
+    /// A tracker of `fish`'s `markers` (at `marker_height_m` above the floor) through `floor`.
+    pub fn new(floor: FloorMap, markers: FishMarkers, marker_height_m: f64, fish: Fish) -> Self {
+        Self {
+            detector: TagDetector::new(),
+            floor,
+            markers,
+            marker_height_m,
+            fish,
+            last: None,
+        }
+    }
+
+    /// The fish in one frame.
+    pub fn track(&mut self, frame: &Frame) -> Measurement {
+        let sightings = match self.last.take() {
+            Some(tags) => {
+                let near = self.in_window(frame, &tags);
+                if near.iter().any(|s| s.id == self.markers.head_tag) {
+                    near
+                } else {
+                    self.detector.detect(frame, (0, 0), FULL_FRAME_DECIMATION)
+                }
+            }
+            None => self.detector.detect(frame, (0, 0), FULL_FRAME_DECIMATION),
+        };
+        let m = pose_from(
+            &sightings,
+            &self.floor,
+            &self.markers,
+            self.marker_height_m,
+            &self.fish,
+            frame.time_s,
+        );
+        self.last = m.pose().map(|_| {
+            sightings
+                .iter()
+                .filter(|s| s.id == self.markers.head_tag || s.id == self.markers.tail_tag)
+                .map(|s| (s.centre_px, s.side_px()))
+                .collect()
+        });
+        m
+    }
+
+    fn in_window(&mut self, frame: &Frame, tags: &[(Vector2<f64>, f64)]) -> Vec<TagSighting> {
+        let (mut lo, mut hi) = (Vector2::repeat(f64::MAX), Vector2::repeat(f64::MIN));
+        for (c, side) in tags {
+            let r = side * (WINDOW_MARGIN_SIDES + 0.75);
+            lo = lo.inf(&(c - Vector2::repeat(r)));
+            hi = hi.sup(&(c + Vector2::repeat(r)));
+        }
+        let left = lo.x.max(0.0) as usize;
+        let top = lo.y.max(0.0) as usize;
+        let right = (hi.x.max(0.0) as usize).min(frame.width);
+        let bottom = (hi.y.max(0.0) as usize).min(frame.height);
+        if right <= left + 8 || bottom <= top + 8 {
+            return vec![];
+        }
+        let (l, t, crop) = frame.crop(left, top, right - left, bottom - top);
+        self.detector.detect(&crop, (l, t), 1.0)
+    }
+
+    /// The map from the image to the floor it tracks through.
+    pub fn floor(&self) -> &FloorMap {
+        &self.floor
+    }
+}

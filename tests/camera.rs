@@ -1,0 +1,89 @@
+//! The measured fish: frames rendered from the simulator's truth by the synthetic camera (a real
+//! camera model: distortion, tilt, the markers' parallax), tracked through the AprilTag
+//! detector and the floor's calibration, compared with the truth.
+
+mod common;
+
+use common::camera_rig::{self as rig, v};
+use robofish::config::FishFile;
+use robofish::vision::detect::TagDetector;
+use robofish::vision::floor::{FloorMap, calibrate};
+use robofish::vision::synthetic::{Effects, FishTruth};
+use robofish::vision::tracker::Tracker;
+
+/// The floor's calibration from the corner tags seen in `frame`.
+fn calibrated(
+    tank: &robofish::config::tank_file::TankFile,
+    frame: &robofish::vision::Frame,
+) -> FloorMap {
+    let seen = TagDetector::new().detect(frame, (0, 0), 1.0);
+    let pairs: Vec<_> = tank
+        .corner_tags
+        .iter()
+        .map(|t| {
+            let s = seen
+                .iter()
+                .find(|s| s.id == t.id)
+                .expect("each corner tag is seen");
+            (s.centre_px, v(t.x_m, t.y_m))
+        })
+        .collect();
+    let cal = calibrate(tank, &pairs, (rig::WIDTH as u32, rig::HEIGHT as u32)).unwrap();
+    FloorMap::from_calibration(tank, &cal).unwrap()
+}
+
+fn straight_truth(x: f64, y: f64, heading: f64) -> FishTruth {
+    let file = FishFile::prototype();
+    let [l0, l1, l2] = file.fish.links.map(|l| l.length_m);
+    let fwd = v(heading.cos(), heading.sin());
+    let head = v(x, y);
+    let body = head - fwd * (l0 / 2.0 + l1 / 2.0);
+    let tail = body - fwd * (l1 / 2.0 + l2 / 2.0);
+    FishTruth {
+        centres_m: [head, body, tail],
+        angles_rad: [heading; 3],
+    }
+}
+
+#[test]
+fn a_still_fish_is_measured_where_it_is() {
+    // With the lens in the tank file its distortion is taken out; without it, the pixels' own
+    // homography is exact only for a lens without distortion (a real lens's costs millimetres
+    // toward the image's edges: docs/camera.md).
+    for with_lens in [true, false] {
+        let lens = if with_lens {
+            rig::lens()
+        } else {
+            rig::lens().undistorted()
+        };
+        let cam = rig::synthetic_through(rig::camera_of(lens), Effects::none());
+        let tank = rig::tank(with_lens);
+        for (x, y, heading) in [(1.0, 0.45, 0.0), (1.2, 0.55, 0.7), (0.5, 0.35, -2.5)] {
+            let truth = straight_truth(x, y, heading);
+            let frame = cam.render(&truth, None, 0.0, 0);
+            let floor = calibrated(&tank, &frame);
+            let file = FishFile::prototype();
+            let mut tracker = Tracker::new(
+                floor,
+                file.markers.unwrap(),
+                tank.marker_height_m,
+                file.fish.clone(),
+            );
+            let m = tracker.track(&frame);
+            let pose = m.pose().unwrap_or_else(|| panic!("{m:?}"));
+            let error_mm = (v(pose.head_m[0], pose.head_m[1]) - truth.centres_m[0]).norm() * 1e3;
+            let heading_deg = robofish::vision::pose::wrap(pose.heading_rad - heading).to_degrees();
+            eprintln!(
+                "lens {with_lens}: ({x}, {y}, {heading}): {error_mm:.3} mm, {heading_deg:.3} deg, bend {:?}",
+                pose.bend_rad
+            );
+            // Without the lens the point under the camera is taken at the image's centre: a
+            // tilt t puts it off by H tan t, and the parallax correction off by h tan t (here
+            // 5 cm x tan 0.02 = 1 mm).
+            let allowed_mm = if with_lens { 0.3 } else { 1.5 };
+            assert!(error_mm < allowed_mm, "{error_mm} mm");
+            assert!(heading_deg.abs() < 0.2, "{heading_deg} deg");
+            assert!(pose.bend_rad.is_some_and(|b| b.abs() < 0.01));
+        }
+    }
+}

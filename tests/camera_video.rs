@@ -1,0 +1,227 @@
+//! The measured fish against the simulator's truth, through every kind of frame source: runs
+//! (straight, turning, stopping) filmed by the synthetic camera with a real camera's faults
+//! (noise of 3 grey levels, 1 px of blur, JPEG at quality 80; 40 mm markers at about 0.8 mm a
+//! pixel), encoded by the real ffmpeg (H.264 in MP4) and read back through it, written as a
+//! folder of PNG images, and tracked straight from the renderer. The issue of record's bounds:
+//! position RMS at most 2 mm, heading RMS at most 0.5 deg, at least 99 % of frames found; with
+//! glare or something in the way on 30 % of frames, no pose more than 20 mm off.
+
+mod common;
+
+use common::camera_rig::{self as rig, assert_in_view, encode_mp4, rendered, scene, v};
+use robofish::config::FishFile;
+use robofish::vision::detect::TagDetector;
+use robofish::vision::film::{Manoeuvre, film};
+use robofish::vision::floor::{FloorMap, calibrate};
+use robofish::vision::source::{FrameSource, ImageFolder, TruthSample, VideoFile};
+use robofish::vision::synthetic::Disturbance;
+use robofish::vision::tracker::Tracker;
+use robofish::vision::{Frame, Measurement};
+
+fn tracker_for(first: &Frame) -> Tracker {
+    let tank = rig::tank(true);
+    let seen = TagDetector::new().detect(first, (0, 0), 1.0);
+    let pairs: Vec<_> = tank
+        .corner_tags
+        .iter()
+        .map(|t| {
+            let s = seen
+                .iter()
+                .find(|s| s.id == t.id)
+                .expect("each corner tag is seen");
+            (s.centre_px, v(t.x_m, t.y_m))
+        })
+        .collect();
+    let cal = calibrate(&tank, &pairs, (first.width as u32, first.height as u32)).unwrap();
+    let floor = FloorMap::from_calibration(&tank, &cal).unwrap();
+    let file = FishFile::prototype();
+    Tracker::new(
+        floor,
+        file.markers.unwrap(),
+        tank.marker_height_m,
+        file.fish,
+    )
+}
+
+/// Every frame of `source`, tracked (the floor calibrated from the first).
+fn track_all(source: &mut dyn FrameSource) -> Vec<(Frame, Measurement)> {
+    let mut tracker = None;
+    let mut out = vec![];
+    while let Some(frame) = source.next_frame().unwrap() {
+        let t = tracker.get_or_insert_with(|| tracker_for(&frame));
+        let m = t.track(&frame);
+        out.push((
+            Frame {
+                pixels: vec![],
+                ..frame
+            },
+            m,
+        ));
+    }
+    out
+}
+
+struct Accuracy {
+    found: usize,
+    frames: usize,
+    rms_mm: f64,
+    heading_rms_deg: f64,
+    worst_mm: f64,
+}
+
+fn accuracy(truth: &[TruthSample], measured: &[(Frame, Measurement)]) -> Accuracy {
+    assert_eq!(truth.len(), measured.len(), "one measurement a frame");
+    let (mut sq, mut hsq, mut worst, mut found) = (0.0, 0.0, 0.0f64, 0);
+    for (t, (frame, m)) in truth.iter().zip(measured) {
+        assert!(
+            (frame.time_s - t.time_s).abs() < 1e-3,
+            "frame {} at {} s, truth {} s",
+            frame.index,
+            frame.time_s,
+            t.time_s
+        );
+        if let Some(p) = m.pose() {
+            found += 1;
+            let e = (v(p.head_m[0], p.head_m[1]) - t.truth.centres_m[0]).norm() * 1e3;
+            let h =
+                robofish::vision::pose::wrap(p.heading_rad - t.truth.angles_rad[0]).to_degrees();
+            sq += e * e;
+            hsq += h * h;
+            worst = worst.max(e);
+        }
+    }
+    let n = found.max(1) as f64;
+    Accuracy {
+        found,
+        frames: measured.len(),
+        rms_mm: (sq / n).sqrt(),
+        heading_rms_deg: (hsq / n).sqrt(),
+        worst_mm: worst,
+    }
+}
+
+fn assert_within_bounds(what: &str, a: &Accuracy) {
+    eprintln!(
+        "{what}: {}/{} found, position RMS {:.3} mm (worst {:.3}), heading RMS {:.3} deg",
+        a.found, a.frames, a.rms_mm, a.worst_mm, a.heading_rms_deg
+    );
+    assert!(
+        a.found * 100 >= a.frames * 99,
+        "{what}: {} of {} frames found",
+        a.found,
+        a.frames
+    );
+    assert!(a.rms_mm <= 2.0, "{what}: position RMS {} mm", a.rms_mm);
+    assert!(
+        a.heading_rms_deg <= 0.5,
+        "{what}: heading RMS {} deg",
+        a.heading_rms_deg
+    );
+}
+
+/// Frames already rendered, as a source.
+struct Rendered(std::vec::IntoIter<Frame>, (usize, usize));
+impl FrameSource for Rendered {
+    fn next_frame(&mut self) -> Result<Option<Frame>, robofish::vision::source::SourceError> {
+        Ok(self.0.next())
+    }
+    fn size_px(&self) -> (usize, usize) {
+        self.1
+    }
+    fn describe(&self) -> String {
+        "rendered".into()
+    }
+}
+
+#[test]
+fn runs_filmed_and_encoded_are_measured_within_the_bounds_through_every_source() {
+    let fish = FishFile::prototype().fish;
+    let dir = common::temp_dir("camera-video");
+    let scenes = [
+        ("straight", Manoeuvre::Straight),
+        ("turning", Manoeuvre::Turning { steering_rad: 0.25 }),
+        ("stopping", Manoeuvre::Stopping),
+    ];
+    for (i, (name, manoeuvre)) in scenes.into_iter().enumerate() {
+        let s = scene(manoeuvre);
+        let truth = film(&fish, &s).unwrap();
+        assert_in_view(&truth);
+        let frames = rendered(&truth, 7 + i as u64);
+        let size = (frames[0].width, frames[0].height);
+
+        // Straight from the renderer.
+        let direct = track_all(&mut Rendered(frames.clone().into_iter(), size));
+        assert_within_bounds(&format!("{name}, synthetic"), &accuracy(&truth, &direct));
+
+        // Through ffmpeg: encoded to H.264, decoded with the file's own frame times.
+        let mp4 = dir.join(format!("{name}.mp4"));
+        encode_mp4(&frames, s.fps, &mp4, &[]);
+        let mut video = VideoFile::open(&mp4).unwrap();
+        assert_eq!(video.size_px(), size);
+        let through_video = track_all(&mut video);
+        assert_within_bounds(&format!("{name}, mp4"), &accuracy(&truth, &through_video));
+
+        // A folder of numbered PNG images (numbered from 1000, as a capture might).
+        if name == "turning" {
+            let folder = dir.join(name);
+            std::fs::create_dir_all(&folder).unwrap();
+            for f in &frames {
+                image::GrayImage::from_raw(f.width as u32, f.height as u32, f.pixels.clone())
+                    .unwrap()
+                    .save(folder.join(format!("frame_{:06}.png", 1000 + f.index)))
+                    .unwrap();
+            }
+            let mut images = ImageFolder::open(&folder, s.fps).unwrap();
+            let through_folder = track_all(&mut images);
+            assert_within_bounds(
+                &format!("{name}, folder"),
+                &accuracy(&truth, &through_folder),
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn glare_and_occlusion_lose_frames_and_never_misplace_the_fish() {
+    let fish = FishFile::prototype().fish;
+    let mut truth = film(&fish, &scene(Manoeuvre::Turning { steering_rad: 0.25 })).unwrap();
+    assert_in_view(&truth);
+    // 30 % of the frames spoilt: glare or something dark over the head's marker, the tail's, or
+    // beside them, of sizes from a fraction of a marker to several.
+    let mut spoilt = 0;
+    for (i, t) in truth.iter_mut().enumerate() {
+        if i % 10 >= 3 {
+            continue;
+        }
+        spoilt += 1;
+        let on = if i % 4 < 2 { 0 } else { 2 };
+        let (centre, fwd, left) = t.truth.tag_on(on, 0.0);
+        let radius_m = [0.01, 0.02, 0.035, 0.06][i % 4];
+        let centre_m = centre + fwd * (0.01 * (i % 3) as f64) + left * (0.008 * (i % 5) as f64);
+        t.disturbance = Some(if i % 2 == 0 {
+            Disturbance::Glare { centre_m, radius_m }
+        } else {
+            Disturbance::Occlusion { centre_m, radius_m }
+        });
+    }
+    let frames = rendered(&truth, 99);
+    let size = (frames[0].width, frames[0].height);
+    let measured = track_all(&mut Rendered(frames.into_iter(), size));
+    let a = accuracy(&truth, &measured);
+    eprintln!(
+        "{spoilt} of {} frames spoilt: {} found, worst {:.3} mm, RMS {:.3} mm",
+        truth.len(),
+        a.found,
+        a.worst_mm,
+        a.rms_mm
+    );
+    assert!(a.worst_mm <= 20.0, "a pose {} mm off", a.worst_mm);
+    // The frames left clean are all found.
+    let clean_found = truth
+        .iter()
+        .zip(&measured)
+        .filter(|(t, (_, m))| t.disturbance.is_none() && m.pose().is_some())
+        .count();
+    assert_eq!(clean_found, truth.len() - spoilt);
+}
