@@ -21,19 +21,22 @@ fn save_png(frame: &robofish::vision::Frame, path: &Path) {
     .unwrap();
 }
 
-/// A turning run filmed: its truth, its frames, and a still of the first for calibrating.
+/// A turning run filmed (its first `count` frames): its truth, its frames, and a still of the
+/// first for calibrating.
 fn filmed(
     dir: &Path,
+    count: usize,
 ) -> (
     Vec<robofish::vision::source::TruthSample>,
     Vec<robofish::vision::Frame>,
 ) {
-    let truth = film(
+    let mut truth = film(
         &FishFile::prototype().fish,
         &scene(Manoeuvre::Turning { steering_rad: 0.2 }),
     )
     .unwrap();
     assert_in_view(&truth);
+    truth.truncate(count);
     let frames = rendered(&truth, 3);
     save_png(&frames[0], &dir.join("still.png"));
     (truth, frames)
@@ -42,7 +45,7 @@ fn filmed(
 #[test]
 fn a_still_calibrates_the_tank_and_a_video_is_tracked_to_the_truth() {
     let dir = temp_dir("camera-cli");
-    let (truth, frames) = filmed(&dir);
+    let (truth, frames) = filmed(&dir, usize::MAX);
     std::fs::write(dir.join("tank.toml"), rig::tank_text(true)).unwrap();
     let before = std::fs::read_to_string(dir.join("tank.toml")).unwrap();
 
@@ -153,7 +156,7 @@ fn a_still_calibrates_the_tank_and_a_video_is_tracked_to_the_truth() {
 #[test]
 fn points_given_by_hand_calibrate_as_the_tags_do() {
     let dir = temp_dir("camera-points");
-    let (_, _) = filmed(&dir);
+    filmed(&dir, 1);
     std::fs::write(dir.join("tank.toml"), rig::tank_text(true)).unwrap();
     // The floor tags' centres where the rig's camera sees them, as an operator would click them.
     let cam = rig::synthetic(robofish::vision::synthetic::Effects::none());
@@ -236,7 +239,7 @@ fn refused(dir: &Path, args: &[&str], says: &str, out: &str) {
 #[test]
 fn bad_sources_and_tank_files_are_refused_and_nothing_is_written() {
     let dir = temp_dir("camera-bad");
-    let (_, frames) = filmed(&dir);
+    let (_, frames) = filmed(&dir, 8);
     std::fs::write(dir.join("tank.toml"), rig::tank_text(true)).unwrap();
     let o = robofish_in(
         &dir,
