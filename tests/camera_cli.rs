@@ -109,6 +109,8 @@ fn a_still_calibrates_the_tank_and_a_video_is_tracked_to_the_truth() {
             "tank.toml",
             "--out",
             "track.csv",
+            "--record",
+            "track.rrd",
         ],
     );
     let text = output_text(&o);
@@ -133,6 +135,35 @@ fn a_still_calibrates_the_tank_and_a_video_is_tracked_to_the_truth() {
             "{row}: bend {bend}, true {true_bend}"
         );
     }
+
+    // The recording (read by Rerun's own decoder): the video embedded, a measurement a frame
+    // equal to the CSV's, the camera's layout.
+    let data = robofish::recording::reader::RecordingData::read(&dir.join("track.rrd")).unwrap();
+    use robofish::recording::entities;
+    let xs = data.scalars(
+        entities::MEASURED_X_M,
+        robofish::recording::schema::TIMELINE_TIME,
+    );
+    assert_eq!(xs.len(), truth.len());
+    for ((_, x), row) in xs.iter().zip(&rows) {
+        let csv_x: f64 = row.split(',').nth(3).unwrap().parse().unwrap();
+        assert!((x - csv_x).abs() < 1e-6, "{x} against {csv_x}");
+    }
+    assert!(
+        data.entities()
+            .iter()
+            .any(|e| e.trim_start_matches('/') == entities::CAMERA_VIDEO)
+    );
+    let views: Vec<String> = data.blueprint_views().into_iter().map(|v| v.name).collect();
+    assert!(views.iter().any(|v| v.starts_with("Camera")), "{views:?}");
+    assert!(views.iter().any(|v| v.starts_with("MEASURED")), "{views:?}");
+    let o = robofish_in(&dir, &["inspect", "track.rrd"]);
+    let text = output_text(&o);
+    assert!(
+        text.contains("measured: 48 camera frames, the fish found in 48 (100.0 %)")
+            && text.contains("the video is in the file"),
+        "{text}"
+    );
 
     // The CSV is not written over, unless asked.
     let o = robofish_in(

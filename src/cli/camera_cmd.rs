@@ -63,9 +63,13 @@ pub enum CameraCommand {
         /// The CSV to write (a new file)
         #[arg(short, long, value_name = "FILE")]
         out: PathBuf,
-        /// Overwrite a file already at --out
+        /// Overwrite a file already at --out (and at --record)
         #[arg(long)]
         force: bool,
+        /// Also write a Rerun recording of the track: the video with the markers over it (an
+        /// MP4 is embedded whole) and the measured fish on the tank's floor
+        #[arg(long, value_name = "FILE.rrd")]
+        record: Option<PathBuf>,
     },
 }
 
@@ -85,7 +89,16 @@ pub fn run(args: CameraArgs) -> anyhow::Result<()> {
             fps,
             out,
             force,
-        } => track_cmd(&source, &tank, fish.as_deref(), fps, &out, force),
+            record,
+        } => track_cmd(&TrackArgs {
+            source: &source,
+            tank_path: &tank,
+            fish: fish.as_deref(),
+            fps,
+            out: &out,
+            force,
+            record: record.as_deref(),
+        }),
     }
 }
 
@@ -314,14 +327,119 @@ fn track_row(frame: u64, m: &Measurement) -> String {
     }
 }
 
-fn track_cmd(
-    source: &Path,
-    tank_path: &Path,
-    fish: Option<&Path>,
+/// What `camera track` was given.
+struct TrackArgs<'a> {
+    source: &'a Path,
+    tank_path: &'a Path,
+    fish: Option<&'a Path>,
     fps: Option<f64>,
-    out: &Path,
+    out: &'a Path,
     force: bool,
-) -> anyhow::Result<()> {
+    record: Option<&'a Path>,
+}
+
+/// The head's speed from the poses of the last frames: over at least a tenth of a second (a
+/// frame's noise over 33 ms would be most of it), from found frames only.
+struct SpeedOverFrames {
+    recent: std::collections::VecDeque<(f64, [f64; 2])>,
+}
+
+impl SpeedOverFrames {
+    const SPAN_S: f64 = 0.1;
+
+    fn push(&mut self, time_s: f64, head_m: Option<[f64; 2]>) -> Option<f64> {
+        let Some(head) = head_m else {
+            self.recent.clear();
+            return None;
+        };
+        self.recent.push_back((time_s, head));
+        while self
+            .recent
+            .get(1)
+            .is_some_and(|(t, _)| time_s - t >= Self::SPAN_S)
+        {
+            self.recent.pop_front();
+        }
+        let (t0, p0) = *self.recent.front()?;
+        let dt = time_s - t0;
+        (dt >= Self::SPAN_S * 0.99)
+            .then(|| ((head[0] - p0[0]).powi(2) + (head[1] - p0[1]).powi(2)).sqrt() / dt)
+    }
+}
+
+/// The recording of a track: the video (an MP4) embedded, then a record a frame.
+fn start_track_recording(
+    a: &TrackArgs,
+    file: &crate::config::FishFile,
+    tank: &TankFile,
+    size: (usize, usize),
+) -> anyhow::Result<Option<(crate::recording::RecordingSession, bool)>> {
+    use crate::recording::{Existing, Pace, RecordingPath, RecordingSession, RecordingTarget};
+    let Some(path) = a.record else {
+        return Ok(None);
+    };
+    let mut info = super::session::static_info(file, "camera", 30.0);
+    info.floor_m = Some(tank.floor_m);
+    let target = RecordingTarget::File {
+        path: RecordingPath::Given {
+            path: path.to_path_buf(),
+            existing: if a.force {
+                Existing::Replace
+            } else {
+                Existing::Refuse
+            },
+        },
+        viewer_url: None,
+    };
+    let recording = RecordingSession::start(&target, info, Pace::FasterThanRealTime)?;
+    // The viewer plays MP4 (H.264, AV1, H.265); another container is tracked, not embedded.
+    let mp4 = a.source.is_file()
+        && a.source
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "mp4" | "m4v" | "mov"));
+    if mp4 {
+        let bytes = std::fs::read(a.source)
+            .map_err(|e| UsageError(format!("{}: {e}", a.source.display())))?;
+        recording.log(crate::recording::Record::Video {
+            bytes,
+            width_px: size.0 as u32,
+            height_px: size.1 as u32,
+        });
+    }
+    Ok(Some((recording, mp4)))
+}
+
+/// One frame for the recording.
+fn measured_record(
+    frame: &Frame,
+    m: &Measurement,
+    markers_px: Vec<[f64; 2]>,
+    video: bool,
+    speed_m_s: Option<f64>,
+) -> crate::recording::records::MeasuredRecord {
+    use crate::recording::records::{MeasuredPoseRecord, MeasuredRecord};
+    MeasuredRecord {
+        frame: frame.index,
+        time_s: frame.time_s,
+        video_time_s: video.then_some(frame.time_s),
+        pose: match m {
+            Measurement::Found(p) => Ok(MeasuredPoseRecord {
+                head_m: p.head_m,
+                heading_rad: p.heading_rad,
+                tail_m: p.tail_m,
+                bend_rad: p.bend_rad,
+            }),
+            Measurement::Lost { why, .. } => Err(format!("{why:?}")),
+        },
+        markers_px,
+        speed_m_s,
+    }
+}
+
+fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
+    let (source, tank_path, fish, fps, out, force) =
+        (a.source, a.tank_path, a.fish, a.fps, a.out, a.force);
     let tank = load_tank(tank_path)?;
     let floor = FloorMap::from_tank(&tank).map_err(|e| UsageError(e.to_string()))?;
     let file = load_fish(fish)?;
@@ -361,18 +479,64 @@ fn track_cmd(
         ))
         .into());
     }
-    // Tracked into memory first: a source that fails half-way writes nothing.
+    if let Some(r) = a.record
+        && (r == out || r == source)
+    {
+        return Err(UsageError(format!(
+            "--record {}: it is the source or --out; give another file",
+            r.display()
+        ))
+        .into());
+    }
+    let recording = start_track_recording(a, &file, &tank, (w, h))?;
+    // Tracked into memory first: a source that fails half-way writes no CSV (and its recording
+    // says where it stopped).
+    let mut speed = SpeedOverFrames {
+        recent: Default::default(),
+    };
     let mut tracker = Tracker::new(floor, markers, tank.marker_height_m, file.fish.clone());
     let started = std::time::Instant::now();
     let mut rows = vec![TRACK_HEADER.to_string()];
     let (mut frames_n, mut found) = (0u64, 0u64);
-    while let Some(frame) = frames.next_frame().map_err(|e| UsageError(e.to_string()))? {
+    loop {
+        let frame = match frames.next_frame() {
+            Ok(Some(f)) => f,
+            Ok(None) => break,
+            Err(e) => {
+                if let Some((r, _)) = recording {
+                    r.log(crate::recording::Record::Event {
+                        tick: frames_n,
+                        time_s: 0.0,
+                        level: crate::recording::EventLevel::Error,
+                        text: e.to_string(),
+                    });
+                    r.finish(None).print_warnings();
+                }
+                return Err(UsageError(e.to_string()).into());
+            }
+        };
         let m = tracker.track(&frame);
         found += u64::from(m.pose().is_some());
         rows.push(track_row(frame.index, &m));
         frames_n += 1;
+        if let Some((r, embedded)) = &recording {
+            r.log(crate::recording::Record::Measured(Box::new(
+                measured_record(
+                    &frame,
+                    &m,
+                    tracker.last_markers_px(),
+                    *embedded,
+                    speed.push(frame.time_s, m.pose().map(|p| p.head_m)),
+                ),
+            )));
+        }
     }
     let elapsed = started.elapsed().as_secs_f64();
+    let recorded = recording.map(|(r, _)| {
+        let finished = r.finish(None);
+        finished.print_warnings();
+        finished.path
+    });
     let mut text = rows.join("\n");
     text.push('\n');
     if force {
@@ -393,5 +557,8 @@ fn track_cmd(
         frames_n as f64 / elapsed.max(1e-9),
         out.display()
     );
+    if let Some(Some(path)) = recorded {
+        outln!("recording: {}", path.display());
+    }
     Ok(())
 }

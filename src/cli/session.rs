@@ -83,6 +83,7 @@ pub fn static_info(file: &FishFile, backend: &str, tick_rate_hz: f64) -> StaticI
         link_lengths_m: file.fish.links.map(|l| l.length_m),
         joint_limit_rad: file.fish.joint_limit_rad,
         tick_rate_hz,
+        floor_m: None,
     }
 }
 

@@ -33,6 +33,27 @@ pub const PATH: &str = "world/path";
 /// Where the predicted fish of the tank goes: `predicted/world/fish`, `predicted/state/...`.
 pub const PREDICTED: &str = "predicted";
 
+/// The camera: the video (`AssetVideo`, with a `VideoFrameReference` a frame) and the markers
+/// found in it, in pixels.
+pub const CAMERA: &str = "camera";
+pub const CAMERA_VIDEO: &str = "camera/video";
+pub const CAMERA_MARKERS: &str = "camera/markers";
+/// The measured fish (docs/camera.md), in the tank's frame: `measured/world/...` for the top
+/// view, `measured/state/...` for the series.
+pub const MEASURED: &str = "measured";
+pub const MEASURED_WORLD: &str = "measured/world";
+pub const MEASURED_HEAD: &str = "measured/world/head";
+pub const MEASURED_TAIL: &str = "measured/world/tail";
+pub const MEASURED_BODY: &str = "measured/world/body";
+pub const MEASURED_PATH: &str = "measured/world/path";
+pub const MEASURED_X_M: &str = "measured/state/x_m";
+pub const MEASURED_Y_M: &str = "measured/state/y_m";
+pub const MEASURED_HEADING_DEG: &str = "measured/state/heading_deg";
+pub const MEASURED_SPEED_M_S: &str = "measured/state/speed_m_s";
+pub const MEASURED_BEND_DEG: &str = "measured/state/bend_deg";
+/// 1 where a frame was found, 0 where it was lost.
+pub const MEASURED_FOUND: &str = "measured/state/found";
+
 /// The closing report, as markdown (`TextDocument`).
 pub const REPORT: &str = "report";
 /// Joint 1 commanded and actual, joint 2 commanded and actual, in degrees.

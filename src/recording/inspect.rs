@@ -56,6 +56,50 @@ pub struct Inspection {
     pub report: Option<String>,
     /// Temporary files of compactions that never finished, beside the recording.
     pub leftovers: Vec<String>,
+    /// What the camera measured, when the recording holds it.
+    pub measured: Option<MeasuredStats>,
+}
+
+/// The camera's frames in a recording.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct MeasuredStats {
+    pub frames: usize,
+    pub found: usize,
+    /// From the first to the last found frame (s).
+    pub span_s: f64,
+    /// Along the measured head's path (m).
+    pub path_length_m: f64,
+    /// The recording holds the video itself.
+    pub video: bool,
+}
+
+impl MeasuredStats {
+    fn of(data: &RecordingData) -> Option<Self> {
+        let found = data.scalars(entities::MEASURED_FOUND, TIMELINE_TIME);
+        if found.is_empty() {
+            return None;
+        }
+        let x = data.scalars(entities::MEASURED_X_M, TIMELINE_TIME);
+        let y = data.scalars(entities::MEASURED_Y_M, TIMELINE_TIME);
+        let path_length_m = x
+            .windows(2)
+            .zip(y.windows(2))
+            .map(|(a, b)| ((a[1].1 - a[0].1).powi(2) + (b[1].1 - b[0].1).powi(2)).sqrt())
+            .sum();
+        Some(Self {
+            frames: found.len(),
+            found: found.iter().filter(|(_, f)| *f > 0.5).count(),
+            span_s: match (x.first(), x.last()) {
+                (Some(a), Some(b)) => seconds(b.0 - a.0),
+                _ => 0.0,
+            },
+            path_length_m,
+            video: data
+                .entities()
+                .iter()
+                .any(|e| e.trim_start_matches('/') == entities::CAMERA_VIDEO),
+        })
+    }
 }
 
 fn seconds(ns: i64) -> f64 {
@@ -169,6 +213,7 @@ impl Inspection {
                     )
                     .collect()
             },
+            measured: MeasuredStats::of(data),
         }
     }
 
@@ -198,6 +243,23 @@ impl Inspection {
             );
         }
         let _ = writeln!(o, "  dropped records: {}", self.dropped_records);
+        if let Some(m) = &self.measured {
+            let _ = writeln!(
+                o,
+                "  measured: {} camera frames, the fish found in {} ({:.1} %), over {:.2} s, the \
+                 head's path {:.3} m{}",
+                m.frames,
+                m.found,
+                100.0 * m.found as f64 / m.frames.max(1) as f64,
+                m.span_s,
+                m.path_length_m,
+                if m.video {
+                    "; the video is in the file"
+                } else {
+                    ""
+                }
+            );
+        }
         for l in &self.leftovers {
             let _ = writeln!(o, "  LEFTOVER of an interrupted compaction beside it: {l}");
         }

@@ -7,6 +7,7 @@ pub mod compact;
 pub mod entities;
 pub mod framing;
 pub mod inspect;
+pub mod measured;
 pub mod output_file;
 pub mod reader;
 pub mod records;

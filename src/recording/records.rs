@@ -19,6 +19,8 @@ pub struct StaticInfo {
     pub joint_limit_rad: f64,
     /// Control ticks per second (the rate of the per-tick entities).
     pub tick_rate_hz: f64,
+    /// The tank's floor (m), for a recording of the camera: the top view's extent.
+    pub floor_m: Option<(f64, f64)>,
 }
 
 /// The state of one control tick.
@@ -118,6 +120,33 @@ impl PhysicsRecord {
     }
 }
 
+/// What the camera measured in one frame (docs/camera.md): plain numbers, in the tank's frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeasuredRecord {
+    /// The frame's number in its source.
+    pub frame: u64,
+    /// On the recording's timeline (s).
+    pub time_s: f64,
+    /// The frame's own time in its video, when the video is in the recording.
+    pub video_time_s: Option<f64>,
+    /// The pose, or why the frame was lost.
+    pub pose: Result<MeasuredPoseRecord, String>,
+    /// The fish's markers' centres in the frame (pixels), to draw over the video.
+    pub markers_px: Vec<[f64; 2]>,
+    /// The head's speed over the last frames (m/s), once there are two found close together.
+    pub speed_m_s: Option<f64>,
+}
+
+/// A measured pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeasuredPoseRecord {
+    pub head_m: [f64; 2],
+    pub heading_rad: f64,
+    pub tail_m: Option<[f64; 2]>,
+    /// `q1 + q2` from the two markers.
+    pub bend_rad: Option<f64>,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EventLevel {
     Info,
@@ -151,6 +180,15 @@ pub enum Record {
     },
     /// Records dropped so far because the writer fell behind (written at the end of a run).
     Dropped { tick: u64, time_s: f64, count: u64 },
+    /// One camera frame's measurement.
+    Measured(Box<MeasuredRecord>),
+    /// The video the measurements were made from (an MP4), logged once so that the viewer plays
+    /// it under the markers: its bytes and its frame size.
+    Video {
+        bytes: Vec<u8>,
+        width_px: u32,
+        height_px: u32,
+    },
     /// The end of a run too short for a section-6 report: how long it ran, and how long it
     /// would have needed at the frequency it ended at.
     NoReport {

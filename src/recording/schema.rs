@@ -86,7 +86,9 @@ fn gait_views() -> Vec<Layout> {
 /// tank the robot has no pose sensor: the top view and the motion are the predicted fish's,
 /// and named so.
 pub fn layout(info: &StaticInfo) -> Layout {
-    if info.backend == "tank" {
+    if info.backend == "camera" {
+        super::measured::camera_layout(info.floor_m.unwrap_or((2.0, 1.0)))
+    } else if info.backend == "tank" {
         tank_layout()
     } else {
         sim_layout()
@@ -360,6 +362,7 @@ impl SchemaWriter {
             String::new()
         };
         Self::log_styles(rec, &root)?;
+        super::measured::log_styles(rec)?;
         set_time(rec, 0, 0.0);
         rec.log(
             EVENTS,
@@ -493,6 +496,11 @@ impl SchemaWriter {
                 set_time(rec, *tick, *time_s);
                 scalar(rec, entities::DROPPED_RECORDS, *count as f64)
             }
+            Record::Measured(m) => {
+                set_time(rec, m.frame, m.time_s);
+                super::measured::log_measured(rec, m)
+            }
+            Record::Video { bytes, .. } => super::measured::log_video(rec, bytes),
             Record::NoReport {
                 tick,
                 time_s,

@@ -96,6 +96,16 @@ impl Tracker {
         found
     }
 
+    /// The fish's markers' centres (pixels) in the last frame it was found in, or none after a
+    /// loss.
+    pub fn last_markers_px(&self) -> Vec<[f64; 2]> {
+        self.last
+            .iter()
+            .flatten()
+            .map(|(c, _)| [c.x, c.y])
+            .collect()
+    }
+
     /// The map from the image to the floor it tracks through.
     pub fn floor(&self) -> &FloorMap {
         &self.floor
