@@ -15,7 +15,6 @@ use robofish::vision::Frame;
 use robofish::vision::camera::{Camera, Intrinsics};
 use robofish::vision::detect::TagDetector;
 use robofish::vision::film::{Manoeuvre, Scene, film};
-use robofish::vision::floor::{FloorMap, calibrate};
 use robofish::vision::source::{FrameSource, SyntheticSource};
 use robofish::vision::synthetic::SyntheticCamera;
 use robofish::vision::tracker::Tracker;
@@ -76,19 +75,9 @@ fn frames_at(scale: f64) -> Vec<Frame> {
 
 fn tracker_for(first: &Frame) -> Tracker {
     let tank = rig::tank(false);
-    let seen = TagDetector::new().detect(first, (0, 0), 1.0);
-    let pairs: Vec<_> = tank
-        .corner_tags
-        .iter()
-        .filter_map(|t| {
-            let s = seen.iter().find(|s| s.id == t.id)?;
-            Some((s.centre_px, nalgebra::Vector2::new(t.x_m, t.y_m)))
-        })
-        .collect();
-    let cal = calibrate(&tank, &pairs, (first.width as u32, first.height as u32)).unwrap();
     let file = FishFile::prototype();
     Tracker::new(
-        FloorMap::from_calibration(&tank, &cal).unwrap(),
+        rig::floor_map(&tank, first),
         file.markers.unwrap(),
         tank.marker_height_m,
         file.fish,

@@ -6,31 +6,8 @@ mod common;
 
 use common::camera_rig::{self as rig, v};
 use robofish::config::FishFile;
-use robofish::vision::detect::TagDetector;
-use robofish::vision::floor::{FloorMap, calibrate};
 use robofish::vision::synthetic::{Effects, FishTruth};
 use robofish::vision::tracker::Tracker;
-
-/// The floor's calibration from the corner tags seen in `frame`.
-fn calibrated(
-    tank: &robofish::config::tank_file::TankFile,
-    frame: &robofish::vision::Frame,
-) -> FloorMap {
-    let seen = TagDetector::new().detect(frame, (0, 0), 1.0);
-    let pairs: Vec<_> = tank
-        .corner_tags
-        .iter()
-        .map(|t| {
-            let s = seen
-                .iter()
-                .find(|s| s.id == t.id)
-                .expect("each corner tag is seen");
-            (s.centre_px, v(t.x_m, t.y_m))
-        })
-        .collect();
-    let cal = calibrate(tank, &pairs, (rig::WIDTH as u32, rig::HEIGHT as u32)).unwrap();
-    FloorMap::from_calibration(tank, &cal).unwrap()
-}
 
 fn straight_truth(x: f64, y: f64, heading: f64) -> FishTruth {
     let file = FishFile::prototype();
@@ -61,7 +38,7 @@ fn a_still_fish_is_measured_where_it_is() {
         for (x, y, heading) in [(1.0, 0.45, 0.0), (1.2, 0.55, 0.7), (0.5, 0.35, -2.5)] {
             let truth = straight_truth(x, y, heading);
             let frame = cam.render(&truth, None, 0.0, 0);
-            let floor = calibrated(&tank, &frame);
+            let floor = rig::floor_map(&tank, &frame);
             let file = FishFile::prototype();
             let mut tracker = Tracker::new(
                 floor,

@@ -10,9 +10,7 @@ mod common;
 
 use common::camera_rig::{self as rig, assert_in_view, encode_mp4, rendered, scene, v};
 use robofish::config::FishFile;
-use robofish::vision::detect::TagDetector;
 use robofish::vision::film::{Manoeuvre, film};
-use robofish::vision::floor::{FloorMap, calibrate};
 use robofish::vision::source::{FrameSource, ImageFolder, TruthSample, VideoFile};
 use robofish::vision::synthetic::Disturbance;
 use robofish::vision::tracker::Tracker;
@@ -20,20 +18,7 @@ use robofish::vision::{Frame, Measurement};
 
 fn tracker_for(first: &Frame) -> Tracker {
     let tank = rig::tank(true);
-    let seen = TagDetector::new().detect(first, (0, 0), 1.0);
-    let pairs: Vec<_> = tank
-        .corner_tags
-        .iter()
-        .map(|t| {
-            let s = seen
-                .iter()
-                .find(|s| s.id == t.id)
-                .expect("each corner tag is seen");
-            (s.centre_px, v(t.x_m, t.y_m))
-        })
-        .collect();
-    let cal = calibrate(&tank, &pairs, (first.width as u32, first.height as u32)).unwrap();
-    let floor = FloorMap::from_calibration(&tank, &cal).unwrap();
+    let floor = rig::floor_map(&tank, first);
     let file = FishFile::prototype();
     Tracker::new(
         floor,

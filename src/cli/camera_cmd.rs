@@ -179,30 +179,8 @@ fn corner_tag_points(tank: &TankFile, frame: &Frame) -> Result<Vec<ImagePointOnF
         )));
     }
     let seen = TagDetector::new().detect(frame, (0, 0), 1.0);
-    let mut pairs = vec![];
-    let mut missing = vec![];
-    for t in &tank.corner_tags {
-        match seen.iter().find(|s| s.id == t.id) {
-            Some(s) => pairs.push((s.centre_px, Vector2::new(t.x_m, t.y_m))),
-            None => missing.push(t.id.to_string()),
-        }
-    }
-    if pairs.len() < 4 {
-        let found: Vec<String> = seen.iter().map(|s| s.id.to_string()).collect();
-        return Err(UsageError(format!(
-            "{} of the tank file's corner tags are seen ({} missing: {}); tags seen: {}. Four \
-             are needed: check the light and that they are in view, or give --points",
-            pairs.len(),
-            missing.len(),
-            missing.join(", "),
-            if found.is_empty() {
-                "none".into()
-            } else {
-                found.join(", ")
-            }
-        )));
-    }
-    Ok(pairs)
+    crate::vision::floor::corner_tag_points(tank, &seen)
+        .map_err(|e| UsageError(format!("{e} (--points)")))
 }
 
 fn calibrate_cmd(

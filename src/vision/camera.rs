@@ -10,17 +10,9 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-/// Focal lengths, principal point and radial distortion, in pixels.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct Intrinsics {
-    pub fx_px: f64,
-    pub fy_px: f64,
-    pub cx_px: f64,
-    pub cy_px: f64,
-    /// `k1`, `k2` of the radial model.
-    pub k1: f64,
-    pub k2: f64,
-}
+/// Focal lengths, principal point and radial distortion, in pixels: the tank file's lens, one
+/// type for the file and the camera model.
+pub use crate::config::tank_file::LensSpec as Intrinsics;
 
 impl Intrinsics {
     /// The pixel of the normalised point `(x, y)`, distorted.

@@ -8,8 +8,9 @@
 //! above the floor would be placed 24 mm too far out without this.
 
 use super::camera::Intrinsics;
+use super::detect::TagSighting;
 use super::homography::{Homography, HomographyError};
-use crate::config::tank_file::{LensSpec, StoredCalibration, TankFile};
+use crate::config::tank_file::{StoredCalibration, TankFile};
 use nalgebra::{Vector2, Vector3};
 
 /// Why a tank file gives no map from the image to the floor.
@@ -39,18 +40,6 @@ pub enum FloorError {
         want_w: u32,
         want_h: u32,
     },
-}
-
-/// The lens of a tank file.
-pub fn intrinsics(lens: &LensSpec) -> Intrinsics {
-    Intrinsics {
-        fx_px: lens.fx_px,
-        fy_px: lens.fy_px,
-        cx_px: lens.cx_px,
-        cy_px: lens.cy_px,
-        k1: lens.k1,
-        k2: lens.k2,
-    }
 }
 
 /// The image to the floor, for one camera.
@@ -89,7 +78,7 @@ impl FloorMap {
             .inverse()
             .ok_or_else(|| FloorError::Degenerate(name.clone()))?;
         let lens = if calibration.normalised {
-            tank.lens.as_ref().map(intrinsics)
+            tank.lens
         } else {
             None
         };
@@ -160,6 +149,56 @@ impl FloorMap {
 /// A point in the image (pixels) and where it is on the floor (m).
 pub type ImagePointOnFloor = (Vector2<f64>, Vector2<f64>);
 
+/// Fewer than four of the tank file's corner tags were seen.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "{seen} of the tank file's corner tags are seen ({} missing: {}); tags seen: {}. Four are \
+     needed: check the light and that they are in view, or give the points by hand",
+    missing.len(),
+    list(missing),
+    list(found)
+)]
+pub struct TooFewCornerTags {
+    pub seen: usize,
+    pub missing: Vec<u32>,
+    /// Every tag id in the frame.
+    pub found: Vec<u32>,
+}
+
+fn list(ids: &[u32]) -> String {
+    if ids.is_empty() {
+        "none".into()
+    } else {
+        ids.iter()
+            .map(u32::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// The tank file's corner tags among `seen`, each with where it lies on the floor.
+pub fn corner_tag_points(
+    tank: &TankFile,
+    seen: &[TagSighting],
+) -> Result<Vec<ImagePointOnFloor>, TooFewCornerTags> {
+    let mut pairs = vec![];
+    let mut missing = vec![];
+    for t in &tank.corner_tags {
+        match seen.iter().find(|s| s.id == t.id) {
+            Some(s) => pairs.push((s.centre_px, Vector2::new(t.x_m, t.y_m))),
+            None => missing.push(t.id),
+        }
+    }
+    if pairs.len() < 4 {
+        return Err(TooFewCornerTags {
+            seen: pairs.len(),
+            missing,
+            found: seen.iter().map(|s| s.id).collect(),
+        });
+    }
+    Ok(pairs)
+}
+
 /// The calibration from image points seen on the floor and where they are on it: the homography
 /// (of normalised coordinates with a lens) and its residual over the points.
 pub fn calibrate(
@@ -167,7 +206,7 @@ pub fn calibrate(
     pairs_px_m: &[ImagePointOnFloor],
     image_size_px: (u32, u32),
 ) -> Result<StoredCalibration, FloorError> {
-    let lens = tank.lens.as_ref().map(intrinsics);
+    let lens = tank.lens;
     let image_side = |p: Vector2<f64>| match &lens {
         Some(l) => l.normalised(p),
         None => p,

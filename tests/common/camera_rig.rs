@@ -207,3 +207,13 @@ pub fn rendered(samples: &[TruthSample], seed: u64) -> Vec<Frame> {
     let mut source = SyntheticSource::of_samples(synthetic(realistic(seed)), samples.to_vec());
     std::iter::from_fn(|| source.next_frame().unwrap()).collect()
 }
+
+/// The floor's map of `tank`, calibrated from its corner tags seen in `frame` (as `robofish
+/// camera calibrate` does).
+pub fn floor_map(tank: &TankFile, frame: &Frame) -> robofish::vision::floor::FloorMap {
+    use robofish::vision::floor::{FloorMap, calibrate, corner_tag_points};
+    let seen = robofish::vision::detect::TagDetector::new().detect(frame, (0, 0), 1.0);
+    let pairs = corner_tag_points(tank, &seen).expect("the corner tags are seen");
+    let cal = calibrate(tank, &pairs, (frame.width as u32, frame.height as u32)).unwrap();
+    FloorMap::from_calibration(tank, &cal).unwrap()
+}
