@@ -210,3 +210,37 @@ fn glare_and_occlusion_lose_frames_and_never_misplace_the_fish() {
         .count();
     assert_eq!(clean_found, truth.len() - spoilt);
 }
+
+#[test]
+fn a_tail_marker_hidden_for_a_while_is_found_again_while_the_head_is_followed() {
+    let fish = FishFile::prototype().fish;
+    let mut truth = film(&fish, &scene(Manoeuvre::Turning { steering_rad: 0.25 })).unwrap();
+    assert_in_view(&truth);
+    // Something over the tail's marker for frames 10 to 19 (a third of a second); the head is
+    // seen throughout.
+    for t in &mut truth[10..20] {
+        let (centre_m, _, _) = t.truth.tag_on(2, 0.0);
+        t.disturbance = Some(Disturbance::Occlusion {
+            centre_m,
+            radius_m: 0.04,
+        });
+    }
+    let frames = rendered(&truth, 5);
+    let size = (frames[0].width, frames[0].height);
+    let measured = track_all(&mut Rendered(frames.into_iter(), size));
+    let with_tail: Vec<bool> = measured
+        .iter()
+        .map(|(_, m)| m.pose().is_some_and(|p| p.bend_rad.is_some()))
+        .collect();
+    assert!(
+        measured.iter().all(|(_, m)| m.pose().is_some()),
+        "the head is found in every frame"
+    );
+    assert!(with_tail[..10].iter().all(|&b| b), "{with_tail:?}");
+    assert!(
+        with_tail[10..20].iter().all(|&b| !b),
+        "an occluded tail is not measured: {with_tail:?}"
+    );
+    // Back the first frame it shows again (its window kept where it was), and from then on.
+    assert!(with_tail[20..].iter().all(|&b| b), "{with_tail:?}");
+}

@@ -21,6 +21,24 @@ pub const WINDOW_DECIMATION: f32 = 2.0;
 /// tag's side a frame at 30 fps and 0.8 mm a pixel.
 pub const WINDOW_MARGIN_SIDES: f64 = 3.0;
 
+/// A marker's window stays at its last sighting for this many frames after it was last seen
+/// (half a second at 30 fps), its margin widened: the tail's tag hidden by a reflection for a
+/// few frames is sought where it was, not given up.
+pub const MAX_WINDOW_AGE_FRAMES: u32 = 15;
+/// While the head is followed and the tail's tag is not, the whole frame is searched for it
+/// every this many frames (twice a second at 30 fps: a few ms a frame on average).
+pub const TAIL_SEARCH_EVERY_FRAMES: u32 = 15;
+
+/// Where a marker was last seen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LastSeen {
+    id: u32,
+    centre_px: Vector2<f64>,
+    side_px: f64,
+    /// Frames since it was seen there.
+    age: u32,
+}
+
 /// The tracker's state between frames.
 pub struct Tracker {
     detector: TagDetector,
@@ -28,8 +46,11 @@ pub struct Tracker {
     markers: FishMarkers,
     marker_height_m: f64,
     fish: Fish,
-    /// The tags' pixels and sides in the last frame where the fish was found.
-    last: Option<Vec<(Vector2<f64>, f64)>>,
+    /// The fish's markers where they were last seen, while the fish is followed (empty after a
+    /// loss: the next frame is searched whole).
+    last: Vec<LastSeen>,
+    /// Frames since the tail's tag was last part of a pose.
+    without_tail: u32,
 }
 
 impl Tracker {
@@ -41,22 +62,29 @@ impl Tracker {
             markers,
             marker_height_m,
             fish,
-            last: None,
+            last: vec![],
+            without_tail: 0,
         }
     }
 
     /// The fish in one frame.
     pub fn track(&mut self, frame: &Frame) -> Measurement {
-        let sightings = match self.last.take() {
-            Some(tags) => {
-                let near = self.in_window(frame, &tags);
-                if near.iter().any(|s| s.id == self.markers.head_tag) {
-                    near
-                } else {
-                    self.detector.detect(frame, (0, 0), FULL_FRAME_DECIMATION)
-                }
+        let head = self.markers.head_tag;
+        let tail_window = self.last.iter().any(|t| t.id == self.markers.tail_tag);
+        let sightings = if self.last.is_empty() {
+            self.whole_frame(frame)
+        } else {
+            let last = std::mem::take(&mut self.last);
+            let near = self.in_window(frame, &last);
+            self.last = last;
+            let tail_due = !tail_window
+                && self.without_tail > 0
+                && self.without_tail.is_multiple_of(TAIL_SEARCH_EVERY_FRAMES);
+            if !near.iter().any(|s| s.id == head) || tail_due {
+                self.whole_frame(frame)
+            } else {
+                near
             }
-            None => self.detector.detect(frame, (0, 0), FULL_FRAME_DECIMATION),
         };
         let m = pose_from(
             &sightings,
@@ -66,23 +94,66 @@ impl Tracker {
             &self.fish,
             frame.time_s,
         );
-        self.last = m.pose().map(|_| {
-            sightings
-                .iter()
-                .filter(|s| s.id == self.markers.head_tag || s.id == self.markers.tail_tag)
-                .map(|s| (s.centre_px, s.side_px()))
-                .collect()
-        });
+        self.remember(&sightings, &m);
         m
     }
 
-    /// The tags found in a window around each tag's last place (one window a tag: the head's
-    /// and the tail's are half a metre apart, and one box around both would be most of the
-    /// fish), quads sought at [`WINDOW_DECIMATION`].
-    fn in_window(&mut self, frame: &Frame, tags: &[(Vector2<f64>, f64)]) -> Vec<TagSighting> {
+    fn whole_frame(&mut self, frame: &Frame) -> Vec<TagSighting> {
+        self.detector.detect(frame, (0, 0), FULL_FRAME_DECIMATION)
+    }
+
+    /// The markers of a pose where they were seen; those of the last frames kept a while.
+    fn remember(&mut self, sightings: &[TagSighting], m: &Measurement) {
+        let Some(pose) = m.pose() else {
+            self.last.clear();
+            self.without_tail = 0;
+            return;
+        };
+        let used = [
+            Some(self.markers.head_tag),
+            pose.tail_tag.map(|_| self.markers.tail_tag),
+        ];
+        let mut next: Vec<LastSeen> = used
+            .iter()
+            .flatten()
+            .filter_map(|id| {
+                let s = sightings
+                    .iter()
+                    .filter(|s| s.id == *id)
+                    .max_by(|a, b| a.decision_margin.total_cmp(&b.decision_margin))?;
+                Some(LastSeen {
+                    id: *id,
+                    centre_px: s.centre_px,
+                    side_px: s.side_px(),
+                    age: 0,
+                })
+            })
+            .collect();
+        for old in &self.last {
+            if !next.iter().any(|n| n.id == old.id) && old.age < MAX_WINDOW_AGE_FRAMES {
+                next.push(LastSeen {
+                    age: old.age + 1,
+                    ..*old
+                });
+            }
+        }
+        self.without_tail = if pose.tail_tag.is_some() {
+            0
+        } else {
+            self.without_tail + 1
+        };
+        self.last = next;
+    }
+
+    /// The tags found in a window around each marker's last place (one window a marker: the
+    /// head's and the tail's are half a metre apart, and one box around both would be most of
+    /// the fish), quads sought at [`WINDOW_DECIMATION`]. A marker not seen for a frame or two
+    /// has a margin twice or three times as wide.
+    fn in_window(&mut self, frame: &Frame, tags: &[LastSeen]) -> Vec<TagSighting> {
         let mut found = vec![];
-        for (c, side) in tags {
-            let r = side * (WINDOW_MARGIN_SIDES + 0.75);
+        for t in tags {
+            let (c, side) = (t.centre_px, t.side_px);
+            let r = side * (WINDOW_MARGIN_SIDES * f64::from(1 + t.age.min(2)) + 0.75);
             let left = (c.x - r).max(0.0) as usize;
             let top = (c.y - r).max(0.0) as usize;
             let right = ((c.x + r).max(0.0) as usize).min(frame.width);
@@ -96,13 +167,12 @@ impl Tracker {
         found
     }
 
-    /// The fish's markers' centres (pixels) in the last frame it was found in, or none after a
-    /// loss.
+    /// The fish's markers' centres (pixels) seen in the last frame, or none after a loss.
     pub fn last_markers_px(&self) -> Vec<[f64; 2]> {
         self.last
             .iter()
-            .flatten()
-            .map(|(c, _)| [c.x, c.y])
+            .filter(|t| t.age == 0)
+            .map(|t| [t.centre_px.x, t.centre_px.y])
             .collect()
     }
 

@@ -100,7 +100,16 @@ impl VideoFile {
             )));
         }
         let mut child = Command::new("ffmpeg")
-            .args(["-hide_banner", "-nostdin", "-loglevel", "info", "-i"])
+            // The frames as stored: a rotation tag (phones write one) would otherwise turn them
+            // and swap the size ffprobe read.
+            .args([
+                "-hide_banner",
+                "-nostdin",
+                "-loglevel",
+                "info",
+                "-noautorotate",
+                "-i",
+            ])
             .arg(path_arg)
             .args([
                 "-map",
