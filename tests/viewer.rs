@@ -321,12 +321,13 @@ fn connect_streams_to_a_real_receiver_what_the_file_holds() {
     );
 }
 
-#[test]
-fn the_real_viewer_renders_a_recording() {
-    let dir = temp_dir("viewer-screenshot");
-    let rrd = sim_recording(&dir);
-    let shot = dir.join("viewer.png");
-    let display = format!(":{}", 90 + std::process::id() % 100);
+/// `rrd` rendered by the real viewer under Xvfb at 1600x1000: the picture's bytes, checked to be
+/// a picture of that size with something in it.
+fn screenshot(rrd: &Path, shot: &Path) -> Vec<u8> {
+    let display = format!(
+        ":{}",
+        90 + (std::process::id() + shot.as_os_str().len() as u32) % 100
+    );
     let mut xvfb = Command::new("Xvfb")
         .args([display.as_str(), "-screen", "0", "1600x1000x24"])
         .stdout(Stdio::null())
@@ -335,9 +336,9 @@ fn the_real_viewer_renders_a_recording() {
         .expect("Xvfb: apt-get install -y xvfb mesa-vulkan-drivers (or run .ci/test-deps)");
     std::thread::sleep(Duration::from_millis(500));
     let o = rerun_cli()
-        .arg(&rrd)
+        .arg(rrd)
         .arg("--screenshot-to")
-        .arg(&shot)
+        .arg(shot)
         .args([
             "--window-size",
             "1600x1000",
@@ -353,7 +354,7 @@ fn the_real_viewer_renders_a_recording() {
     // The viewer 0.36.3 panics on its way out after a screenshot ("Failed to take store hub");
     // the picture is written before that.
     assert!(log.contains("Screenshot saved"), "{log}");
-    let png = std::fs::read(&shot).unwrap();
+    let png = std::fs::read(shot).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     let width = u32::from_be_bytes(png[16..20].try_into().unwrap());
     let height = u32::from_be_bytes(png[20..24].try_into().unwrap());
@@ -362,7 +363,92 @@ fn the_real_viewer_renders_a_recording() {
     assert!(width >= 1600, "{width}x{height}");
     // A blank window compresses to a few kB; plots, text and the fish do not.
     assert!(png.len() > 100_000, "{} bytes: a blank picture?", png.len());
+    png
+}
+
+#[test]
+fn the_real_viewer_renders_a_recording() {
+    let dir = temp_dir("viewer-screenshot");
+    let rrd = sim_recording(&dir);
+    let shot = dir.join("viewer.png");
+    screenshot(&rrd, &shot);
     if let Ok(out) = std::env::var("ROBOFISH_SCREENSHOT_TO") {
         std::fs::copy(&shot, out).unwrap();
+    }
+}
+
+/// A camera's recording as an operator makes one: a turning run filmed by the synthetic camera,
+/// encoded by ffmpeg, the floor calibrated from a still, the video tracked with `--record`.
+fn camera_recording(dir: &Path) -> PathBuf {
+    use common::camera_rig::{self as rig, encode_mp4, rendered, scene};
+    use robofish::vision::film::{Manoeuvre, film};
+    let mut truth = film(
+        &robofish::config::FishFile::prototype().fish,
+        &scene(Manoeuvre::Turning { steering_rad: 0.2 }),
+    )
+    .unwrap();
+    truth.truncate(12);
+    let frames = rendered(&truth, 2);
+    let f = &frames[0];
+    image::GrayImage::from_raw(f.width as u32, f.height as u32, f.pixels.clone())
+        .unwrap()
+        .save(dir.join("still.png"))
+        .unwrap();
+    encode_mp4(&frames, 30.0, &dir.join("run.mp4"), &[]);
+    std::fs::write(dir.join("tank.toml"), rig::tank_text(true)).unwrap();
+    for args in [
+        &[
+            "camera",
+            "calibrate",
+            "--tank",
+            "tank.toml",
+            "--from",
+            "still.png",
+        ][..],
+        &[
+            "camera",
+            "track",
+            "run.mp4",
+            "--tank",
+            "tank.toml",
+            "--out",
+            "t.csv",
+            "--record",
+            "camera.rrd",
+        ],
+    ] {
+        let o = robofish_in(dir, args);
+        assert!(o.status.success(), "{args:?}: {}", output_text(&o));
+    }
+    dir.join("camera.rrd")
+}
+
+#[test]
+fn a_camera_recording_shows_the_video_the_markers_and_the_measured_fish() {
+    let dir = temp_dir("viewer-camera");
+    let rrd = camera_recording(&dir);
+    let views = check_views(
+        &rrd,
+        &[
+            "Camera",
+            "MEASURED on the tank's floor",
+            "Measured speed",
+            "Measured heading",
+            "Found",
+            "Events",
+        ],
+    );
+    let camera = views.iter().find(|v| v.name.starts_with("Camera")).unwrap();
+    assert_eq!(
+        camera.origin, "/camera",
+        "the markers are drawn over the video"
+    );
+    let recorded = RecordingData::read(&rrd).unwrap().entities_over_time();
+    for e in ["/camera/video", "/camera/markers", "/measured/world/head"] {
+        assert!(recorded.contains(e), "no {e} over time in {recorded:?}");
+    }
+    screenshot(&rrd, &dir.join("camera.png"));
+    if let Ok(out) = std::env::var("ROBOFISH_CAMERA_SCREENSHOT_TO") {
+        std::fs::copy(dir.join("camera.png"), out).unwrap();
     }
 }
