@@ -5,14 +5,18 @@
 //!
 //! Beside the backends: the frame sources are its only I/O; the rest is pure.
 
+pub mod anchor;
 pub mod camera;
 pub mod detect;
+pub mod dry_run;
+pub mod encode;
 pub mod film;
 pub mod floor;
 pub mod frame;
 pub mod homography;
 pub mod pose;
 pub mod source;
+pub mod speed;
 pub mod synthetic;
 pub mod tags;
 pub mod tracker;

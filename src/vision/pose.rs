@@ -65,6 +65,14 @@ pub enum Measurement {
 }
 
 impl Measurement {
+    /// The frame's time, s.
+    pub fn time_s(&self) -> f64 {
+        match self {
+            Measurement::Found(p) => p.time_s,
+            Measurement::Lost { time_s, .. } => *time_s,
+        }
+    }
+
     /// The pose, if the fish was found.
     pub fn pose(&self) -> Option<&MeasuredPose> {
         match self {

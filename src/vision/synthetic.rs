@@ -147,6 +147,8 @@ pub struct SyntheticCamera {
     tail_tag: TagImage,
     /// The floor and its tags, rendered once.
     background: Vec<u8>,
+    /// The same with the camera's blur and noise, for live frames.
+    finished_background: std::sync::OnceLock<Vec<u8>>,
 }
 
 impl SyntheticCamera {
@@ -188,6 +190,7 @@ impl SyntheticCamera {
             head_tag: tag36h11(markers.head_tag)?,
             tail_tag: tag36h11(markers.tail_tag)?,
             background: vec![],
+            finished_background: std::sync::OnceLock::new(),
         };
         cam.background = cam.render_background(&tags);
         Some(cam)
@@ -304,7 +307,8 @@ impl SyntheticCamera {
         (bbox(&all), tags)
     }
 
-    /// The frame of the fish at `truth`, at `time_s`, number `index`, with `disturbance`.
+    /// The frame of the fish at `truth`, at `time_s`, number `index`, with `disturbance`: the
+    /// camera's faults over the whole frame, as a test of accuracy needs them.
     pub fn render(
         &self,
         truth: &FishTruth,
@@ -315,13 +319,94 @@ impl SyntheticCamera {
         let (w, hgt) = (self.width, self.height);
         let mut grey: Vec<f64> = self.background.iter().map(|&v| f64::from(v)).collect();
         let (body, tags) = self.boxes(truth);
+        self.paint_fish(&mut grey, (0, 0, w, hgt), body, &tags, truth);
+        if let Some(d) = disturbance {
+            self.disturb(&mut grey, d);
+        }
+        let mut pixels = self.finish(grey, w, hgt, index);
+        if let Some(q) = self.effects.jpeg_quality {
+            pixels = jpeg_round_trip(&pixels, w, hgt, q).unwrap_or(pixels);
+        }
+        Frame {
+            width: w,
+            height: hgt,
+            pixels,
+            time_s,
+            index,
+        }
+    }
+
+    /// The frame of the fish at `truth` for a live dry run, fast enough for a camera's rate:
+    /// the floor finished once (its blur and noise drawn when the camera is made), and only the
+    /// fish's box (widened by the blur) drawn, blurred and noised for each frame. No JPEG
+    /// compression: it is a whole-frame cost, and the accuracy tests have it.
+    pub fn render_live(&self, truth: &FishTruth, time_s: f64, index: u64) -> Frame {
+        let (w, hgt) = (self.width, self.height);
+        let mut pixels = self.finished_background().to_vec();
+        let (body, tags) = self.boxes(truth);
+        let pad = (3.0 * self.effects.blur_px).ceil() as usize + 1;
+        let region = (
+            body.0.saturating_sub(pad),
+            body.1.saturating_sub(pad),
+            (body.2 + pad).min(w),
+            (body.3 + pad).min(hgt),
+        );
+        let (rx0, ry0, rx1, ry1) = region;
+        if rx1 > rx0 && ry1 > ry0 {
+            let rw = rx1 - rx0;
+            let mut grey: Vec<f64> = (ry0..ry1)
+                .flat_map(|y| self.background[y * w + rx0..y * w + rx1].iter())
+                .map(|&v| f64::from(v))
+                .collect();
+            self.paint_fish(&mut grey, region, body, &tags, truth);
+            let finished = self.finish(grey, rw, ry1 - ry0, index);
+            for (row, line) in finished.chunks(rw).enumerate() {
+                let y = ry0 + row;
+                pixels[y * w + rx0..y * w + rx1].copy_from_slice(line);
+            }
+        }
+        Frame {
+            width: w,
+            height: hgt,
+            pixels,
+            time_s,
+            index,
+        }
+    }
+
+    /// The floor with the camera's blur and noise, once.
+    fn finished_background(&self) -> &[u8] {
+        self.finished_background.get_or_init(|| {
+            let grey: Vec<f64> = self.background.iter().map(|&v| f64::from(v)).collect();
+            self.finish(grey, self.width, self.height, u64::MAX)
+        })
+    }
+
+    /// Draws the fish (its `body` box, sub-sampled finer in its `tags`' boxes, all in frame
+    /// pixels) into `grey`, the frame's `region` (`x0, y0, x1, y1`).
+    fn paint_fish(
+        &self,
+        grey: &mut [f64],
+        region: PixelBox,
+        body: PixelBox,
+        tags: &[PixelBox],
+        truth: &FishTruth,
+    ) {
+        let (rx0, ry0, rx1, ry1) = region;
+        let rw = rx1 - rx0;
         let in_tag = |x: usize, y: usize| {
             tags.iter()
                 .any(|&(x0, y0, x1, y1)| x >= x0 && x < x1 && y >= y0 && y < y1)
         };
-        let (x0, y0, x1, y1) = body;
-        grey[y0 * w..y1 * w]
-            .par_chunks_mut(w)
+        let x0 = body.0.max(rx0);
+        let x1 = body.2.min(rx1);
+        let y0 = body.1.max(ry0);
+        let y1 = body.3.min(ry1);
+        if x1 <= x0 || y1 <= y0 {
+            return;
+        }
+        grey[(y0 - ry0) * rw..(y1 - ry0) * rw]
+            .par_chunks_mut(rw)
             .enumerate()
             .for_each(|(row, line)| {
                 let y = y0 + row;
@@ -341,24 +426,11 @@ impl SyntheticCamera {
                     }
                     if seen > 0 {
                         let covered = seen as f64 / (n * n) as f64;
-                        line[x] = line[x] * (1.0 - covered) + sum / (n * n) as f64;
+                        let px = &mut line[x - rx0];
+                        *px = *px * (1.0 - covered) + sum / (n * n) as f64;
                     }
                 }
             });
-        if let Some(d) = disturbance {
-            self.disturb(&mut grey, d);
-        }
-        let mut pixels = self.finish(grey, index);
-        if let Some(q) = self.effects.jpeg_quality {
-            pixels = jpeg_round_trip(&pixels, w, hgt, q).unwrap_or(pixels);
-        }
-        Frame {
-            width: w,
-            height: hgt,
-            pixels,
-            time_s,
-            index,
-        }
     }
 
     fn disturb(&self, grey: &mut [f64], d: Disturbance) {
@@ -400,9 +472,8 @@ impl SyntheticCamera {
         }
     }
 
-    /// Blur, noise, and the 8 bits of the sensor.
-    fn finish(&self, mut grey: Vec<f64>, index: u64) -> Vec<u8> {
-        let (w, h) = (self.width, self.height);
+    /// Blur, noise, and the 8 bits of the sensor, over an image `w` x `h`.
+    fn finish(&self, mut grey: Vec<f64>, w: usize, h: usize, index: u64) -> Vec<u8> {
         if self.effects.blur_px > 0.0 {
             grey = gaussian_blur(&grey, w, h, self.effects.blur_px);
         }

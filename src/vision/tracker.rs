@@ -17,6 +17,25 @@ pub const FULL_FRAME_DECIMATION: f32 = 2.0;
 /// at half resolution, which the quad search finds; the edges are then refined, and the bits
 /// decoded, at full resolution.
 pub const WINDOW_DECIMATION: f32 = 2.0;
+/// Quads are sought at half resolution only where a marker is at least this many pixels
+/// across (12 at half resolution: the dry-run tank's 31-pixel markers are found at half
+/// resolution in every frame); a smaller one is sought at full resolution.
+pub const DECIMATE_FROM_SIDE_PX: f64 = 24.0;
+
+/// The frame rate the window's margin is made for: frames further apart (a slow camera, a
+/// frame dropped) widen it in proportion, up to [`MAX_GAP_FRAMES`] times.
+pub const MARGIN_FPS: f64 = 30.0;
+pub const MAX_GAP_FRAMES: f64 = 4.0;
+
+/// The decimation for a marker `side_px` across.
+fn decimation_for(side_px: f64, decimated: f32) -> f32 {
+    if side_px >= DECIMATE_FROM_SIDE_PX {
+        decimated
+    } else {
+        1.0
+    }
+}
+
 /// The window's margin around the last sightings, in tag sides: a fish at 1 m/s moves about a
 /// tag's side a frame at 30 fps and 0.8 mm a pixel.
 pub const WINDOW_MARGIN_SIDES: f64 = 3.0;
@@ -37,6 +56,8 @@ struct LastSeen {
     side_px: f64,
     /// Frames since it was seen there.
     age: u32,
+    /// The frame's time when it was seen there, s.
+    seen_s: f64,
 }
 
 /// The tracker's state between frames.
@@ -51,12 +72,24 @@ pub struct Tracker {
     last: Vec<LastSeen>,
     /// Frames since the tail's tag was last part of a pose.
     without_tail: u32,
+    /// The markers' side in the image's middle, pixels.
+    expected_side_px: f64,
 }
 
 impl Tracker {
     /// A tracker of `fish`'s `markers` (at `marker_height_m` above the floor) through `floor`.
     pub fn new(floor: FloorMap, markers: FishMarkers, marker_height_m: f64, fish: Fish) -> Self {
+        let (w, h) = floor.image_size_px;
+        let middle = Vector2::new(f64::from(w) / 2.0, f64::from(h) / 2.0);
+        let step_px = 10.0;
+        let metres_per_px = (floor
+            .floor_point(middle + Vector2::new(step_px, 0.0), marker_height_m)
+            - floor.floor_point(middle, marker_height_m))
+        .norm()
+            / step_px;
+        let expected_side_px = markers.tag_size_m / metres_per_px.max(1e-9);
         Self {
+            expected_side_px,
             detector: TagDetector::new(),
             floor,
             markers,
@@ -99,7 +132,8 @@ impl Tracker {
     }
 
     fn whole_frame(&mut self, frame: &Frame) -> Vec<TagSighting> {
-        self.detector.detect(frame, (0, 0), FULL_FRAME_DECIMATION)
+        let decimation = decimation_for(self.expected_side_px, FULL_FRAME_DECIMATION);
+        self.detector.detect(frame, (0, 0), decimation)
     }
 
     /// The markers of a pose where they were seen; those of the last frames kept a while.
@@ -126,6 +160,7 @@ impl Tracker {
                     centre_px: s.centre_px,
                     side_px: s.side_px(),
                     age: 0,
+                    seen_s: m.time_s(),
                 })
             })
             .collect();
@@ -153,7 +188,9 @@ impl Tracker {
         let mut found = vec![];
         for t in tags {
             let (c, side) = (t.centre_px, t.side_px);
-            let r = side * (WINDOW_MARGIN_SIDES * f64::from(1 + t.age.min(2)) + 0.75);
+            let gap_frames = ((frame.time_s - t.seen_s) * MARGIN_FPS).clamp(1.0, MAX_GAP_FRAMES);
+            let widen = f64::from(1 + t.age.min(2)).max(gap_frames);
+            let r = side * (WINDOW_MARGIN_SIDES * widen + 0.75);
             let left = (c.x - r).max(0.0) as usize;
             let top = (c.y - r).max(0.0) as usize;
             let right = ((c.x + r).max(0.0) as usize).min(frame.width);
@@ -162,7 +199,8 @@ impl Tracker {
                 continue;
             }
             let (l, t, crop) = frame.crop(left, top, right - left, bottom - top);
-            found.extend(self.detector.detect(&crop, (l, t), WINDOW_DECIMATION));
+            let decimation = decimation_for(side, WINDOW_DECIMATION);
+            found.extend(self.detector.detect(&crop, (l, t), decimation));
         }
         found
     }

@@ -22,6 +22,9 @@ pub struct SyntheticSource {
     camera: SyntheticCamera,
     feed: TruthFeed,
     next: u64,
+    /// Frames drawn for a live dry run ([`SyntheticCamera::render_live`]), not for a test of
+    /// accuracy.
+    live: bool,
 }
 
 impl SyntheticSource {
@@ -31,6 +34,16 @@ impl SyntheticSource {
             camera,
             feed,
             next: 0,
+            live: false,
+        }
+    }
+
+    /// The camera filming what `feed` gives, its frames drawn fast enough for a live dry run
+    /// (the floor's noise drawn once; the fish's box each frame; no JPEG).
+    pub fn live(camera: SyntheticCamera, feed: TruthFeed) -> Self {
+        Self {
+            live: true,
+            ..Self::new(camera, feed)
         }
     }
 
@@ -52,9 +65,12 @@ impl FrameSource for SyntheticSource {
         let Some(s) = (self.feed)(self.next) else {
             return Ok(None);
         };
-        let frame = self
-            .camera
-            .render(&s.truth, s.disturbance, s.time_s, self.next);
+        let frame = if self.live {
+            self.camera.render_live(&s.truth, s.time_s, self.next)
+        } else {
+            self.camera
+                .render(&s.truth, s.disturbance, s.time_s, self.next)
+        };
         self.next += 1;
         Ok(Some(frame))
     }
