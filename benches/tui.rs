@@ -2,8 +2,9 @@
 //! the real control loop, recording and 30 fps drawing all running for a 60 s session, the
 //! control loop's tick lateness (p50, p99, max) and the delay from a key press to the tick that
 //! carries its command: on the simulator and at the tank (the Rust emulator on a pty), each on
-//! an idle machine and with both cores loaded by a competing process. `ROBOFISH_BENCH_SECONDS`
-//! shortens the sessions.
+//! an idle machine and with both cores loaded by a competing process, and each with the
+//! synthetic 1080p camera tracked on its own thread beside it (its frames a second and
+//! frame-to-pose latency printed too). `ROBOFISH_BENCH_SECONDS` shortens the sessions.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ratatui::Terminal;
@@ -79,7 +80,7 @@ impl Drop for Load {
 
 /// A session of the real loop at 50 Hz with recording on, the interface drawing at 30 fps and a
 /// key press every 70 to 130 ms, on `backend`.
-fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
+fn live_loop_figures(at_tank: bool, loaded: bool, camera: bool, seconds: u64) {
     let (file, mut controller, sim_backend) = parts();
     controller.apply(OperatorCommand::Arm);
     let port = std::env::temp_dir().join(format!("robofish-bench-port-{}", std::process::id()));
@@ -112,6 +113,12 @@ fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
     .unwrap();
     let (tx, rx) = std::sync::mpsc::sync_channel::<Snapshot>(256);
     let control = spawn(controller, backend, recorder.handle(), 50.0, tx);
+    let slot = robofish::live::camera::PredictedSlot::default();
+    let mut camera = camera.then(|| {
+        let tank = robofish::vision::dry_run::DryRunTank::new(&file).unwrap();
+        let setup = robofish::live::camera::CameraSetup::synthetic(tank, file.fish.clone());
+        robofish::live::camera::spawn(setup, slot.clone(), recorder.handle()).unwrap()
+    });
     let mut app = App::new("sim", file, Some(rrd.clone()));
     let mut terminal = Terminal::new(TestBackend::new(120, 40)).unwrap();
     let start = Instant::now();
@@ -128,7 +135,20 @@ fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
     let priority = control.priority.label();
     while start.elapsed() < Duration::from_secs(seconds) {
         while let Ok(s) = rx.try_recv() {
+            if let Some(p) = &s.telemetry.physics {
+                slot.set(robofish::live::camera::PredictedFish {
+                    tick: s.tick,
+                    time_s: s.time_s,
+                    received: Instant::now(),
+                    chain: p.chain,
+                });
+            }
             app.on_snapshot(s);
+        }
+        if let Some(c) = &mut camera {
+            while let Ok(e) = c.events.try_recv() {
+                app.on_camera(e);
+            }
         }
         let now = Instant::now();
         if now >= next_key {
@@ -149,19 +169,25 @@ fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
         std::thread::sleep(Duration::from_millis(1));
     }
     let summary = control.stop();
+    let camera = camera.and_then(|c| c.stop());
     drop(emulator);
     let dropped = recorder.finish().0;
     let size = std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0);
     let _ = std::fs::remove_file(&rrd);
     let d = Percentiles::of(&draws);
     println!(
-        "live loop on the {}, {}, {seconds} s at 50 Hz with recording and 30 fps drawing, loop at {priority}: {} ticks, tick lateness p50 {:.3} ms p99 {:.3} ms max {:.3} ms, overruns {}",
+        "live loop on the {}, {}, {}, {seconds} s at 50 Hz with recording and 30 fps drawing, loop at {priority}: {} ticks, tick lateness p50 {:.3} ms p99 {:.3} ms max {:.3} ms, overruns {}",
         if at_tank {
             "tank (emulator)"
         } else {
             "simulator"
         },
         if loaded { "both cores loaded" } else { "idle" },
+        if camera.is_some() {
+            "with the synthetic 1080p camera"
+        } else {
+            "no camera"
+        },
         summary.ticks,
         summary.lateness.p50_us / 1e3,
         summary.lateness.p99_us / 1e3,
@@ -183,6 +209,16 @@ fn live_loop_figures(at_tank: bool, loaded: bool, seconds: u64) {
         summary.command_latency.max_us / 1e3,
         summary.command_latency.count
     );
+    if let Some(c) = camera {
+        println!(
+            "camera: {} frames in {seconds} s ({:.1} a second), the fish found in {:.1} %; frame to pose p50 {:.1} ms, max {:.1} ms",
+            c.frames,
+            c.frames as f64 / seconds as f64,
+            100.0 * c.found as f64 / c.frames.max(1) as f64,
+            c.latency_p50_s * 1e3,
+            c.latency_max_s * 1e3
+        );
+    }
     println!(
         "frame draw while live: p50 {:.3} ms, p99 {:.3} ms over {} frames; recording {} bytes, {} records dropped",
         d.p50_us / 1e3,
@@ -201,7 +237,9 @@ fn bench(c: &mut Criterion) {
         .unwrap_or(60);
     for at_tank in [false, true] {
         for loaded in [false, true] {
-            live_loop_figures(at_tank, loaded, seconds);
+            for camera in [false, true] {
+                live_loop_figures(at_tank, loaded, camera, seconds);
+            }
         }
     }
 }

@@ -4,22 +4,11 @@
 
 mod common;
 
-use common::camera_rig::{self as rig, assert_in_view, encode_mp4, rendered, scene, v};
+use common::camera_rig::{self as rig, assert_in_view, encode_mp4, rendered, save_png, scene, v};
 use common::{output_text, robofish_in, temp_dir};
 use robofish::config::FishFile;
 use robofish::vision::film::{Manoeuvre, film};
 use std::path::Path;
-
-fn save_png(frame: &robofish::vision::Frame, path: &Path) {
-    image::GrayImage::from_raw(
-        frame.width as u32,
-        frame.height as u32,
-        frame.pixels.clone(),
-    )
-    .unwrap()
-    .save(path)
-    .unwrap();
-}
 
 /// A turning run filmed (its first `count` frames): its truth, its frames, and a still of the
 /// first for calibrating.
@@ -487,5 +476,77 @@ fn without_ffmpeg_a_video_is_refused_naming_the_package() {
     let text = output_text(&o);
     assert_eq!(o.status.code(), Some(2), "{text}");
     assert!(text.contains("apt-get install ffmpeg"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_live_session_refuses_a_bad_camera_before_it_starts() {
+    let dir = temp_dir("camera-live-flags");
+    std::fs::write(dir.join("tank.toml"), rig::tank_text(true)).unwrap();
+    std::fs::write(dir.join("notes.mp4"), "this is not a video\n").unwrap();
+    // An uncalibrated tank file is no camera's yet.
+    refused(
+        &dir,
+        &["sim", "--camera", "notes.mp4", "--tank", "tank.toml"],
+        "it has no [calibration] yet",
+        "logs",
+    );
+    filmed(&dir, 1);
+    let o = robofish_in(
+        &dir,
+        &[
+            "camera",
+            "calibrate",
+            "--tank",
+            "tank.toml",
+            "--from",
+            "still.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    let cases: [(&[&str], &str); 9] = [
+        (&["sim", "--camera", "/dev/null"], "/dev/null"),
+        (&["sim", "--camera", "missing.mp4"], "missing.mp4"),
+        (
+            &["sim", "--camera", "synthetic", "--tank", "tank.toml"],
+            "the synthetic camera films its own dry-run tank",
+        ),
+        (&["sim", "--camera", "notes.mp4"], "give the tank file"),
+        (
+            &["sim", "--camera", "notes.mp4", "--tank", "tank.toml"],
+            "not a video that ffmpeg can read",
+        ),
+        (
+            &["sim", "--camera", "synthetic", "--camera-video-mbps", "-1"],
+            "--camera-video-mbps -1: must be from 0",
+        ),
+        (
+            &["sim", "--camera", ".", "--camera-fps", "0"],
+            "--camera-fps 0: must be more than 0",
+        ),
+        (
+            &["sim", "--headless", "--camera", "synthetic"],
+            "--camera goes with the live interface",
+        ),
+        (
+            &[
+                "tank",
+                "--port",
+                "/nonexistent",
+                "--camera",
+                "notes.mp4",
+                "--tank",
+                "tank.toml",
+            ],
+            "not a video that ffmpeg can read",
+        ),
+    ];
+    for (args, says) in cases {
+        refused(&dir, args, says, "logs");
+    }
+    // A flag of the camera without the camera.
+    let o = robofish_in(&dir, &["sim", "--tank", "tank.toml"]);
+    assert_eq!(o.status.code(), Some(2), "{}", output_text(&o));
+    assert!(output_text(&o).contains("--camera"), "{}", output_text(&o));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -151,10 +151,7 @@ fn runs_filmed_and_encoded_are_measured_within_the_bounds_through_every_source()
             let folder = dir.join(name);
             std::fs::create_dir_all(&folder).unwrap();
             for f in &frames {
-                image::GrayImage::from_raw(f.width as u32, f.height as u32, f.pixels.clone())
-                    .unwrap()
-                    .save(folder.join(format!("frame_{:06}.png", 1000 + f.index)))
-                    .unwrap();
+                rig::save_png(f, &folder.join(format!("frame_{:06}.png", 1000 + f.index)));
             }
             let mut images = ImageFolder::open(&folder, s.fps).unwrap();
             let through_folder = track_all(&mut images);

@@ -389,11 +389,7 @@ fn camera_recording(dir: &Path) -> PathBuf {
     .unwrap();
     truth.truncate(12);
     let frames = rendered(&truth, 2);
-    let f = &frames[0];
-    image::GrayImage::from_raw(f.width as u32, f.height as u32, f.pixels.clone())
-        .unwrap()
-        .save(dir.join("still.png"))
-        .unwrap();
+    common::camera_rig::save_png(&frames[0], &dir.join("still.png"));
     encode_mp4(&frames, 30.0, &dir.join("run.mp4"), &[]);
     std::fs::write(dir.join("tank.toml"), rig::tank_text(true)).unwrap();
     for args in [
@@ -450,5 +446,70 @@ fn a_camera_recording_shows_the_video_the_markers_and_the_measured_fish() {
     screenshot(&rrd, &dir.join("camera.png"));
     if let Ok(out) = std::env::var("ROBOFISH_CAMERA_SCREENSHOT_TO") {
         std::fs::copy(dir.join("camera.png"), out).unwrap();
+    }
+}
+
+/// A dry run with the synthetic camera, as an operator does it: the real binary in tmux,
+/// armed for eight seconds (the fish crosses the dry-run tank's floor).
+fn live_camera_recording(dir: &Path) -> PathBuf {
+    let rrd = dir.join("live.rrd");
+    let tmux = common::tmux::Tmux::start_sized(
+        "viewer-live-camera",
+        &format!(
+            "{} sim --camera synthetic --record {}",
+            env!("CARGO_BIN_EXE_robofish"),
+            rrd.display()
+        ),
+        160,
+        45,
+    );
+    tmux.wait_for("camera: synthetic camera");
+    tmux.keys(&["a"]);
+    tmux.wait_for("Arm the fish?");
+    tmux.keys(&["y"]);
+    tmux.wait_for("Tank floor: MEASURED (green)");
+    std::thread::sleep(Duration::from_secs(8));
+    tmux.keys(&["q"]);
+    tmux.wait_for("E-stop and quit?");
+    tmux.keys(&["y"]);
+    let end = tmux.wait_for_within("EXIT=", Duration::from_secs(40));
+    assert!(end.contains("EXIT=0"), "{end}");
+    rrd
+}
+
+#[test]
+fn a_live_session_with_a_camera_shows_the_measured_and_the_simulated_fish_together() {
+    let dir = temp_dir("viewer-live-camera");
+    let rrd = live_camera_recording(&dir);
+    let views = check_views(
+        &rrd,
+        &[
+            "Camera: the video",
+            "Tank floor (m): MEASURED (green) beside SIMULATED",
+            "Speed (m/s): measured, simulated",
+            "Heading (deg): measured",
+            "Found",
+            "Top view",
+            "Events",
+        ],
+    );
+    let floor = views
+        .iter()
+        .find(|v| v.name.starts_with("Tank floor"))
+        .unwrap();
+    assert_eq!(floor.origin, "/measured/world", "both paths in one view");
+    let recorded = RecordingData::read(&rrd).unwrap().entities_over_time();
+    for e in [
+        "/camera/video",
+        "/camera/markers",
+        "/measured/world/path",
+        "/measured/world/predicted_path",
+        "/world/fish",
+    ] {
+        assert!(recorded.contains(e), "no {e} over time in {recorded:?}");
+    }
+    screenshot(&rrd, &dir.join("live.png"));
+    if let Ok(out) = std::env::var("ROBOFISH_LIVE_SCREENSHOT_TO") {
+        std::fs::copy(dir.join("live.png"), out).unwrap();
     }
 }

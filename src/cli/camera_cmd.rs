@@ -102,7 +102,7 @@ pub fn run(args: CameraArgs) -> anyhow::Result<()> {
     }
 }
 
-fn load_tank(path: &Path) -> Result<TankFile, UsageError> {
+pub(super) fn load_tank(path: &Path) -> Result<TankFile, UsageError> {
     TankFile::load(path).map_err(|e| UsageError(e.to_string()))
 }
 
@@ -316,35 +316,6 @@ struct TrackArgs<'a> {
     record: Option<&'a Path>,
 }
 
-/// The head's speed from the poses of the last frames: over at least a tenth of a second (a
-/// frame's noise over 33 ms would be most of it), from found frames only.
-struct SpeedOverFrames {
-    recent: std::collections::VecDeque<(f64, [f64; 2])>,
-}
-
-impl SpeedOverFrames {
-    const SPAN_S: f64 = 0.1;
-
-    fn push(&mut self, time_s: f64, head_m: Option<[f64; 2]>) -> Option<f64> {
-        let Some(head) = head_m else {
-            self.recent.clear();
-            return None;
-        };
-        self.recent.push_back((time_s, head));
-        while self
-            .recent
-            .get(1)
-            .is_some_and(|(t, _)| time_s - t >= Self::SPAN_S)
-        {
-            self.recent.pop_front();
-        }
-        let (t0, p0) = *self.recent.front()?;
-        let dt = time_s - t0;
-        (dt >= Self::SPAN_S * 0.99)
-            .then(|| ((head[0] - p0[0]).powi(2) + (head[1] - p0[1]).powi(2)).sqrt() / dt)
-    }
-}
-
 /// The recording of a track: the video (an MP4) embedded, then a record a frame.
 fn start_track_recording(
     a: &TrackArgs,
@@ -399,6 +370,7 @@ fn measured_record(
     use crate::recording::records::{MeasuredPoseRecord, MeasuredRecord};
     MeasuredRecord {
         frame: frame.index,
+        tick: frame.index,
         time_s: frame.time_s,
         video_time_s: video.then_some(frame.time_s),
         pose: match m {
@@ -412,6 +384,8 @@ fn measured_record(
         },
         markers_px,
         speed_m_s,
+        predicted_head_m: None,
+        in_video_stream: false,
     }
 }
 
@@ -421,27 +395,7 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
     let tank = load_tank(tank_path)?;
     let floor = FloorMap::from_tank(&tank).map_err(|e| UsageError(e.to_string()))?;
     let file = load_fish(fish)?;
-    let markers = file.markers.ok_or_else(|| {
-        UsageError(format!(
-            "{}: it has no [camera] section naming the fish's marker tags",
-            fish.map_or("the fish file".into(), |p| p.display().to_string())
-        ))
-    })?;
-    if let Some(t) = tank
-        .corner_tags
-        .iter()
-        .find(|t| t.id == markers.head_tag || t.id == markers.tail_tag)
-    {
-        return Err(UsageError(format!(
-            "{}: the floor's tag {} is also one of the fish's markers (head {}, tail {}): each \
-             tag in view must be another",
-            tank.path.display(),
-            t.id,
-            markers.head_tag,
-            markers.tail_tag
-        ))
-        .into());
-    }
+    let markers = super::camera_args::fish_markers(&file, &tank)?;
     let spec =
         CameraSpec::parse(&source.to_string_lossy(), fps).map_err(|e| UsageError(e.to_string()))?;
     let mut frames: Box<dyn FrameSource> =
@@ -469,9 +423,7 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
     let recording = start_track_recording(a, &file, &tank, (w, h))?;
     // Tracked into memory first: a source that fails half-way writes no CSV (and its recording
     // says where it stopped).
-    let mut speed = SpeedOverFrames {
-        recent: Default::default(),
-    };
+    let mut speed = crate::vision::speed::SpeedOverFrames::default();
     let mut tracker = Tracker::new(floor, markers, tank.marker_height_m, file.fish.clone());
     let started = std::time::Instant::now();
     let mut rows = vec![TRACK_HEADER.to_string()];

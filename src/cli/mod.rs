@@ -1,6 +1,7 @@
 //! The command line: one subcommand per thing an operator or researcher does.
 
 pub mod args;
+pub mod camera_args;
 pub mod camera_cmd;
 pub mod optimize_cmd;
 pub mod output;

@@ -139,15 +139,16 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
         return play_on_tank(&args, &file, profile);
     }
     if !args.headless {
-        return super::session::live_on_sim(
-            &file,
-            SwimSettings::defaults(&file.fish),
-            args.hydro.into(),
-            args.servo.into(),
-            args.rate.rate_hz,
-            args.record.target("sim"),
-            Some((profile, args.speed, args.looped)),
-        );
+        return super::session::live_on_sim(super::session::LiveSim {
+            file: &file,
+            start: SwimSettings::defaults(&file.fish),
+            hydro: args.hydro.into(),
+            servo: args.servo.into(),
+            rate_hz: args.rate.rate_hz,
+            recording: args.record.target("sim"),
+            profile: Some((profile, args.speed, args.looped)),
+            camera: None,
+        });
     }
     if args.looped && args.duration.is_none() {
         return Err(UsageError(
@@ -282,6 +283,7 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
             info: static_info(file, "tank", args.rate.rate_hz),
             fish: file.clone(),
             profile: Some((profile, args.speed, args.looped)),
+            camera: None,
         });
     }
     if args.looped && args.duration.is_none() {

@@ -84,31 +84,51 @@ pub fn static_info(file: &FishFile, backend: &str, tick_rate_hz: f64) -> StaticI
         joint_limit_rad: file.fish.joint_limit_rad,
         tick_rate_hz,
         floor_m: None,
+        camera_video: false,
     }
 }
 
-/// The live interface on the simulated fish, optionally with a profile to play once armed.
-pub fn live_on_sim(
-    file: &FishFile,
-    start: crate::sim::SwimSettings,
-    hydro: crate::model::HydroModel,
-    servo: crate::model::ServoModel,
-    rate_hz: f64,
-    recording: RecordingTarget,
-    profile: Option<(crate::config::profile::Profile, f64, bool)>,
-) -> anyhow::Result<()> {
+/// A live session on the simulated fish: what it starts from, how it is recorded, and
+/// optionally a profile to play once armed and a camera.
+pub struct LiveSim<'a> {
+    pub file: &'a FishFile,
+    pub start: crate::sim::SwimSettings,
+    pub hydro: crate::model::HydroModel,
+    pub servo: crate::model::ServoModel,
+    pub rate_hz: f64,
+    pub recording: RecordingTarget,
+    pub profile: Option<(crate::config::profile::Profile, f64, bool)>,
+    pub camera: Option<super::camera_args::SessionCamera>,
+}
+
+/// The live interface on the simulated fish.
+pub fn live_on_sim(session: LiveSim) -> anyhow::Result<()> {
+    let LiveSim {
+        file,
+        start,
+        hydro,
+        servo,
+        rate_hz,
+        recording,
+        profile,
+        camera,
+    } = session;
     let model = crate::model::FishModel::new(file.fish.clone(), hydro, servo);
     let backend =
         crate::backends::sim::SimBackend::new(model, &start, file.dt_s, file.calibration)?
             .with_report_window();
+    let mut info = static_info(file, "sim", rate_hz);
+    info.floor_m = camera.as_ref().map(|c| c.floor_m);
+    info.camera_video = camera.as_ref().is_some_and(|c| c.video);
     crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
         start,
         hydro,
         backend: Box::new(backend),
         control_rate_hz: rate_hz,
         recording,
-        info: static_info(file, "sim", rate_hz),
+        info,
         fish: file.clone(),
         profile,
+        camera: camera.map(|c| c.setup),
     })
 }

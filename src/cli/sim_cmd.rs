@@ -5,7 +5,7 @@ use super::UsageError;
 use super::args::{GaitArgs, check_rate_hz, parse_point};
 use super::output::{out, outln};
 use super::report_table;
-use super::session::{RateArgs, RecordArgs, live_on_sim, static_info};
+use super::session::{LiveSim, RateArgs, RecordArgs, live_on_sim, static_info};
 use super::signals::StopSignals;
 use crate::config::error::number;
 use crate::model::Vec2;
@@ -43,6 +43,8 @@ pub struct SimArgs {
     pub gait: GaitArgs,
     #[command(flatten)]
     pub record: RecordArgs,
+    #[command(flatten)]
+    pub camera: super::camera_args::CameraArgs,
 }
 
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
@@ -50,6 +52,14 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     check_rate_hz(args.rate.rate_hz)?;
     if !args.headless {
         return run_interactive(args);
+    }
+    if args.camera.camera.is_some() {
+        return Err(UsageError(
+            "--camera goes with the live interface (without --headless): `robofish camera \
+             track` measures a video on its own"
+                .into(),
+        )
+        .into());
     }
     let file = args.gait.fish_file()?;
     let settings = args.gait.settings(&file)?;
@@ -139,7 +149,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
 
 /// The live view on the simulated fish, in real time.
 fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
-    super::args::require_terminal()?;
+    // Every flag is checked before the terminal is asked for: a wrong one says so anywhere.
     let file = args.gait.fish_file()?;
     let start = args.gait.settings(&file)?;
     if args.goal.is_some() || args.json {
@@ -147,13 +157,16 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
     }
     let mut file = file;
     file.dt_s = args.gait.dt_s(&file)?;
-    live_on_sim(
-        &file,
+    let camera = args.camera.session_camera(&file)?;
+    super::args::require_terminal()?;
+    live_on_sim(LiveSim {
+        file: &file,
         start,
-        args.gait.hydro.into(),
-        args.gait.servo.into(),
-        args.rate.rate_hz,
-        args.record.target("sim"),
-        None,
-    )
+        hydro: args.gait.hydro.into(),
+        servo: args.gait.servo.into(),
+        rate_hz: args.rate.rate_hz,
+        recording: args.record.target("sim"),
+        profile: None,
+        camera,
+    })
 }

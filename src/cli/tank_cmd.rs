@@ -24,6 +24,8 @@ pub struct TankArgs {
     pub rate: RateArgs,
     #[command(flatten)]
     pub record: RecordArgs,
+    #[command(flatten)]
+    pub camera: super::camera_args::CameraArgs,
 }
 
 #[derive(Clone, Debug, Args)]
@@ -42,22 +44,28 @@ pub struct EmulateArgs {
 }
 
 pub fn tank(args: TankArgs) -> anyhow::Result<()> {
-    require_terminal()?;
     let file = load_fish(args.fish.as_deref())?;
     check_rate_hz(args.rate.rate_hz)?;
+    // The camera is checked before the terminal and the board: a wrong flag says so anywhere.
+    let camera = args.camera.session_camera(&file)?;
+    require_terminal()?;
     let backend = TankBackend::connect(&args.port, file.fish.clone(), file.calibration)
         .map_err(|e| UsageError(e.to_string()))?;
     let start = SwimSettings::defaults(&file.fish);
     let hydro = crate::model::HydroModel::Lighthill;
+    let mut info = static_info(&file, "tank", args.rate.rate_hz);
+    info.floor_m = camera.as_ref().map(|c| c.floor_m);
+    info.camera_video = camera.as_ref().is_some_and(|c| c.video);
     crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
         start,
         hydro,
         backend: Box::new(backend),
         control_rate_hz: args.rate.rate_hz,
         recording: args.record.target("tank"),
-        info: static_info(&file, "tank", args.rate.rate_hz),
+        info,
         fish: file,
         profile: None,
+        camera: camera.map(|c| c.setup),
     })
 }
 

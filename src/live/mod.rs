@@ -1,6 +1,7 @@
 //! The real-time side: the control loop thread that drives a backend at a fixed rate, fed by
 //! operator commands and feeding the interface and the recording.
 
+pub mod camera;
 pub mod control_loop;
 pub use crate::platform::priority;
 pub mod stepper;

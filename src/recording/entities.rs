@@ -46,6 +46,9 @@ pub const MEASURED_HEAD: &str = "measured/world/head";
 pub const MEASURED_TAIL: &str = "measured/world/tail";
 pub const MEASURED_BODY: &str = "measured/world/body";
 pub const MEASURED_PATH: &str = "measured/world/path";
+/// The predicted fish's head on the tank's floor, beside the measured one (a live session).
+pub const MEASURED_PREDICTED_HEAD: &str = "measured/world/predicted_head";
+pub const MEASURED_PREDICTED_PATH: &str = "measured/world/predicted_path";
 pub const MEASURED_X_M: &str = "measured/state/x_m";
 pub const MEASURED_Y_M: &str = "measured/state/y_m";
 pub const MEASURED_HEADING_DEG: &str = "measured/state/heading_deg";

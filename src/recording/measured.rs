@@ -16,12 +16,7 @@ pub fn log_video(rec: &RecordingStream, bytes: &[u8]) -> Result {
         entities::CAMERA_VIDEO,
         &rerun::AssetVideo::from_file_contents(bytes.to_vec(), Some(rerun::MediaType::mp4())),
     )?;
-    rec.log_static(
-        entities::CAMERA_MARKERS,
-        &rerun::Points2D::update_fields()
-            .with_colors([0x30F030FF])
-            .with_radii([6.0]),
-    )?;
+    log_marker_style(rec)?;
     log_styles(rec)
 }
 
@@ -46,7 +41,48 @@ pub fn log_styles(rec: &RecordingStream) -> Result {
             .with_colors([0x30F030FF])
             .with_radii([0.012]),
     )?;
+    // The prediction dim, the measurement solid (as in the interface's top view).
+    rec.log_static(
+        entities::MEASURED_PREDICTED_HEAD,
+        &rerun::Points2D::update_fields()
+            .with_colors([0x8090A0FF])
+            .with_radii([0.010]),
+    )?;
+    rec.log_static(
+        entities::MEASURED_PREDICTED_PATH,
+        &rerun::Points2D::update_fields()
+            .with_colors([0x607080FF])
+            .with_radii([0.003]),
+    )?;
     Ok(())
+}
+
+/// A live session's video: H.264 samples follow, one a frame.
+pub fn log_video_stream_start(rec: &RecordingStream) -> Result {
+    rec.log_static(
+        entities::CAMERA_VIDEO,
+        &rerun::VideoStream::new(rerun::components::VideoCodec::H264),
+    )?;
+    log_marker_style(rec)
+}
+
+/// One frame of a live session's video (the caller has set the time).
+pub fn log_video_sample(rec: &RecordingStream, bytes: &[u8], keyframe: bool) -> Result {
+    rec.log(
+        entities::CAMERA_VIDEO,
+        &rerun::VideoStream::update_fields()
+            .with_sample(bytes.to_vec())
+            .with_is_keyframe(keyframe),
+    )
+}
+
+fn log_marker_style(rec: &RecordingStream) -> Result {
+    rec.log_static(
+        entities::CAMERA_MARKERS,
+        &rerun::Points2D::update_fields()
+            .with_colors([0x30F030FF])
+            .with_radii([6.0]),
+    )
 }
 
 /// One frame's measurement (the caller has set the time).
@@ -56,6 +92,8 @@ pub fn log_measured(rec: &RecordingStream, m: &MeasuredRecord) -> Result {
             entities::CAMERA_VIDEO,
             &rerun::VideoFrameReference::new(rerun::components::VideoTimestamp::from_secs(t)),
         )?;
+    }
+    if m.video_time_s.is_some() || m.in_video_stream {
         let px: Vec<[f32; 2]> = m
             .markers_px
             .iter()
@@ -89,15 +127,33 @@ pub fn log_measured(rec: &RecordingStream, m: &MeasuredRecord) -> Result {
             if let Some(v) = m.speed_m_s {
                 scalar(entities::MEASURED_SPEED_M_S, v)?;
             }
+            log_predicted(rec, m)?;
             scalar(entities::MEASURED_FOUND, 1.0)
         }
         Err(_) => {
             // Lost: nothing is drawn where the fish is not known.
             rec.log(entities::MEASURED_HEAD, &rerun::Clear::flat())?;
             rec.log(entities::MEASURED_BODY, &rerun::Clear::flat())?;
+            log_predicted(rec, m)?;
             scalar(entities::MEASURED_FOUND, 0.0)
         }
     }
+}
+
+/// The predicted head where the anchor puts it on the floor, with its path.
+fn log_predicted(rec: &RecordingStream, m: &MeasuredRecord) -> Result {
+    if let Some(p) = m.predicted_head_m {
+        let head = [p[0] as f32, p[1] as f32];
+        rec.log(
+            entities::MEASURED_PREDICTED_HEAD,
+            &rerun::Points2D::new([head]),
+        )?;
+        rec.log(
+            entities::MEASURED_PREDICTED_PATH,
+            &rerun::Points2D::new([head]),
+        )?;
+    }
+    Ok(())
 }
 
 fn series(name: &str, entities: &[&str]) -> Layout {
@@ -149,5 +205,60 @@ pub fn camera_layout(floor_m: (f64, f64)) -> Layout {
             events,
         ],
         vec![5.0, 2.0, 1.5],
+    )
+}
+
+/// A live session's camera tab: the camera's video with the markers over it (`video`: when it is
+/// recorded), the measured fish beside the model's (`model`: PREDICTED or SIMULATED, its
+/// entities under `root`) on the tank's floor, their speeds and headings, and whether the fish
+/// was found.
+pub fn against_model_tab(floor_m: (f64, f64), model: &str, root: &str, video: bool) -> Layout {
+    let floor = Layout::View(
+        ViewSpec::new(
+            ViewKind::Spatial2D,
+            &format!("Tank floor (m): MEASURED (green) beside {model} (grey), placed on it"),
+            &format!("/{}", entities::MEASURED_WORLD),
+            &["+ $origin/**"],
+        )
+        .with_history(entities::MEASURED_PATH, History::All)
+        .with_history(entities::MEASURED_PREDICTED_PATH, History::All)
+        .with_bounds([0.0, floor_m.0, 0.0, floor_m.1]),
+    );
+    let speed = format!("{root}{}", entities::SPEED_M_S);
+    let heading = format!("{root}{}", entities::HEADING_DEG);
+    let series_column = Layout::Vertical(
+        vec![
+            series(
+                &format!("Speed (m/s): measured, {}", model.to_lowercase()),
+                &[entities::MEASURED_SPEED_M_S, &speed],
+            ),
+            series(
+                &format!(
+                    "Heading (deg): measured on the floor, {} in its own world",
+                    model.to_lowercase()
+                ),
+                &[entities::MEASURED_HEADING_DEG, &heading],
+            ),
+            series("Found (1) or lost (0)", &[entities::MEASURED_FOUND]),
+        ],
+        vec![],
+    );
+    let mut columns = vec![floor, series_column];
+    let mut shares = vec![3.0, 2.0];
+    if video {
+        columns.insert(
+            0,
+            Layout::View(ViewSpec::new(
+                ViewKind::Spatial2D,
+                "Camera: the video, the markers found in it",
+                &format!("/{}", entities::CAMERA),
+                &["+ $origin/**"],
+            )),
+        );
+        shares.insert(0, 3.0);
+    }
+    Layout::Named(
+        "Camera: measured against the model",
+        Box::new(Layout::Horizontal(columns, shares)),
     )
 }

@@ -21,6 +21,8 @@ pub struct StaticInfo {
     pub tick_rate_hz: f64,
     /// The tank's floor (m), for a recording of the camera: the top view's extent.
     pub floor_m: Option<(f64, f64)>,
+    /// A live session's camera video is in the recording (a `VideoStream`).
+    pub camera_video: bool,
 }
 
 /// The state of one control tick.
@@ -125,6 +127,9 @@ impl PhysicsRecord {
 pub struct MeasuredRecord {
     /// The frame's number in its source.
     pub frame: u64,
+    /// The control tick it goes with (a live session's latest; the frame's number when the
+    /// camera is tracked alone).
+    pub tick: u64,
     /// On the recording's timeline (s).
     pub time_s: f64,
     /// The frame's own time in its video, when the video is in the recording.
@@ -135,6 +140,12 @@ pub struct MeasuredRecord {
     pub markers_px: Vec<[f64; 2]>,
     /// The head's speed over the last frames (m/s), once there are two found close together.
     pub speed_m_s: Option<f64>,
+    /// The predicted (or in simulation, simulated) fish's head link on the tank's floor at
+    /// this frame's time, placed by the anchor (`vision::anchor`), in a live session.
+    pub predicted_head_m: Option<[f64; 2]>,
+    /// The frame is in the recording's video stream (a live session's): its markers are drawn
+    /// over it at this time.
+    pub in_video_stream: bool,
 }
 
 /// A measured pose.
@@ -188,6 +199,16 @@ pub enum Record {
         bytes: Vec<u8>,
         width_px: u32,
         height_px: u32,
+    },
+    /// A live session's camera video starts: its frames follow as H.264 samples (Rerun's
+    /// `VideoStream`), each at its frame's time.
+    VideoStreamStart { width_px: u32, height_px: u32 },
+    /// One frame of it: an Annex B access unit.
+    VideoSample {
+        tick: u64,
+        time_s: f64,
+        bytes: Vec<u8>,
+        keyframe: bool,
     },
     /// The end of a run too short for a section-6 report: how long it ran, and how long it
     /// would have needed at the frequency it ended at.

@@ -89,9 +89,9 @@ pub fn layout(info: &StaticInfo) -> Layout {
     if info.backend == "camera" {
         super::measured::camera_layout(info.floor_m.unwrap_or((2.0, 1.0)))
     } else if info.backend == "tank" {
-        tank_layout()
+        tank_layout(info.floor_m, info.camera_video)
     } else {
-        sim_layout()
+        sim_layout(info.floor_m, info.camera_video)
     }
 }
 
@@ -176,7 +176,7 @@ fn rows(top: Layout, tabs: Vec<Layout>, tank: bool) -> Layout {
     )
 }
 
-fn tank_layout() -> Layout {
+fn tank_layout(camera_floor_m: Option<(f64, f64)>, video: bool) -> Layout {
     let link = Layout::Horizontal(
         vec![
             series_view("Link round trip (ms)", &[entities::LINK_RTT_MS]),
@@ -203,7 +203,7 @@ fn tank_layout() -> Layout {
         ],
         vec![3.0, 2.0],
     );
-    let tabs = vec![
+    let mut tabs = vec![
         gait_tab(),
         Layout::Named("Link", Box::new(link)),
         Layout::Named(
@@ -211,10 +211,16 @@ fn tank_layout() -> Layout {
             Box::new(report_view("Report (the predicted fish)")),
         ),
     ];
+    if let Some(floor) = camera_floor_m {
+        tabs.insert(
+            0,
+            super::measured::against_model_tab(floor, "PREDICTED", &root, video),
+        );
+    }
     rows(predicted, tabs, true)
 }
 
-fn sim_layout() -> Layout {
+fn sim_layout(camera_floor_m: Option<(f64, f64)>, video: bool) -> Layout {
     let top = top_view(
         "",
         "Top view (follows the fish): links, target wave, 2 s of tail trail, path",
@@ -242,9 +248,16 @@ fn sim_layout() -> Layout {
             vec![],
         )),
     );
+    let mut tabs = vec![gait_tab(), per_beat];
+    if let Some(floor) = camera_floor_m {
+        tabs.insert(
+            0,
+            super::measured::against_model_tab(floor, "SIMULATED", "", video),
+        );
+    }
     rows(
         Layout::Horizontal(vec![top, motion], vec![3.0, 2.0]),
-        vec![gait_tab(), per_beat],
+        tabs,
         false,
     )
 }
@@ -497,10 +510,20 @@ impl SchemaWriter {
                 scalar(rec, entities::DROPPED_RECORDS, *count as f64)
             }
             Record::Measured(m) => {
-                set_time(rec, m.frame, m.time_s);
+                set_time(rec, m.tick, m.time_s);
                 super::measured::log_measured(rec, m)
             }
             Record::Video { bytes, .. } => super::measured::log_video(rec, bytes),
+            Record::VideoStreamStart { .. } => super::measured::log_video_stream_start(rec),
+            Record::VideoSample {
+                tick,
+                time_s,
+                bytes,
+                keyframe,
+            } => {
+                set_time(rec, *tick, *time_s);
+                super::measured::log_video_sample(rec, bytes, *keyframe)
+            }
             Record::NoReport {
                 tick,
                 time_s,

@@ -143,6 +143,8 @@ pub struct App {
     pub profile_recording: Option<ProfileRecording>,
     /// The control loop's scheduling, for the status bar (none before the loop runs).
     pub loop_priority: Option<crate::live::priority::LoopPriority>,
+    /// The overhead camera, when the session has one.
+    pub camera: Option<super::camera_state::CameraState>,
 }
 
 impl App {
@@ -161,6 +163,17 @@ impl App {
             pending_profile: None,
             profile_recording: None,
             loop_priority: None,
+            camera: None,
+        }
+    }
+
+    /// Takes in one event of the camera thread.
+    pub fn on_camera(&mut self, event: crate::live::camera::CameraEvent) {
+        let Some(camera) = &mut self.camera else {
+            return;
+        };
+        if let Some((warning, text)) = camera.on_event(event) {
+            self.log(warning, text);
         }
     }
 

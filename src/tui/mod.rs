@@ -3,6 +3,7 @@
 //! wires them to the terminal, the clock and the control loop.
 
 pub mod app;
+pub mod camera_state;
 pub mod input;
 pub mod keys;
 pub mod runtime;

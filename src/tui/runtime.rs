@@ -6,6 +6,7 @@ use super::view;
 use crate::backends::Backend;
 use crate::config::FishFile;
 use crate::control::Controller;
+use crate::live::camera::{CameraHandle, CameraSetup, PredictedFish, PredictedSlot};
 use crate::live::control_loop::LoopHandle;
 use crate::live::{self, Snapshot};
 use crate::model::HydroModel;
@@ -33,6 +34,8 @@ pub struct TuiConfig {
     pub info: StaticInfo,
     /// A profile to play once the operator arms: `(profile, speed, loop)`.
     pub profile: Option<(crate::config::profile::Profile, f64, bool)>,
+    /// An overhead camera measuring the fish, on its own thread.
+    pub camera: Option<CameraSetup>,
 }
 
 /// Runs the interface until the operator quits (or a signal: SIGINT, SIGTERM, SIGHUP), then
@@ -61,6 +64,8 @@ struct Session {
     recording: RecordingSession,
     snapshots: tokio::sync::mpsc::Receiver<Snapshot>,
     signals: Signals,
+    /// The camera thread, and the slot it reads the predicted fish from.
+    camera: Option<(CameraHandle, PredictedSlot)>,
 }
 
 /// The signals that end the interface: each e-stops the fish and ends the session properly.
@@ -199,6 +204,17 @@ impl Session {
         );
         let log = recording.handle();
         let mut app = App::new(backend_name, config.fish, recording.path());
+        let camera = match config.camera {
+            Some(setup) => {
+                let slot = PredictedSlot::default();
+                app.camera = Some(super::camera_state::CameraState::new(
+                    setup.describe.clone(),
+                ));
+                let handle = crate::live::camera::spawn(setup, slot.clone(), recording.handle())?;
+                Some((handle, slot))
+            }
+            None => None,
+        };
         app.pending_profile = config.profile;
         app.log(
             false,
@@ -218,7 +234,20 @@ impl Session {
             recording,
             snapshots,
             signals,
+            camera,
         })
+    }
+
+    /// The predicted fish of a snapshot, for the camera thread.
+    fn offer_to_camera(&self, snapshot: &Snapshot) {
+        if let (Some((_, slot)), Some(p)) = (&self.camera, &snapshot.telemetry.physics) {
+            slot.set(PredictedFish {
+                tick: snapshot.tick,
+                time_s: snapshot.time_s,
+                received: std::time::Instant::now(),
+                chain: p.chain,
+            });
+        }
     }
 
     /// One event stream merging key presses, control-loop snapshots, redraw ticks, the
@@ -245,7 +274,11 @@ impl Session {
                         return Ending::Failed(e);
                     }
                 }
-                Some(snapshot) = self.snapshots.recv() => self.app.on_snapshot(snapshot),
+                Some(snapshot) = self.snapshots.recv() => {
+                    self.offer_to_camera(&snapshot);
+                    self.app.on_snapshot(snapshot);
+                }
+                Some(event) = camera_event(&mut self.camera) => self.app.on_camera(event),
                 _ = frame.tick() => {
                     let result = if fault("draw") {
                         Err(std::io::Error::other(format!("{FAULT_ENV}=draw")))
@@ -329,6 +362,8 @@ impl Session {
 
     /// Finishes the recording and says how the session went (to a terminal that may be gone).
     fn finish(self, summary: crate::live::control_loop::LoopSummary) {
+        // The camera's last records go in before the recording closes.
+        let camera = self.camera.and_then(|(handle, _)| handle.stop());
         drop(self.log);
         let finished = self.recording.finish(None);
         if let Some(p) = &finished.path {
@@ -342,7 +377,40 @@ impl Session {
             summary.lateness.max_us / 1e3,
             finished.dropped
         ));
+        if let Some(c) = camera {
+            say(&format!(
+                "camera: {} frames, the fish found in {} ({:.1} %), the source lost {} time{}; \
+                 frame to pose p50 {:.1} ms, max {:.1} ms",
+                c.frames,
+                c.found,
+                100.0 * c.found as f64 / c.frames.max(1) as f64,
+                c.lost,
+                if c.lost == 1 { "" } else { "s" },
+                c.latency_p50_s * 1e3,
+                c.latency_max_s * 1e3
+            ));
+            if c.video_frames > 0 {
+                say(&format!(
+                    "camera video: {} frames ({} left out), {:.1} MB over {:.1} s: {:.2} GB an hour",
+                    c.video_frames,
+                    c.video_skipped,
+                    c.video_bytes as f64 / 1e6,
+                    c.video_span_s,
+                    c.video_bytes as f64 / c.video_span_s.max(1e-9) * 3600.0 / 1e9
+                ));
+            }
+        }
         finished.print_warnings();
+    }
+}
+
+/// The camera thread's next event; never, without a camera.
+async fn camera_event(
+    camera: &mut Option<(CameraHandle, PredictedSlot)>,
+) -> Option<crate::live::camera::CameraEvent> {
+    match camera {
+        Some((handle, _)) => handle.events.recv().await,
+        None => std::future::pending().await,
     }
 }
 

@@ -89,6 +89,9 @@ fn segments(app: &App) -> Vec<Segment> {
         };
         out.push(seg(2, vec![format!(" {board} ").into()], None));
     }
+    if let Some(c) = &app.camera {
+        out.push(camera_segment(c));
+    }
     let time = latest.map_or(0.0, |s| s.time_s);
     out.push(seg(
         5,
@@ -178,6 +181,42 @@ fn segments(app: &App) -> Vec<Segment> {
         ));
     }
     out
+}
+
+/// The camera, after the link: its frame rate while the fish is found, a warning when the
+/// frames come without the fish, and LOST (never dropped) when the source gives none.
+fn camera_segment(c: &super::camera_state::CameraState) -> Segment {
+    use super::camera_state::CameraStatus;
+    let fps = c.frames_per_s;
+    let (full, short, essential) = match &c.status {
+        CameraStatus::Lost { .. } => (
+            " camera LOST ".white().on_red().bold(),
+            " cam LOST ".white().on_red().bold(),
+            true,
+        ),
+        CameraStatus::Ended { .. } => (
+            " camera ended ".black().on_yellow(),
+            " cam end ".black().on_yellow(),
+            true,
+        ),
+        CameraStatus::Opening => (" camera opening ".yellow(), " cam ... ".yellow(), false),
+        CameraStatus::Following if c.found => (
+            format!(" cam {fps:.0} fps ").green(),
+            format!(" cam {fps:.0} ").green(),
+            false,
+        ),
+        CameraStatus::Following => (
+            format!(" cam {fps:.0} fps, fish not found ").yellow(),
+            " cam no fish ".yellow(),
+            false,
+        ),
+    };
+    Segment {
+        priority: 2,
+        full: vec![full],
+        short: Some(vec![short]),
+        essential,
+    }
 }
 
 #[derive(Clone, Copy, PartialEq)]

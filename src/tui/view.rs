@@ -1,6 +1,7 @@
 //! Drawing the state: pure function of [`App`] onto a ratatui frame.
 
 use super::app::{App, CHART_SECONDS, Mode};
+use super::camera_state::CameraState;
 use super::keys::{self, Scope};
 use crate::control::{Param, Safety};
 use crate::model::Vec2;
@@ -155,6 +156,9 @@ fn draw_metrics(frame: &mut Frame, app: &App, area: Rect) {
         }
         None => lines.push("metrics after one full tail beat".dark_gray().into()),
     }
+    if let Some(c) = &app.camera {
+        lines.extend(camera_lines(app, c));
+    }
     let warnings = app.warnings();
     if warnings.is_empty() {
         lines.push("no feasibility warnings".green().into());
@@ -174,8 +178,55 @@ fn draw_metrics(frame: &mut Frame, app: &App, area: Rect) {
     );
 }
 
-/// The fish, its target wave and the tail-tip trail, centred on the head.
+/// The measured speed and heading beside the model's, when there is a camera.
+fn camera_lines(app: &App, c: &CameraState) -> Vec<Line<'static>> {
+    let model = if predicted(app) {
+        "predicted"
+    } else {
+        "simulated"
+    };
+    let measured = match (c.is_lost(), c.current_pose()) {
+        (true, _) => Line::from(vec!["measured   ".into(), "camera LOST".white().on_red()]),
+        (false, None) => Line::from(vec!["measured   ".into(), "fish not found".yellow()]),
+        (false, Some(p)) => Line::from(vec![
+            "measured   ".into(),
+            format!(
+                "{} m/s  heading {:.1} deg",
+                fmt_opt(c.speed_m_s, 3),
+                p.heading_rad.to_degrees()
+            )
+            .green()
+            .bold(),
+        ]),
+    };
+    let physics = app.latest.as_ref().and_then(|s| s.telemetry.physics);
+    let speed = app
+        .latest
+        .as_ref()
+        .and_then(|s| s.live)
+        .map(|m| m.speed_m_s);
+    let heading = match (c.anchor, physics) {
+        (Some(a), Some(p)) => format!(
+            "heading {:.1} deg",
+            a.heading_on_floor(p.chain.links[0].angle_rad).to_degrees()
+        ),
+        _ => "heading n/a (not placed yet)".into(),
+    };
+    vec![
+        measured,
+        Line::from(format!("{model:<10} {} m/s  {heading}", fmt_opt(speed, 3)).dark_gray()),
+    ]
+}
+
+/// The fish, its target wave and the tail-tip trail, centred on the head; with a camera, on
+/// the tank's floor beside the measured fish.
 fn draw_top_view(frame: &mut Frame, app: &App, area: Rect) {
+    if let Some(c) = &app.camera
+        && (c.anchor.is_some() || c.current_pose().is_some())
+    {
+        draw_floor_view(frame, app, c, area);
+        return;
+    }
     let fish = &app.fish.fish;
     let bl = fish.body_length_m();
     let latest = app.latest.as_ref();
@@ -209,12 +260,16 @@ fn draw_top_view(frame: &mut Frame, app: &App, area: Rect) {
         .iter()
         .map(|(_, v)| (v.x, v.y))
         .collect();
-    let canvas = Canvas::default()
-        .block(Block::bordered().title(if predicted(app) {
+    let title = match (&app.camera, predicted(app)) {
+        (Some(_), true) => " PREDICTED top view (MEASURED: the camera has not found the fish) ",
+        (Some(_), false) => " Top view (MEASURED: the camera has not found the fish) ",
+        (None, true) => {
             " PREDICTED top view: a model on the acknowledged commands, not a measurement "
-        } else {
-            " Top view: links, target wave (blue), tail trail "
-        }))
+        }
+        (None, false) => " Top view: links, target wave (blue), tail trail ",
+    };
+    let canvas = Canvas::default()
+        .block(Block::bordered().title(title))
         .marker(Marker::Braille)
         .x_bounds([centre.x - half_w, centre.x + half_w])
         .y_bounds([centre.y - half_h, centre.y + half_h])
@@ -244,33 +299,148 @@ fn draw_top_view(frame: &mut Frame, app: &App, area: Rect) {
     frame.render_widget(canvas, area);
 }
 
+/// The tank's floor around the fish: the measured fish solid green (its head link, head to
+/// tail, its path), the model's dim where the anchor puts it.
+fn draw_floor_view(frame: &mut Frame, app: &App, c: &CameraState, area: Rect) {
+    let fish = &app.fish.fish;
+    let bl = fish.body_length_m();
+    let physics = app.latest.as_ref().and_then(|s| s.telemetry.physics);
+    let model: Option<[Vec2; 4]> = match (c.anchor, physics) {
+        (Some(a), Some(p)) => Some(p.chain.outline_world_m().map(|v| a.to_floor(v))),
+        _ => None,
+    };
+    let pose = c.current_pose().copied();
+    let centre = pose
+        .map(|p| Vec2::new(p.head_m[0], p.head_m[1]))
+        .or_else(|| model.map(|o| o[1]))
+        .unwrap_or_else(Vec2::zeros);
+    let half_w = 0.75 * bl;
+    let half_h = half_w * f64::from(area.height.saturating_sub(2)) * 2.0
+        / f64::from(area.width.saturating_sub(2).max(1));
+    let head_link_m = fish.links[0].length_m;
+    let measured: Vec<[(f64, f64); 2]> = pose
+        .map(|p| {
+            let head = Vec2::new(p.head_m[0], p.head_m[1]);
+            let fwd = Vec2::new(p.heading_rad.cos(), p.heading_rad.sin()) * (head_link_m / 2.0);
+            let xy = |v: Vec2| (v.x, v.y);
+            let mut segs = vec![[xy(head + fwd), xy(head - fwd)]];
+            if let Some(t) = p.tail_m {
+                segs.push([xy(head - fwd), (t[0], t[1])]);
+            }
+            segs
+        })
+        .unwrap_or_default();
+    let path: Vec<(f64, f64)> = c.path_m.iter().map(|v| (v.x, v.y)).collect();
+    let model_name = if predicted(app) {
+        "PREDICTED"
+    } else {
+        "SIMULATED"
+    };
+    let found = if pose.is_some() {
+        "MEASURED (green)"
+    } else if c.is_lost() {
+        "MEASURED: camera LOST"
+    } else {
+        "MEASURED: fish not found"
+    };
+    let canvas = Canvas::default()
+        .block(Block::bordered().title(format!(" Tank floor: {found} beside {model_name} (grey) ")))
+        .marker(Marker::Braille)
+        .x_bounds([centre.x - half_w, centre.x + half_w])
+        .y_bounds([centre.y - half_h, centre.y + half_h])
+        .paint(move |ctx| {
+            ctx.draw(&Points {
+                coords: &path,
+                color: Color::Green,
+            });
+            if let Some(o) = model {
+                for seg in o.windows(2) {
+                    ctx.draw(&CanvasLine::new(
+                        seg[0].x,
+                        seg[0].y,
+                        seg[1].x,
+                        seg[1].y,
+                        Color::DarkGray,
+                    ));
+                }
+            }
+            for [a, b] in &measured {
+                ctx.draw(&CanvasLine::new(a.0, a.1, b.0, b.1, Color::LightGreen));
+            }
+        });
+    frame.render_widget(canvas, area);
+}
+
 fn draw_path(frame: &mut Frame, app: &App, area: Rect) {
+    if let Some(c) = &app.camera
+        && let Some(a) = c.anchor
+    {
+        let measured: Vec<(f64, f64)> = c.path_m.iter().map(|v| (v.x, v.y)).collect();
+        let model: Vec<(f64, f64)> = app
+            .history
+            .path_m
+            .iter()
+            .map(|v| a.to_floor(*v))
+            .map(|v| (v.x, v.y))
+            .collect();
+        return draw_paths(
+            frame,
+            area,
+            " Paths on the floor: measured, model",
+            vec![(model, Color::DarkGray), (measured, Color::Green)],
+            false,
+        );
+    }
     let path: Vec<(f64, f64)> = app.history.path_m.iter().map(|v| (v.x, v.y)).collect();
-    let (mut x0, mut x1, mut y0, mut y1) = (-1.0f64, 1.0f64, -1.0f64, 1.0f64);
-    for &(x, y) in &path {
+    let name = if predicted(app) {
+        " PREDICTED path"
+    } else {
+        " Path"
+    };
+    draw_paths(frame, area, name, vec![(path, Color::Cyan)], true);
+}
+
+/// Paths (each its points and colour, the last drawn on top) fitted in the panel (with the
+/// origin, `around_origin`), the last point of the last path marked.
+fn draw_paths(
+    frame: &mut Frame,
+    area: Rect,
+    name: &str,
+    paths: Vec<(Vec<(f64, f64)>, Color)>,
+    around_origin: bool,
+) {
+    // The model's world always shows its origin, a metre around; the floor only the paths.
+    let (mut x0, mut x1, mut y0, mut y1) = if around_origin {
+        (-1.0f64, 1.0f64, -1.0f64, 1.0f64)
+    } else {
+        (f64::MAX, f64::MIN, f64::MAX, f64::MIN)
+    };
+    for &(x, y) in paths.iter().flat_map(|(p, _)| p) {
         x0 = x0.min(x);
         x1 = x1.max(x);
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
+    }
     let span = (x1 - x0).max(y1 - y0) * 0.55 + 0.5;
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
     let aspect = f64::from(area.height.saturating_sub(2)) * 2.0
         / f64::from(area.width.saturating_sub(2).max(1));
-    let here = path.last().copied();
+    let here = paths.last().and_then(|(p, _)| p.last().copied());
     let canvas = Canvas::default()
-        .block(Block::bordered().title(format!(
-            " {}ath (+-{span:.0} m) ",
-            if predicted(app) { "PREDICTED p" } else { "P" }
-        )))
+        .block(Block::bordered().title(format!("{name} (+-{span:.0} m) ")))
         .marker(Marker::Braille)
         .x_bounds([cx - span, cx + span])
         .y_bounds([cy - span * aspect, cy + span * aspect])
         .paint(move |ctx| {
-            ctx.draw(&Points {
-                coords: &path,
-                color: Color::Cyan,
-            });
+            for (path, color) in &paths {
+                ctx.draw(&Points {
+                    coords: path,
+                    color: *color,
+                });
+            }
             if let Some(h) = here {
                 ctx.draw(&Points {
                     coords: &[h],

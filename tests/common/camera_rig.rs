@@ -203,6 +203,18 @@ pub fn encode_mp4(frames: &[Frame], fps: f64, out: &Path, options: &[&str]) {
     assert!(ffmpeg.wait().unwrap().success());
 }
 
+/// A frame written as a grey PNG (a still to calibrate from, or a folder's image).
+pub fn save_png(frame: &Frame, path: &Path) {
+    image::GrayImage::from_raw(
+        frame.width as u32,
+        frame.height as u32,
+        frame.pixels.clone(),
+    )
+    .expect("a frame's pixels fill it")
+    .save(path)
+    .unwrap();
+}
+
 pub fn rendered(samples: &[TruthSample], seed: u64) -> Vec<Frame> {
     let mut source = SyntheticSource::of_samples(synthetic(realistic(seed)), samples.to_vec());
     std::iter::from_fn(|| source.next_frame().unwrap()).collect()

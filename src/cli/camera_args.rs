@@ -1,0 +1,160 @@
+//! `--camera`, `--tank` and `--camera-fps` of the live commands (`sim`, `tank`): the overhead
+//! camera that measures the fish during the session, checked before the interface starts.
+
+use super::UsageError;
+use crate::config::tank_file::TankFile;
+use crate::config::{FishFile, FishMarkers};
+use crate::live::camera::{CameraSetup, LiveSource};
+use crate::vision::dry_run::DryRunTank;
+use crate::vision::floor::FloorMap;
+use crate::vision::source::{CameraSpec, open_file_source};
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, Args)]
+pub struct CameraArgs {
+    /// Measure the fish with an overhead camera: `synthetic` (a dry run: the model filmed by a
+    /// virtual camera over its own tank), a video file, a folder of numbered images, or a
+    /// camera device
+    #[arg(long, value_name = "SOURCE")]
+    pub camera: Option<String>,
+    /// The tank file the camera is calibrated in (`robofish camera calibrate`); not with
+    /// `synthetic`, which has its own
+    #[arg(long, value_name = "FILE", requires = "camera")]
+    pub tank: Option<PathBuf>,
+    /// The frame rate of a folder of images
+    #[arg(
+        long,
+        value_name = "FPS",
+        requires = "camera",
+        allow_negative_numbers = true
+    )]
+    pub camera_fps: Option<f64>,
+    /// The camera's video in the recording, H.264 at this many Mbit/s (2: 0.9 GB an hour); 0
+    /// leaves it out (the measured fish is recorded all the same)
+    #[arg(
+        long,
+        value_name = "MBIT_S",
+        default_value_t = crate::vision::encode::DEFAULT_MBIT_S,
+        requires = "camera",
+        allow_negative_numbers = true
+    )]
+    pub camera_video_mbps: f64,
+}
+
+/// The camera of a session, the floor it measures on (m), and whether its video is recorded.
+pub struct SessionCamera {
+    pub setup: CameraSetup,
+    pub floor_m: (f64, f64),
+    pub video: bool,
+}
+
+/// The highest video bit rate taken, Mbit/s (a 1080p30 camera's raw grey frames are 500).
+pub const MAX_VIDEO_MBIT_S: f64 = 100.0;
+
+impl CameraArgs {
+    /// The camera the flags name, its source opened once to check it (and closed again: the
+    /// camera thread opens it), or none.
+    pub fn session_camera(&self, file: &FishFile) -> Result<Option<SessionCamera>, UsageError> {
+        let Some(text) = &self.camera else {
+            return Ok(None);
+        };
+        if let Some(fps) = self.camera_fps
+            && !(fps.is_finite() && fps > 0.0 && fps <= 1000.0)
+        {
+            return Err(UsageError(format!(
+                "--camera-fps {fps}: must be more than 0 and at most 1000 frames a second"
+            )));
+        }
+        let mbit_s = self.camera_video_mbps;
+        if !(mbit_s.is_finite() && (0.0..=MAX_VIDEO_MBIT_S).contains(&mbit_s)) {
+            return Err(UsageError(format!(
+                "--camera-video-mbps {mbit_s}: must be from 0 (no video) to {MAX_VIDEO_MBIT_S} \
+                 Mbit/s"
+            )));
+        }
+        let video = mbit_s > 0.0;
+        let spec = CameraSpec::parse(text, self.camera_fps)
+            .map_err(|e| UsageError(format!("--camera {text}: {e}")))?;
+        if spec == CameraSpec::Synthetic {
+            if let Some(t) = &self.tank {
+                return Err(UsageError(format!(
+                    "--tank {}: the synthetic camera films its own dry-run tank; a tank file \
+                     goes with a real camera or a video",
+                    t.display()
+                )));
+            }
+            let tank = DryRunTank::new(file).map_err(|e| UsageError(e.to_string()))?;
+            let floor_m = tank.tank.floor_m;
+            let mut setup = CameraSetup::synthetic(tank, file.fish.clone());
+            setup.video_mbit_s = video.then_some(mbit_s);
+            return Ok(Some(SessionCamera {
+                setup,
+                floor_m,
+                video,
+            }));
+        }
+        let tank_path = self.tank.as_deref().ok_or_else(|| {
+            UsageError(format!(
+                "--camera {text}: give the tank file it is calibrated in (--tank FILE; \
+                 `robofish camera calibrate` makes one)"
+            ))
+        })?;
+        let tank = super::camera_cmd::load_tank(tank_path)?;
+        let floor = FloorMap::from_tank(&tank).map_err(|e| UsageError(e.to_string()))?;
+        let markers = fish_markers(file, &tank)?;
+        let source = open_file_source(&spec).map_err(|e| UsageError(e.to_string()))?;
+        let (w, h) = source.size_px();
+        floor
+            .check_image_size(w, h)
+            .map_err(|e| UsageError(format!("--camera {text}: {e}")))?;
+        let describe = source.describe();
+        drop(source);
+        Ok(Some(SessionCamera {
+            setup: CameraSetup {
+                source: LiveSource::Spec(spec),
+                describe,
+                floor,
+                markers,
+                marker_height_m: tank.marker_height_m,
+                fish: file.fish.clone(),
+                video_mbit_s: video.then_some(mbit_s),
+            },
+            floor_m: tank.floor_m,
+            video,
+        }))
+    }
+}
+
+/// The fish's markers, which must not be among the tank's floor tags.
+pub fn fish_markers(file: &FishFile, tank: &TankFile) -> Result<FishMarkers, UsageError> {
+    let markers = file.markers.ok_or_else(|| {
+        UsageError(format!(
+            "{}: it has no [camera] section naming the fish's marker tags",
+            shown(&file.path, file.builtin)
+        ))
+    })?;
+    if let Some(t) = tank
+        .corner_tags
+        .iter()
+        .find(|t| t.id == markers.head_tag || t.id == markers.tail_tag)
+    {
+        return Err(UsageError(format!(
+            "{}: the floor's tag {} is also one of the fish's markers (head {}, tail {}): each \
+             tag in view must be another",
+            tank.path.display(),
+            t.id,
+            markers.head_tag,
+            markers.tail_tag
+        )));
+    }
+    Ok(markers)
+}
+
+fn shown(path: &Path, builtin: bool) -> String {
+    if builtin {
+        format!("the built-in fish file {}", path.display())
+    } else {
+        path.display().to_string()
+    }
+}

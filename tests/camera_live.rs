@@ -1,0 +1,319 @@
+//! The camera in a live session, the real binary in tmux: `sim --camera synthetic` (the dry
+//! run: the simulated fish filmed by a virtual camera and tracked back), `tank --camera
+//! synthetic` against the Rust emulator and against the firmware in simavr, and `tank
+//! --camera run.mp4` whose ffmpeg is killed while armed: camera LOST, the control loop carries
+//! on, and the camera comes back.
+
+mod common;
+
+use common::camera_rig::{self as rig, encode_mp4, rendered, scene};
+use common::tmux::Tmux;
+use common::{temp_dir, wait_until};
+use robofish::recording::entities;
+use robofish::recording::reader::RecordingData;
+use robofish::vision::film::{Manoeuvre, film};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+const LIMIT: Duration = Duration::from_secs(40);
+const BIN: &str = env!("CARGO_BIN_EXE_robofish");
+
+/// A board (`robofish emulate`, with `--firmware ELF` for the firmware in simavr) on a
+/// pseudo-terminal at `port`.
+fn board(port: &Path, firmware: Option<&Path>) -> Child {
+    let mut c = Command::new(BIN);
+    c.args(["emulate", "--path"]).arg(port);
+    if let Some(elf) = firmware {
+        c.arg("--firmware").arg(elf);
+    }
+    let child = c
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_until("the board's port", LIMIT, || port.exists());
+    child
+}
+
+fn arm(tmux: &Tmux) {
+    tmux.keys(&["a"]);
+    tmux.wait_for("Arm the fish?");
+    tmux.keys(&["y"]);
+    tmux.wait_for("ARMED");
+}
+
+fn quit_armed(tmux: &Tmux) -> String {
+    tmux.keys(&["q"]);
+    tmux.wait_for_within("E-stop and quit?", LIMIT);
+    tmux.keys(&["y"]);
+    let end = tmux.wait_for_within("EXIT=", LIMIT);
+    assert!(end.contains("EXIT=0"), "{end}");
+    end
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The measured fish in the recording: the frames, the share found, and the median ratio of
+/// the measured speed to the model's at the same moments (over the last two thirds of the
+/// frames: the fish is up to speed).
+fn measured_against_model(rrd: &Path, model_speed: &str) -> (usize, f64, f64) {
+    let data = RecordingData::read(rrd).unwrap();
+    let found = data.scalars(entities::MEASURED_FOUND, "time");
+    let share = found.iter().filter(|(_, f)| *f > 0.5).count() as f64 / found.len().max(1) as f64;
+    let measured = data.scalars(entities::MEASURED_SPEED_M_S, "time");
+    let model = data.scalars(model_speed, "time");
+    assert!(
+        !measured.is_empty() && !model.is_empty(),
+        "no speeds recorded"
+    );
+    let ratios: Vec<f64> = measured[measured.len() / 3..]
+        .iter()
+        .map(|(t, v)| {
+            let i = model.partition_point(|(tm, _)| tm < t).min(model.len() - 1);
+            v / model[i].1
+        })
+        .collect();
+    (found.len(), share, median(ratios))
+}
+
+#[test]
+fn a_dry_run_with_the_synthetic_camera_measures_the_simulated_fish_it_films() {
+    let dir = temp_dir("camera-live-sim");
+    let rrd = dir.join("sim.rrd");
+    let tmux = Tmux::start_sized(
+        "camera-sim",
+        &format!("{BIN} sim --camera synthetic --record {}", rrd.display()),
+        160,
+        45,
+    );
+    let s = tmux.wait_for("camera: synthetic camera");
+    assert!(s.contains("robofish sim |"), "{s}");
+    arm(&tmux);
+    let s = tmux.wait_until("the measured fish", LIMIT, |s| {
+        s.contains("Tank floor: MEASURED (green) beside SIMULATED")
+            && s.contains("measured   0.")
+            && s.contains(" fps |")
+    });
+    assert!(s.contains("cam "), "{s}");
+    // 12 s: the fish swims out of the dry-run tank and back in at least once.
+    std::thread::sleep(Duration::from_secs(12));
+    let end = quit_armed(&tmux);
+    assert!(
+        end.contains("camera: ") && end.contains("frames, the fish found"),
+        "{end}"
+    );
+    let (frames, share, ratio) = measured_against_model(&rrd, entities::SPEED_M_S);
+    // A loaded machine slows the camera (its frame rate is no test here), never the loop.
+    assert!(frames > 60, "{frames} camera frames in 12 s and more");
+    assert!(share > 0.7, "found in {:.0} % of the frames", share * 100.0);
+    assert!(
+        (ratio - 1.0).abs() < 0.05,
+        "the measured speed is {ratio:.3} times the simulated one"
+    );
+    // The recording's camera tab: the measured fish beside the simulated one.
+    let data = RecordingData::read(&rrd).unwrap();
+    let over_time = data.entities_over_time();
+    for e in [
+        entities::MEASURED_HEAD,
+        entities::MEASURED_PREDICTED_HEAD,
+        entities::MEASURED_PATH,
+        entities::CAMERA_VIDEO,
+        entities::CAMERA_MARKERS,
+    ] {
+        assert!(over_time.contains(&format!("/{e}")), "{e}: {over_time:?}");
+    }
+    assert!(
+        data.blueprint_views()
+            .iter()
+            .any(|v| v.name.contains("MEASURED (green) beside SIMULATED")),
+        "no camera view in the blueprint"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn at_80_by_24_the_camera_keeps_its_place_in_the_status_bar() {
+    let dir = temp_dir("camera-live-small");
+    let tmux = Tmux::start_sized(
+        "camera-small",
+        &format!("{BIN} sim --camera synthetic --no-record"),
+        80,
+        24,
+    );
+    let s = tmux.wait_until("the camera in the status bar", LIMIT, |s| {
+        s.lines().next().is_some_and(|l| l.contains("cam "))
+    });
+    assert!(s.lines().next().unwrap().contains("DISARMED"), "{s}");
+    tmux.keys(&["q"]);
+    tmux.wait_for("EXIT=0");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `tank --camera synthetic` on a board: the measured fish on screen beside the predicted one.
+fn tank_with_the_synthetic_camera(name: &str, firmware: Option<PathBuf>) {
+    let dir = temp_dir(name);
+    let port = dir.join("board");
+    let mut board = board(&port, firmware.as_deref());
+    let rrd = dir.join("tank.rrd");
+    let tmux = Tmux::start_sized(
+        name,
+        &format!(
+            "{BIN} tank --port {} --camera synthetic --record {}",
+            port.display(),
+            rrd.display()
+        ),
+        160,
+        45,
+    );
+    tmux.wait_for("link OK");
+    arm(&tmux);
+    let s = tmux.wait_until("the measured fish at the tank", LIMIT, |s| {
+        s.contains("Tank floor: MEASURED (green) beside PREDICTED")
+            && s.contains("measured   0.")
+            && s.contains("predicted  0.")
+    });
+    assert!(s.contains("link OK"), "{s}");
+    std::thread::sleep(Duration::from_secs(6));
+    quit_armed(&tmux);
+    let (frames, share, ratio) = measured_against_model(
+        &rrd,
+        &format!("{}/{}", entities::PREDICTED, entities::SPEED_M_S),
+    );
+    assert!(frames > 30 && share > 0.7, "{frames} frames, {share}");
+    assert!(
+        (ratio - 1.0).abs() < 0.05,
+        "the measured speed is {ratio:.3} times the predicted one"
+    );
+    let _ = board.kill();
+    let _ = board.wait();
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn the_tank_interface_on_the_emulator_shows_the_measured_fish() {
+    tank_with_the_synthetic_camera("camera-tank-emulator", None);
+}
+
+#[cfg(feature = "firmware-sim")]
+#[test]
+fn the_tank_interface_on_the_firmware_in_simavr_shows_the_measured_fish() {
+    tank_with_the_synthetic_camera("camera-tank-firmware", Some(common::boards::firmware_elf()));
+}
+
+/// A 9.6 s video of the camera rig (a 1.6 s clip of the fish swimming, played six times) and
+/// the rig's tank file, calibrated by `robofish camera calibrate` from it.
+fn rig_video(dir: &Path) -> (PathBuf, PathBuf) {
+    let fish = robofish::config::FishFile::prototype().fish;
+    let truth = film(&fish, &scene(Manoeuvre::Straight)).unwrap();
+    let clip = dir.join("clip.mp4");
+    encode_mp4(&rendered(&truth, 3), 30.0, &clip, &[]);
+    let video = dir.join("run.mp4");
+    let status = Command::new("ffmpeg")
+        .args([
+            "-hide_banner",
+            "-loglevel",
+            "error",
+            "-stream_loop",
+            "5",
+            "-i",
+        ])
+        .arg(&clip)
+        .args(["-c", "copy"])
+        .arg(&video)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let tank = dir.join("tank.toml");
+    std::fs::write(&tank, rig::tank_text(true)).unwrap();
+    let o = common::robofish_in(
+        dir,
+        &[
+            "camera",
+            "calibrate",
+            "--tank",
+            "tank.toml",
+            "--from",
+            "run.mp4",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::output_text(&o));
+    (video, tank)
+}
+
+#[test]
+fn a_camera_killed_while_armed_is_lost_then_back_and_the_control_loop_carries_on() {
+    let dir = temp_dir("camera-live-lost");
+    let (video, tank) = rig_video(&dir);
+    let port = dir.join("board");
+    let mut board = board(&port, None);
+    let rrd = dir.join("tank.rrd");
+    let tmux = Tmux::start_sized(
+        "camera-lost",
+        &format!(
+            "{BIN} tank --port {} --camera {} --tank {} --record {}",
+            port.display(),
+            video.display(),
+            tank.display(),
+            rrd.display()
+        ),
+        160,
+        45,
+    );
+    tmux.wait_for("link OK");
+    arm(&tmux);
+    tmux.wait_until("the video's fish", LIMIT, |s| {
+        s.contains("measured   0.") && s.contains(" fps |")
+    });
+    // Unplugged: the decoder killed under the camera thread.
+    let killed = Command::new("pkill")
+        .args(["-KILL", "-f"])
+        .arg(format!("^ffmpeg .*{}", video.display()))
+        .status()
+        .unwrap();
+    assert!(killed.success(), "no ffmpeg to kill");
+    let s = tmux.wait_for("camera LOST");
+    assert!(s.contains("ARMED") && s.contains("link OK"), "{s}");
+    assert!(s.contains("measured   camera LOST"), "{s}");
+    // Opened again a second later: the video plays from its start.
+    let s = tmux.wait_for("camera back");
+    assert!(s.contains("ARMED"), "{s}");
+    std::thread::sleep(Duration::from_secs(1));
+    let end = quit_armed(&tmux);
+    assert!(end.contains("the source lost 1 time;"), "{end}");
+    // The control loop carried on through the loss: its ticks go on in the recording, a tick
+    // every 20 ms from the loss to the end (the camera's records too, once it is back). The
+    // lateness with a camera is the benchmark's to measure (`cargo bench --bench tui`).
+    let data = RecordingData::read(&rrd).unwrap();
+    let lost_ns = data
+        .text_log(&format!("/{}", entities::EVENTS), "time")
+        .into_iter()
+        .find(|e| e.1.starts_with("camera LOST"))
+        .expect("camera LOST in the recording's events")
+        .0;
+    let ticks_after: Vec<i64> = data
+        .scalars(entities::JOINT_ANGLES, "time")
+        .into_iter()
+        .map(|(t, _)| t)
+        .filter(|t| *t > lost_ns)
+        .collect();
+    let span_s = (ticks_after.last().unwrap() - ticks_after[0]) as f64 * 1e-9;
+    assert!(span_s > 1.5, "ticks for {span_s} s after the loss");
+    let gaps_ms = ticks_after.windows(2).map(|w| (w[1] - w[0]) as f64 * 1e-6);
+    assert!(
+        gaps_ms.fold(0.0, f64::max) < 100.0,
+        "a tick gap after the camera was lost"
+    );
+    assert!(
+        data.scalars(entities::MEASURED_FOUND, "time")
+            .iter()
+            .any(|(t, _)| *t > lost_ns),
+        "no measurement after the camera came back"
+    );
+    let _ = board.kill();
+    let _ = board.wait();
+    let _ = std::fs::remove_dir_all(dir);
+}
