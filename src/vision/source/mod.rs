@@ -4,14 +4,16 @@
 
 mod folder;
 mod synthetic;
+pub mod v4l2;
 mod video;
 
 pub use folder::ImageFolder;
 pub use synthetic::{SyntheticSource, TruthFeed, TruthSample};
+pub use v4l2::V4l2Camera;
 pub use video::{VideoFile, ffmpeg_version};
 
 use super::frame::Frame;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A source of frames, in the order they were taken.
 pub trait FrameSource: Send {
@@ -114,8 +116,8 @@ impl CameraSpec {
     }
 }
 
-/// Opens a file source: a video or a folder (the synthetic camera is made from the simulator's
-/// truth, [`SyntheticSource`]; a camera device by the V4L2 source).
+/// Opens a source a path names: a video, a folder or a camera device (the synthetic camera is
+/// made from the simulator's truth, [`SyntheticSource`]).
 pub fn open_file_source(spec: &CameraSpec) -> Result<Box<dyn FrameSource>, SourceError> {
     match spec {
         CameraSpec::Video(path) => Ok(Box::new(VideoFile::open(path)?)),
@@ -126,21 +128,11 @@ pub fn open_file_source(spec: &CameraSpec) -> Result<Box<dyn FrameSource>, Sourc
             })?;
             Ok(Box::new(ImageFolder::open(path, fps)?))
         }
-        CameraSpec::Device(path) => Err(not_a_v4l2_camera(path)),
+        CameraSpec::Device(path) => Ok(Box::new(V4l2Camera::open(path)?)),
         CameraSpec::Synthetic => Err(SourceError::Synthetic(
             "it renders the simulated fish: it runs with `robofish sim` or `tank --camera \
              synthetic`, not from a file"
                 .into(),
         )),
-    }
-}
-
-/// A character device this build cannot read frames from.
-fn not_a_v4l2_camera(path: &Path) -> SourceError {
-    SourceError::NotACamera {
-        path: path.display().to_string(),
-        why: "live V4L2 capture is not in this build yet: record the camera to a file (e.g. \
-              `ffmpeg -f v4l2 -i /dev/video0 run.mp4`) and give the file"
-            .into(),
     }
 }
