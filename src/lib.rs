@@ -14,7 +14,8 @@
 //!    Rerun writer thread, schema, reader and inspection; [`study`]: the paper's studies;
 //!    [`vision`]: the overhead camera (frame sources, markers, the floor, the fish's pose).
 //! 5. [`live`]: the [`live::Stepper`] that advances a tick, and the real-time control loop;
-//!    [`optimize`]: the best gait under the servos' limits, searched on the simulator.
+//!    [`optimize`]: the best gait under the servos' limits, searched on the simulator;
+//!    [`tracks`]: the trackers' files (TRex, idtracker.ai, DeepLabCut, ...) on the tank's floor.
 //! 6. [`tui`]: the live interface (state + update + view).
 //! 7. [`cli`]: the command line.
 
@@ -31,5 +32,6 @@ pub mod recording;
 pub mod sim;
 pub mod study;
 pub mod tank;
+pub mod tracks;
 pub mod tui;
 pub mod vision;

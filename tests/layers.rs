@@ -19,6 +19,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("vision", 4),
     ("live", 5),
     ("optimize", 5),
+    ("tracks", 5),
     ("tui", 6),
     ("cli", 7),
 ];

@@ -100,7 +100,7 @@ impl CameraArgs {
                  `robofish camera calibrate` makes one)"
             ))
         })?;
-        let tank = super::camera_cmd::load_tank(tank_path)?;
+        let tank = load_tank(tank_path)?;
         let floor = FloorMap::from_tank(&tank).map_err(|e| UsageError(e.to_string()))?;
         let markers = fish_markers(file, &tank)?;
         let source = open_file_source(&spec).map_err(|e| UsageError(e.to_string()))?;
@@ -157,4 +157,9 @@ fn shown(path: &Path, builtin: bool) -> String {
     } else {
         path.display().to_string()
     }
+}
+
+/// The tank file at `path`, read and checked.
+pub fn load_tank(path: &Path) -> Result<TankFile, UsageError> {
+    TankFile::load(path).map_err(|e| UsageError(e.to_string()))
 }

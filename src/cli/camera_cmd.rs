@@ -3,6 +3,7 @@
 
 use super::UsageError;
 use super::args::load_fish;
+use super::camera_args::load_tank;
 use super::output::outln;
 use crate::config::tank_file::{TankFile, with_calibration};
 use crate::vision::detect::TagDetector;
@@ -100,10 +101,6 @@ pub fn run(args: CameraArgs) -> anyhow::Result<()> {
             record: record.as_deref(),
         }),
     }
-}
-
-pub(super) fn load_tank(path: &Path) -> Result<TankFile, UsageError> {
-    TankFile::load(path).map_err(|e| UsageError(e.to_string()))
 }
 
 /// The first frame of an image, a video or a folder.

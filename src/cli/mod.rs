@@ -15,6 +15,7 @@ pub mod signals;
 pub mod sim_cmd;
 pub mod study_cmd;
 pub mod tank_cmd;
+pub mod track_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -50,6 +51,8 @@ pub enum Command {
     Optimize(optimize_cmd::OptimizeArgs),
     /// The overhead camera: calibrate the tank's floor, track the fish in a video.
     Camera(camera_cmd::CameraArgs),
+    /// Tracks from the trackers labs use (TRex, idtracker.ai, DeepLabCut, a marker CSV).
+    Track(track_cmd::TrackArgs),
 }
 
 /// An error in what the user asked for: reported with exit code 2, like clap's own.
@@ -71,6 +74,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Play(args)) => play_cmd::run(args),
         Some(Command::Profile(args)) => profile_cmd::run(args),
         Some(Command::Camera(args)) => camera_cmd::run(args),
+        Some(Command::Track(args)) => track_cmd::run(args),
         None => run(Cli::parse_from(["robofish", "sim"])),
     }
 }

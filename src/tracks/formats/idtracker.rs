@@ -1,0 +1,118 @@
+//! idtracker.ai's `trajectories.csv` (from `idtrackerai_csv`, or the session's CSV export):
+//! a header `x1, y1, x2, y2, ...` (one pair an animal, the animal's centroid in pixels), with a
+//! leading `seconds` column when it was written with times; `nan` where an animal was not
+//! identified. Without the time column the frame rate comes from `attributes.json` beside the
+//! file (its `frames_per_second`) or --fps.
+
+use super::csv_rows::{check_width, number_or_gap, read_rows};
+use super::{ReadOptions, choose_individual};
+use crate::tracks::error::TrackError;
+use crate::tracks::track::{RawFrame, RawTrack, SourceUnits};
+use std::path::Path;
+
+/// The animals' numbers of a header `[seconds,] x1, y1, x2, y2, ...`, or None.
+fn animals(header: &[String]) -> Option<(bool, usize)> {
+    let timed = header.first().is_some_and(|c| c == "seconds");
+    let pairs = &header[usize::from(timed)..];
+    if pairs.is_empty() || !pairs.len().is_multiple_of(2) {
+        return None;
+    }
+    for (i, pair) in pairs.chunks(2).enumerate() {
+        if pair[0] != format!("x{}", i + 1) || pair[1] != format!("y{}", i + 1) {
+            return None;
+        }
+    }
+    Some((timed, pairs.len() / 2))
+}
+
+/// Whether a header is idtracker.ai's.
+pub fn looks_like(header: &[String]) -> bool {
+    animals(header).is_some()
+}
+
+pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack, TrackError> {
+    let rows = read_rows(path, bytes)?;
+    let header = &rows[0];
+    let Some((timed, n)) = animals(&header.cells) else {
+        return Err(TrackError::line(
+            path,
+            header.line,
+            None,
+            "idtracker.ai's header is `x1,y1,x2,y2,...`, with `seconds` first when it has \
+             times",
+        ));
+    };
+    let first = usize::from(timed);
+    let data = &rows[1..];
+    for r in data {
+        check_width(path, r, header.cells.len(), header.line)?;
+    }
+    let mut counts = Vec::with_capacity(n);
+    for a in 0..n {
+        let c = first + 2 * a;
+        let found = data
+            .iter()
+            .filter(|r| r.cells[c].parse::<f64>().is_ok_and(f64::is_finite))
+            .count();
+        counts.push(((a + 1).to_string(), found));
+    }
+    let chosen = choose_individual(path, &counts, &options.individual)?;
+    let a: usize = chosen.parse::<usize>().unwrap_or(1) - 1;
+    let (xc, yc) = (first + 2 * a, first + 2 * a + 1);
+    let mut frames = Vec::with_capacity(data.len());
+    for (i, r) in data.iter().enumerate() {
+        let x = number_or_gap(path, r, xc, &header.cells[xc])?;
+        let y = number_or_gap(path, r, yc, &header.cells[yc])?;
+        let time_s = if timed {
+            Some(number_or_gap(path, r, 0, "seconds")?.ok_or_else(|| {
+                TrackError::line(path, r.line, Some("seconds"), "a frame without its time")
+            })?)
+        } else {
+            None
+        };
+        frames.push(RawFrame {
+            frame: i as i64,
+            time_s,
+            points: vec![x.zip(y).map(|(x, y)| [x, y])],
+        });
+    }
+    let fps_hz = if timed { None } else { attributes_fps(path)? };
+    Ok(RawTrack {
+        point_names: vec!["centroid".into()],
+        units: SourceUnits::Pixels,
+        fps_hz,
+        individual: Some(chosen.clone()),
+        others: counts
+            .iter()
+            .map(|(n, _)| n.clone())
+            .filter(|n| *n != chosen)
+            .collect(),
+        frames,
+    })
+}
+
+/// The `frames_per_second` of the `attributes.json` idtracker.ai writes beside its CSVs.
+fn attributes_fps(path: &Path) -> Result<Option<f64>, TrackError> {
+    let Some(json) = path.parent().map(|d| d.join("attributes.json")) else {
+        return Ok(None);
+    };
+    if !json.is_file() {
+        return Ok(None);
+    }
+    let text =
+        std::fs::read_to_string(&json).map_err(|e| TrackError::file(&json, e.to_string()))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| TrackError::file(&json, e.to_string()))?;
+    match value.get("frames_per_second") {
+        None => Ok(None),
+        Some(v) => match v.as_f64() {
+            Some(f) if f.is_finite() && f > 0.0 => Ok(Some(f)),
+            _ => Err(TrackError {
+                path: json.clone(),
+                place: crate::tracks::error::Place::File,
+                field: Some("frames_per_second".into()),
+                why: format!("{v}: a frame rate is a number above 0"),
+            }),
+        },
+    }
+}

@@ -1,0 +1,208 @@
+//! The trackers' files, each read by its own module to a [`RawTrack`]: the format is detected
+//! from the file's name and first bytes, or given.
+
+pub mod csv_rows;
+pub mod dlc;
+pub mod idtracker;
+pub mod markers;
+pub mod robofish;
+pub mod trex;
+
+use super::error::{TrackError, read_track_file};
+use super::track::RawTrack;
+use std::path::Path;
+
+/// The formats `track import` reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// TRex's per-individual CSV export (`frame`, `time`, `X`, `Y`, `missing`, ...; cm).
+    Trex,
+    /// idtracker.ai's `trajectories.csv` (`seconds`, then `x1, y1, x2, y2, ...`; pixels).
+    Idtracker,
+    /// DeepLabCut's CSV (3 header rows, or 4 for a multi-animal project; pixels).
+    Dlc,
+    /// A plain marker CSV: a row a frame, `x0, y0, x1, y1, ...` in pixels, head first.
+    Markers,
+    /// robofish's own tracks: `camera track`'s CSV, or `track import`'s.
+    Robofish,
+}
+
+impl Format {
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Trex => "trex",
+            Format::Idtracker => "idtracker",
+            Format::Dlc => "dlc",
+            Format::Markers => "markers",
+            Format::Robofish => "robofish",
+        }
+    }
+}
+
+/// An individual chosen in a file that holds several.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum Choice {
+    /// The one tracked in the most frames.
+    #[default]
+    MostTracked,
+    /// By its name in the file (DeepLabCut's `individuals`) or its number (idtracker.ai's
+    /// 1, 2, ...).
+    Named(String),
+}
+
+/// What a reader needs beyond the file.
+#[derive(Clone, Debug)]
+pub struct ReadOptions {
+    /// DeepLabCut: points under this likelihood are gaps.
+    pub min_likelihood: f64,
+    /// Which individual, in a file of several.
+    pub individual: Choice,
+    /// The midline's points, head first, by name (all the file's, in its order, when empty).
+    pub points: Vec<String>,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        Self {
+            min_likelihood: 0.6,
+            individual: Choice::MostTracked,
+            points: Vec::new(),
+        }
+    }
+}
+
+/// Reads a track file, in `format` or the one detected.
+pub fn read(
+    path: &Path,
+    format: Option<Format>,
+    options: &ReadOptions,
+) -> Result<(Format, RawTrack), TrackError> {
+    let bytes = read_track_file(path)?;
+    let format = match format {
+        Some(f) => f,
+        None => detect(path, &bytes)?,
+    };
+    let track = match format {
+        Format::Trex => trex::read(path, &bytes, options)?,
+        Format::Idtracker => idtracker::read(path, &bytes, options)?,
+        Format::Dlc => dlc::read(path, &bytes, options)?,
+        Format::Markers => markers::read(path, &bytes, options)?,
+        Format::Robofish => robofish::read(path, &bytes, options)?,
+    };
+    if track.frames.is_empty() {
+        return Err(TrackError::file(path, "it has a header but no frames"));
+    }
+    Ok((format, track))
+}
+
+/// The format of a file from its first line.
+pub fn detect(path: &Path, bytes: &[u8]) -> Result<Format, TrackError> {
+    if bytes.is_empty() {
+        return Err(TrackError::file(path, "it is empty"));
+    }
+    let head = &bytes[..bytes.len().min(64 * 1024)];
+    if head.starts_with(b"PK\x03\x04") {
+        return Err(TrackError::file(
+            path,
+            "a ZIP archive (TRex's NPZ?): NPZ tracks are not read yet; export TRex's CSV \
+             (output_format = csv)",
+        ));
+    }
+    if head.starts_with(b"\x89HDF\r\n\x1a\n") {
+        return Err(TrackError::file(
+            path,
+            "an HDF5 file (SLEAP's analysis export, idtracker.ai's trajectories.h5?): HDF5 \
+             tracks are not read yet; export a CSV",
+        ));
+    }
+    let text = String::from_utf8_lossy(head);
+    let first = text
+        .lines()
+        .find(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .unwrap_or("");
+    let cells: Vec<String> = first.split(',').map(|c| c.trim().to_string()).collect();
+    if dlc::looks_like(&cells) {
+        return Ok(Format::Dlc);
+    }
+    if robofish::looks_like(&cells) {
+        return Ok(Format::Robofish);
+    }
+    if trex::looks_like(&cells) {
+        return Ok(Format::Trex);
+    }
+    if idtracker::looks_like(&cells) {
+        return Ok(Format::Idtracker);
+    }
+    if markers::looks_like(&cells) {
+        return Ok(Format::Markers);
+    }
+    Err(TrackError::line(
+        path,
+        1,
+        None,
+        format!(
+            "`{}` is not a header robofish knows (TRex, idtracker.ai, DeepLabCut, a marker \
+             CSV, robofish's own): give --format",
+            first.chars().take(80).collect::<String>()
+        ),
+    ))
+}
+
+/// The individual to read: the one asked for, or the one tracked in the most frames.
+pub fn choose_individual(
+    path: &Path,
+    counts: &[(String, usize)],
+    choice: &Choice,
+) -> Result<String, TrackError> {
+    let names = || {
+        counts
+            .iter()
+            .map(|(n, _)| n.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match choice {
+        Choice::Named(name) => counts
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(n, _)| n.clone())
+            .ok_or_else(|| {
+                TrackError::file(
+                    path,
+                    format!("--individual {name}: the file holds {}", names()),
+                )
+            }),
+        Choice::MostTracked => counts
+            .iter()
+            .max_by_key(|(_, n)| *n)
+            .map(|(n, _)| n.clone())
+            .ok_or_else(|| TrackError::file(path, "it holds no individual")),
+    }
+}
+
+/// The indices of the points to read, head first: those named by `--points`, in its order, or
+/// all of them.
+pub fn point_order(
+    path: &Path,
+    names: &[String],
+    wanted: &[String],
+) -> Result<Vec<usize>, TrackError> {
+    if wanted.is_empty() {
+        return Ok((0..names.len()).collect());
+    }
+    wanted
+        .iter()
+        .map(|w| {
+            names.iter().position(|n| n == w).ok_or_else(|| {
+                TrackError::file(
+                    path,
+                    format!(
+                        "--points: no point `{w}`; the file has {}",
+                        names.join(", ")
+                    ),
+                )
+            })
+        })
+        .collect()
+}

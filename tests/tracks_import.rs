@@ -1,0 +1,612 @@
+//! `track import` against files written as each tracker writes them (by
+//! `tests/tracks/write_tracker_files.py`, with pandas and NumPy, from one known swim): every
+//! format comes back to the same metres on the tank's floor and the same gaps, and a broken
+//! file is an error naming the file, the line and the field, never a panic or a zero.
+
+mod common;
+
+use common::{output_text, robofish_in, temp_dir};
+use robofish::tracks::formats::{self, Choice, Format, ReadOptions};
+use robofish::tracks::{ToTank, Track};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const M_PER_PX: f64 = 0.001;
+const BODYPARTS: [&str; 5] = ["snout", "body1", "body2", "peduncle", "tailtip"];
+
+/// The tracker files of one swim, written once into a directory of the test's.
+fn tracker_files(name: &str) -> PathBuf {
+    let dir = temp_dir(name);
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/tracks/write_tracker_files.py");
+    let o = Command::new("python3")
+        .arg(&script)
+        .arg(&dir)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        o.status.success(),
+        "{} (.ci/test-deps installs NumPy and pandas): {}",
+        script.display(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    dir
+}
+
+/// The swim's truth: for each frame, each bodypart's metres or None where the file has a gap.
+struct Truth {
+    time_s: Vec<f64>,
+    points: Vec<Vec<Option<[f64; 2]>>>,
+    /// Missing from the file (NaN), as opposed to of low likelihood.
+    missing: Vec<Vec<bool>>,
+}
+
+fn truth(dir: &Path) -> Truth {
+    let text = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let mut t = Truth {
+        time_s: vec![],
+        points: vec![],
+        missing: vec![],
+    };
+    for line in lines {
+        let c: Vec<&str> = line.split(',').collect();
+        let num = |n: &str| c[col(n)].parse::<f64>().unwrap();
+        t.time_s.push(num("time_s"));
+        t.points.push(
+            BODYPARTS
+                .iter()
+                .map(|b| {
+                    let (x, y) = (num(&format!("{b}_x_m")), num(&format!("{b}_y_m")));
+                    (!x.is_nan()).then_some([x, y])
+                })
+                .collect(),
+        );
+        t.missing.push(
+            BODYPARTS
+                .iter()
+                .map(|b| num(&format!("{b}_missing")) == 1.0)
+                .collect(),
+        );
+    }
+    t
+}
+
+fn import(
+    path: &Path,
+    format: Option<Format>,
+    options: &ReadOptions,
+    fps: Option<f64>,
+) -> (Format, Track) {
+    let (f, raw) = formats::read(path, format, options).unwrap_or_else(|e| panic!("{e}"));
+    let track = raw
+        .to_tank(path, &ToTank::Scale { m_per_px: M_PER_PX }, fps)
+        .unwrap_or_else(|e| panic!("{e}"));
+    (f, track)
+}
+
+/// Compares one point of a track with the truth: positions within `tol_m`, gaps exactly where
+/// `gap` puts them.
+fn assert_point(
+    track: &Track,
+    k: usize,
+    expect: impl Fn(usize) -> Option<[f64; 2]>,
+    first_frame: i64,
+    tol_m: f64,
+) {
+    for f in &track.frames {
+        let i = (f.frame - first_frame) as usize;
+        match (f.points_m[k], expect(i)) {
+            (Some(p), Some(q)) => assert!(
+                (p[0] - q[0]).abs() <= tol_m && (p[1] - q[1]).abs() <= tol_m,
+                "frame {}: {p:?} against the truth {q:?}",
+                f.frame
+            ),
+            (None, None) => {}
+            (p, q) => panic!("frame {}: {p:?} where the truth is {q:?}", f.frame),
+        }
+    }
+}
+
+#[test]
+fn every_format_comes_back_to_the_same_metres_and_gaps() {
+    let dir = tracker_files("tracks-formats");
+    let t = truth(&dir);
+    let n = t.time_s.len();
+    let options = ReadOptions::default();
+
+    // DeepLabCut: all five points, the low likelihoods gaps too.
+    let (f, dlc) = import(&dir.join("dlc.csv"), None, &options, Some(30.0));
+    assert_eq!(f, Format::Dlc);
+    assert_eq!(dlc.point_names, BODYPARTS);
+    assert_eq!(dlc.frames.len(), n);
+    for k in 0..5 {
+        assert_point(&dlc, k, |i| t.points[i][k], 0, 1e-9);
+    }
+    for (f, tt) in dlc.frames.iter().zip(&t.time_s) {
+        assert!((f.time_s - tt).abs() < 1e-12);
+    }
+    // With every likelihood accepted, only the missing ones are gaps.
+    let all = ReadOptions {
+        min_likelihood: 0.0,
+        ..ReadOptions::default()
+    };
+    let (_, dlc0) = import(&dir.join("dlc.csv"), None, &all, Some(30.0));
+    let gaps: usize = dlc0
+        .frames
+        .iter()
+        .flat_map(|f| &f.points_m)
+        .filter(|p| p.is_none())
+        .count();
+    let missing: usize = t.missing.iter().flatten().filter(|m| **m).count();
+    assert_eq!(gaps, missing);
+
+    // DeepLabCut's multi-animal CSV: the animal tracked the most (fish1) by default, fish2 when
+    // asked for, only the points asked for, in the order asked.
+    let (_, multi) = import(&dir.join("dlc_multi.csv"), None, &options, Some(30.0));
+    assert_eq!(multi.point_names, BODYPARTS);
+    for k in 0..5 {
+        assert_point(&multi, k, |i| t.points[i][k], 0, 1e-9);
+    }
+    let fish2 = ReadOptions {
+        individual: Choice::Named("fish2".into()),
+        points: vec!["tailtip".into(), "snout".into()],
+        ..ReadOptions::default()
+    };
+    let (_, two) = import(&dir.join("dlc_multi.csv"), None, &fish2, Some(30.0));
+    assert_eq!(two.point_names, ["tailtip", "snout"]);
+    assert_point(
+        &two,
+        1,
+        |i| {
+            (i < n / 2)
+                .then_some(())
+                .and(t.points[i][0])
+                .map(|p| [p[0], p[1] - 0.3])
+        },
+        0,
+        1e-9,
+    );
+
+    // TRex: the head (the snout) in cm at cm_per_pixel 0.1, its frames from 17, its own times;
+    // a missing frame (inf, missing = 1) a gap.
+    let (f, trex) = import(&dir.join("trex_id0.csv"), None, &options, None);
+    assert_eq!(f, Format::Trex);
+    assert_eq!(trex.point_names, ["head"]);
+    assert_eq!(trex.frames[0].frame, 17);
+    assert!((trex.frames[0].time_s - 17.0 / 30.0).abs() < 1e-12);
+    // TRex's centimetres are taken as they are: 0.1 cm a pixel is 1 mm a pixel, as --scale.
+    assert_point(
+        &trex,
+        0,
+        |i| {
+            if t.missing[i][0] {
+                None
+            } else {
+                t.points[i][0].or_else(|| low_likelihood_truth(&dir, i, 0))
+            }
+        },
+        17,
+        1e-9,
+    );
+
+    // idtracker.ai: the body's middle (body2) of animal 1 (the most identified), to the 1 µm
+    // its %.3f pixels keep; times from its `seconds`, or from attributes.json without them.
+    let (f, id) = import(
+        &dir.join("idtracker_trajectories.csv"),
+        None,
+        &options,
+        None,
+    );
+    assert_eq!(f, Format::Idtracker);
+    assert_point(
+        &id,
+        0,
+        |i| {
+            if t.missing[i][2] {
+                None
+            } else {
+                t.points[i][2].or_else(|| low_likelihood_truth(&dir, i, 2))
+            }
+        },
+        0,
+        1e-6,
+    );
+    assert!(
+        id.frames
+            .iter()
+            .zip(&t.time_s)
+            .all(|(f, tt)| (f.time_s - tt).abs() <= 5e-4)
+    );
+    let (_, untimed) = import(
+        &dir.join("idtracker_untimed/trajectories.csv"),
+        None,
+        &options,
+        None,
+    );
+    assert!(
+        untimed
+            .frames
+            .iter()
+            .zip(&t.time_s)
+            .all(|(f, tt)| (f.time_s - tt).abs() < 1e-12)
+    );
+
+    // A lab's own marker CSV: no header, five points, at --fps.
+    let (f, markers) = import(&dir.join("markers.csv"), None, &options, Some(30.0));
+    assert_eq!(f, Format::Markers);
+    assert_eq!(markers.point_names.len(), 5);
+    for k in 0..5 {
+        assert_point(
+            &markers,
+            k,
+            |i| {
+                if t.missing[i][k] {
+                    None
+                } else {
+                    t.points[i][k].or_else(|| low_likelihood_truth(&dir, i, k))
+                }
+            },
+            0,
+            1e-7,
+        );
+    }
+}
+
+/// The true position of a point the truth marks as a gap only for its low likelihood (a
+/// format without likelihoods keeps it).
+fn low_likelihood_truth(dir: &Path, frame: usize, part: usize) -> Option<[f64; 2]> {
+    let (_, all) = import(
+        &dir.join("dlc.csv"),
+        None,
+        &ReadOptions {
+            min_likelihood: 0.0,
+            ..ReadOptions::default()
+        },
+        Some(30.0),
+    );
+    all.frames[frame].points_m[part]
+}
+
+#[test]
+fn the_command_writes_the_track_and_robofish_reads_it_back() {
+    let dir = tracker_files("tracks-cli");
+    let out = dir.join("track.csv");
+    let o = robofish_in(
+        &dir,
+        &[
+            "track",
+            "import",
+            "dlc_multi.csv",
+            "--scale",
+            "0.001",
+            "--fps",
+            "30",
+            "--out",
+            "track.csv",
+        ],
+    );
+    let text = output_text(&o);
+    assert!(o.status.success(), "{text}");
+    assert!(
+        text.contains("(dlc): 90 frames over 2.97 s (30.00 frames a second), frames 0 to 89"),
+        "{text}"
+    );
+    assert!(
+        text.contains("individual fish1 (also in the file: fish2; --individual chooses)"),
+        "{text}"
+    );
+    assert!(text.contains("snout 98.9 %"), "{text}");
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        written.starts_with("frame,time_s,snout_x_m,snout_y_m,body1_x_m,"),
+        "{written}"
+    );
+    // A gap is empty, never a zero.
+    let row5: Vec<&str> = written.lines().nth(6).unwrap().split(',').collect();
+    assert_eq!((row5[4], row5[5]), ("", ""), "{written}");
+
+    // robofish's own track reads back to the same track.
+    let (f, back) = import(&out, None, &ReadOptions::default(), None);
+    assert_eq!(f, Format::Robofish);
+    let (_, direct) = import(
+        &dir.join("dlc_multi.csv"),
+        None,
+        &ReadOptions::default(),
+        Some(30.0),
+    );
+    assert_eq!(back.point_names, direct.point_names);
+    for (a, b) in back.frames.iter().zip(&direct.frames) {
+        assert_eq!(a.frame, b.frame);
+        for (p, q) in a.points_m.iter().zip(&b.points_m) {
+            match (p, q) {
+                (Some(p), Some(q)) => {
+                    assert!((p[0] - q[0]).abs() < 1e-6 && (p[1] - q[1]).abs() < 1e-6)
+                }
+                (None, None) => {}
+                _ => panic!("frame {}: {p:?} against {q:?}", a.frame),
+            }
+        }
+    }
+
+    // It never writes over a file unless told to.
+    let again = robofish_in(
+        &dir,
+        &[
+            "track",
+            "import",
+            "dlc.csv",
+            "--scale",
+            "0.001",
+            "--fps",
+            "30",
+            "--out",
+            "track.csv",
+        ],
+    );
+    assert_eq!(again.status.code(), Some(2), "{}", output_text(&again));
+    assert!(output_text(&again).contains("a file is already there (--force replaces it)"));
+}
+
+#[test]
+fn through_the_tanks_calibration_pixels_land_in_the_tanks_frame() {
+    // A tank file whose calibration is 1 mm a pixel, the image's y turned up, the origin moved
+    // to (0.1, 1.5) m: the truth lands there, shifted.
+    let dir = tracker_files("tracks-tank");
+    let tank = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/tracks/tank-1mm.toml");
+    let tank = tank.to_str().unwrap();
+    let t = truth(&dir);
+    let o = robofish_in(
+        &dir,
+        &[
+            "track", "import", "dlc.csv", "--tank", tank, "--fps", "30", "--out", "t.csv",
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    let (_, track) = import(&dir.join("t.csv"), None, &ReadOptions::default(), None);
+    for k in 0..5 {
+        assert_point(
+            &track,
+            k,
+            |i| t.points[i][k].map(|p| [p[0] + 0.1, p[1] + 1.5]),
+            0,
+            1e-6,
+        );
+    }
+    // TRex's centimetres go through it only with the cm_per_pixel TRex used.
+    let e = refused(&dir, &["trex_id0.csv", "--tank", tank]);
+    assert!(
+        e.contains("needs the cm_per_pixel TRex used: give --cm-per-pixel"),
+        "{e}"
+    );
+    let o = robofish_in(
+        &dir,
+        &[
+            "track",
+            "import",
+            "trex_id0.csv",
+            "--tank",
+            tank,
+            "--cm-per-pixel",
+            "0.1",
+            "--out",
+            "t2.csv",
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    let (_, trex) = import(&dir.join("t2.csv"), None, &ReadOptions::default(), None);
+    assert_point(
+        &trex,
+        0,
+        |i| {
+            if t.missing[i][0] {
+                None
+            } else {
+                t.points[i][0].map(|p| [p[0] + 0.1, p[1] + 1.5])
+            }
+        },
+        17,
+        1e-6,
+    );
+    // --height without a tank file is refused by the command line.
+    let o = robofish_in(
+        &dir,
+        &[
+            "track", "import", "dlc.csv", "--height", "0.1", "--scale", "0.001", "--out", "t3.csv",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// Runs `track import` and returns its exit code and message.
+fn refused(dir: &Path, args: &[&str]) -> String {
+    let mut all = vec!["track", "import"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", "out.csv"]);
+    let o = robofish_in(dir, &all);
+    let text = output_text(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {text}");
+    assert!(!text.contains("panicked"), "{text}");
+    assert!(!dir.join("out.csv").exists(), "{args:?} wrote a track");
+    text
+}
+
+#[test]
+fn broken_files_and_flags_are_errors_naming_the_file_line_and_field() {
+    let dir = tracker_files("tracks-broken");
+    let dlc = std::fs::read_to_string(dir.join("dlc.csv")).unwrap();
+    let write = |name: &str, text: &str| std::fs::write(dir.join(name), text).unwrap();
+
+    // A file cut off in the middle of a row.
+    write("cut.csv", &dlc[..dlc.len() - 40]);
+    let e = refused(&dir, &["cut.csv", "--scale", "0.001", "--fps", "30"]);
+    assert!(
+        e.contains("cut.csv:93:") && e.contains("a row cut short"),
+        "{e}"
+    );
+
+    // A header that lies about its columns: one bodypart's columns dropped from the header.
+    let mut lines: Vec<String> = dlc.lines().map(str::to_string).collect();
+    for l in &mut lines[..3] {
+        let cells: Vec<&str> = l.split(',').collect();
+        *l = cells[..cells.len() - 3].join(",");
+    }
+    write("lies.csv", &(lines.join("\n") + "\n"));
+    let e = refused(&dir, &["lies.csv", "--scale", "0.001", "--fps", "30"]);
+    assert!(
+        e.contains("lies.csv:4:") && e.contains("where the header (line 1) has 13 columns"),
+        "{e}"
+    );
+
+    // A likelihood above 1.
+    let mut rows: Vec<String> = dlc.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = rows[10].split(',').map(str::to_string).collect();
+    cells[6] = "1.5".into();
+    rows[10] = cells.join(",");
+    write("likely.csv", &(rows.join("\n") + "\n"));
+    let e = refused(&dir, &["likely.csv", "--scale", "0.001", "--fps", "30"]);
+    assert!(
+        e.contains("likely.csv:11: body1 likelihood: 1.5: a likelihood is from 0 to 1"),
+        "{e}"
+    );
+
+    // A value that is not a number.
+    let mut rows: Vec<String> = dlc.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = rows[20].split(',').map(str::to_string).collect();
+    cells[1] = "12.5px".into();
+    rows[20] = cells.join(",");
+    write("word.csv", &(rows.join("\n") + "\n"));
+    let e = refused(&dir, &["word.csv", "--scale", "0.001", "--fps", "30"]);
+    assert!(
+        e.contains("word.csv:21: snout x: `12.5px` is not a number"),
+        "{e}"
+    );
+
+    // A frame rate of 0: given, or in idtracker.ai's attributes.json.
+    let e = refused(&dir, &["dlc.csv", "--scale", "0.001", "--fps", "0"]);
+    assert!(e.contains("--fps 0: it must be above 0"), "{e}");
+    std::fs::write(
+        dir.join("idtracker_untimed/attributes.json"),
+        r#"{"frames_per_second": 0}"#,
+    )
+    .unwrap();
+    let e = refused(
+        &dir,
+        &["idtracker_untimed/trajectories.csv", "--scale", "0.001"],
+    );
+    assert!(
+        e.contains("attributes.json: frames_per_second: 0: a frame rate is a number above 0"),
+        "{e}"
+    );
+
+    // No times and no rate; pixels and no scale; an individual or a point not in the file.
+    let e = refused(&dir, &["dlc.csv", "--scale", "0.001"]);
+    assert!(
+        e.contains("dlc.csv: the file gives no times and no frame rate: give --fps"),
+        "{e}"
+    );
+    let e = refused(&dir, &["dlc.csv", "--fps", "30"]);
+    assert!(
+        e.contains("give the tank's calibration (--tank tank.toml) or a scale"),
+        "{e}"
+    );
+    let e = refused(
+        &dir,
+        &[
+            "dlc_multi.csv",
+            "--scale",
+            "0.001",
+            "--fps",
+            "30",
+            "--individual",
+            "fish9",
+        ],
+    );
+    assert!(
+        e.contains("--individual fish9: the file holds fish1, fish2"),
+        "{e}"
+    );
+    let e = refused(
+        &dir,
+        &[
+            "dlc.csv",
+            "--scale",
+            "0.001",
+            "--fps",
+            "30",
+            "--points",
+            "snout,fin",
+        ],
+    );
+    assert!(
+        e.contains("--points: no point `fin`; the file has snout, body1, body2, peduncle, tailtip"),
+        "{e}"
+    );
+    let e = refused(&dir, &["dlc.csv", "--scale", "2", "--fps", "30"]);
+    assert!(
+        e.contains("--scale 2: metres a pixel is above 0 and under 1"),
+        "{e}"
+    );
+    let e = refused(
+        &dir,
+        &[
+            "dlc.csv",
+            "--scale",
+            "0.001",
+            "--fps",
+            "30",
+            "--min-likelihood",
+            "1.2",
+        ],
+    );
+    assert!(
+        e.contains("--min-likelihood 1.2: a likelihood is from 0 to 1"),
+        "{e}"
+    );
+
+    // Empty, only a header, binary, not a format robofish knows, a directory, a device, a FIFO.
+    write("empty.csv", "");
+    assert!(refused(&dir, &["empty.csv", "--scale", "0.001"]).contains("empty.csv: it is empty"));
+    write("header.csv", "seconds,x1,y1\n");
+    assert!(
+        refused(&dir, &["header.csv", "--scale", "0.001"])
+            .contains("header.csv: it has a header but no frames")
+    );
+    std::fs::write(dir.join("binary.csv"), [0u8, 159, 146, 150, 255, 10, 1, 2]).unwrap();
+    let e = refused(
+        &dir,
+        &["binary.csv", "--scale", "0.001", "--format", "markers"],
+    );
+    assert!(
+        e.contains("binary.csv:1: it is not text (invalid UTF-8)"),
+        "{e}"
+    );
+    write("other.csv", "when,where\n1,2\n");
+    let e = refused(&dir, &["other.csv", "--scale", "0.001"]);
+    assert!(
+        e.contains("other.csv:1: `when,where` is not a header robofish knows")
+            && e.contains("give --format"),
+        "{e}"
+    );
+    let e = refused(&dir, &["idtracker_untimed", "--scale", "0.001"]);
+    assert!(e.contains("it is a directory"), "{e}");
+    let e = refused(&dir, &["/dev/zero", "--scale", "0.001"]);
+    assert!(e.contains("/dev/zero: it is not a regular file"), "{e}");
+    let fifo = dir.join("fifo.csv");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let e = refused(&dir, &["fifo.csv", "--scale", "0.001"]);
+    assert!(e.contains("fifo.csv: it is not a regular file"), "{e}");
+    // The wrong format forced on a file.
+    let e = refused(&dir, &["dlc.csv", "--scale", "0.001", "--format", "trex"]);
+    assert!(
+        e.contains("dlc.csv:1: frame: TRex's CSV starts with a `frame` column"),
+        "{e}"
+    );
+}
