@@ -6,6 +6,7 @@
 mod common;
 
 use common::{output_text, robofish_in, temp_dir};
+use proptest::prelude::*;
 use robofish::tracks::formats::{self, Choice, Format, ReadOptions};
 use robofish::tracks::{ToTank, Track};
 use std::path::{Path, PathBuf};
@@ -232,6 +233,79 @@ fn every_format_comes_back_to_the_same_metres_and_gaps() {
             .zip(&t.time_s)
             .all(|(f, tt)| (f.time_s - tt).abs() < 1e-12)
     );
+
+    // TRex's NPZ, plain and compressed: the same track as its CSV.
+    let (_, trex_csv) = import(&dir.join("trex_id0.csv"), None, &options, None);
+    for name in ["trex_id0.npz", "trex_id0_compressed.npz"] {
+        let (f, npz) = import(&dir.join(name), None, &options, None);
+        assert_eq!(f, Format::TrexNpz, "{name}");
+        assert_eq!(npz, trex_csv, "{name}");
+    }
+
+    // idtracker.ai's HDF5: the same animal as its CSV, at the file's frames_per_second.
+    let (f, h5) = import(&dir.join("idtracker_trajectories.h5"), None, &options, None);
+    assert_eq!(f, Format::IdtrackerH5);
+    assert_eq!(h5.frames.len(), n);
+    assert_point(
+        &h5,
+        0,
+        |i| {
+            if t.missing[i][2] {
+                None
+            } else {
+                t.points[i][2].or_else(|| low_likelihood_truth(&dir, i, 2))
+            }
+        },
+        0,
+        1e-9,
+    );
+    assert!(
+        h5.frames
+            .iter()
+            .zip(&t.time_s)
+            .all(|(f, tt)| (f.time_s - tt).abs() < 1e-12)
+    );
+
+    // SLEAP's analysis HDF5, in its MATLAB (transposed) layout and untransposed: every node of
+    // the track seen the most, NaN gaps only (SLEAP's scores are not a cut-off); and the other
+    // track when asked for.
+    for name in ["sleap.analysis.h5", "sleap_untransposed.analysis.h5"] {
+        let (f, sleap) = import(&dir.join(name), None, &options, Some(30.0));
+        assert_eq!(f, Format::Sleap, "{name}");
+        assert_eq!(sleap.point_names, BODYPARTS);
+        for k in 0..5 {
+            assert_point(
+                &sleap,
+                k,
+                |i| {
+                    if t.missing[i][k] {
+                        None
+                    } else {
+                        t.points[i][k].or_else(|| low_likelihood_truth(&dir, i, k))
+                    }
+                },
+                0,
+                1e-9,
+            );
+        }
+        let second = ReadOptions {
+            individual: Choice::Named("track_1".into()),
+            ..ReadOptions::default()
+        };
+        let (_, other) = import(&dir.join(name), None, &second, Some(30.0));
+        assert_point(
+            &other,
+            0,
+            |i| {
+                (i < n / 2 && !t.missing[i][0])
+                    .then_some(())
+                    .and(t.points[i][0])
+                    .map(|p| [p[0], p[1] - 0.3])
+            },
+            0,
+            1e-9,
+        );
+    }
 
     // A lab's own marker CSV: no header, five points, at --fps.
     let (f, markers) = import(&dir.join("markers.csv"), None, &options, Some(30.0));
@@ -603,10 +677,95 @@ fn broken_files_and_flags_are_errors_naming_the_file_line_and_field() {
     );
     let e = refused(&dir, &["fifo.csv", "--scale", "0.001"]);
     assert!(e.contains("fifo.csv: it is not a regular file"), "{e}");
+    // Containers: an HDF5 file without the dataset, one cut short, an NPZ without `frame`, one
+    // cut short.
+    let e = refused(
+        &dir,
+        &["sleap_no_tracks.h5", "--scale", "0.001", "--fps", "30"],
+    );
+    assert!(
+        e.contains("neither SLEAP's analysis export")
+            && e.contains("it holds: node_names, track_occupancy"),
+        "{e}"
+    );
+    let e = refused(
+        &dir,
+        &[
+            "sleap_no_tracks.h5",
+            "--format",
+            "sleap",
+            "--scale",
+            "0.001",
+            "--fps",
+            "30",
+        ],
+    );
+    assert!(
+        e.contains("sleap_no_tracks.h5: dataset `tracks`: not in the file"),
+        "{e}"
+    );
+    let h5 = std::fs::read(dir.join("sleap.analysis.h5")).unwrap();
+    for cut in [100, 3000, h5.len() / 2] {
+        std::fs::write(dir.join("cut.h5"), &h5[..cut]).unwrap();
+        let e = refused(&dir, &["cut.h5", "--scale", "0.001", "--fps", "30"]);
+        assert!(e.contains("cut.h5: "), "{e}");
+    }
+    let e = refused(&dir, &["trex_no_frame.npz", "--scale", "0.001"]);
+    assert!(
+        e.contains("trex_no_frame.npz: no `frame` array") && e.contains("this one holds X, Y"),
+        "{e}"
+    );
+    let npz = std::fs::read(dir.join("trex_id0.npz")).unwrap();
+    std::fs::write(dir.join("cut.npz"), &npz[..npz.len() / 2]).unwrap();
+    let e = refused(&dir, &["cut.npz", "--scale", "0.001"]);
+    assert!(e.contains("cut.npz: not an NPZ archive NumPy reads"), "{e}");
+
     // The wrong format forced on a file.
     let e = refused(&dir, &["dlc.csv", "--scale", "0.001", "--format", "trex"]);
     assert!(
         e.contains("dlc.csv:1: frame: TRex's CSV starts with a `frame` column"),
         "{e}"
     );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Whatever a marker CSV holds (numbers, gaps, ragged rows, stray text), reading it never
+    /// panics, and what it accepts comes back to the same metres with the gaps where they were.
+    #[test]
+    fn a_marker_csv_reads_back_its_points_and_gaps(
+        rows in prop::collection::vec(prop::collection::vec(prop::option::of(-5000.0f64..5000.0), 6), 1..40),
+        garbage in prop::option::of((0usize..40, 0usize..6, "[a-z,\"]{1,4}")),
+    ) {
+        let mut text = String::new();
+        for (i, r) in rows.iter().enumerate() {
+            let cells: Vec<String> = r.iter().enumerate().map(|(j, c)| match (&garbage, c) {
+                (Some((gi, gj, g)), _) if *gi == i && *gj == j => g.clone(),
+                (_, Some(v)) => format!("{v}"),
+                (_, None) => if (i + j) % 2 == 0 { String::new() } else { "nan".into() },
+            }).collect();
+            text.push_str(&cells.join(","));
+            text.push('\n');
+        }
+        let path = Path::new("prop.csv");
+        let read = formats::markers::read(path, text.as_bytes(), &ReadOptions::default());
+        let garbled = garbage.as_ref().is_some_and(|(gi, _, _)| *gi < rows.len());
+        match read {
+            Ok(raw) => {
+                prop_assume!(!garbled);
+                let track = raw.to_tank(path, &ToTank::Scale { m_per_px: 0.001 }, Some(30.0)).unwrap();
+                for (f, r) in track.frames.iter().zip(&rows) {
+                    for k in 0..3 {
+                        let want = r[2 * k].zip(r[2 * k + 1]).map(|(x, y)| [x * 0.001, -y * 0.001]);
+                        prop_assert_eq!(f.points_m[k], want);
+                    }
+                }
+            }
+            Err(e) => {
+                prop_assert!(garbled, "{}", e);
+                prop_assert!(e.to_string().starts_with("prop.csv:"), "{}", e);
+            }
+        }
+    }
 }

@@ -10,7 +10,14 @@ and a lab's own marker CSV), following each format's documentation:
 - idtracker.ai: `np.savetxt` of the trajectories (frames x animals x 2, pixels) flattened to
   x1, y1, x2, y2, ..., with a leading `seconds` column, `%.3f`, NaN where an animal is missing;
   and the same without times, with `attributes.json` giving `frames_per_second`;
-- a marker CSV: a row a frame, x0, y0, x1, y1, ... in pixels, no header.
+- a marker CSV: a row a frame, x0, y0, x1, y1, ... in pixels, no header;
+- TRex's NPZ: the same fields as its CSV, an array each, by `np.savez` (and
+  `np.savez_compressed`);
+- idtracker.ai's trajectories.h5: `trajectories` (frames x animals x 2) and the
+  `frames_per_second` attribute, by h5py;
+- SLEAP's analysis HDF5, as SLEAP's `write_tracking_h5` writes it with h5py: `tracks`
+  (frames x nodes x 2 x tracks), `track_occupancy` (tracks x frames), `point_scores`, ... each
+  transposed for MATLAB and gzip-compressed, `node_names` and `track_names` as byte strings.
 
 The truth (metres on the tank's floor, y up; 1 px = 1 mm, the image's y down) and the gaps each
 file should have go to truth.csv. Usage: write_tracker_files.py OUT_DIR
@@ -20,6 +27,7 @@ import json
 import sys
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pandas as pd
 
@@ -115,6 +123,51 @@ np.savetxt(
     untimed / "trajectories.csv", flat, delimiter=",", header=header, fmt="%.3f", comments=""
 )
 (untimed / "attributes.json").write_text(json.dumps({"frames_per_second": FPS, "version": "5"}))
+
+# TRex's NPZ: the same fields, plain and compressed.
+arrays = {name: trex[name].to_numpy() for name in trex.columns}
+arrays["missing"] = arrays["missing"].astype(bool)
+np.savez(out / "trex_id0.npz", **arrays)
+np.savez_compressed(out / "trex_id0_compressed.npz", **arrays)
+
+# idtracker.ai's trajectories.h5.
+with h5py.File(out / "idtracker_trajectories.h5", "w") as f:
+    f.create_dataset("trajectories", data=traj)
+    f.attrs["frames_per_second"] = FPS
+
+# SLEAP's analysis HDF5: two tracks (the second in the first half only), every matrix
+# transposed for MATLAB, gzip level 9, names as np.bytes_.
+locations = np.stack([px, other], axis=-1)  # frames x nodes x 2 x tracks
+occupancy = np.stack(
+    [~np.all(np.isnan(locations[..., t]), axis=(1, 2)) for t in range(2)]
+).astype(np.uint8)  # tracks x frames
+point_scores = np.stack([likelihood, other_l], axis=-1)
+for name, transpose in [("sleap.analysis.h5", True), ("sleap_untransposed.analysis.h5", False)]:
+    with h5py.File(out / name, "w") as f:
+        for key, val in {
+            "tracks": locations,
+            "track_occupancy": occupancy,
+            "point_scores": point_scores,
+            "instance_scores": np.nanmax(np.nan_to_num(point_scores), axis=1),
+            "tracking_scores": np.zeros((N, 2)),
+        }.items():
+            data = np.transpose(val) if transpose else val
+            f.create_dataset(key, data=data, compression="gzip", compression_opts=9)
+        f.create_dataset("track_names", data=[np.bytes_("track_0"), np.bytes_("track_1")])
+        f.create_dataset("node_names", data=[np.bytes_(b) for b in BODYPARTS])
+        f.create_dataset(
+            "edge_names", data=[(np.bytes_(a), np.bytes_(b)) for a, b in zip(BODYPARTS, BODYPARTS[1:])]
+        )
+        f.create_dataset("labels_path", data="fish.slp")
+        f.create_dataset("video_path", data="fish.mp4")
+        f.create_dataset("video_ind", data=0)
+        f.create_dataset("provenance", data="{}")
+
+# Broken ones: a SLEAP file without its `tracks`, an NPZ without `frame`.
+with h5py.File(out / "sleap_no_tracks.h5", "w") as f:
+    f.create_dataset("node_names", data=[np.bytes_(b) for b in BODYPARTS])
+    f.create_dataset("track_occupancy", data=np.transpose(occupancy))
+np.savez(out / "trex_no_frame.npz", X=arrays["X"], Y=arrays["Y"])
 
 # A lab's own marker CSV.
 np.savetxt(out / "markers.csv", px.reshape(N, -1), delimiter=",", fmt="%.4f")

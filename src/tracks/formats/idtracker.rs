@@ -116,3 +116,73 @@ fn attributes_fps(path: &Path) -> Result<Option<f64>, TrackError> {
         },
     }
 }
+
+/// Whether an HDF5 file is idtracker.ai's.
+pub fn looks_like_h5(h5: &super::h5::H5) -> bool {
+    h5.has("trajectories")
+}
+
+/// idtracker.ai's `trajectories.h5`: `trajectories` of shape (frames, animals, 2), pixels,
+/// NaN where an animal is missing, and the `frames_per_second` attribute (on the file, or on
+/// the dataset).
+pub fn read_h5(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack, TrackError> {
+    let h5 = super::h5::H5::open(path, bytes)?;
+    let traj = h5.numbers(
+        "trajectories",
+        "idtracker.ai's positions, frames x animals x 2",
+    )?;
+    let s = &traj.shape;
+    if s.len() != 3 || s[2] != 2 {
+        return Err(TrackError::dataset(
+            path,
+            "trajectories",
+            format!("shape {s:?}: idtracker.ai's is (frames, animals, 2)"),
+        ));
+    }
+    let (n_frames, n_animals) = (s[0], s[1]);
+    let at = |f: usize, a: usize, c: usize| traj.values[(f * n_animals + a) * 2 + c];
+    let counts: Vec<(String, usize)> = (0..n_animals)
+        .map(|a| {
+            let found = (0..n_frames).filter(|&f| at(f, a, 0).is_finite()).count();
+            ((a + 1).to_string(), found)
+        })
+        .collect();
+    let chosen = choose_individual(path, &counts, &options.individual)?;
+    let a: usize = chosen.parse::<usize>().unwrap_or(1) - 1;
+    let fps = match h5.number_attribute(None, "frames_per_second")? {
+        Some(f) => Some(f),
+        None => h5.number_attribute(Some("trajectories"), "frames_per_second")?,
+    };
+    if let Some(f) = fps
+        && !(f.is_finite() && f > 0.0)
+    {
+        return Err(TrackError {
+            path: path.to_path_buf(),
+            place: crate::tracks::error::Place::File,
+            field: Some("frames_per_second".into()),
+            why: format!("{f}: a frame rate is a number above 0"),
+        });
+    }
+    let frames = (0..n_frames)
+        .map(|f| {
+            let (x, y) = (at(f, a, 0), at(f, a, 1));
+            RawFrame {
+                frame: f as i64,
+                time_s: None,
+                points: vec![(x.is_finite() && y.is_finite()).then_some([x, y])],
+            }
+        })
+        .collect();
+    Ok(RawTrack {
+        point_names: vec!["centroid".into()],
+        units: SourceUnits::Pixels,
+        fps_hz: fps,
+        individual: Some(chosen.clone()),
+        others: counts
+            .iter()
+            .map(|(n, _)| n.clone())
+            .filter(|n| *n != chosen)
+            .collect(),
+        frames,
+    })
+}

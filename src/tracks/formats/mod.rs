@@ -3,9 +3,12 @@
 
 pub mod csv_rows;
 pub mod dlc;
+pub mod h5;
 pub mod idtracker;
 pub mod markers;
+pub mod npz;
 pub mod robofish;
+pub mod sleap;
 pub mod trex;
 
 use super::error::{TrackError, read_track_file};
@@ -17,10 +20,16 @@ use std::path::Path;
 pub enum Format {
     /// TRex's per-individual CSV export (`frame`, `time`, `X`, `Y`, `missing`, ...; cm).
     Trex,
+    /// TRex's per-individual NPZ export (the same fields, an array each).
+    TrexNpz,
     /// idtracker.ai's `trajectories.csv` (`seconds`, then `x1, y1, x2, y2, ...`; pixels).
     Idtracker,
+    /// idtracker.ai's `trajectories.h5` (`trajectories`: frames x animals x 2; pixels).
+    IdtrackerH5,
     /// DeepLabCut's CSV (3 header rows, or 4 for a multi-animal project; pixels).
     Dlc,
+    /// SLEAP's analysis HDF5 (`tracks`, `node_names`, `track_occupancy`; pixels).
+    Sleap,
     /// A plain marker CSV: a row a frame, `x0, y0, x1, y1, ...` in pixels, head first.
     Markers,
     /// robofish's own tracks: `camera track`'s CSV, or `track import`'s.
@@ -32,7 +41,10 @@ impl Format {
     pub fn name(self) -> &'static str {
         match self {
             Format::Trex => "trex",
+            Format::TrexNpz => "trex-npz",
             Format::Idtracker => "idtracker",
+            Format::IdtrackerH5 => "idtracker-h5",
+            Format::Sleap => "sleap",
             Format::Dlc => "dlc",
             Format::Markers => "markers",
             Format::Robofish => "robofish",
@@ -85,7 +97,10 @@ pub fn read(
     };
     let track = match format {
         Format::Trex => trex::read(path, &bytes, options)?,
+        Format::TrexNpz => trex::read_npz(path, &bytes, options)?,
         Format::Idtracker => idtracker::read(path, &bytes, options)?,
+        Format::IdtrackerH5 => idtracker::read_h5(path, &bytes, options)?,
+        Format::Sleap => sleap::read(path, &bytes, options)?,
         Format::Dlc => dlc::read(path, &bytes, options)?,
         Format::Markers => markers::read(path, &bytes, options)?,
         Format::Robofish => robofish::read(path, &bytes, options)?,
@@ -102,18 +117,25 @@ pub fn detect(path: &Path, bytes: &[u8]) -> Result<Format, TrackError> {
         return Err(TrackError::file(path, "it is empty"));
     }
     let head = &bytes[..bytes.len().min(64 * 1024)];
-    if head.starts_with(b"PK\x03\x04") {
-        return Err(TrackError::file(
-            path,
-            "a ZIP archive (TRex's NPZ?): NPZ tracks are not read yet; export TRex's CSV \
-             (output_format = csv)",
-        ));
+    if head.starts_with(b"PK\x03\x04") || head.starts_with(b"PK\x05\x06") {
+        // A ZIP: NumPy's NPZ, as TRex exports it.
+        return Ok(Format::TrexNpz);
     }
     if head.starts_with(b"\x89HDF\r\n\x1a\n") {
+        let h5 = h5::H5::open(path, bytes)?;
+        if sleap::looks_like(&h5) {
+            return Ok(Format::Sleap);
+        }
+        if idtracker::looks_like_h5(&h5) {
+            return Ok(Format::IdtrackerH5);
+        }
         return Err(TrackError::file(
             path,
-            "an HDF5 file (SLEAP's analysis export, idtracker.ai's trajectories.h5?): HDF5 \
-             tracks are not read yet; export a CSV",
+            format!(
+                "an HDF5 file that is neither SLEAP's analysis export (`tracks`, \
+                 `node_names`) nor idtracker.ai's (`trajectories`); it holds: {}",
+                h5.datasets()?.join(", ")
+            ),
         ));
     }
     let text = String::from_utf8_lossy(head);

@@ -1,14 +1,17 @@
-//! TRex's per-individual CSV export (`[VIDEO]_id0.csv`, one file an individual): a leading
-//! `frame` column, then the fields chosen for export. robofish reads the position (`X`, `Y`:
-//! the head when postures are computed, else `X#wcentroid`, `Y#wcentroid`), `time` and
+//! TRex's per-individual export (`data/[VIDEO]_id0.csv` or `.npz`, one file an individual): a
+//! `frame` column (array), then the fields chosen for export. robofish reads the position (`X`,
+//! `Y`: the head when postures are computed, else `X#wcentroid`, `Y#wcentroid`), `time` and
 //! `missing` (1 where the individual was not found: a gap even when TRex interpolated the
 //! position). TRex writes `inf` for values it does not have. Positions are centimetres on the
-//! image's axes (its `cm_per_pixel`), y down.
+//! image's axes (its `cm_per_pixel`), y down. The NPZ holds the same fields as arrays
+//! (`np.savez`, one `.npy` an array); the CSV as columns.
 
 use super::ReadOptions;
-use super::csv_rows::{check_width, frame_number, number_or_gap, read_rows};
+use super::csv_rows::{check_width, number_or_gap, read_rows};
+use super::npz;
 use crate::tracks::error::TrackError;
 use crate::tracks::track::{RawFrame, RawTrack, SourceUnits};
+use std::collections::HashMap;
 use std::path::Path;
 
 /// The position columns robofish takes, in order of preference.
@@ -28,11 +31,24 @@ pub fn looks_like(header: &[String]) -> bool {
             .any(|(x, y, _)| header.iter().any(|c| c == x) && header.iter().any(|c| c == y))
 }
 
+/// TRex's fields, a value (or a gap) a frame each.
+struct Fields {
+    values: HashMap<String, Vec<Option<f64>>>,
+    frames: usize,
+}
+
+/// What is wrong, at which frame (row) and field: placed by the caller as a line of the CSV
+/// or an array of the NPZ.
+struct Blame {
+    row: usize,
+    field: String,
+    why: String,
+}
+
 pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack, TrackError> {
     let rows = read_rows(path, bytes)?;
     let header = &rows[0];
-    let column = |name: &str| header.cells.iter().position(|c| c == name);
-    if column("frame") != Some(0) {
+    if header.cells.first().map(String::as_str) != Some("frame") {
         return Err(TrackError::line(
             path,
             header.line,
@@ -40,6 +56,70 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
             "TRex's CSV starts with a `frame` column",
         ));
     }
+    let data = &rows[1..];
+    let mut values: HashMap<String, Vec<Option<f64>>> = HashMap::new();
+    for r in data {
+        check_width(path, r, header.cells.len(), header.line)?;
+    }
+    for (c, name) in header.cells.iter().enumerate() {
+        // Only the fields robofish reads are parsed (TRex's other fields may hold anything).
+        if !wanted_field(name) {
+            continue;
+        }
+        let column = data
+            .iter()
+            .map(|r| number_or_gap(path, r, c, name))
+            .collect::<Result<Vec<_>, _>>()?;
+        values.insert(name.clone(), column);
+    }
+    let fields = Fields {
+        values,
+        frames: data.len(),
+    };
+    assemble(&fields, options).map_err(|b| {
+        let line = data.get(b.row).map_or(header.line, |r| r.line);
+        TrackError::line(path, line, Some(&b.field), b.why)
+    })
+}
+
+/// TRex's NPZ: the same fields, an array each.
+pub fn read_npz(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack, TrackError> {
+    let arrays = npz::read(path, bytes, wanted_field)?;
+    let Some(frames) = arrays.get("frame").map(Vec::len) else {
+        return Err(TrackError::file(
+            path,
+            format!(
+                "no `frame` array: TRex's NPZ holds `frame`, `X`, `Y`, ...; this one holds {}",
+                npz::names(path, bytes)?.join(", ")
+            ),
+        ));
+    };
+    for (name, a) in &arrays {
+        if a.len() != frames {
+            return Err(TrackError::dataset(
+                path,
+                name,
+                format!("{} values where `frame` has {frames}", a.len()),
+            ));
+        }
+    }
+    let fields = Fields {
+        values: arrays,
+        frames,
+    };
+    assemble(&fields, options)
+        .map_err(|b| TrackError::dataset(path, &b.field, format!("value {}: {}", b.row, b.why)))
+}
+
+/// The fields robofish reads.
+fn wanted_field(name: &str) -> bool {
+    matches!(name, "frame" | "time" | "missing")
+        || POSITIONS.iter().any(|(x, y, _)| name == *x || name == *y)
+}
+
+/// The track from TRex's fields.
+fn assemble(fields: &Fields, options: &ReadOptions) -> Result<RawTrack, Blame> {
+    let has = |n: &str| fields.values.contains_key(n);
     let wanted: Vec<&(&str, &str, &str)> = if options.points.is_empty() {
         POSITIONS.iter().collect()
     } else {
@@ -48,60 +128,55 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
             .filter(|(_, _, n)| options.points.iter().any(|p| p == n))
             .collect()
     };
-    let Some(&(xc, yc, name)) = wanted
-        .iter()
-        .copied()
-        .find(|(x, y, _)| column(x).is_some() && column(y).is_some())
-    else {
-        return Err(TrackError::line(
-            path,
-            header.line,
-            None,
-            "no position columns: TRex's CSV needs X and Y (or X#wcentroid and Y#wcentroid); \
-             export them from TRex (output_fields)",
-        ));
+    let Some(&&(xc, yc, name)) = wanted.iter().find(|(x, y, _)| has(x) && has(y)) else {
+        return Err(Blame {
+            row: 0,
+            field: "X, Y".into(),
+            why: "no position: TRex's export needs X and Y (or X#wcentroid and Y#wcentroid, \
+                  ...); choose them in TRex's output_fields"
+                .into(),
+        });
     };
-    let (x, y) = (column(xc).unwrap_or(0), column(yc).unwrap_or(0));
-    let time = column("time");
-    let missing = column("missing");
-    let mut frames = Vec::with_capacity(rows.len() - 1);
-    for r in &rows[1..] {
-        check_width(path, r, header.cells.len(), header.line)?;
-        let frame = frame_number(path, r, 0, "frame")?;
-        let gone = match missing {
-            Some(m) => match number_or_gap(path, r, m, "missing")? {
-                Some(0.0) => false,
-                Some(1.0) => true,
-                None => true,
-                Some(v) => {
-                    return Err(TrackError::line(
-                        path,
-                        r.line,
-                        Some("missing"),
-                        format!("{v}: TRex writes 0 (found) or 1 (missing)"),
-                    ));
-                }
-            },
-            None => false,
+    let get = |n: &str, i: usize| fields.values.get(n).and_then(|v| v[i]);
+    let mut frames = Vec::with_capacity(fields.frames);
+    for i in 0..fields.frames {
+        let frame = match get("frame", i) {
+            Some(f) if f.fract() == 0.0 && f.abs() < 1e15 => f as i64,
+            other => {
+                return Err(Blame {
+                    row: i,
+                    field: "frame".into(),
+                    why: format!("{other:?} is not a frame number"),
+                });
+            }
         };
-        let px = number_or_gap(path, r, x, xc)?;
-        let py = number_or_gap(path, r, y, yc)?;
-        let time_s = match time {
-            Some(t) => number_or_gap(path, r, t, "time")?,
-            None => None,
+        let gone = if has("missing") {
+            match get("missing", i) {
+                Some(0.0) => false,
+                Some(1.0) | None => true,
+                Some(v) => {
+                    return Err(Blame {
+                        row: i,
+                        field: "missing".into(),
+                        why: format!("{v}: TRex writes 0 (found) or 1 (missing)"),
+                    });
+                }
+            }
+        } else {
+            false
         };
         frames.push(RawFrame {
             frame,
-            time_s,
-            points: vec![match (gone, px, py) {
+            time_s: get("time", i),
+            points: vec![match (gone, get(xc, i), get(yc, i)) {
                 (false, Some(px), Some(py)) => Some([px, py]),
                 _ => None,
             }],
         });
     }
-    // A frame without a time (TRex writes inf where it has none) takes its time from its
-    // neighbours' frame rate; a file without the column takes it from --fps.
-    fill_times(path, &mut frames)?;
+    // A frame without a time (TRex writes inf where it has none) takes its time from the
+    // others' frame rate; a file without times takes them from --fps.
+    fill_times(&mut frames)?;
     Ok(RawTrack {
         point_names: vec![name.to_string()],
         units: SourceUnits::Centimetres,
@@ -114,7 +189,7 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
 
 /// Fills a frame's missing time from the frame rate of the times around it, when some frames
 /// have times and others do not.
-fn fill_times(path: &Path, frames: &mut [RawFrame]) -> Result<(), TrackError> {
+fn fill_times(frames: &mut [RawFrame]) -> Result<(), Blame> {
     let timed: Vec<(i64, f64)> = frames
         .iter()
         .filter_map(|f| f.time_s.map(|t| (f.frame, t)))
@@ -122,19 +197,14 @@ fn fill_times(path: &Path, frames: &mut [RawFrame]) -> Result<(), TrackError> {
     if timed.len() == frames.len() || timed.is_empty() {
         return Ok(());
     }
-    if timed.len() < 2 {
-        return Err(TrackError::file(
-            path,
-            "only one frame has a time: give --fps and leave out the time column",
-        ));
-    }
     let (f0, t0) = timed[0];
     let (f1, t1) = timed[timed.len() - 1];
     if f1 == f0 {
-        return Err(TrackError::file(
-            path,
-            "the timed frames share one frame number",
-        ));
+        return Err(Blame {
+            row: 0,
+            field: "time".into(),
+            why: "only one frame has a time: give --fps and leave out the time".into(),
+        });
     }
     let per_frame_s = (t1 - t0) / (f1 - f0) as f64;
     for f in frames.iter_mut().filter(|f| f.time_s.is_none()) {
