@@ -2,7 +2,10 @@
 //! run: the simulated fish filmed by a virtual camera and tracked back), `tank --camera
 //! synthetic` against the Rust emulator and against the firmware in simavr, and `tank
 //! --camera run.mp4` whose ffmpeg is killed while armed: camera LOST, the control loop carries
-//! on, and the camera comes back.
+//! on, and the camera comes back; and a V4L2 camera (the kernel's V4L2 ioctls answered in user
+//! space by `tests/v4l2/fake_camera.c`, preloaded, with MJPEG and YUYV frames FFmpeg made)
+//! streaming into the tank interface, unplugged and plugged back, calibrating the floor, and
+//! tracked by `camera track` until Ctrl-C.
 
 mod common;
 
@@ -315,5 +318,215 @@ fn a_camera_killed_while_armed_is_lost_then_back_and_the_control_loop_carries_on
     );
     let _ = board.kill();
     let _ = board.wait();
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The user-space V4L2 camera (`tests/v4l2/fake_camera.c`), built with the machine's gcc.
+fn fake_camera(dir: &Path) -> PathBuf {
+    let so = dir.join("fakecam.so");
+    let c = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/v4l2/fake_camera.c");
+    let o = Command::new("gcc")
+        .args(["-shared", "-fPIC", "-O2", "-Wall", "-Werror", "-o"])
+        .arg(&so)
+        .arg(&c)
+        .arg("-ldl")
+        .output()
+        .expect("gcc runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    so
+}
+
+/// The device path the fake camera takes over: a real character device, so that robofish sees
+/// a device node, and one nothing else in robofish opens.
+const FAKE_DEVICE: &str = "/dev/full";
+
+/// The environment that makes `/dev/full` a camera giving `frames` in `format`.
+fn camera_env(
+    so: &Path,
+    format: &str,
+    frames: &Path,
+    unplugged: &Path,
+    error_every: u32,
+) -> Vec<(String, String)> {
+    [
+        ("LD_PRELOAD", so.display().to_string()),
+        ("FAKE_V4L2_PATH", FAKE_DEVICE.to_string()),
+        ("FAKE_V4L2_FORMAT", format.to_string()),
+        ("FAKE_V4L2_FRAMES", frames.display().to_string()),
+        ("FAKE_V4L2_WIDTH", "1920".to_string()),
+        ("FAKE_V4L2_HEIGHT", "1080".to_string()),
+        ("FAKE_V4L2_FPS", "30".to_string()),
+        ("FAKE_V4L2_UNPLUGGED", unplugged.display().to_string()),
+        ("FAKE_V4L2_ERROR_EVERY", error_every.to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect()
+}
+
+fn ffmpeg(args: &[&str]) {
+    let o = Command::new("ffmpeg")
+        .args(["-hide_banner", "-loglevel", "error", "-y"])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "ffmpeg {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn a_v4l2_camera_streams_into_the_tank_interface_is_unplugged_and_comes_back() {
+    let dir = temp_dir("camera-live-v4l2");
+    let (video, tank) = rig_video(&dir);
+    // What a USB webcam sends at 1080p: a JPEG a frame, made by FFmpeg's MJPEG encoder.
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&frames).unwrap();
+    let video_s = video.display().to_string();
+    let pattern = frames.join("%05d.jpg").display().to_string();
+    ffmpeg(&[
+        "-i",
+        &video_s,
+        "-c:v",
+        "mjpeg",
+        "-q:v",
+        "3",
+        "-frames:v",
+        "96",
+        &pattern,
+    ]);
+    let so = fake_camera(&dir);
+    let unplugged = dir.join("unplugged");
+    let env: Vec<String> = camera_env(&so, "MJPG", &frames, &unplugged, 0)
+        .into_iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    let port = dir.join("board");
+    let mut board = board(&port, None);
+    let rrd = dir.join("tank.rrd");
+    let tmux = Tmux::start_sized(
+        "camera-v4l2",
+        &format!(
+            "env {} {BIN} tank --port {} --camera {FAKE_DEVICE} --tank {} --record {}",
+            env.join(" "),
+            port.display(),
+            tank.display(),
+            rrd.display()
+        ),
+        160,
+        45,
+    );
+    tmux.wait_for("link OK");
+    arm(&tmux);
+    let s = tmux.wait_until("the camera's fish", LIMIT, |s| {
+        s.contains("measured   0.") && s.contains(" fps |")
+    });
+    assert!(s.contains("MEASURED"), "{s}");
+    // The cable pulled: the driver's DQBUF fails with ENODEV, and the node is gone.
+    std::fs::write(&unplugged, "").unwrap();
+    let s = tmux.wait_for("camera LOST");
+    assert!(s.contains("ARMED") && s.contains("link OK"), "{s}");
+    std::thread::sleep(Duration::from_millis(2500));
+    assert!(tmux.screen().contains("camera LOST"), "{}", tmux.screen());
+    // Plugged back: reopened within a second.
+    std::fs::remove_file(&unplugged).unwrap();
+    tmux.wait_for("camera back");
+    tmux.wait_until("the fish again", LIMIT, |s| s.contains("measured   0."));
+    let end = quit_armed(&tmux);
+    assert!(end.contains("the source lost 1 time;"), "{end}");
+    let data = RecordingData::read(&rrd).unwrap();
+    let found = data.scalars(entities::MEASURED_FOUND, "time");
+    assert!(found.len() >= 5, "{} measurements", found.len());
+    let _ = board.kill();
+    let _ = board.wait();
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_yuyv_v4l2_camera_calibrates_the_floor_and_is_tracked_until_ctrl_c() {
+    let dir = temp_dir("camera-v4l2-yuyv");
+    let (video, _) = rig_video(&dir);
+    let raw = dir.join("frames.yuyv");
+    let (video_s, raw_s) = (video.display().to_string(), raw.display().to_string());
+    ffmpeg(&[
+        "-i",
+        &video_s,
+        "-frames:v",
+        "48",
+        "-f",
+        "rawvideo",
+        "-pix_fmt",
+        "yuyv422",
+        &raw_s,
+    ]);
+    let so = fake_camera(&dir);
+    let unplugged = dir.join("unplugged");
+    // Every 7th frame marked corrupt by the driver: passed over, never tracked.
+    let env = camera_env(&so, "YUYV", &raw, &unplugged, 7);
+    // The floor calibrated from the camera itself.
+    std::fs::write(dir.join("tank.toml"), rig::tank_text(true)).unwrap();
+    let o = Command::new(BIN)
+        .current_dir(&dir)
+        .envs(env.iter().map(|(k, v)| (k, v)))
+        .args([
+            "camera",
+            "calibrate",
+            "--tank",
+            "tank.toml",
+            "--from",
+            FAKE_DEVICE,
+        ])
+        .output()
+        .unwrap();
+    let text = common::output_text(&o);
+    assert!(o.status.success(), "{text}");
+    assert!(
+        text.contains("[calibration] written into tank.toml"),
+        "{text}"
+    );
+    // Tracked live until Ctrl-C: the track so far is kept.
+    let mut track = Command::new(BIN);
+    track
+        .current_dir(&dir)
+        .envs(env.iter().map(|(k, v)| (k, v)))
+        .args([
+            "camera",
+            "track",
+            FAKE_DEVICE,
+            "--tank",
+            "tank.toml",
+            "--out",
+            "live.csv",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    common::own_group_default_signals(&mut track);
+    let child = track.spawn().unwrap();
+    std::thread::sleep(Duration::from_secs(3));
+    common::signal(child.id(), "INT");
+    let o = common::finish_within(child, LIMIT, "camera track of a camera");
+    let text = common::output_text(&o);
+    assert!(o.status.success(), "{text}");
+    assert!(text.contains("stopped by SIGINT after "), "{text}");
+    assert!(
+        text.contains("robofish test camera, 1920x1080 YUYV"),
+        "{text}"
+    );
+    let csv = std::fs::read_to_string(dir.join("live.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    // About 3 s at up to 30 fps, less the corrupt seventh of them (how many the tracker keeps
+    // up with is the benchmark's business, not this test's).
+    assert!(rows.len() >= 5, "{} frames tracked", rows.len());
+    let found = rows
+        .iter()
+        .filter(|r| r.split(',').nth(2) == Some("1"))
+        .count();
+    assert!(
+        found as f64 > 0.9 * rows.len() as f64,
+        "{found} of {} found",
+        rows.len()
+    );
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -418,6 +418,9 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
         .into());
     }
     let recording = start_track_recording(a, &file, &tank, (w, h))?;
+    // A camera never ends: Ctrl-C (or SIGTERM, SIGHUP) stops the tracking and keeps what was
+    // tracked; so it does for a file, whose track then stops where it was asked to.
+    let signals = super::signals::StopSignals::install()?;
     // Tracked into memory first: a source that fails half-way writes no CSV (and its recording
     // says where it stopped).
     let mut speed = crate::vision::speed::SpeedOverFrames::default();
@@ -429,6 +432,9 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
         let frame = match frames.next_frame() {
             Ok(Some(f)) => f,
             Ok(None) => break,
+            // A Ctrl-C at the terminal reaches FFmpeg too, which then stops: the user's stop,
+            // not a broken source.
+            Err(_) if signals.stopped() => break,
             Err(e) => {
                 if let Some((r, _)) = recording {
                     r.log(crate::recording::Record::Event {
@@ -457,6 +463,12 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
                 ),
             )));
         }
+        if signals.stopped() {
+            break;
+        }
+    }
+    if let Some(signal) = signals.which() {
+        outln!("stopped by {signal} after {frames_n} frames: the track so far is written");
     }
     let elapsed = started.elapsed().as_secs_f64();
     let recorded = recording.map(|(r, _)| {
