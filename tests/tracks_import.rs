@@ -769,3 +769,78 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn kinematics_of_an_imported_track_gives_the_swims_wave() {
+    // The swim written as DeepLabCut writes it: 1.5 Hz, 0.9 m, 0.2 m/s, its envelope
+    // 0.02 m + 0.1 s^2 (a nose that moves too, which c1 x + c2 x^2 leaves as residual).
+    let dir = tracker_files("tracks-kinematics");
+    let o = robofish_in(
+        &dir,
+        &[
+            "kinematics",
+            "dlc.csv",
+            "--scale",
+            "0.001",
+            "--fps",
+            "30",
+            "--out",
+            "k.csv",
+        ],
+    );
+    let text = output_text(&o);
+    assert!(o.status.success(), "{text}");
+    for want in [
+        "tail-beat frequency          1.5000 Hz",
+        "speed                        0.2000 m/s",
+        "wavelength                   0.9000 m",
+        "note: 5 frame(s) with a point missing left out",
+    ] {
+        assert!(text.contains(want), "{want:?} not in\n{text}");
+    }
+    let tail_row: Vec<&str> = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("tailtip "))
+        .unwrap()
+        .split_whitespace()
+        .collect();
+    assert_eq!(&tail_row[..3], ["tailtip", "0.740", "0.0748"], "{text}");
+    let csv = std::fs::read_to_string(dir.join("k.csv")).unwrap();
+    let f: f64 = csv
+        .lines()
+        .find_map(|l| l.strip_prefix("tail-beat frequency,"))
+        .and_then(|v| v.split(',').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    assert!(
+        csv.starts_with("figure,value,unit\n") && (f - 1.5).abs() < 1e-6,
+        "{csv}"
+    );
+    // One point a frame is a path, not a body wave.
+    let o = robofish_in(&dir, &["kinematics", "trex_id0.csv"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        output_text(&o).contains("the body wave needs three or more"),
+        "{}",
+        output_text(&o)
+    );
+    let o = robofish_in(
+        &dir,
+        &[
+            "kinematics",
+            "dlc.csv",
+            "--scale",
+            "0.001",
+            "--fps",
+            "30",
+            "--window",
+            "2,1",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        output_text(&o).contains("--window 2,1: two times in seconds"),
+        "{}",
+        output_text(&o)
+    );
+}

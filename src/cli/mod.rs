@@ -3,6 +3,7 @@
 pub mod args;
 pub mod camera_args;
 pub mod camera_cmd;
+pub mod kinematics_cmd;
 pub mod optimize_cmd;
 pub mod output;
 pub mod output_dir;
@@ -15,6 +16,7 @@ pub mod signals;
 pub mod sim_cmd;
 pub mod study_cmd;
 pub mod tank_cmd;
+pub mod track_args;
 pub mod track_cmd;
 
 use clap::{Parser, Subcommand};
@@ -53,6 +55,8 @@ pub enum Command {
     Camera(camera_cmd::CameraArgs),
     /// Tracks from the trackers labs use (TRex, idtracker.ai, DeepLabCut, a marker CSV).
     Track(track_cmd::TrackArgs),
+    /// The body wave a fish swam, from a track of three or more points along its midline.
+    Kinematics(kinematics_cmd::KinematicsArgs),
 }
 
 /// An error in what the user asked for: reported with exit code 2, like clap's own.
@@ -75,6 +79,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Profile(args)) => profile_cmd::run(args),
         Some(Command::Camera(args)) => camera_cmd::run(args),
         Some(Command::Track(args)) => track_cmd::run(args),
+        Some(Command::Kinematics(args)) => kinematics_cmd::run(args),
         None => run(Cli::parse_from(["robofish", "sim"])),
     }
 }

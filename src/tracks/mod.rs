@@ -5,6 +5,7 @@
 
 pub mod error;
 pub mod formats;
+pub mod kinematics;
 pub mod plane;
 pub mod track;
 pub mod track_csv;

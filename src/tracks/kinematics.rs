@@ -1,0 +1,497 @@
+//! The body wave a fish swam, from a track of points along its midline (head first): tail-beat
+//! frequency, amplitudes and phases along the body, the envelope fitted to `c1 x + c2 x^2`, the
+//! wavelength from the phase lag, speed, Strouhal number, stride, slip, the head's yaw and
+//! Lighthill's efficiency (docs/tracking.md gives each formula). Pure: a track in, figures out.
+//!
+//! The lateral motion is measured across the mean path: the midline's centroid is fitted by a
+//! straight line in time (its slope is the swimming velocity), and each point's displacement
+//! across that line is fitted, at the tail-beat frequency, by a sinusoid plus a drift. The
+//! frequency is the one whose sinusoid best explains the tail's motion, searched over a grid
+//! finer than the track's resolution `1 / T` and refined; a track of few beats says how well it
+//! is known rather than pretending.
+
+use super::track::Track;
+use nalgebra::{DMatrix, DVector};
+use std::f64::consts::PI;
+
+/// What the analysis needs beyond the track.
+#[derive(Clone, Debug)]
+pub struct KinematicsOptions {
+    /// The part of the track analysed, seconds (the whole track when None).
+    pub window_s: Option<(f64, f64)>,
+    /// The body length BL, metres (the tracked midline's length when None).
+    pub body_length_m: Option<f64>,
+    /// Where the wave's envelope starts, metres behind the first point (0: at it). For
+    /// robofish's robot the model's wave starts at joint 1, behind the head link.
+    pub wave_origin_m: f64,
+}
+
+impl Default for KinematicsOptions {
+    fn default() -> Self {
+        Self {
+            window_s: None,
+            body_length_m: None,
+            wave_origin_m: 0.0,
+        }
+    }
+}
+
+/// One tracked point's motion across the path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointWave {
+    /// Its name in the track.
+    pub name: String,
+    /// Its mean distance along the midline from the first point, metres.
+    pub s_m: f64,
+    /// The amplitude of its lateral motion at the tail-beat frequency, metres.
+    pub amplitude_m: f64,
+    /// Its phase, radians (`h = A sin(omega t + phase)`); unwrapped along the body.
+    pub phase_rad: f64,
+    /// The RMS of what the sinusoid does not explain, metres.
+    pub residual_m: f64,
+}
+
+/// The body wave measured over a window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Kinematics {
+    /// The window analysed, seconds.
+    pub window_s: (f64, f64),
+    /// The frames in it with every point tracked (the others are left out).
+    pub frames_used: usize,
+    /// The frames in it with a point missing.
+    pub frames_incomplete: usize,
+    /// The tail-beat frequency, Hz.
+    pub frequency_hz: f64,
+    /// The track's frequency resolution `1 / T`: two frequencies closer than this are not told
+    /// apart by this window.
+    pub frequency_resolution_hz: f64,
+    /// The frequency's standard error from the fit's residual (Cramér-Rao, white noise).
+    pub frequency_sigma_hz: f64,
+    /// Tail beats in the window.
+    pub beats: f64,
+    /// BL, metres.
+    pub body_length_m: f64,
+    /// Speed over the window, m/s.
+    pub speed_m_s: f64,
+    /// The swimming direction, radians from the tank's x axis.
+    pub direction_rad: f64,
+    /// Each point's motion, head first.
+    pub points: Vec<PointWave>,
+    /// The last point's amplitude, metres (half its peak-to-peak excursion across the path).
+    pub tail_amplitude_m: f64,
+    /// The envelope `A(x) = c1 x + c2 x^2` (in BL, x = (s - origin) / BL) fitted to the points'
+    /// amplitudes behind the origin.
+    pub c1: f64,
+    /// See [`Kinematics::c1`].
+    pub c2: f64,
+    /// The envelope fit's RMS residual, BL.
+    pub envelope_residual_bl: f64,
+    /// The wavelength from the phase lag along the body, metres (None when the wave does not
+    /// travel head to tail).
+    pub wavelength_m: Option<f64>,
+    /// The head's yaw amplitude (the first segment's heading), radians.
+    pub head_yaw_amplitude_rad: f64,
+    /// What to keep in mind reading the figures.
+    pub warnings: Vec<String>,
+}
+
+impl Kinematics {
+    /// Speed in body lengths a second.
+    pub fn speed_bl_s(&self) -> f64 {
+        self.speed_m_s / self.body_length_m
+    }
+    /// The tail's amplitude in body lengths.
+    pub fn tail_amplitude_bl(&self) -> f64 {
+        self.tail_amplitude_m / self.body_length_m
+    }
+    /// The wave's speed `c = f lambda`, m/s.
+    pub fn wave_speed_m_s(&self) -> Option<f64> {
+        self.wavelength_m.map(|l| self.frequency_hz * l)
+    }
+    /// Strouhal number `2 f a_tip / U` (None at no speed).
+    pub fn strouhal(&self) -> Option<f64> {
+        (self.speed_m_s > 0.0)
+            .then(|| 2.0 * self.frequency_hz * self.tail_amplitude_m / self.speed_m_s)
+    }
+    /// Stride length, body lengths a beat: `U / (f BL)`.
+    pub fn stride_bl(&self) -> f64 {
+        self.speed_m_s / (self.frequency_hz * self.body_length_m)
+    }
+    /// Slip `U / c`.
+    pub fn slip(&self) -> Option<f64> {
+        self.wave_speed_m_s()
+            .filter(|c| *c > 0.0)
+            .map(|c| self.speed_m_s / c)
+    }
+    /// Lighthill's efficiency `(1 + U/c) / 2` (outside the theory when `U > c`).
+    pub fn lighthill_efficiency(&self) -> Option<f64> {
+        self.slip().map(|s| (1.0 + s) / 2.0)
+    }
+}
+
+/// Why a track gives no kinematics.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct KinematicsError(pub String);
+
+/// The least squares of `y ~ X b`: the coefficients and the residual's sum of squares.
+fn least_squares(x: &DMatrix<f64>, y: &DVector<f64>) -> Option<(DVector<f64>, f64)> {
+    let svd = x.clone().svd(true, true);
+    let b = svd.solve(y, 1e-12).ok()?;
+    let r = y - x * &b;
+    Some((b, r.norm_squared()))
+}
+
+/// The design of `a cos(wt) + b sin(wt) + c + d t` at times `t`.
+fn sinusoid_design(t: &[f64], omega: f64) -> DMatrix<f64> {
+    let t0 = t[0];
+    let span = (t[t.len() - 1] - t0).max(1e-9);
+    DMatrix::from_fn(t.len(), 4, |i, j| {
+        let ti = t[i];
+        match j {
+            0 => (omega * ti).cos(),
+            1 => (omega * ti).sin(),
+            2 => 1.0,
+            _ => (ti - t0) / span,
+        }
+    })
+}
+
+/// The sinusoid at `omega` fitted to `y`: amplitude, phase (`A sin(wt + phase)`), residual SS.
+fn fit_sinusoid(t: &[f64], y: &DVector<f64>, omega: f64) -> Option<(f64, f64, f64)> {
+    let (b, ss) = least_squares(&sinusoid_design(t, omega), y)?;
+    Some(((b[0] * b[0] + b[1] * b[1]).sqrt(), b[0].atan2(b[1]), ss))
+}
+
+/// The frequency whose sinusoid leaves the least of `y`, Hz, between `lo` and `hi`.
+fn best_frequency(t: &[f64], y: &DVector<f64>, lo: f64, hi: f64, step: f64) -> Option<f64> {
+    let residual = |f: f64| fit_sinusoid(t, y, 2.0 * PI * f).map_or(f64::INFINITY, |r| r.2);
+    let mut best = (lo, f64::INFINITY);
+    let mut f = lo;
+    while f <= hi {
+        let r = residual(f);
+        if r < best.1 {
+            best = (f, r);
+        }
+        f += step;
+    }
+    if !best.1.is_finite() {
+        return None;
+    }
+    // Golden-section refinement within a grid step either side.
+    let (mut a, mut b) = ((best.0 - step).max(lo), (best.0 + step).min(hi));
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+    let (mut rc, mut rd) = (residual(c), residual(d));
+    for _ in 0..60 {
+        if rc < rd {
+            b = d;
+            d = c;
+            rd = rc;
+            c = b - g * (b - a);
+            rc = residual(c);
+        } else {
+            a = c;
+            c = d;
+            rc = rd;
+            d = a + g * (b - a);
+            rd = residual(d);
+        }
+    }
+    Some((a + b) / 2.0)
+}
+
+/// The body wave of `track` over the window of `options`.
+pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics, KinematicsError> {
+    let n_points = track.point_names.len();
+    if n_points < 3 {
+        return Err(KinematicsError(format!(
+            "the track has {n_points} point(s) a frame ({}): the body wave needs three or more \
+             along the midline, head first (DeepLabCut's or SLEAP's bodyparts, a marker CSV)",
+            track.point_names.join(", ")
+        )));
+    }
+    let (t_lo, t_hi) = options
+        .window_s
+        .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+    let in_window: Vec<_> = track
+        .frames
+        .iter()
+        .filter(|f| f.time_s >= t_lo && f.time_s <= t_hi)
+        .collect();
+    let complete: Vec<(f64, Vec<[f64; 2]>)> = in_window
+        .iter()
+        .filter_map(|f| {
+            let p: Option<Vec<[f64; 2]>> = f.points_m.iter().copied().collect();
+            p.map(|p| (f.time_s, p))
+        })
+        .collect();
+    let frames_incomplete = in_window.len() - complete.len();
+    if complete.len() < 20 {
+        return Err(KinematicsError(format!(
+            "{} frames with every point tracked in the window: at least 20 are needed",
+            complete.len()
+        )));
+    }
+    let t: Vec<f64> = complete.iter().map(|c| c.0).collect();
+    let span_s = t[t.len() - 1] - t[0];
+    if span_s < 0.5 {
+        return Err(KinematicsError(format!(
+            "the window holds {span_s:.2} s of complete frames: at least 0.5 s is needed"
+        )));
+    }
+    let mut warnings = Vec::new();
+    // A first length for the thresholds: the mean distance from the first point to the last.
+    let reach_m = complete
+        .iter()
+        .map(|(_, p)| (p[0][0] - p[n_points - 1][0]).hypot(p[0][1] - p[n_points - 1][1]))
+        .sum::<f64>()
+        / complete.len() as f64;
+    let length_guess_m = options.body_length_m.unwrap_or(reach_m);
+    if !(length_guess_m.is_finite() && length_guess_m > 0.0) {
+        return Err(KinematicsError(
+            "the midline has no length: its points lie on one another".into(),
+        ));
+    }
+    // The mean path: the centroid fitted by a line in time.
+    let n = complete.len();
+    let design = DMatrix::from_fn(n, 2, |i, j| if j == 0 { 1.0 } else { t[i] - t[0] });
+    let centroid = |k: usize| {
+        DVector::from_iterator(
+            n,
+            complete
+                .iter()
+                .map(|(_, p)| p.iter().map(|q| q[k]).sum::<f64>() / n_points as f64),
+        )
+    };
+    let (bx, _) = least_squares(&design, &centroid(0))
+        .ok_or_else(|| KinematicsError("the centroid's path cannot be fitted".into()))?;
+    let (by, _) = least_squares(&design, &centroid(1))
+        .ok_or_else(|| KinematicsError("the centroid's path cannot be fitted".into()))?;
+    let velocity = [bx[1], by[1]];
+    let speed_m_s = velocity[0].hypot(velocity[1]);
+    // The direction: the path's, or the body's axis for a fish that hardly moves (tethered).
+    let direction = if speed_m_s > 0.02 * length_guess_m {
+        [velocity[0] / speed_m_s, velocity[1] / speed_m_s]
+    } else {
+        warnings.push(format!(
+            "the fish hardly moves ({:.3} BL/s): the lateral motion is taken across its mean \
+             body axis",
+            speed_m_s / length_guess_m
+        ));
+        let (mut ax, mut ay) = (0.0, 0.0);
+        for (_, p) in &complete {
+            ax += p[0][0] - p[n_points - 1][0];
+            ay += p[0][1] - p[n_points - 1][1];
+        }
+        let norm = ax.hypot(ay).max(1e-12);
+        [ax / norm, ay / norm]
+    };
+    let across = [-direction[1], direction[0]];
+    // The points' places along the body: their mean distance behind the first point along the
+    // swimming direction (the wave's x, as in the model, not the bent midline's arc length).
+    let mut s_m = vec![0.0; n_points];
+    for (_, p) in &complete {
+        for i in 0..n_points {
+            s_m[i] += (p[0][0] - p[i][0]) * direction[0] + (p[0][1] - p[i][1]) * direction[1];
+        }
+    }
+    for s in &mut s_m {
+        *s /= n as f64;
+    }
+    let body_length_m = options.body_length_m.unwrap_or(s_m[n_points - 1]);
+    if !(body_length_m.is_finite() && body_length_m > 0.0) {
+        return Err(KinematicsError(
+            "the last point is not behind the first along the path: give the points head first"
+                .into(),
+        ));
+    }
+    let lateral = |k: usize| {
+        DVector::from_iterator(
+            n,
+            complete.iter().enumerate().map(|(i, (_, p))| {
+                let dt = t[i] - t[0];
+                let on_path = [bx[0] + bx[1] * dt, by[0] + by[1] * dt];
+                (p[k][0] - on_path[0]) * across[0] + (p[k][1] - on_path[1]) * across[1]
+            }),
+        )
+    };
+    // The tail-beat frequency from the last point.
+    let tail = lateral(n_points - 1);
+    let dt_median = {
+        let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+        d.sort_by(f64::total_cmp);
+        d[d.len() / 2]
+    };
+    let nyquist_hz = 0.5 / dt_median;
+    let resolution_hz = 1.0 / span_s;
+    let lo = (0.5 * resolution_hz).max(0.05);
+    let hi = (0.9 * nyquist_hz).min(20.0);
+    let frequency_hz = best_frequency(&t, &tail, lo, hi, resolution_hz / 8.0)
+        .ok_or_else(|| KinematicsError("no tail-beat frequency fits the tail's motion".into()))?;
+    let omega = 2.0 * PI * frequency_hz;
+    let mut points = Vec::with_capacity(n_points);
+    for k in 0..n_points {
+        let (amplitude_m, phase_rad, ss) = fit_sinusoid(&t, &lateral(k), omega)
+            .ok_or_else(|| KinematicsError("a point's motion cannot be fitted".into()))?;
+        points.push(PointWave {
+            name: track.point_names[k].clone(),
+            s_m: s_m[k],
+            amplitude_m,
+            phase_rad,
+            residual_m: (ss / n as f64).sqrt(),
+        });
+    }
+    let tail_fit = &points[n_points - 1];
+    let tail_amplitude_m = tail_fit.amplitude_m;
+    // Cramér-Rao for a sinusoid's frequency in white noise: sigma_w^2 = 12 s^2 / (A^2 N T^2).
+    let frequency_sigma_hz = if tail_amplitude_m > 0.0 {
+        (12.0f64).sqrt() * tail_fit.residual_m
+            / (2.0 * PI * tail_amplitude_m * (n as f64).sqrt() * span_s)
+    } else {
+        f64::INFINITY
+    };
+    let beats = frequency_hz * span_s;
+    if beats < 3.0 {
+        warnings.push(format!(
+            "only {beats:.1} tail beats in {span_s:.1} s: the frequency is known to about \
+             +-{resolution_hz:.2} Hz (1/T), whatever the fit's own error"
+        ));
+    }
+    if frequency_hz < lo + resolution_hz || frequency_hz > hi - resolution_hz {
+        warnings.push(format!(
+            "the frequency found ({frequency_hz:.3} Hz) is at the edge of what this track can \
+             show ({lo:.2} to {hi:.2} Hz)"
+        ));
+    }
+    // Phases unwrapped from the tail forward (the tail's is the best measured).
+    for k in (0..n_points - 1).rev() {
+        let next = points[k + 1].phase_rad;
+        let mut p = points[k].phase_rad;
+        while p - next > PI {
+            p -= 2.0 * PI;
+        }
+        while p - next < -PI {
+            p += 2.0 * PI;
+        }
+        points[k].phase_rad = p;
+    }
+    // The wavelength: h = E(s) sin(k s - w t) = E sin(w t + phase) with phase = pi - k s, so the
+    // phase falls along the body at k rad/m; fitted weighted by the amplitude squared (a point
+    // that hardly moves has a phase that means little).
+    let weights: Vec<f64> = points.iter().map(|p| p.amplitude_m.powi(2)).collect();
+    let sw: f64 = weights.iter().sum();
+    let wavelength_m = if sw > 0.0 {
+        let ms = points
+            .iter()
+            .zip(&weights)
+            .map(|(p, w)| w * p.s_m)
+            .sum::<f64>()
+            / sw;
+        let mp = points
+            .iter()
+            .zip(&weights)
+            .map(|(p, w)| w * p.phase_rad)
+            .sum::<f64>()
+            / sw;
+        let sxy: f64 = points
+            .iter()
+            .zip(&weights)
+            .map(|(p, w)| w * (p.s_m - ms) * (p.phase_rad - mp))
+            .sum();
+        let sxx: f64 = points
+            .iter()
+            .zip(&weights)
+            .map(|(p, w)| w * (p.s_m - ms).powi(2))
+            .sum();
+        let k = -sxy / sxx.max(1e-12);
+        if k > 0.0 {
+            Some(2.0 * PI / k)
+        } else {
+            warnings.push(
+                "the phase does not lag from head to tail: no travelling wave, no wavelength"
+                    .into(),
+            );
+            None
+        }
+    } else {
+        None
+    };
+    // The envelope behind the origin.
+    let behind: Vec<&PointWave> = points
+        .iter()
+        .filter(|p| p.s_m > options.wave_origin_m)
+        .collect();
+    let (c1, c2, envelope_residual_bl) = if behind.len() >= 2 {
+        let x: Vec<f64> = behind
+            .iter()
+            .map(|p| (p.s_m - options.wave_origin_m) / body_length_m)
+            .collect();
+        let design = DMatrix::from_fn(
+            behind.len(),
+            2,
+            |i, j| if j == 0 { x[i] } else { x[i] * x[i] },
+        );
+        let a = DVector::from_iterator(
+            behind.len(),
+            behind.iter().map(|p| p.amplitude_m / body_length_m),
+        );
+        let (b, ss) = least_squares(&design, &a)
+            .ok_or_else(|| KinematicsError("the envelope cannot be fitted".into()))?;
+        if behind.len() == 2 {
+            warnings.push(
+                "two points behind the origin: the envelope passes through them exactly".into(),
+            );
+        }
+        (b[0], b[1], (ss / behind.len() as f64).sqrt())
+    } else {
+        return Err(KinematicsError(format!(
+            "{} tracked point(s) behind the wave's origin ({} m): the envelope needs two",
+            behind.len(),
+            options.wave_origin_m
+        )));
+    };
+    // The head's yaw: the first segment's heading about its mean, at the tail-beat frequency.
+    let mut yaw = Vec::with_capacity(n);
+    let mut last = f64::NAN;
+    for (_, p) in &complete {
+        let mut a = (p[0][1] - p[1][1]).atan2(p[0][0] - p[1][0]);
+        if last.is_finite() {
+            while a - last > PI {
+                a -= 2.0 * PI;
+            }
+            while a - last < -PI {
+                a += 2.0 * PI;
+            }
+        }
+        yaw.push(a);
+        last = a;
+    }
+    let head_yaw_amplitude_rad =
+        fit_sinusoid(&t, &DVector::from_vec(yaw), omega).map_or(0.0, |f| f.0);
+    if frames_incomplete > 0 {
+        warnings.push(format!(
+            "{frames_incomplete} frame(s) with a point missing left out"
+        ));
+    }
+    Ok(Kinematics {
+        window_s: (t[0], t[t.len() - 1]),
+        frames_used: n,
+        frames_incomplete,
+        frequency_hz,
+        frequency_resolution_hz: resolution_hz,
+        frequency_sigma_hz,
+        beats,
+        body_length_m,
+        speed_m_s,
+        direction_rad: direction[1].atan2(direction[0]),
+        points,
+        tail_amplitude_m,
+        c1,
+        c2,
+        envelope_residual_bl,
+        wavelength_m,
+        head_yaw_amplitude_rad,
+        warnings,
+    })
+}
