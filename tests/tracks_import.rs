@@ -178,19 +178,7 @@ fn every_format_comes_back_to_the_same_metres_and_gaps() {
     assert_eq!(trex.frames[0].frame, 17);
     assert!((trex.frames[0].time_s - 17.0 / 30.0).abs() < 1e-12);
     // TRex's centimetres are taken as they are: 0.1 cm a pixel is 1 mm a pixel, as --scale.
-    assert_point(
-        &trex,
-        0,
-        |i| {
-            if t.missing[i][0] {
-                None
-            } else {
-                t.points[i][0].or_else(|| low_likelihood_truth(&dir, i, 0))
-            }
-        },
-        17,
-        1e-9,
-    );
+    assert_point(&trex, 0, |i| kept(&t, &dir, i, 0), 17, 1e-9);
 
     // idtracker.ai: the body's middle (body2) of animal 1 (the most identified), to the 1 µm
     // its %.3f pixels keep; times from its `seconds`, or from attributes.json without them.
@@ -201,19 +189,7 @@ fn every_format_comes_back_to_the_same_metres_and_gaps() {
         None,
     );
     assert_eq!(f, Format::Idtracker);
-    assert_point(
-        &id,
-        0,
-        |i| {
-            if t.missing[i][2] {
-                None
-            } else {
-                t.points[i][2].or_else(|| low_likelihood_truth(&dir, i, 2))
-            }
-        },
-        0,
-        1e-6,
-    );
+    assert_point(&id, 0, |i| kept(&t, &dir, i, 2), 0, 1e-6);
     assert!(
         id.frames
             .iter()
@@ -246,19 +222,7 @@ fn every_format_comes_back_to_the_same_metres_and_gaps() {
     let (f, h5) = import(&dir.join("idtracker_trajectories.h5"), None, &options, None);
     assert_eq!(f, Format::IdtrackerH5);
     assert_eq!(h5.frames.len(), n);
-    assert_point(
-        &h5,
-        0,
-        |i| {
-            if t.missing[i][2] {
-                None
-            } else {
-                t.points[i][2].or_else(|| low_likelihood_truth(&dir, i, 2))
-            }
-        },
-        0,
-        1e-9,
-    );
+    assert_point(&h5, 0, |i| kept(&t, &dir, i, 2), 0, 1e-9);
     assert!(
         h5.frames
             .iter()
@@ -274,19 +238,7 @@ fn every_format_comes_back_to_the_same_metres_and_gaps() {
         assert_eq!(f, Format::Sleap, "{name}");
         assert_eq!(sleap.point_names, BODYPARTS);
         for k in 0..5 {
-            assert_point(
-                &sleap,
-                k,
-                |i| {
-                    if t.missing[i][k] {
-                        None
-                    } else {
-                        t.points[i][k].or_else(|| low_likelihood_truth(&dir, i, k))
-                    }
-                },
-                0,
-                1e-9,
-            );
+            assert_point(&sleap, k, |i| kept(&t, &dir, i, k), 0, 1e-9);
         }
         let second = ReadOptions {
             individual: Choice::Named("track_1".into()),
@@ -312,19 +264,17 @@ fn every_format_comes_back_to_the_same_metres_and_gaps() {
     assert_eq!(f, Format::Markers);
     assert_eq!(markers.point_names.len(), 5);
     for k in 0..5 {
-        assert_point(
-            &markers,
-            k,
-            |i| {
-                if t.missing[i][k] {
-                    None
-                } else {
-                    t.points[i][k].or_else(|| low_likelihood_truth(&dir, i, k))
-                }
-            },
-            0,
-            1e-7,
-        );
+        assert_point(&markers, k, |i| kept(&t, &dir, i, k), 0, 1e-7);
+    }
+}
+
+/// The true position of point `k` at frame `i` in a format without likelihoods: a gap only
+/// where the file has none, the low-likelihood points kept.
+fn kept(t: &Truth, dir: &Path, i: usize, k: usize) -> Option<[f64; 2]> {
+    if t.missing[i][k] {
+        None
+    } else {
+        t.points[i][k].or_else(|| low_likelihood_truth(dir, i, k))
     }
 }
 

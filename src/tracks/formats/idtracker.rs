@@ -77,18 +77,7 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
         });
     }
     let fps_hz = if timed { None } else { attributes_fps(path)? };
-    Ok(RawTrack {
-        point_names: vec!["centroid".into()],
-        units: SourceUnits::Pixels,
-        fps_hz,
-        individual: Some(chosen.clone()),
-        others: counts
-            .iter()
-            .map(|(n, _)| n.clone())
-            .filter(|n| *n != chosen)
-            .collect(),
-        frames,
-    })
+    Ok(one_animal(chosen, &counts, fps_hz, frames))
 }
 
 /// The `frames_per_second` of the `attributes.json` idtracker.ai writes beside its CSVs.
@@ -173,16 +162,26 @@ pub fn read_h5(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTr
             }
         })
         .collect();
-    Ok(RawTrack {
+    Ok(one_animal(chosen, &counts, fps, frames))
+}
+
+/// The track of the animal `chosen` (the others named as in the file).
+fn one_animal(
+    chosen: String,
+    counts: &[(String, usize)],
+    fps_hz: Option<f64>,
+    frames: Vec<RawFrame>,
+) -> RawTrack {
+    RawTrack {
         point_names: vec!["centroid".into()],
         units: SourceUnits::Pixels,
-        fps_hz: fps,
-        individual: Some(chosen.clone()),
+        fps_hz,
         others: counts
             .iter()
             .map(|(n, _)| n.clone())
             .filter(|n| *n != chosen)
             .collect(),
+        individual: Some(chosen),
         frames,
-    })
+    }
 }
