@@ -218,3 +218,64 @@ fn a_track_the_wave_cannot_come_from_is_refused_with_why() {
         k.warnings
     );
 }
+
+#[test]
+fn each_tail_beat_gets_its_own_figures_and_a_frequency_that_follows_a_slow_change() {
+    use robofish::tracks::kinematics::per_beat;
+    // The known wave, its frequency 3 % higher in the track's second half (the phase kept
+    // continuous): beats there must say so, and every beat keeps the wave's amplitude.
+    let mut t = track(&WAVE, 7, 60.0, 20.0, 1e-3, 9);
+    let t_mid = t.frames[t.frames.len() / 2].time_s;
+    let k = 2.0 * PI / WAVE.wavelength_m;
+    let omega = 2.0 * PI * WAVE.frequency_hz;
+    let faster = 1.03;
+    for f in &mut t.frames {
+        if f.time_s <= t_mid {
+            continue;
+        }
+        // The same body, its wave's phase advanced by the extra frequency since t_mid.
+        let extra = omega * (faster - 1.0) * (f.time_s - t_mid);
+        let (e, n) = (
+            [WAVE.heading_rad.cos(), WAVE.heading_rad.sin()],
+            [-WAVE.heading_rad.sin(), WAVE.heading_rad.cos()],
+        );
+        let points = f.points_m.len();
+        for (i, p) in f.points_m.iter_mut().enumerate() {
+            let s = WAVE.body_length_m * i as f64 / (points - 1) as f64;
+            let x = s / WAVE.body_length_m;
+            let envelope = WAVE.body_length_m * (WAVE.c1 * x + WAVE.c2 * x * x);
+            let old = envelope * (k * s - omega * f.time_s).sin();
+            let new = envelope * (k * s - omega * f.time_s - extra).sin();
+            let q = p.as_mut().unwrap();
+            q[0] += (new - old) * n[0];
+            q[1] += (new - old) * n[1];
+            let _ = e;
+        }
+    }
+    let options = KinematicsOptions {
+        body_length_m: Some(WAVE.body_length_m),
+        ..KinematicsOptions::default()
+    };
+    let whole = analyse(&t, &options).unwrap();
+    let beats = per_beat(&t, &options, &whole);
+    assert!(beats.len() >= 24, "{} beats", beats.len());
+    let tail_bl = WAVE.c1 + WAVE.c2;
+    for b in &beats {
+        within(
+            "a beat's tail amplitude",
+            b.tail_amplitude_bl,
+            tail_bl,
+            0.03,
+        );
+        within("a beat's speed", b.speed_m_s, WAVE.speed_m_s, 0.02);
+        // Away from the change, each beat's frequency is the wave's there.
+        let want = if b.window_s.1 < t_mid - 1.0 {
+            WAVE.frequency_hz
+        } else if b.window_s.0 > t_mid + 1.0 {
+            WAVE.frequency_hz * faster
+        } else {
+            continue;
+        };
+        within("a beat's frequency", b.frequency_hz, want, 0.005);
+    }
+}

@@ -763,7 +763,7 @@ fn kinematics_of_an_imported_track_gives_the_swims_wave() {
         .and_then(|v| v.parse().ok())
         .unwrap();
     assert!(
-        csv.starts_with("figure,value,unit\n") && (f - 1.5).abs() < 1e-6,
+        csv.starts_with("figure,value,commanded,simulator,unit\n") && (f - 1.5).abs() < 1e-6,
         "{csv}"
     );
     // One point a frame is a path, not a body wave.

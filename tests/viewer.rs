@@ -513,3 +513,97 @@ fn a_live_session_with_a_camera_shows_the_measured_and_the_simulated_fish_togeth
         std::fs::copy(dir.join("live.png"), out).unwrap();
     }
 }
+
+/// A run of the simulator filmed (its true midline at 30 fps with 1 mm of noise, on a clock 0.9
+/// s off), the track imported into a copy of the run's recording with the offset found.
+fn imported_track_recording(dir: &Path) -> PathBuf {
+    use common::filmed_run::{film, swim};
+    let run = dir.join("run.rrd");
+    let truth = swim(&run, &[(0.0, 1.0), (6.0, 1.5)], 14.0);
+    let csv = dir.join("video.csv");
+    film(&truth, &csv, 30.0, 0.9, 0.0, (0.9, 13.5), 1e-3, 11, false);
+    let o = robofish_in(
+        dir,
+        &[
+            "track",
+            "import",
+            csv.to_str().unwrap(),
+            "--to",
+            run.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    dir.join("run.measured.rrd")
+}
+
+#[test]
+fn an_imported_track_shows_the_measured_midline_and_the_commanded_body_in_one_view() {
+    let dir = temp_dir("viewer-imported-track");
+    let rrd = imported_track_recording(&dir);
+    let views = check_views(
+        &rrd,
+        &[
+            "Tank floor (m): the MEASURED midline",
+            "Close up (m, about the midline's centroid)",
+            "Tail angle in the head's frame",
+            "Joints (deg)",
+            "The track",
+        ],
+    );
+    let floor = views
+        .iter()
+        .find(|v| v.name.starts_with("Tank floor"))
+        .unwrap();
+    for e in [
+        "/measured/world/midline",
+        "/measured/world/commanded_midline",
+    ] {
+        assert!(
+            floor.queries.iter().any(|q| matches(q, e)),
+            "{e} is not in the floor's view: {:?}",
+            floor.queries
+        );
+    }
+    // The run's own data came with it.
+    let data = RecordingData::read(&rrd).unwrap();
+    let recorded = data.entities_over_time();
+    for e in [
+        "/joints/angle_deg",
+        "/measured/world/midline",
+        "/measured/world/commanded_midline",
+        "/measured/track/p3/x_m",
+    ] {
+        assert!(recorded.contains(e), "no {e} over time in {recorded:?}");
+    }
+    screenshot(&rrd, &dir.join("imported.png"));
+    if let Ok(out) = std::env::var("ROBOFISH_TRACK_SCREENSHOT_TO") {
+        std::fs::copy(dir.join("imported.png"), out).unwrap();
+    }
+    // The body wave of the copy, as its own recording.
+    let o = robofish_in(
+        &dir,
+        &[
+            "kinematics",
+            rrd.to_str().unwrap(),
+            "--window",
+            "7,13.5",
+            "--record",
+            "wave.rrd",
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    let wave = dir.join("wave.rrd");
+    check_views(
+        &wave,
+        &[
+            "The midline in the path's frame",
+            "Envelope",
+            "The tail's lateral motion",
+            "The figures",
+        ],
+    );
+    screenshot(&wave, &dir.join("wave.png"));
+    if let Ok(out) = std::env::var("ROBOFISH_WAVE_SCREENSHOT_TO") {
+        std::fs::copy(dir.join("wave.png"), out).unwrap();
+    }
+}

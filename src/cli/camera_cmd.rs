@@ -364,21 +364,13 @@ fn measured_record(
     video: bool,
     speed_m_s: Option<f64>,
 ) -> crate::recording::records::MeasuredRecord {
-    use crate::recording::records::{MeasuredPoseRecord, MeasuredRecord};
+    use crate::recording::records::MeasuredRecord;
     MeasuredRecord {
         frame: frame.index,
         tick: frame.index,
         time_s: frame.time_s,
         video_time_s: video.then_some(frame.time_s),
-        pose: match m {
-            Measurement::Found(p) => Ok(MeasuredPoseRecord {
-                head_m: p.head_m,
-                heading_rad: p.heading_rad,
-                tail_m: p.tail_m,
-                bend_rad: p.bend_rad,
-            }),
-            Measurement::Lost { why, .. } => Err(format!("{why:?}")),
-        },
+        pose: crate::live::camera::pose_record(m),
         markers_px,
         speed_m_s,
         predicted_head_m: None,

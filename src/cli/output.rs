@@ -56,3 +56,23 @@ macro_rules! out {
 }
 
 pub(crate) use {out, outln};
+
+/// Writes `bytes` to `out` (given with `flag`): a new file, or with `force` in place of a
+/// regular file there.
+pub fn write_out(
+    out: &std::path::Path,
+    force: bool,
+    bytes: &[u8],
+    flag: &str,
+) -> Result<(), super::UsageError> {
+    if force {
+        crate::config::write::replace_file(out, bytes)
+    } else {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(out)
+            .and_then(|mut f| f.write_all(bytes))
+    }
+    .map_err(|e| super::UsageError(format!("{flag} {}: {e}", out.display())))
+}

@@ -535,15 +535,7 @@ impl CameraThread {
             tick,
             time_s,
             video_time_s: None,
-            pose: match &m {
-                Measurement::Found(p) => Ok(MeasuredPoseRecord {
-                    head_m: p.head_m,
-                    heading_rad: p.heading_rad,
-                    tail_m: p.tail_m,
-                    bend_rad: p.bend_rad,
-                }),
-                Measurement::Lost { why, .. } => Err(format!("{why:?}")),
-            },
+            pose: pose_record(&m),
             markers_px: self.tracker.last_markers_px(),
             speed_m_s,
             predicted_head_m,
@@ -598,4 +590,17 @@ fn synthetic_feed(
             std::thread::sleep(Duration::from_millis(10));
         }
     })
+}
+
+/// A frame's measurement as the recording holds it: the pose, or why the frame was lost.
+pub fn pose_record(m: &Measurement) -> Result<MeasuredPoseRecord, String> {
+    match m {
+        Measurement::Found(p) => Ok(MeasuredPoseRecord {
+            head_m: p.head_m,
+            heading_rad: p.heading_rad,
+            tail_m: p.tail_m,
+            bend_rad: p.bend_rad,
+        }),
+        Measurement::Lost { why, .. } => Err(format!("{why:?}")),
+    }
 }

@@ -54,6 +54,29 @@ pub const MEASURED_Y_M: &str = "measured/state/y_m";
 pub const MEASURED_HEADING_DEG: &str = "measured/state/heading_deg";
 pub const MEASURED_SPEED_M_S: &str = "measured/state/speed_m_s";
 pub const MEASURED_BEND_DEG: &str = "measured/state/bend_deg";
+/// A track imported into a run's recording (`track import --to`): its points' names (one a
+/// line) and where it came from (`TextDocument`s), each point's coordinates
+/// (`measured/track/p<i>/x_m`, `.../y_m`) and the source's frame number, on the run's timeline.
+pub const MEASURED_TRACK_POINTS: &str = "measured/track/points";
+pub const MEASURED_TRACK_ABOUT: &str = "measured/track/about";
+pub const MEASURED_TRACK_FRAME: &str = "measured/track/frame";
+/// The imported midline, and the body the servos were driven to at the same moment, drawn on
+/// the measured head.
+pub const MEASURED_MIDLINE: &str = "measured/world/midline";
+pub const MEASURED_COMMANDED_MIDLINE: &str = "measured/world/commanded_midline";
+/// The same two, close up: about the measured midline's centroid, so the view follows the fish.
+pub const MEASURED_CLOSE: &str = "measured/close";
+pub const MEASURED_CLOSE_MIDLINE: &str = "measured/close/midline";
+pub const MEASURED_CLOSE_COMMANDED_MIDLINE: &str = "measured/close/commanded_midline";
+/// The tail's angle in the head's frame: measured, and the run's (joint 1 plus joint 2).
+pub const MEASURED_TAIL_ANGLE_DEG: &str = "measured/state/tail_angle_deg";
+pub const MEASURED_RUN_TAIL_ANGLE_DEG: &str = "measured/state/run_tail_angle_deg";
+
+/// One coordinate of an imported track's point `index` (`x_m` or `y_m`).
+pub fn track_point(index: usize, coordinate: &str) -> String {
+    format!("measured/track/p{index}/{coordinate}")
+}
+
 /// 1 where a frame was found, 0 where it was lost.
 pub const MEASURED_FOUND: &str = "measured/state/found";
 

@@ -6,6 +6,7 @@ pub mod blueprint;
 pub mod compact;
 pub mod entities;
 pub mod framing;
+pub mod imported_track;
 pub mod inspect;
 pub mod measured;
 pub mod output_file;
@@ -14,6 +15,7 @@ pub mod records;
 pub mod schema;
 pub mod session;
 pub mod viewer_stream;
+pub mod wave_recording;
 pub mod writer;
 
 pub use output_file::Existing;

@@ -42,6 +42,8 @@ pub struct RecordingData {
     /// What is wrong with the file, if anything: a file cut short (a crash, `kill -9`, a full
     /// disk) or corrupted is read up to its last whole message, and this says which and where.
     pub damage: Option<Damage>,
+    /// The bytes of whole messages from the file's start (all of it, unless it is damaged).
+    pub whole_bytes: u64,
 }
 
 /// An entity path as Rerun stores it, with its leading `/`.
@@ -153,7 +155,13 @@ impl RecordingData {
             store,
             blueprint,
             damage,
+            whole_bytes: scan.whole_bytes,
         })
+    }
+
+    /// The recording's store: its application and recording ids.
+    pub fn store_id(&self) -> rerun::external::re_log_types::StoreId {
+        self.store.id()
     }
 
     /// The views of the recording's blueprint: name, class, origin and queries.

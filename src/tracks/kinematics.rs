@@ -24,6 +24,9 @@ pub struct KinematicsOptions {
     /// Where the wave's envelope starts, metres behind the first point (0: at it). For
     /// robofish's robot the model's wave starts at joint 1, behind the head link.
     pub wave_origin_m: f64,
+    /// The tail-beat frequency when it is known already (a single beat's window is too short
+    /// to find it: [`per_beat`] gives the whole window's).
+    pub frequency_hz: Option<f64>,
 }
 
 impl Default for KinematicsOptions {
@@ -32,6 +35,7 @@ impl Default for KinematicsOptions {
             window_s: None,
             body_length_m: None,
             wave_origin_m: 0.0,
+            frequency_hz: None,
         }
     }
 }
@@ -75,6 +79,10 @@ pub struct Kinematics {
     pub speed_m_s: f64,
     /// The swimming direction, radians from the tank's x axis.
     pub direction_rad: f64,
+    /// The midline's centroid on the fitted path at the window's start (m), and its velocity
+    /// (m/s): the line the lateral motion is measured from.
+    pub path_start_m: [f64; 2],
+    pub path_velocity_m_s: [f64; 2],
     /// Each point's motion, head first.
     pub points: Vec<PointWave>,
     /// The last point's amplitude, metres (half its peak-to-peak excursion across the path).
@@ -84,6 +92,8 @@ pub struct Kinematics {
     pub c1: f64,
     /// See [`Kinematics::c1`].
     pub c2: f64,
+    /// Where the envelope starts, metres behind the first point.
+    pub wave_origin_m: f64,
     /// The envelope fit's RMS residual, BL.
     pub envelope_residual_bl: f64,
     /// The wavelength from the phase lag along the body, metres (None when the wave does not
@@ -96,6 +106,25 @@ pub struct Kinematics {
 }
 
 impl Kinematics {
+    /// A point on the floor at time `t` in the path's frame: metres ahead of the centroid's
+    /// place on the path, and metres to the left of it.
+    pub fn in_path_frame(&self, t: f64, p: [f64; 2]) -> [f64; 2] {
+        let (sin, cos) = self.direction_rad.sin_cos();
+        let dt = t - self.window_s.0;
+        let on_path = [
+            self.path_start_m[0] + self.path_velocity_m_s[0] * dt,
+            self.path_start_m[1] + self.path_velocity_m_s[1] * dt,
+        ];
+        let d = [p[0] - on_path[0], p[1] - on_path[1]];
+        [d[0] * cos + d[1] * sin, -d[0] * sin + d[1] * cos]
+    }
+
+    /// The fitted lateral position of point `i` at time `t` (m): `A_i sin(w t + phi_i)`.
+    pub fn fitted_lateral_m(&self, i: usize, t: f64) -> f64 {
+        let p = &self.points[i];
+        p.amplitude_m * (2.0 * PI * self.frequency_hz * t + p.phase_rad).sin()
+    }
+
     /// Speed in body lengths a second.
     pub fn speed_bl_s(&self) -> f64 {
         self.speed_m_s / self.body_length_m
@@ -227,17 +256,23 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
         })
         .collect();
     let frames_incomplete = in_window.len() - complete.len();
-    if complete.len() < 20 {
+    // Finding the frequency needs a few beats' worth; fitting a known one, a beat's.
+    let (min_frames, min_span_s) = match options.frequency_hz {
+        None => (20, 0.5),
+        Some(f) => (8, 0.8 / f),
+    };
+    if complete.len() < min_frames {
         return Err(KinematicsError(format!(
-            "{} frames with every point tracked in the window: at least 20 are needed",
+            "{} frames with every point tracked in the window: at least {min_frames} are needed",
             complete.len()
         )));
     }
     let t: Vec<f64> = complete.iter().map(|c| c.0).collect();
     let span_s = t[t.len() - 1] - t[0];
-    if span_s < 0.5 {
+    if span_s < min_span_s {
         return Err(KinematicsError(format!(
-            "the window holds {span_s:.2} s of complete frames: at least 0.5 s is needed"
+            "the window holds {span_s:.2} s of complete frames: at least {min_span_s:.2} s is \
+             needed"
         )));
     }
     let mut warnings = Vec::new();
@@ -327,8 +362,12 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
     let resolution_hz = 1.0 / span_s;
     let lo = (0.5 * resolution_hz).max(0.05);
     let hi = (0.9 * nyquist_hz).min(20.0);
-    let frequency_hz = best_frequency(&t, &tail, lo, hi, resolution_hz / 8.0)
-        .ok_or_else(|| KinematicsError("no tail-beat frequency fits the tail's motion".into()))?;
+    let frequency_hz = match options.frequency_hz {
+        Some(f) => f,
+        None => best_frequency(&t, &tail, lo, hi, resolution_hz / 8.0).ok_or_else(|| {
+            KinematicsError("no tail-beat frequency fits the tail's motion".into())
+        })?,
+    };
     let omega = 2.0 * PI * frequency_hz;
     let mut points = Vec::with_capacity(n_points);
     for k in 0..n_points {
@@ -352,13 +391,15 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
         f64::INFINITY
     };
     let beats = frequency_hz * span_s;
-    if beats < 3.0 {
+    if beats < 3.0 && options.frequency_hz.is_none() {
         warnings.push(format!(
             "only {beats:.1} tail beats in {span_s:.1} s: the frequency is known to about \
              +-{resolution_hz:.2} Hz (1/T), whatever the fit's own error"
         ));
     }
-    if frequency_hz < lo + resolution_hz || frequency_hz > hi - resolution_hz {
+    if options.frequency_hz.is_none()
+        && (frequency_hz < lo + resolution_hz || frequency_hz > hi - resolution_hz)
+    {
         warnings.push(format!(
             "the frequency found ({frequency_hz:.3} Hz) is at the edge of what this track can \
              show ({lo:.2} to {hi:.2} Hz)"
@@ -485,13 +526,111 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
         body_length_m,
         speed_m_s,
         direction_rad: direction[1].atan2(direction[0]),
+        path_start_m: [bx[0], by[0]],
+        path_velocity_m_s: velocity,
         points,
         tail_amplitude_m,
         c1,
         c2,
+        wave_origin_m: options.wave_origin_m,
         envelope_residual_bl,
         wavelength_m,
         head_yaw_amplitude_rad,
         warnings,
     })
+}
+
+/// One tail beat's figures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BeatFigures {
+    /// The beat's start and end (s).
+    pub window_s: (f64, f64),
+    /// The beat's own frequency: the window's, corrected by how fast the tail's phase runs
+    /// against it from the beat before to the beat after (Hz).
+    pub frequency_hz: f64,
+    pub speed_m_s: f64,
+    pub tail_amplitude_bl: f64,
+    pub wavelength_m: Option<f64>,
+    pub head_yaw_amplitude_rad: f64,
+    pub strouhal: Option<f64>,
+}
+
+/// The window of `whole` cut into tail beats (one period each). Each beat is analysed at the
+/// window's frequency, which gives its tail's phase; the phases' progress from beat to beat
+/// gives each beat's own frequency; and each beat is fitted again at its own. Beats with too
+/// few complete frames are left out.
+pub fn per_beat(
+    track: &Track,
+    options: &KinematicsOptions,
+    whole: &Kinematics,
+) -> Vec<BeatFigures> {
+    let period_s = 1.0 / whole.frequency_hz;
+    let (t0, t1) = whole.window_s;
+    let count = ((t1 - t0) / period_s).floor() as usize;
+    let fits: Vec<Option<Kinematics>> = (0..count)
+        .map(|k| {
+            let from = t0 + k as f64 * period_s;
+            analyse(
+                track,
+                &KinematicsOptions {
+                    window_s: Some((from, from + period_s)),
+                    body_length_m: Some(whole.body_length_m),
+                    frequency_hz: Some(whole.frequency_hz),
+                    ..options.clone()
+                },
+            )
+            .ok()
+        })
+        .collect();
+    let tail_phase =
+        |k: usize| -> Option<f64> { fits.get(k)?.as_ref()?.points.last().map(|p| p.phase_rad) };
+    let mut out = vec![];
+    for (k, fit) in fits.iter().enumerate() {
+        let Some(b) = fit else { continue };
+        // The phase of `A sin(w t + phi)` runs at 2 pi (f_beat - f).
+        let before = if k > 0 {
+            tail_phase(k - 1).map(|p| (p, k - 1))
+        } else {
+            None
+        };
+        let after = tail_phase(k + 1).map(|p| (p, k + 1));
+        let here = tail_phase(k).map(|p| (p, k));
+        let frequency_hz = match (before.or(here), after.or(here)) {
+            (Some((pa, ka)), Some((pb, kb))) if kb > ka => {
+                let mut d = pb - pa;
+                while d > PI {
+                    d -= 2.0 * PI;
+                }
+                while d < -PI {
+                    d += 2.0 * PI;
+                }
+                whole.frequency_hz + d / (2.0 * PI * (kb - ka) as f64 * period_s)
+            }
+            _ => whole.frequency_hz,
+        };
+        // Fitted again at the beat's own frequency: a sinusoid fitted over a single period at
+        // a frequency a little off loses amplitude to the offset and drift terms (about 3 %
+        // for a beat 1.5 % slower than the window).
+        let from = t0 + k as f64 * period_s;
+        let own = analyse(
+            track,
+            &KinematicsOptions {
+                window_s: Some((from, from + period_s)),
+                body_length_m: Some(whole.body_length_m),
+                frequency_hz: Some(frequency_hz),
+                ..options.clone()
+            },
+        );
+        let b = own.as_ref().unwrap_or(b);
+        out.push(BeatFigures {
+            window_s: b.window_s,
+            frequency_hz,
+            speed_m_s: b.speed_m_s,
+            tail_amplitude_bl: b.tail_amplitude_bl(),
+            wavelength_m: b.wavelength_m,
+            head_yaw_amplitude_rad: b.head_yaw_amplitude_rad,
+            strouhal: b.strouhal(),
+        });
+    }
+    out
 }

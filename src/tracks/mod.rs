@@ -3,12 +3,17 @@
 //! metres and seconds, written as one plain CSV everything after import reads. Batch work on
 //! plain data, beside the studies: no clock, no terminal.
 
+pub mod align;
 pub mod error;
 pub mod formats;
+pub mod into_run;
 pub mod kinematics;
 pub mod plane;
+pub mod prediction;
+pub mod run_log;
 pub mod track;
 pub mod track_csv;
+pub mod wave_view;
 
 pub use error::TrackError;
 pub use formats::{Choice, Format, ReadOptions};

@@ -3,6 +3,7 @@
 
 pub mod boards;
 pub mod camera_rig;
+pub mod filmed_run;
 pub mod harness;
 pub mod tmux;
 

@@ -1,0 +1,547 @@
+//! Putting a track on a run's timeline. The video's clock and the command log's are different
+//! clocks: they start at different moments and run at slightly different rates. The mapping
+//! `t_run = offset + (1 + drift) * t_video` is found from the data, not assumed:
+//!
+//! 1. **Coarse**: the measured tail angle in the head's frame (the last midline segment's
+//!    direction against the first's) and the run's tail angle (joint 1 plus joint 2, as the
+//!    servo law follows the command) are resampled on one 50 Hz grid and cross-correlated at
+//!    every lag that leaves enough overlap. The best lag must fit clearly better than any lag
+//!    outside its own lobe: a run of one steady gait is periodic, and its offsets one tail beat
+//!    apart fit about equally; that is reported as ambiguous instead of guessed.
+//! 2. **Fine**: offset, drift, gain and bias fitted by Gauss-Newton to the measured angles, the
+//!    run's angle interpolated by a cubic (Catmull-Rom) between its ticks. Sub-frame offsets
+//!    come from here.
+//! 3. **Uncertainty**: the fit's covariance scaled by the residual variance and inflated by
+//!    the residuals' correlation from frame to frame (`(1 + rho) / (1 - rho)`, the effective
+//!    number of independent frames), since tracking errors and unmodelled lag are not white.
+//!
+//! Pure: plain numbers in and out.
+
+use super::Track;
+use nalgebra::{Matrix4, Vector4};
+
+/// The run's side: its ticks' times (s), the tail angle the servos were driven to (rad, joint 1
+/// plus joint 2) and the steering command (rad), sampled together.
+#[derive(Clone, Debug, Default)]
+pub struct RunSignals {
+    pub time_s: Vec<f64>,
+    pub tail_angle_rad: Vec<f64>,
+    pub steering_rad: Vec<f64>,
+}
+
+/// How the search is bounded and judged.
+#[derive(Clone, Copy, Debug)]
+pub struct AlignOptions {
+    /// The weakest correlation accepted at the best lag.
+    pub min_correlation: f64,
+    /// How much worse than the best the best lag outside its lobe must fit: the ratio of their
+    /// misfits `(1 - r)`.
+    pub min_misfit_ratio: f64,
+    /// The least overlap of the track with the run, seconds.
+    pub min_overlap_s: f64,
+}
+
+impl Default for AlignOptions {
+    fn default() -> Self {
+        Self {
+            min_correlation: 0.6,
+            min_misfit_ratio: 3.0,
+            min_overlap_s: 5.0,
+        }
+    }
+}
+
+/// The mapping found, with what it rests on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Alignment {
+    /// `t_run` at `t_video = 0` (s).
+    pub offset_s: f64,
+    /// Its standard error (s).
+    pub offset_sigma_s: f64,
+    /// The video clock's rate error, parts per million (`t_run = offset + (1 + drift) t_video`).
+    pub drift_ppm: f64,
+    pub drift_sigma_ppm: f64,
+    /// The correlation of the measured and the run's tail angle at the coarse lag.
+    pub correlation: f64,
+    /// The best correlation outside the best lag's lobe, and its offset (s).
+    pub runner_up: Option<(f64, f64)>,
+    /// The measured angle over the run's, fitted (1 when the track sees the joints as the servo
+    /// law drives them; less when the body bends less than commanded).
+    pub gain: f64,
+    /// RMS of the fine fit's residuals (rad).
+    pub residual_rms_rad: f64,
+    /// Frames used by the fine fit.
+    pub frames_used: usize,
+    /// The correlation of the measured heading rate with the run's steering command at the
+    /// offset found (both averaged over a second), when the steering changed during the run.
+    pub steering_correlation: Option<f64>,
+}
+
+impl Alignment {
+    /// A fixed offset, set by hand: no drift, nothing measured.
+    pub fn by_hand(offset_s: f64) -> Self {
+        Self {
+            offset_s,
+            offset_sigma_s: 0.0,
+            drift_ppm: 0.0,
+            drift_sigma_ppm: 0.0,
+            correlation: f64::NAN,
+            runner_up: None,
+            gain: f64::NAN,
+            residual_rms_rad: f64::NAN,
+            frames_used: 0,
+            steering_correlation: None,
+        }
+    }
+
+    /// A video time on the run's timeline.
+    pub fn run_time_s(&self, video_time_s: f64) -> f64 {
+        self.offset_s + (1.0 + self.drift_ppm * 1e-6) * video_time_s
+    }
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum AlignError {
+    #[error("{0}")]
+    NotEnough(String),
+    #[error(
+        "the best correlation of the measured tail angle with the run's is {correlation:.2} \
+         (at an offset of {offset_s:.3} s), under the {min:.2} accepted: the track and the run \
+         may not be of the same swim, or the points are not along the midline head first; give \
+         the offset by hand with --offset SECONDS"
+    )]
+    Weak {
+        correlation: f64,
+        offset_s: f64,
+        min: f64,
+    },
+    #[error(
+        "the measured tail angle correlates best with the run's negated ({correlation:.2} at \
+         {offset_s:.3} s): the track is mirrored (an image's y axis not flipped, or the points \
+         tail first)"
+    )]
+    Mirrored { correlation: f64, offset_s: f64 },
+    #[error(
+        "ambiguous: offsets of {best_s:.3} s (r = {best_r:.4}) and {other_s:.3} s (r = \
+         {other_r:.4}) fit about as well. The run's gait was too steady over the track to tell \
+         its tail beats apart; film a run whose frequency or amplitude changes (or its start \
+         from rest), or give the offset with --offset SECONDS"
+    )]
+    Ambiguous {
+        best_s: f64,
+        best_r: f64,
+        other_s: f64,
+        other_r: f64,
+    },
+}
+
+/// The angle of the midline's last segment against its first (rad, counter-clockwise
+/// positive, as joint 1 plus joint 2), per frame with both segments tracked.
+pub fn measured_tail_angle(track: &Track) -> Vec<(f64, f64)> {
+    let n = track.point_names.len();
+    if n < 3 {
+        return vec![];
+    }
+    let mut out: Vec<(f64, f64)> = vec![];
+    for f in &track.frames {
+        let p = &f.points_m;
+        let (Some(a), Some(b), Some(c), Some(d)) = (p[0], p[1], p[n - 2], p[n - 1]) else {
+            continue;
+        };
+        let head = (a[1] - b[1]).atan2(a[0] - b[0]);
+        let tail = (c[1] - d[1]).atan2(c[0] - d[0]);
+        let angle = wrap(tail - head);
+        out.push((f.time_s, angle));
+    }
+    out
+}
+
+/// The head segment's heading per frame (rad, unwrapped across frames).
+pub fn measured_heading(track: &Track) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = vec![];
+    for f in &track.frames {
+        let (Some(a), Some(b)) = (f.points_m[0], f.points_m.get(1).copied().flatten()) else {
+            continue;
+        };
+        let h = (a[1] - b[1]).atan2(a[0] - b[0]);
+        let h = match out.last() {
+            Some(&(_, last)) => last + wrap(h - last),
+            None => h,
+        };
+        out.push((f.time_s, h));
+    }
+    out
+}
+
+fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    a - t * ((a + std::f64::consts::PI) / t).floor()
+}
+
+/// The grid the coarse search works on (s): the run's tick at 50 Hz.
+const GRID_S: f64 = 0.02;
+/// Gaps in the track longer than this are not bridged on the grid.
+const MAX_BRIDGE_S: f64 = 0.2;
+
+/// `samples` (in time order) on a grid from `t0` with step `dt`, linear between samples less
+/// than [`MAX_BRIDGE_S`] apart, `NaN` elsewhere.
+fn on_grid(samples: &[(f64, f64)], t0: f64, dt: f64, len: usize) -> Vec<f64> {
+    let mut out = vec![f64::NAN; len];
+    let mut j = 0;
+    for (i, v) in out.iter_mut().enumerate() {
+        let t = t0 + i as f64 * dt;
+        while j + 1 < samples.len() && samples[j + 1].0 < t {
+            j += 1;
+        }
+        if j + 1 >= samples.len() {
+            break;
+        }
+        let (ta, a) = samples[j];
+        let (tb, b) = samples[j + 1];
+        if ta <= t && t <= tb && tb - ta <= MAX_BRIDGE_S {
+            *v = a + (b - a) * (t - ta) / (tb - ta);
+        }
+    }
+    out
+}
+
+/// Pearson's correlation of `x[i]` with `y[i + lag]` over the indices where both are known,
+/// and how many those are.
+fn correlation_at(x: &[f64], y: &[f64], lag: isize) -> (f64, usize) {
+    let (mut n, mut sx, mut sy, mut sxx, mut syy, mut sxy) = (0usize, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for (i, &a) in x.iter().enumerate() {
+        let j = i as isize + lag;
+        if j < 0 || j as usize >= y.len() {
+            continue;
+        }
+        let b = y[j as usize];
+        if a.is_nan() || b.is_nan() {
+            continue;
+        }
+        n += 1;
+        sx += a;
+        sy += b;
+        sxx += a * a;
+        syy += b * b;
+        sxy += a * b;
+    }
+    if n < 3 {
+        return (f64::NAN, n);
+    }
+    let nf = n as f64;
+    let vx = sxx - sx * sx / nf;
+    let vy = syy - sy * sy / nf;
+    if vx <= 0.0 || vy <= 0.0 {
+        return (f64::NAN, n);
+    }
+    ((sxy - sx * sy / nf) / (vx * vy).sqrt(), n)
+}
+
+/// The run's signal and its time derivative at `t`, by Catmull-Rom between its samples
+/// (uniformly spaced at `dt` from `t0`); `None` outside them.
+fn interpolate(values: &[f64], t0: f64, dt: f64, t: f64) -> Option<(f64, f64)> {
+    let u = (t - t0) / dt;
+    let i = u.floor();
+    if i < 1.0 || i as usize + 2 >= values.len() {
+        return None;
+    }
+    let i = i as usize;
+    let s = u - i as f64;
+    let (p0, p1, p2, p3) = (values[i - 1], values[i], values[i + 1], values[i + 2]);
+    let a = -0.5 * p0 + 1.5 * p1 - 1.5 * p2 + 0.5 * p3;
+    let b = p0 - 2.5 * p1 + 2.0 * p2 - 0.5 * p3;
+    let c = -0.5 * p0 + 0.5 * p2;
+    let value = ((a * s + b) * s + c) * s + p1;
+    let slope = ((3.0 * a * s + 2.0 * b) * s + c) / dt;
+    Some((value, slope))
+}
+
+/// A moving average over `half` samples each side, of the known values.
+fn smooth(x: &[f64], half: usize) -> Vec<f64> {
+    (0..x.len())
+        .map(|i| {
+            let lo = i.saturating_sub(half);
+            let hi = (i + half + 1).min(x.len());
+            let known: Vec<f64> = x[lo..hi].iter().copied().filter(|v| !v.is_nan()).collect();
+            if known.len() * 2 < hi - lo {
+                f64::NAN
+            } else {
+                known.iter().sum::<f64>() / known.len() as f64
+            }
+        })
+        .collect()
+}
+
+/// The run's signals on the uniform grid of its ticks (they are logged every tick; a missing
+/// tick is bridged linearly).
+fn run_on_grid(run: &RunSignals) -> Option<(f64, Vec<f64>, Vec<f64>)> {
+    let t0 = *run.time_s.first()?;
+    let t1 = *run.time_s.last()?;
+    let len = ((t1 - t0) / GRID_S).floor() as usize + 1;
+    let pairs = |v: &[f64]| -> Vec<(f64, f64)> {
+        run.time_s.iter().copied().zip(v.iter().copied()).collect()
+    };
+    let tail = on_grid(&pairs(&run.tail_angle_rad), t0, GRID_S, len);
+    let steering = on_grid(&pairs(&run.steering_rad), t0, GRID_S, len);
+    Some((t0, tail, steering))
+}
+
+/// Finds the mapping from the track's times to the run's.
+pub fn align(
+    run: &RunSignals,
+    track: &Track,
+    options: &AlignOptions,
+) -> Result<Alignment, AlignError> {
+    let measured = measured_tail_angle(track);
+    if measured.len() < 30 {
+        return Err(AlignError::NotEnough(format!(
+            "{} frames with the first two and the last two points tracked: the tail angle \
+             needs at least 30",
+            measured.len()
+        )));
+    }
+    if run.time_s.len() < 50 || run.tail_angle_rad.len() != run.time_s.len() {
+        return Err(AlignError::NotEnough(format!(
+            "the run logs {} ticks of joint angles: at least 50 are needed",
+            run.time_s.len()
+        )));
+    }
+    let (run_t0, run_tail, run_steering) =
+        run_on_grid(run).ok_or_else(|| AlignError::NotEnough("the run is empty".into()))?;
+    let m_t0 = measured[0].0;
+    let m_t1 = measured[measured.len() - 1].0;
+    let m_len = ((m_t1 - m_t0) / GRID_S).floor() as usize + 1;
+    let m_grid = on_grid(&measured, m_t0, GRID_S, m_len);
+    // Every lag that leaves the overlap: run index = measured index + lag.
+    let min_overlap = (options.min_overlap_s.min(0.8 * (m_t1 - m_t0)) / GRID_S) as usize;
+    let min_overlap = min_overlap.max(30);
+    let lo = -(m_len as isize) + min_overlap as isize;
+    let hi = run_tail.len() as isize - min_overlap as isize;
+    if hi <= lo {
+        return Err(AlignError::NotEnough(format!(
+            "the run ({:.1} s) and the track ({:.1} s) cannot overlap by {:.1} s",
+            run_tail.len() as f64 * GRID_S,
+            m_t1 - m_t0,
+            min_overlap as f64 * GRID_S
+        )));
+    }
+    let lags: Vec<isize> = (lo..=hi).collect();
+    let scores: Vec<f64> = {
+        use rayon::prelude::*;
+        lags.par_iter()
+            .map(|&lag| {
+                let (r, n) = correlation_at(&m_grid, &run_tail, lag);
+                if n >= min_overlap { r } else { f64::NAN }
+            })
+            .collect()
+    };
+    let lag_offset_s = |k: usize| run_t0 + lags[k] as f64 * GRID_S - m_t0;
+    let best_by = |sign: f64| {
+        scores
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| !r.is_nan())
+            .max_by(|a, b| (sign * a.1).total_cmp(&(sign * b.1)))
+            .map(|(k, r)| (k, *r))
+    };
+    let Some((best, best_r)) = best_by(1.0) else {
+        return Err(AlignError::NotEnough(
+            "the measured tail angle or the run's does not vary".into(),
+        ));
+    };
+    if let Some((k, r)) = best_by(-1.0)
+        && -r > best_r.max(options.min_correlation)
+    {
+        return Err(AlignError::Mirrored {
+            correlation: r,
+            offset_s: lag_offset_s(k),
+        });
+    }
+    if best_r < options.min_correlation {
+        return Err(AlignError::Weak {
+            correlation: best_r,
+            offset_s: lag_offset_s(best),
+            min: options.min_correlation,
+        });
+    }
+    // The best lag's lobe: the lags around it while the correlation stays positive.
+    let mut lobe = (best, best);
+    while lobe.0 > 0 && scores[lobe.0 - 1] > 0.0 {
+        lobe.0 -= 1;
+    }
+    while lobe.1 + 1 < scores.len() && scores[lobe.1 + 1] > 0.0 {
+        lobe.1 += 1;
+    }
+    let runner_up = scores
+        .iter()
+        .enumerate()
+        .filter(|(k, r)| !r.is_nan() && (*k < lobe.0 || *k > lobe.1))
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(k, r)| (*r, lag_offset_s(k)));
+    if let Some((other_r, other_s)) = runner_up
+        && (1.0 - other_r) < options.min_misfit_ratio * (1.0 - best_r)
+    {
+        return Err(AlignError::Ambiguous {
+            best_s: lag_offset_s(best),
+            best_r,
+            other_s,
+            other_r,
+        });
+    }
+    let fine = refine(&measured, &run_tail, run_t0, lag_offset_s(best))?;
+    let steering_correlation = steering_check(track, &run_steering, run_t0, &fine);
+    Ok(Alignment {
+        correlation: best_r,
+        runner_up,
+        steering_correlation,
+        ..fine
+    })
+}
+
+/// Gauss-Newton on `measured(t) = gain * run(offset + (1 + drift) t) + bias`, from `offset0`.
+fn refine(
+    measured: &[(f64, f64)],
+    run: &[f64],
+    run_t0: f64,
+    offset0: f64,
+) -> Result<Alignment, AlignError> {
+    let t_mid = 0.5 * (measured[0].0 + measured[measured.len() - 1].0);
+    // Parameters: the offset at the track's middle, the drift, the gain, the bias.
+    let mut p = Vector4::new(offset0 + t_mid, 0.0, 1.0, 0.0);
+    let rows = |p: &Vector4<f64>| -> Vec<(f64, [f64; 4])> {
+        measured
+            .iter()
+            .filter_map(|&(t, m)| {
+                let dt = t - t_mid;
+                let tau = p[0] + (1.0 + p[1]) * dt;
+                let (value, slope) = interpolate(run, run_t0, GRID_S, tau)?;
+                let residual = m - (p[2] * value + p[3]);
+                Some((residual, [p[2] * slope, p[2] * slope * dt, value, 1.0]))
+            })
+            .collect()
+    };
+    let mut normal = Matrix4::zeros();
+    let mut current = rows(&p);
+    for _ in 0..30 {
+        normal = Matrix4::zeros();
+        let mut rhs = Vector4::zeros();
+        for (r, j) in &current {
+            let j = Vector4::from(*j);
+            normal += j * j.transpose();
+            rhs += j * *r;
+        }
+        let Some(step) = normal.lu().solve(&rhs) else {
+            return Err(AlignError::NotEnough(
+                "the fit of the offset is singular: the tail angle hardly varies".into(),
+            ));
+        };
+        // Never more than a tick at once in the offset: the coarse search has the lobe.
+        let scale = (GRID_S / step[0].abs().max(1e-300)).min(1.0);
+        let candidate = p + step * scale;
+        let next = rows(&candidate);
+        if next.len() < measured.len() / 2 {
+            break;
+        }
+        p = candidate;
+        current = next;
+        if step[0].abs() < 1e-7 && step[1].abs() < 1e-9 {
+            break;
+        }
+    }
+    let n = current.len();
+    let rss: f64 = current.iter().map(|(r, _)| r * r).sum();
+    let variance = rss / (n.saturating_sub(4).max(1)) as f64;
+    // The residuals' correlation from one frame to the next.
+    let rho = {
+        let num: f64 = current.windows(2).map(|w| w[0].0 * w[1].0).sum();
+        (num / rss.max(1e-300)).clamp(0.0, 0.99)
+    };
+    let inflation = (1.0 + rho) / (1.0 - rho);
+    let covariance = normal
+        .try_inverse()
+        .map(|c| c * variance * inflation)
+        .unwrap_or_else(|| Matrix4::from_element(f64::NAN));
+    // The offset at t_video = 0: p0 - (1 + drift) t_mid.
+    let offset_s = p[0] - (1.0 + p[1]) * t_mid;
+    let offset_var =
+        covariance[(0, 0)] + t_mid * t_mid * covariance[(1, 1)] - 2.0 * t_mid * covariance[(0, 1)];
+    Ok(Alignment {
+        offset_s,
+        offset_sigma_s: offset_var.max(0.0).sqrt(),
+        drift_ppm: p[1] * 1e6,
+        drift_sigma_ppm: covariance[(1, 1)].max(0.0).sqrt() * 1e6,
+        correlation: f64::NAN,
+        runner_up: None,
+        gain: p[2],
+        residual_rms_rad: (rss / n.max(1) as f64).sqrt(),
+        frames_used: n,
+        steering_correlation: None,
+    })
+}
+
+/// The measured heading rate against the steering command, both over a second, at the mapping
+/// found; `None` when the steering hardly changed.
+fn steering_check(
+    track: &Track,
+    run_steering: &[f64],
+    run_t0: f64,
+    alignment: &Alignment,
+) -> Option<f64> {
+    let known: Vec<f64> = run_steering
+        .iter()
+        .copied()
+        .filter(|v| !v.is_nan())
+        .collect();
+    let mean = known.iter().sum::<f64>() / known.len().max(1) as f64;
+    let spread =
+        (known.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / known.len().max(1) as f64).sqrt();
+    if spread < 1f64.to_radians() {
+        return None;
+    }
+    let heading: Vec<(f64, f64)> = measured_heading(track)
+        .into_iter()
+        .map(|(t, h)| (alignment.run_time_s(t), h))
+        .collect();
+    if heading.len() < 30 {
+        return None;
+    }
+    let h = smooth(
+        &on_grid(&heading, run_t0, GRID_S, run_steering.len()),
+        (0.5 / GRID_S) as usize,
+    );
+    let rate: Vec<f64> = (0..h.len())
+        .map(|i| {
+            if i == 0 || i + 1 >= h.len() {
+                f64::NAN
+            } else {
+                (h[i + 1] - h[i - 1]) / (2.0 * GRID_S)
+            }
+        })
+        .collect();
+    let steering = smooth(run_steering, (0.5 / GRID_S) as usize);
+    let (r, n) = correlation_at(&rate, &steering, 0);
+    (n >= 50 && r.is_finite()).then_some(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn catmull_rom_is_exact_on_a_quadratic() {
+        // Catmull-Rom reproduces polynomials up to the second degree, values and slopes.
+        let f = |t: f64| -1.3 * t * t + 2.0 * t - 1.0;
+        let values: Vec<f64> = (0..20).map(|i| f(i as f64 * 0.1)).collect();
+        let (v, s) = interpolate(&values, 0.0, 0.1, 0.537).unwrap();
+        assert!((v - f(0.537)).abs() < 1e-9, "{v}");
+        let slope = -2.6 * 0.537 + 2.0;
+        assert!((s - slope).abs() < 1e-9, "{s} against {slope}");
+        assert!(interpolate(&values, 0.0, 0.1, 1.85).is_none());
+    }
+
+    #[test]
+    fn angles_wrap_into_a_half_turn() {
+        assert!((wrap(3.5) - (3.5 - std::f64::consts::TAU)).abs() < 1e-12);
+        assert!((wrap(-0.2) + 0.2).abs() < 1e-12);
+    }
+}
