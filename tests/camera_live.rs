@@ -55,6 +55,27 @@ fn quit_armed(tmux: &Tmux) -> String {
     end
 }
 
+/// The camera's frame rate as the status bar shows it (" cam 12 fps "), while it follows.
+fn camera_fps_on_screen(screen: &str) -> Option<f64> {
+    let line = screen.lines().next()?;
+    let after = &line[line.find(" cam ")? + 5..];
+    after.split_whitespace().next()?.parse().ok()
+}
+
+/// Waits at least `least`, then until the frame rate read once a second adds up to `frames`
+/// frames, or `most` has passed (the assertions on the recording then say what was short).
+fn dwell_for_frames(tmux: &Tmux, least: Duration, frames: f64, most: Duration) {
+    let start = std::time::Instant::now();
+    let mut counted = 0.0;
+    while start.elapsed() < most {
+        std::thread::sleep(Duration::from_secs(1));
+        counted += camera_fps_on_screen(&tmux.screen()).unwrap_or(0.0);
+        if start.elapsed() >= least && counted >= frames {
+            return;
+        }
+    }
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -102,8 +123,15 @@ fn a_dry_run_with_the_synthetic_camera_measures_the_simulated_fish_it_films() {
             && s.contains(" fps |")
     });
     assert!(s.contains("cam "), "{s}");
-    // 12 s: the fish swims out of the dry-run tank and back in at least once.
-    std::thread::sleep(Duration::from_secs(12));
+    // At least 12 s: the fish swims out of the dry-run tank and back in at least once. A
+    // loaded machine slows the camera (its frame rate is no test here), so the run lasts
+    // until the frame rate on screen adds up to enough frames for the figures below.
+    dwell_for_frames(
+        &tmux,
+        Duration::from_secs(12),
+        90.0,
+        Duration::from_secs(90),
+    );
     let end = quit_armed(&tmux);
     assert!(
         end.contains("camera: ") && end.contains("frames, the fish found"),
@@ -111,7 +139,10 @@ fn a_dry_run_with_the_synthetic_camera_measures_the_simulated_fish_it_films() {
     );
     let (frames, share, ratio) = measured_against_model(&rrd, entities::SPEED_M_S);
     // A loaded machine slows the camera (its frame rate is no test here), never the loop.
-    assert!(frames > 60, "{frames} camera frames in 12 s and more");
+    assert!(
+        frames > 60,
+        "{frames} camera frames (at least 90 counted on screen)"
+    );
     assert!(share > 0.7, "found in {:.0} % of the frames", share * 100.0);
     assert!(
         (ratio - 1.0).abs() < 0.05,
@@ -180,7 +211,7 @@ fn tank_with_the_synthetic_camera(name: &str, firmware: Option<PathBuf>) {
             && s.contains("predicted  0.")
     });
     assert!(s.contains("link OK"), "{s}");
-    std::thread::sleep(Duration::from_secs(6));
+    dwell_for_frames(&tmux, Duration::from_secs(6), 45.0, Duration::from_secs(60));
     quit_armed(&tmux);
     let (frames, share, ratio) = measured_against_model(
         &rrd,
