@@ -1,7 +1,9 @@
-//! One simulated second at the defaults (dt = 1 ms, lag servo, Lighthill gait and hydro), timed
-//! from rest (soft start, where the chord fit is solved at every evaluation) and in steady
-//! swimming (the fit read from its phase table). Prints the real-time factor: simulated seconds
-//! per wall-clock second on one core.
+//! One simulated second at the defaults (dt = 1 ms, torque-limited servo, Lighthill gait and
+//! hydro), timed from rest (soft start, where the chord fit is solved at every evaluation) and in
+//! steady swimming (the fit read from its phase table). Prints the real-time factor: simulated
+//! seconds per wall-clock second on one core, and at the batch step with the torque-limited and
+//! the lag servo (what the torque limit costs: its extra solves where a joint is held, and the
+//! substeps where one is held or released).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robofish::model::{Fish, FishModel, HydroModel, ServoModel, StepInputs};
@@ -9,16 +11,24 @@ use robofish::sim::{Simulation, SwimSettings};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-fn simulation_at(settings: &SwimSettings, dt_s: f64) -> (Simulation, StepInputs) {
+fn simulation_at(
+    settings: &SwimSettings,
+    dt_s: f64,
+    servo: ServoModel,
+) -> (Simulation, StepInputs) {
     let fish = Fish::prototype();
-    let model = FishModel::new(fish, HydroModel::Lighthill, ServoModel::Lag);
+    let model = FishModel::new(fish, HydroModel::Lighthill, servo);
     let sim = Simulation::new(model, settings.shape(), dt_s).expect("default gait");
     let inputs = StepInputs::gait(settings.frequency_hz, 0.0);
     (sim, inputs)
 }
 
 fn simulation() -> (Simulation, StepInputs) {
-    simulation_at(&SwimSettings::defaults(&Fish::prototype()), 1e-3)
+    simulation_at(
+        &SwimSettings::defaults(&Fish::prototype()),
+        1e-3,
+        ServoModel::default(),
+    )
 }
 
 fn one_second(sim: &mut Simulation, inputs: &StepInputs) {
@@ -30,9 +40,9 @@ fn one_second(sim: &mut Simulation, inputs: &StepInputs) {
 
 /// The real-time factor in steady swimming at the batch step of the studies and the optimiser
 /// (`robofish::sim::batch_dt_s`), at `settings`.
-fn batch_factor(settings: &SwimSettings) -> (f64, f64) {
+fn batch_factor(settings: &SwimSettings, servo: ServoModel) -> (f64, f64) {
     let dt_s = robofish::sim::batch_dt_s(&Fish::prototype(), settings);
-    let (mut steady, inputs) = simulation_at(settings, dt_s);
+    let (mut steady, inputs) = simulation_at(settings, dt_s, servo);
     for _ in 0..3 {
         one_second(&mut steady, &inputs);
     }
@@ -98,11 +108,14 @@ fn bench(c: &mut Criterion) {
             },
         ),
     ] {
-        let (dt_s, factor) = batch_factor(&settings);
-        println!(
-            "real-time factor at the batch step (studies, optimiser), steady swimming at {name}: dt = {:.2} ms, {factor:.0}x",
-            dt_s * 1e3
-        );
+        for servo in [ServoModel::Torque, ServoModel::Lag] {
+            let (dt_s, factor) = batch_factor(&settings, servo);
+            println!(
+                "real-time factor at the batch step (studies, optimiser), steady swimming at {name}, {} servo: dt = {:.2} ms, {factor:.0}x",
+                servo.name(),
+                dt_s * 1e3
+            );
+        }
     }
 }
 

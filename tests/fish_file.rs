@@ -113,8 +113,12 @@ fn a_missing_section_and_a_wrong_type_are_located() {
     assert!(e.contains("missing field `fin`"), "{e}");
     let line = line_of("limit_deg = 60.0");
     let e = parse_with("limit_deg = 60.0", "limit_deg = \"sixty\"");
-    assert!(e.starts_with(&format!("fish.toml:{line}:13:")), "{e}");
-    assert!(e.contains("invalid type"), "{e}");
+    assert!(
+        e.starts_with(&format!(
+            "fish.toml:{line}:13: joints.limit_deg: invalid type"
+        )),
+        "{e}"
+    );
 }
 
 #[test]
@@ -138,4 +142,26 @@ fn a_missing_file_says_so() {
         e.starts_with("/nonexistent/fish.toml: cannot read the file"),
         "{e}"
     );
+}
+
+#[test]
+fn a_servo_dead_time_out_of_range_is_refused_and_an_absent_one_is_none() {
+    let line = line_of("dead_time_s = 0.0115");
+    let e = parse_with("dead_time_s = 0.0115", "dead_time_s = -0.01");
+    assert_eq!(
+        e,
+        format!(
+            "fish.toml:{line}:15: servo.dead_time_s = -0.01 is not allowed: it must be from 0 to 0.5 seconds"
+        )
+    );
+    let e = parse_with("dead_time_s = 0.0115", "dead_time_s = \"soon\"");
+    assert!(
+        e.starts_with(&format!(
+            "fish.toml:{line}:15: servo.dead_time_s: invalid type"
+        )),
+        "{e}"
+    );
+    let text = PROTOTYPE_TOML.replacen("dead_time_s = 0.0115", "", 1);
+    let file = FishFile::parse(Path::new("fish.toml"), &text).unwrap();
+    assert_eq!(file.fish.servo.dead_time_s, 0.0);
 }

@@ -52,6 +52,12 @@ fn vacuum_lag_servo_conserves_even_when_saturated() {
     vacuum_case(ServoModel::Lag, 2.5, 1e-6);
 }
 
+#[test]
+fn vacuum_torque_servo_conserves_centre_and_angular_momentum() {
+    vacuum_case(ServoModel::Torque, 1.0, 1e-6);
+    vacuum_case(ServoModel::Torque, 2.5, 1e-6);
+}
+
 /// Property 2: in an ideal fluid (added mass, no drag) the fluid-augmented momenta stay zero.
 fn ideal_fluid_case(servo: ServoModel, tolerance: f64) {
     let mut sim = simulation(ideal_fluid_fish(), HydroModel::Resistive, servo, 1e-3);
@@ -73,6 +79,11 @@ fn ideal_fluid_ideal_servo_conserves_momenta() {
 #[test]
 fn ideal_fluid_lag_servo_conserves_momenta() {
     ideal_fluid_case(ServoModel::Lag, 1e-6);
+}
+
+#[test]
+fn ideal_fluid_torque_servo_conserves_momenta() {
+    ideal_fluid_case(ServoModel::Torque, 1e-6);
 }
 
 fn spec_with(f: impl FnOnce(&mut RunSpec)) -> RunSpec {
@@ -173,6 +184,23 @@ fn energy_balances_over_the_window() {
     }
 }
 
+/// Property 5 where the torque-limited servo runs out of torque most of the time: the motor's
+/// work still balances the energy.
+#[test]
+fn energy_balances_while_the_torque_runs_out() {
+    let spec = spec_with(|s| {
+        s.servo = ServoModel::Torque;
+        s.settings.frequency_hz = 2.0;
+    });
+    let w = run(&spec, &mut |_| {}).unwrap().swim.unwrap();
+    assert!(
+        w.torque_limited_share > 0.5,
+        "limited {} of the time",
+        w.torque_limited_share
+    );
+    assert!(w.energy.relative_error < 1e-3, "{:?}", w.energy);
+}
+
 /// A physically plausible swimmer at the defaults, and the reference figures of docs/model.md
 /// section 9 to well under 0.1 %.
 #[test]
@@ -209,7 +237,7 @@ fn defaults_reproduce_the_reference_figures() {
         1e-4,
         "U (sinusoid)",
     );
-    close(sinusoid.displacement_30s_m.unwrap(), 6.98, 1e-3, "D_sin");
+    close(sinusoid.displacement_30s_m.unwrap(), 6.972, 1e-3, "D_sin");
 }
 
 #[test]

@@ -6,6 +6,9 @@
 //! (the operator's top TBF and amplitude at a long wave). The same for the step of headless runs
 //! (`sim --headless`, `play --headless`): the batch step made to divide the 20 ms tick.
 
+mod common;
+
+use common::{gait_at, in_parallel};
 use robofish::model::{Fish, GaitShape};
 use robofish::sim::run::batch_dt_within_tick_s;
 use robofish::sim::{RunSpec, SwimSettings, batch_dt_s, run};
@@ -25,12 +28,7 @@ fn speed_m_s(spec: &RunSpec) -> f64 {
 fn the_batch_step_gives_the_speed_of_a_tenth_of_a_millisecond_step() {
     let fish = Fish::prototype();
     let d = SwimSettings::defaults(&fish);
-    let at = |f: f64, a: f64, l: f64| SwimSettings {
-        frequency_hz: f,
-        tail_amplitude_bl: a,
-        wavelength_m: l,
-        ..d
-    };
+    let at = |f: f64, a: f64, l: f64| gait_at(&fish, f, a, l);
     let points = [
         d,
         at(0.05, 0.1, 0.6),
@@ -46,32 +44,24 @@ fn the_batch_step_gives_the_speed_of_a_tenth_of_a_millisecond_step() {
         at(3.0, 0.25, 4.0),
     ];
     let mut worst = 0f64;
-    let results: Vec<Compared> = std::thread::scope(|scope| {
-        let handles: Vec<_> = points
-            .iter()
-            .map(|&s| {
-                let fish = fish.clone();
-                scope.spawn(move || {
-                    assert!(GaitShape::new(&fish, s.shape()).is_ok(), "{s:?}");
-                    let mut spec = RunSpec::new(fish);
-                    spec.settings = s;
-                    spec.duration_s = 1.0;
-                    let batch = spec.clone().at_batch_step();
-                    let mut headless = spec.clone();
-                    headless.dt_s = batch_dt_within_tick_s(&headless.fish, &s, 0.02);
-                    spec.dt_s = 1e-4;
-                    (
-                        s,
-                        [
-                            (batch.dt_s, speed_m_s(&batch)),
-                            (headless.dt_s, speed_m_s(&headless)),
-                        ],
-                        speed_m_s(&spec),
-                    )
-                })
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    let results: Vec<Compared> = in_parallel(&points, |&s| {
+        let fish = fish.clone();
+        assert!(GaitShape::new(&fish, s.shape()).is_ok(), "{s:?}");
+        let mut spec = RunSpec::new(fish);
+        spec.settings = s;
+        spec.duration_s = 1.0;
+        let batch = spec.clone().at_batch_step();
+        let mut headless = spec.clone();
+        headless.dt_s = batch_dt_within_tick_s(&headless.fish, &s, 0.02);
+        spec.dt_s = 1e-4;
+        (
+            s,
+            [
+                (batch.dt_s, speed_m_s(&batch)),
+                (headless.dt_s, speed_m_s(&headless)),
+            ],
+            speed_m_s(&spec),
+        )
     });
     for (s, steps, reference) in results {
         for ((dt_s, u), what) in steps.into_iter().zip(["batch", "headless"]) {

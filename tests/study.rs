@@ -43,7 +43,12 @@ fn every_study_on_a_reduced_grid_has_the_expected_shape() {
     // At the TBF of peak speed, the shortest wavelength is fastest.
     let wl = curve(&r, "wavelength", "TBF");
     assert!(wl[0].1.speed_m_s > wl[2].1.speed_m_s, "{wl:?}");
-    assert_eq!(r.peak_tbf_hz, Some(3.0));
+    // Past 1.2 Hz at 0.1 BL the motors run out of torque: the reduced grid's peak is at 1.8 Hz,
+    // and at 3 Hz the fish is slower again, the joints held at their torque limit.
+    assert_eq!(r.peak_tbf_hz, Some(1.8));
+    assert!(short[3].1.speed_m_s < short[2].1.speed_m_s, "{short:?}");
+    assert!(short[3].1.torque_limited_share > 0.9, "{short:?}");
+    assert_eq!(short[0].1.torque_limited_share, 0.0, "{short:?}");
 
     // Yaw is there and efficiencies are efficiencies.
     for (_, m) in curve(&r, "yaw", "wavelength") {

@@ -14,7 +14,7 @@ BIN=${ROBOFISH_BIN:-target/release/robofish}
 python3 -c 'import numpy' 2>/dev/null || python3 -m pip install -q numpy
 
 numpy_json=$(python3 benches/reference/fish_model.py --duration 40 --dt 0.01 --json)
-rust_u=$("$BIN" sim --headless --no-record --duration 40 --dt 0.01 --json |
+rust_u=$("$BIN" sim --headless --no-record --duration 40 --dt 0.01 --servo lag --json |
   python3 -c 'import json,sys; print(json.load(sys.stdin)["swim"]["speed_m_s"])')
 
 times=()

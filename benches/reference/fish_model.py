@@ -13,7 +13,12 @@ at a fixed step, and the report window's speed. The command's time derivatives a
 central differences in the phase (not in jet arithmetic as robofish does): an independent route
 to the same numbers.
 
-    python3 benches/reference/fish_model.py [--duration S] [--dt S] [--json]
+With `--servo torque` it implements section 3's torque-limited servo instead of the lag: the
+joint rates as states, the dead time, the demand, the motor's speed-torque band, and the joint
+torques of section 4 (from their formula, link by link) with the joints held at the band's edge.
+
+    python3 benches/reference/fish_model.py [--duration S] [--dt S] [--frequency HZ]
+        [--servo lag|torque] [--json]
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ J = M * L**2 / 12.0
 FIN_SPAN = 0.20
 RHO, CT, CN = 1000.0, 0.03, 1.5
 TAU_S, W_MAX = 0.02, 5.24
+TAU_STALL, T_DEAD = 1.11, 0.0115
 Q_MAX = math.radians(60.0)
 TAU_B = 0.5
 F_HZ, A_T, LAMBDA, R_ENV = 1.0, 0.10, 1.0, 0.0868
@@ -41,6 +47,7 @@ MU = math.pi / 4.0 * RHO * D**2 * L  # added mass, sideways only
 JA = J + MU * L**2 / 12.0  # augmented yaw inertia
 M_LH = math.pi / 4.0 * RHO * FIN_SPAN**2
 SEGMENT_OFFSETS = np.array([3.0, 1.0, -1.0, -3.0]) / 8.0  # segment midpoints along e_i, in l_i
+SERVO = "lag"  # or "torque", from the command line
 
 
 def soft_start(theta: float) -> float:
@@ -146,7 +153,7 @@ def chain(pos, psi, q, vel, w_psi, qd, acc, w_psi_dot, qdd):
     j2 = behind(*j1, L[1], 1)
     c[2], v[2], a[2] = behind(*j2, L[2] / 2, 2)
     tip, tip_v, _ = behind(*j2, L[2], 2)
-    return e, n, c, v, a, w, wd, tip, tip_v
+    return e, n, c, v, a, w, wd, tip, tip_v, (j1[0], j2[0])
 
 
 def loads(e, n, c, v, w, tip, tip_v):
@@ -163,13 +170,13 @@ def loads(e, n, c, v, w, tip, tip_v):
     uu = tip_v @ e[2]
     ww = tip_v @ n[2]
     flh = M_LH * (ww * ww / 2.0 * e[2] - uu * ww * n[2])
-    return force + flh, moment + cross(tip, flh), flh
+    return force + flh, moment + cross(tip, flh), flh, (p, f)
 
 
-def residual(state, q, qd, qdd, u3):
-    """The momentum and angular momentum equations (section 4) at head accelerations u3."""
+def momenta(state, q, qd, qdd, u3):
+    """The chain at head accelerations u3, with each link's P_i, P_i' and H_i' (section 4)."""
     x, y, psi, vx, vy, wpsi = state[:6]
-    e, n, c, v, a, w, wd, tip, tip_v = chain(
+    e, n, c, v, a, w, wd, tip, tip_v, joints = chain(
         np.array([x, y]), psi, q, np.array([vx, vy]), wpsi, qd, u3[:2], u3[2], qdd
     )
     vn = np.sum(v * n, axis=1)
@@ -179,39 +186,140 @@ def residual(state, q, qd, qdd, u3):
     P = M[:, None] * v + (MU * vn)[:, None] * n
     Pd = M[:, None] * a + MU[:, None] * ((an + vndot)[:, None] * n + vn[:, None] * ndot)
     Hd = JA * wd
-    force, moment, _ = loads(e, n, c, v, w, tip, tip_v)
+    return (e, n, c, v, w, tip, tip_v, joints), (P, Pd, Hd)
+
+
+def residual(state, q, qd, qdd, u3):
+    """The momentum and angular momentum equations (section 4) at head accelerations u3."""
+    (e, n, c, v, w, tip, tip_v, _), (P, Pd, Hd) = momenta(state, q, qd, qdd, u3)
+    force, moment, _, _ = loads(e, n, c, v, w, tip, tip_v)
     r_force = Pd.sum(axis=0) - force
     r_moment = np.sum(cross(c, Pd) + cross(v, P) + Hd) - moment
     return np.array([r_force[0], r_force[1], r_moment])
 
 
-def derivative(state):
-    """d/dt of (x, y, psi, x', y', psi', q1, q2, theta, b)."""
-    q = state[6:8]
-    theta, bias = state[8], state[9]
-    bias_rate = (0.0 - bias) / TAU_B
-    bias_acc = -bias_rate / TAU_B
-    qc, qc_rate, _ = commands(theta, bias, bias_rate, bias_acc)
-    z = (qc - q) / (TAU_S * W_MAX)
-    t = np.tanh(z)
-    qd = W_MAX * t
-    qdd = (1.0 - t * t) * (qc_rate - qd) / TAU_S
-    # Affine in the head's accelerations: solve A u = -r0.
+def joint_torques(state, q, qd, qdd, u3):
+    """tau_j = sum_{i >= j} [(c_i - j_j) x P_i' + v_i x P_i + H_i'] - the external moments about
+    j_j on the links i >= j (section 4)."""
+    (e, n, c, v, w, tip, tip_v, joints), (P, Pd, Hd) = momenta(state, q, qd, qdd, u3)
+    _, _, flh, (p, f) = loads(e, n, c, v, w, tip, tip_v)
+    out = np.zeros(2)
+    for j, about in enumerate(joints):
+        links = range(j + 1, 3)
+        inertial = sum(cross(c[i] - about, Pd[i]) + cross(v[i], P[i]) + Hd[i] for i in links)
+        external = sum(cross(p[i] - about, f[i]).sum() for i in links) + cross(tip - about, flh)
+        out[j] = inertial - external
+    return out
+
+
+def head_accelerations(state, q, qd, qdd):
+    """Affine in the head's accelerations: solve A u = -r0."""
     r0 = residual(state, q, qd, qdd, np.zeros(3))
     A = np.column_stack([residual(state, q, qd, qdd, col) - r0 for col in np.eye(3)])
-    u3 = np.linalg.solve(A, -r0)
-    out = np.zeros(10)
+    return np.linalg.solve(A, -r0)
+
+
+def torque_limited(state, q, qd, demand):
+    """Section 3, step 5: the accelerations nearest the demand (in the metric of B) whose torques
+    lie in the motor's bands, by trying each joint free, at its top or at its bottom."""
+    w = qd / W_MAX
+    lo, hi = -TAU_STALL * (1.0 + w), TAU_STALL * (1.0 - w)
+    tau_d = joint_torques(state, q, qd, demand, head_accelerations(state, q, qd, demand))
+    if np.all((tau_d >= lo) & (tau_d <= hi)):
+        return demand, (False, False)
+    B = np.zeros((2, 2))
+    for j in range(2):
+        dj = demand + np.eye(2)[j]
+        B[:, j] = joint_torques(state, q, qd, dj, head_accelerations(state, q, qd, dj)) - tau_d
+    best = None
+    for case in [(a, b) for a in ("free", "top", "bottom") for b in ("free", "top", "bottom")]:
+        if case == ("free", "free"):
+            continue
+        held = [j for j in range(2) if case[j] != "free"]
+        edge = np.array([hi[j] if case[j] == "top" else lo[j] for j in held])
+        delta = np.zeros(2)
+        delta[held] = np.linalg.solve(B[np.ix_(held, held)], edge - tau_d[held])
+        tau = tau_d + B @ delta
+        miss = 0.0
+        for j in range(2):
+            if case[j] == "free":
+                miss = max(miss, lo[j] - tau[j], tau[j] - hi[j])
+            elif case[j] == "top":
+                miss = max(miss, delta[j])
+            else:
+                miss = max(miss, -delta[j])
+        if best is None or miss < best[0]:
+            best = (miss, demand + delta, (case[0] != "free", case[1] != "free"))
+        if miss <= 1e-12 * (1.0 + np.abs(tau_d).sum()):
+            break
+    return best[1], best[2]
+
+
+def derivative(state):
+    """d/dt of (x, y, psi, x', y', psi', q1, q2, q1', q2', theta, b)."""
+    return derivative_and_held(state)[0]
+
+
+def derivative_and_held(state):
+    """The derivative, and which joints the torque-limited servo holds at an edge."""
+    q = state[6:8]
+    theta, bias = state[10], state[11]
+    bias_rate = (0.0 - bias) / TAU_B
+    bias_acc = -bias_rate / TAU_B
+    out = np.zeros(12)
+    held = (False, False)
+    if SERVO == "lag":
+        qc, qc_rate, _ = commands(theta, bias, bias_rate, bias_acc)
+        z = (qc - q) / (TAU_S * W_MAX)
+        t = np.tanh(z)
+        qd = W_MAX * t
+        qdd = (1.0 - t * t) * (qc_rate - qd) / TAU_S
+    else:
+        # The command of the dead time ago (section 3, step 2).
+        omega = 2.0 * math.pi * F_HZ
+        qc, qc_rate, _ = commands(
+            theta - omega * T_DEAD,
+            bias - T_DEAD * bias_rate,
+            bias_rate * (1.0 + T_DEAD / TAU_B),
+            bias_acc,
+        )
+        qd = state[8:10]
+        t = np.tanh((qc - q) / (TAU_S * W_MAX))
+        demand = ((1.0 - t * t) * (qc_rate - qd) + (W_MAX * t - qd)) / TAU_S
+        qdd, held = torque_limited(state, q, qd, demand)
+    u3 = head_accelerations(state, q, qd, qdd)
     out[0:3] = state[3:6]
     out[3:6] = u3
     out[6:8] = qd
-    out[8] = 2.0 * math.pi * F_HZ
-    out[9] = bias_rate
-    return out
+    out[8:10] = qdd
+    out[10] = 2.0 * math.pi * F_HZ
+    out[11] = bias_rate
+    return out, held
+
+
+def rk4(state, dt_s):
+    """One RK4 step, and whether its stages disagree on the joints held."""
+    k1, h1 = derivative_and_held(state)
+    k2, h2 = derivative_and_held(state + 0.5 * dt_s * k1)
+    k3, h3 = derivative_and_held(state + 0.5 * dt_s * k2)
+    k4, h4 = derivative_and_held(state + dt_s * k3)
+    changed = h2 != h1 or h3 != h1 or h4 != h1
+    return state + dt_s / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), changed
+
+
+def step(state, dt_s):
+    """Section 6: a step whose stages disagree on the joints held is taken again as 8 steps."""
+    nxt, changed = rk4(state, dt_s)
+    if not changed:
+        return nxt
+    for _ in range(8):
+        state, _ = rk4(state, dt_s / 8)
+    return state
 
 
 def centre_of_mass(state):
     x, y, psi, vx, vy, wpsi = state[:6]
-    _, _, c, _, _, _, _, _, _ = chain(
+    _, _, c, _, _, _, _, _, _, _ = chain(
         np.array([x, y]), psi, state[6:8], np.zeros(2), 0.0, np.zeros(2), np.zeros(2), 0.0,
         np.zeros(2),
     )
@@ -220,17 +328,13 @@ def centre_of_mass(state):
 
 def run(duration_s: float, dt_s: float):
     """From rest to `duration_s`: the speed over the last 5 full periods (the report window)."""
-    state = np.zeros(10)
+    state = np.zeros(12)
     steps = int(round(duration_s / dt_s))
     period = 1.0 / F_HZ
     crossings = {}
     prev_t, prev_c = 0.0, centre_of_mass(state)
     for i in range(steps):
-        k1 = derivative(state)
-        k2 = derivative(state + 0.5 * dt_s * k1)
-        k3 = derivative(state + 0.5 * dt_s * k2)
-        k4 = derivative(state + dt_s * k3)
-        state = state + dt_s / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        state = step(state, dt_s)
         t = (i + 1) * dt_s
         cm = centre_of_mass(state)
         # Period boundaries: theta through multiples of 2 pi (theta = 2 pi f t here).
@@ -246,16 +350,25 @@ def run(duration_s: float, dt_s: float):
 
 
 def main():
+    global SERVO, F_HZ, TAU_STALL, T_DEAD
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=40.0)
     ap.add_argument("--dt", type=float, default=0.01)
+    ap.add_argument("--frequency", type=float, default=F_HZ)
+    ap.add_argument("--servo", choices=["lag", "torque"], default="lag")
+    ap.add_argument("--stall-torque", type=float, default=TAU_STALL)
+    ap.add_argument("--dead-time", type=float, default=T_DEAD)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    SERVO, F_HZ = args.servo, args.frequency
+    TAU_STALL, T_DEAD = args.stall_torque, args.dead_time
     started = time.perf_counter()
     out = run(args.duration, args.dt)
     out["wall_s"] = time.perf_counter() - started
     out["simulated_s"] = args.duration
     out["dt_s"] = args.dt
+    out["servo"] = args.servo
+    out["frequency_hz"] = args.frequency
     if args.json:
         print(json.dumps(out))
     else:

@@ -42,6 +42,7 @@ impl From<HydroArg> for HydroModel {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ServoArg {
+    Torque,
     Lag,
     Ideal,
 }
@@ -49,6 +50,7 @@ pub enum ServoArg {
 impl From<ServoArg> for ServoModel {
     fn from(s: ServoArg) -> Self {
         match s {
+            ServoArg::Torque => ServoModel::Torque,
             ServoArg::Lag => ServoModel::Lag,
             ServoArg::Ideal => ServoModel::Ideal,
         }
@@ -86,8 +88,9 @@ pub struct GaitArgs {
     /// Hydrodynamic model: drag plus Lighthill's tail force, or drag alone
     #[arg(long, value_enum, default_value_t = HydroArg::Lighthill)]
     pub hydro: HydroArg,
-    /// Servo model: saturating lag, or ideal (follows the command exactly)
-    #[arg(long, value_enum, default_value_t = ServoArg::Lag)]
+    /// Servo model: the saturating lag limited by the motor's torque (its speed-torque line),
+    /// the lag with unlimited torque, or ideal (follows the command exactly)
+    #[arg(long, value_enum, default_value_t = ServoArg::Torque)]
     pub servo: ServoArg,
     /// Integration step in seconds [default: from the fish file]
     #[arg(long, value_name = "S", allow_negative_numbers = true)]

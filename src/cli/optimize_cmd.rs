@@ -42,8 +42,8 @@ pub struct OptimizeArgs {
     /// Candidate gaits to swim, in all (each a run from rest to its report window)
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// servo: the commanded joint rate within the servo's top speed and the torque within its
-    /// stall torque; none: only the operator's limits and the chord fit
+    /// servo: the commanded joint rate within the servo's top speed (the motor's torque is
+    /// limited in the simulation itself); none: only the operator's limits and the chord fit
     #[arg(long, value_enum, default_value = "servo")]
     pub constraints: Constraints,
     /// Where the CSV, plot, recording, fish file and profile go [default: logs/optimize-YYYYmmdd-HHMMSS]
@@ -142,12 +142,12 @@ fn gait_line(e: &Evaluated) -> String {
     if let Some(f) = e.figures {
         let _ = write!(
             line,
-            "\n      U {:.3} m/s ({:.2} BL/s), cost of transport {:.3} J/m, commanded rate {:.0} % of the servo's top speed, peak torque {:.0} % of stall",
+            "\n      U {:.3} m/s ({:.2} BL/s), cost of transport {:.3} J/m, commanded rate {:.0} % of the servo's top speed, at the motor's torque limit {:.0} % of the time",
             f.speed_m_s,
             f.speed_bl_s,
             f.cost_of_transport_j_m,
             100.0 * f.command_rate_ratio,
-            100.0 * f.torque_ratio
+            100.0 * f.torque_limited_share
         );
     }
     line

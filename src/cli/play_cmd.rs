@@ -56,7 +56,8 @@ pub struct PlayArgs {
     pub fish: Option<PathBuf>,
     #[arg(long, value_enum, default_value_t = HydroArg::Lighthill)]
     pub hydro: HydroArg,
-    #[arg(long, value_enum, default_value_t = ServoArg::Lag)]
+    /// Servo model: torque-limited lag, lag, or ideal (as `sim --servo`)
+    #[arg(long, value_enum, default_value_t = ServoArg::Torque)]
     pub servo: ServoArg,
     #[command(flatten)]
     pub rate: RateArgs,

@@ -61,11 +61,20 @@ pub fn swim_rows(w: &SwimReport) -> Vec<(&'static str, String)> {
         ("Froude efficiency", opt(w.froude_efficiency, 3, "")),
         (
             "peak joint torque",
-            format!(
-                "{:.3} N m ({:.0} % of stall)",
-                w.peak_joint_torque_n_m,
-                100.0 * w.torque_to_stall_ratio
-            ),
+            if w.torque_limited_share > 0.0 {
+                format!(
+                    "{:.3} N m ({:.0} % of stall), at the motor's limit {:.0} % of the time",
+                    w.peak_joint_torque_n_m,
+                    100.0 * w.torque_to_stall_ratio,
+                    100.0 * w.torque_limited_share
+                )
+            } else {
+                format!(
+                    "{:.3} N m ({:.0} % of stall)",
+                    w.peak_joint_torque_n_m,
+                    100.0 * w.torque_to_stall_ratio
+                )
+            },
         ),
         (
             "peak servo rate",

@@ -75,11 +75,17 @@ impl FileError {
     /// A TOML parse or deserialisation error, located in `text`.
     pub fn syntax(path: &Path, text: &str, error: &toml::de::Error) -> Self {
         let (line, column) = error.span().map_or((1, 1), |s| line_column(text, s.start));
+        let message = error.message().trim();
+        // The parser names the type it wanted, not the key: name it from the text.
+        let message = match key_of_line(text, line) {
+            Some(key) if message.starts_with("invalid type") => format!("{key}: {message}"),
+            _ => message.to_string(),
+        };
         Self::Syntax {
             path: path.to_path_buf(),
             line,
             column,
-            message: error.message().trim().to_string(),
+            message,
         }
     }
 
@@ -110,6 +116,32 @@ impl FileError {
             Self::Syntax { line, .. } | Self::Invalid { line, .. } => Some(*line),
         }
     }
+}
+
+/// The dotted key set on line `line` (from 1) of a TOML text: the nearest table header above it
+/// and the key before the line's `=` (`servo.dead_time_s`), or `None` when the line sets none.
+fn key_of_line(text: &str, line: usize) -> Option<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let here = lines.get(line.checked_sub(1)?)?;
+    let (key, _) = here.split_once('=')?;
+    let key = key.trim();
+    if key.is_empty() || key.starts_with('#') || key.starts_with('[') {
+        return None;
+    }
+    let table = lines[..line - 1].iter().rev().find_map(|l| {
+        let l = l.trim();
+        l.starts_with('[').then(|| {
+            l.trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+        })
+    });
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
+    })
 }
 
 #[cfg(test)]

@@ -78,6 +78,7 @@ struct RawServo {
     time_constant_s: Num,
     max_rate_rad_s: Num,
     stall_torque_n_m: Num,
+    dead_time_s: Option<Num>,
 }
 
 #[derive(Deserialize)]
@@ -254,6 +255,8 @@ pub struct PhysicalRanges {
     pub servo_max_rate_rad_s: (f64, f64),
     /// The servo's stall torque.
     pub stall_torque_n_m: (f64, f64),
+    /// The servo's dead time (0 when the file gives none).
+    pub servo_dead_time_s: (f64, f64),
     /// The steering bias's time constant.
     pub steering_time_constant_s: (f64, f64),
     /// The navigation's heading gain.
@@ -277,6 +280,7 @@ pub const PHYSICAL_RANGES: PhysicalRanges = PhysicalRanges {
     servo_time_constant_s: (0.001, 1.0),
     servo_max_rate_rad_s: (0.1, 100.0),
     stall_torque_n_m: (0.001, 1000.0),
+    servo_dead_time_s: (0.0, 0.5),
     steering_time_constant_s: (0.01, 60.0),
     heading_gain: (0.0, 10.0),
     max_frequency_hz: (MIN_FREQUENCY_HZ, MAX_FREQUENCY_HZ),
@@ -557,6 +561,16 @@ impl Checker<'_> {
                 r.stall_torque_n_m.1,
                 "N m",
             )?,
+            dead_time_s: match &s.dead_time_s {
+                None => 0.0,
+                Some(t) => c.within(
+                    "servo.dead_time_s",
+                    t,
+                    r.servo_dead_time_s.0,
+                    r.servo_dead_time_s.1,
+                    "seconds",
+                )?,
+            },
         })
     }
 

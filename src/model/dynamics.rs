@@ -62,6 +62,38 @@ pub struct Accelerations {
     pub angular_rad_s2: [f64; 3],
 }
 
+impl Accelerations {
+    /// The accelerations with the joints' accelerations moved by `delta`, from these (solved at
+    /// joint accelerations `d`) and those solved at `d + e_1` and `d + e_2`: every field is
+    /// affine in the joint accelerations, so no further solve is needed.
+    pub fn shifted(&self, at_e1: &Self, at_e2: &Self, delta: [f64; 2]) -> Self {
+        let v = |b: Vec2, x: Vec2, y: Vec2| b + delta[0] * (x - b) + delta[1] * (y - b);
+        let f = |b: f64, x: f64, y: f64| b + delta[0] * (x - b) + delta[1] * (y - b);
+        Self {
+            head_m_s2: v(self.head_m_s2, at_e1.head_m_s2, at_e2.head_m_s2),
+            heading_rad_s2: f(
+                self.heading_rad_s2,
+                at_e1.heading_rad_s2,
+                at_e2.heading_rad_s2,
+            ),
+            momentum_rate_n: [0, 1, 2].map(|i| {
+                v(
+                    self.momentum_rate_n[i],
+                    at_e1.momentum_rate_n[i],
+                    at_e2.momentum_rate_n[i],
+                )
+            }),
+            angular_rad_s2: [0, 1, 2].map(|i| {
+                f(
+                    self.angular_rad_s2[i],
+                    at_e1.angular_rad_s2[i],
+                    at_e2.angular_rad_s2[i],
+                )
+            }),
+        }
+    }
+}
+
 /// Solves the three balance equations for `(x'', y'', psi'')` given the joint accelerations.
 #[inline]
 pub fn solve(

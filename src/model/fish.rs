@@ -44,10 +44,14 @@ pub struct Fluid {
 pub struct ServoSpec {
     /// Lag time constant `tau_s`.
     pub time_constant_s: f64,
-    /// Top speed `w_max` where the lag saturates.
+    /// Top speed `w_max`: where the lag saturates, and the motor's no-load speed, where the
+    /// torque-limited servo has no torque left.
     pub max_rate_rad_s: f64,
-    /// Stall torque: reported as a feasibility margin, not modelled.
+    /// Stall torque `tau_stall`: the most the motor gives at rest (the torque-limited servo's
+    /// limit; the lag and ideal servos only report it as a margin).
     pub stall_torque_n_m: f64,
+    /// Dead time `T_d` between a command and the servo acting on it (the pulse frame's wait).
+    pub dead_time_s: f64,
 }
 
 /// Steering and navigation constants.
@@ -112,6 +116,7 @@ impl Fish {
                 time_constant_s: 0.02,
                 max_rate_rad_s: 5.24,
                 stall_torque_n_m: 1.11,
+                dead_time_s: 0.0115,
             },
             joint_limit_rad: 60f64.to_radians(),
             steering: Steering {

@@ -244,6 +244,9 @@ impl GaitShape {
     pub fn joint_angles(&self, theta_rad: f64) -> [Jet; 2] {
         let ramp = soft_start(theta_rad);
         match self.params.gait {
+            // Before the start (a servo's dead time looks back past it) the fish is at rest;
+            // the table's polynomial would extrapolate.
+            GaitKind::Lighthill if ramp.v <= 0.0 => [Jet::constant(0.0); 2],
             GaitKind::Lighthill if ramp.v < 1.0 => match &self.soft_start {
                 Some(table) => table.eval(theta_rad),
                 None => chord_fit::joint_angles(&self.wave, self.link_lengths_m, theta_rad, ramp),

@@ -3,7 +3,7 @@
 use super::kinematics::Vec2;
 use std::ops::{Add, Mul};
 
-/// `(x, y, psi, x', y', psi', q_1, q_2, theta, b)`.
+/// `(x, y, psi, x', y', psi', q_1, q_2, q_1', q_2', theta, b)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct State {
     /// Head centre of mass `c_0 = (x, y)`.
@@ -16,6 +16,9 @@ pub struct State {
     pub heading_rate_rad_s: f64,
     /// Actual joint angles (the servos' outputs).
     pub joint_rad: [f64; 2],
+    /// The joints' rates: a state of the torque-limited servo. The lag and ideal servos set the
+    /// rate from the command alone; for them this integrates alongside and is not read.
+    pub joint_rate_rad_s: [f64; 2],
     /// Gait phase, integrated from `2 pi f`.
     pub phase_rad: f64,
     /// Steering bias `b`, following its command with `tau_b`.
@@ -31,6 +34,7 @@ impl State {
             head_velocity_m_s: Vec2::zeros(),
             heading_rate_rad_s: 0.0,
             joint_rad: [0.0; 2],
+            joint_rate_rad_s: [0.0; 2],
             phase_rad: 0.0,
             bias_rad: 0.0,
         }
@@ -47,6 +51,10 @@ impl State {
             joint_rad: [
                 self.joint_rad[0] + h * rate.joint_rate_rad_s[0],
                 self.joint_rad[1] + h * rate.joint_rate_rad_s[1],
+            ],
+            joint_rate_rad_s: [
+                self.joint_rate_rad_s[0] + h * rate.joint_acceleration_rad_s2[0],
+                self.joint_rate_rad_s[1] + h * rate.joint_acceleration_rad_s2[1],
             ],
             phase_rad: self.phase_rad + h * rate.phase_rate_rad_s,
             bias_rad: self.bias_rad + h * rate.bias_rate_rad_s,
@@ -67,6 +75,8 @@ pub struct StateRate {
     pub heading_acceleration_rad_s2: f64,
     /// `q_1', q_2'`.
     pub joint_rate_rad_s: [f64; 2],
+    /// `q_1'', q_2''`.
+    pub joint_acceleration_rad_s2: [f64; 2],
     /// `theta' = 2 pi f`.
     pub phase_rate_rad_s: f64,
     /// `b' = (b_cmd - b) / tau_b`.
@@ -87,6 +97,10 @@ impl Add for StateRate {
                 self.joint_rate_rad_s[0] + o.joint_rate_rad_s[0],
                 self.joint_rate_rad_s[1] + o.joint_rate_rad_s[1],
             ],
+            joint_acceleration_rad_s2: [
+                self.joint_acceleration_rad_s2[0] + o.joint_acceleration_rad_s2[0],
+                self.joint_acceleration_rad_s2[1] + o.joint_acceleration_rad_s2[1],
+            ],
             phase_rate_rad_s: self.phase_rate_rad_s + o.phase_rate_rad_s,
             bias_rate_rad_s: self.bias_rate_rad_s + o.bias_rate_rad_s,
         }
@@ -103,6 +117,7 @@ impl Mul<f64> for StateRate {
             head_acceleration_m_s2: self.head_acceleration_m_s2 * k,
             heading_acceleration_rad_s2: self.heading_acceleration_rad_s2 * k,
             joint_rate_rad_s: self.joint_rate_rad_s.map(|x| x * k),
+            joint_acceleration_rad_s2: self.joint_acceleration_rad_s2.map(|x| x * k),
             phase_rate_rad_s: self.phase_rate_rad_s * k,
             bias_rate_rad_s: self.bias_rate_rad_s * k,
         }

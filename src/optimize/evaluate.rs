@@ -1,7 +1,9 @@
 //! One candidate gait swum from rest on the simulator and judged: its steady speed, its cost of
-//! transport, and how close it runs to the servo's limits. The servo's lag model never moves a
-//! joint faster than its top speed, so what tells whether the real servo can follow a gait is the
-//! rate the gait *commands*, not the rate the model reaches.
+//! transport, and how close it runs to the servo's limits. The servo model never moves a joint
+//! faster than its top speed, so what tells whether the real servo can follow a gait is the rate
+//! the gait *commands*, not the rate the model reaches. The torque is the torque-limited servo's
+//! own business: a gait that asks more than the motor has is swum with what it has (the joints
+//! fall behind and the tail swings less), so it is judged on the speed it really makes.
 
 use crate::model::settings::{MAX_ENVELOPE_RATIO, OperatorLimits};
 use crate::model::{Fish, GaitKind, GaitShape, SwimSettings};
@@ -20,8 +22,8 @@ pub const SEARCH_MIN_TAIL_AMPLITUDE_BL: f64 = 0.01;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Constraints {
-    /// The commanded joint rate within the servo's top speed, the peak joint torque within its
-    /// stall torque.
+    /// The commanded joint rate within the servo's top speed (the torque is limited in the
+    /// simulation itself).
     Servo,
     /// Only the operator's limits and the chord fit.
     None,
@@ -100,6 +102,8 @@ pub struct Figures {
     pub command_rate_ratio: f64,
     /// Peak joint torque over the servo's stall torque.
     pub torque_ratio: f64,
+    /// The share of the window a joint is held at its motor's torque limit.
+    pub torque_limited_share: f64,
 }
 
 /// A candidate and its verdict.
@@ -119,9 +123,7 @@ impl Evaluated {
     pub fn violation(&self, constraints: Constraints) -> Option<f64> {
         let f = self.figures?;
         Some(match constraints {
-            Constraints::Servo => {
-                (f.command_rate_ratio - 1.0).max(0.0) + (f.torque_ratio - 1.0).max(0.0)
-            }
+            Constraints::Servo => (f.command_rate_ratio - 1.0).max(0.0),
             Constraints::None => 0.0,
         })
     }
@@ -168,6 +170,7 @@ pub fn evaluate(fish: &Fish, settings: SwimSettings, dt_s: Option<f64>) -> Evalu
             mean_joint_power_w: w.mean_joint_power_w,
             command_rate_ratio: w.command_rate_to_max_ratio,
             torque_ratio: w.torque_to_stall_ratio,
+            torque_limited_share: w.torque_limited_share,
         }),
         refused: None,
         dt_s: spec.dt_s,
@@ -179,7 +182,7 @@ pub fn evaluate(fish: &Fish, settings: SwimSettings, dt_s: Option<f64>) -> Evalu
 pub enum Binding {
     /// The commanded joint rate is at the servo's top speed.
     ServoRate,
-    /// The peak torque is at the servo's stall torque.
+    /// The motor's torque runs out within the window: the joints fall behind their commands.
     StallTorque,
     /// A steeper wave (more amplitude, or a shorter wavelength) is one the chord fit cannot follow.
     ChordFit,
@@ -193,7 +196,7 @@ impl std::fmt::Display for Binding {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Binding::ServoRate => f.write_str("servo rate"),
-            Binding::StallTorque => f.write_str("stall torque"),
+            Binding::StallTorque => f.write_str("motor torque"),
             Binding::ChordFit => f.write_str("chord fit"),
             Binding::OperatorLimit(what) => write!(f, "operator limit ({what})"),
             Binding::Speed => f.write_str("speed asked for"),
@@ -214,13 +217,11 @@ pub fn binding(
 ) -> Vec<Binding> {
     let mut out = vec![];
     let Some(f) = e.figures else { return out };
-    if constraints == Constraints::Servo {
-        if f.command_rate_ratio >= 1.0 - BINDING_MARGIN {
-            out.push(Binding::ServoRate);
-        }
-        if f.torque_ratio >= 1.0 - BINDING_MARGIN {
-            out.push(Binding::StallTorque);
-        }
+    if constraints == Constraints::Servo && f.command_rate_ratio >= 1.0 - BINDING_MARGIN {
+        out.push(Binding::ServoRate);
+    }
+    if f.torque_limited_share > 0.0 {
+        out.push(Binding::StallTorque);
     }
     let s = e.settings;
     let steeper = |a: f64, l: f64| {

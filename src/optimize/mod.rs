@@ -109,10 +109,11 @@ pub enum OptimizeError {
 fn describe(e: &Evaluated) -> String {
     match (&e.figures, &e.refused) {
         (Some(f), _) => format!(
-            "{:.3} m/s, commanded rate {:.0} % of the servo's top speed, peak torque {:.0} % of stall",
+            "{:.3} m/s, commanded rate {:.0} % of the servo's top speed, at the motor's torque \
+             limit {:.0} % of the time",
             f.speed_m_s,
             100.0 * f.command_rate_ratio,
-            100.0 * f.torque_ratio
+            100.0 * f.torque_limited_share
         ),
         (None, Some(why)) => why.clone(),
         (None, None) => "not swum".into(),
@@ -123,7 +124,7 @@ impl OptimizeSpec {
     fn what(&self, goal: Goal) -> String {
         let limits = match self.constraints {
             Constraints::Servo => {
-                "the commanded joint rate within the servo's top speed and the torque within its stall torque"
+                "the commanded joint rate within the servo's top speed, the torque limited by the motor"
             }
             Constraints::None => "a wave the chord fit can follow",
         };

@@ -16,7 +16,7 @@ pub const PRESET_PREFIX: &str = "opt ";
 /// Every candidate, one row each.
 pub fn points_csv(outcome: &OptimizeOutcome) -> String {
     let mut o = String::from(
-        "phase,frequency_hz,tail_amplitude_bl,wavelength_m,envelope_ratio,dt_s,swims,speed_m_s,speed_bl_s,cost_of_transport_j_m,mean_joint_power_w,command_rate_ratio,torque_ratio,feasible,on_front,refused\n",
+        "phase,frequency_hz,tail_amplitude_bl,wavelength_m,envelope_ratio,dt_s,swims,speed_m_s,speed_bl_s,cost_of_transport_j_m,mean_joint_power_w,command_rate_ratio,torque_ratio,torque_limited_share,feasible,on_front,refused\n",
     );
     let on_front = |e: &Evaluated| outcome.front.iter().any(|f| f.settings == e.settings);
     for (phase, e) in &outcome.archive {
@@ -30,16 +30,17 @@ pub fn points_csv(outcome: &OptimizeOutcome) -> String {
             Some(f) => {
                 let _ = write!(
                     o,
-                    "true,{},{},{},{},{},{},",
+                    "true,{},{},{},{},{},{},{},",
                     f.speed_m_s,
                     f.speed_bl_s,
                     f.cost_of_transport_j_m,
                     f.mean_joint_power_w,
                     f.command_rate_ratio,
-                    f.torque_ratio
+                    f.torque_ratio,
+                    f.torque_limited_share
                 );
             }
-            None => o.push_str("false,,,,,,,"),
+            None => o.push_str("false,,,,,,,,"),
         }
         let refused = e.refused.as_deref().unwrap_or("").replace('"', "'");
         let _ = writeln!(

@@ -71,8 +71,12 @@ pub struct SwimReport {
     /// `P`: mean of `sum tau_j q_j'`.
     pub mean_joint_power_w: f64,
     pub peak_joint_torque_n_m: f64,
-    /// Peak torque over the servo's stall torque (above 1: the real servo stalls).
+    /// Peak torque over the servo's stall torque (above 1 with the lag or ideal servo: the
+    /// real servo could not give it).
     pub torque_to_stall_ratio: f64,
+    /// The share of the window a joint was held at the edge of its motor's torque (the
+    /// torque-limited servo; always 0 for the others).
+    pub torque_limited_share: f64,
     pub peak_servo_rate_rad_s: f64,
     /// Peak servo rate over its top speed.
     pub servo_rate_to_max_ratio: f64,
@@ -155,6 +159,7 @@ impl SwimReport {
             mean_joint_power_w: power,
             peak_joint_torque_n_m: peak_torque,
             torque_to_stall_ratio: peak_torque / fish.servo.stall_torque_n_m,
+            torque_limited_share: w.mean(|s| s.torque_limited),
             peak_servo_rate_rad_s: peak_rate,
             servo_rate_to_max_ratio: peak_rate / fish.servo.max_rate_rad_s,
             peak_command_rate_rad_s: peak_command_rate,

@@ -74,7 +74,7 @@ impl RunSpec {
             settings: SwimSettings::defaults(&fish),
             fish,
             hydro: HydroModel::Lighthill,
-            servo: ServoModel::Lag,
+            servo: ServoModel::default(),
             dt_s: 1e-3,
             duration_s: 40.0,
             goal_m: None,

@@ -26,6 +26,8 @@ pub struct StepSample {
     pub joint_rad: [f64; 2],
     pub joint_rate_rad_s: [f64; 2],
     pub joint_torque_n_m: [f64; 2],
+    /// Which joints the torque-limited servo held at the edge of the motor's torque.
+    pub torque_limited: [bool; 2],
     /// `sum tau_j q_j'`.
     pub joint_power_w: f64,
     /// `sum F . v` of the water's forces.
@@ -147,6 +149,7 @@ impl Simulation {
             joint_rad: e.joint_rad,
             joint_rate_rad_s: e.joint_rate_rad_s,
             joint_torque_n_m: torque,
+            torque_limited: e.torque_limited,
             joint_power_w: torque[0] * e.joint_rate_rad_s[0] + torque[1] * e.joint_rate_rad_s[1],
             external_power_w: e.loads.power_w,
             lighthill_force_n: e.loads.lighthill_force_n,

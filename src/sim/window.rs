@@ -37,6 +37,9 @@ pub struct WindowSample {
     /// The larger `|q_jc'|`: what the gait asks of the servos (the lag servo's own rate never
     /// reaches its top speed, so this is what tells whether it can follow).
     pub peak_command_rate_rad_s: f64,
+    /// 1 while a joint is held at the edge of its motor's torque, else 0 (its mean over the
+    /// window is the share of the time the torque limits the gait).
+    pub torque_limited: f64,
 }
 
 impl From<&StepSample> for WindowSample {
@@ -56,6 +59,11 @@ impl From<&StepSample> for WindowSample {
             peak_command_rate_rad_s: s.joint_command_rate_rad_s[0]
                 .abs()
                 .max(s.joint_command_rate_rad_s[1].abs()),
+            torque_limited: if s.torque_limited[0] || s.torque_limited[1] {
+                1.0
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -78,6 +86,7 @@ impl WindowSample {
             peak_torque_n_m: l(a.peak_torque_n_m, b.peak_torque_n_m),
             peak_rate_rad_s: l(a.peak_rate_rad_s, b.peak_rate_rad_s),
             peak_command_rate_rad_s: l(a.peak_command_rate_rad_s, b.peak_command_rate_rad_s),
+            torque_limited: l(a.torque_limited, b.torque_limited),
         }
     }
 }

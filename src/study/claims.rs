@@ -188,9 +188,15 @@ fn speeds(points: &Points) -> Vec<(f64, f64)> {
 
 fn speed_against_tbf(_: &StudyResults, points: &Points) -> (Verdict, String) {
     let (verdict, mut evidence) = rises_then_falls(&speeds(points), "speed", "Hz");
-    if let Some((_, m)) = points.last() {
+    let peak = points
+        .iter()
+        .max_by(|a, b| a.1.speed_bl_s.total_cmp(&b.1.speed_bl_s));
+    if let (Some((_, p)), Some((_, m))) = (peak, points.last()) {
         evidence += &format!(
-            "; at {} Hz the servos run at {:.0} % of their top speed",
+            "; the motors are at their torque limit {:.0} % of the time at the peak and {:.0} % at \
+             {} Hz, where the servos run at {:.0} % of their top speed",
+            100.0 * p.torque_limited_share,
+            100.0 * m.torque_limited_share,
             m.gait.frequency_hz,
             100.0 * m.servo_rate_ratio
         );
@@ -227,10 +233,16 @@ fn yaw_against_tbf(_: &StudyResults, points: &Points) -> (Verdict, String) {
     let rho = correlation(&pts);
     let (first, last) = (pts[0], pts[pts.len() - 1]);
     let (px, py, _) = peak(&pts).unwrap_or_default();
+    let (mx, my) = pts
+        .iter()
+        .copied()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or_default();
     (
         by_correlation(rho),
         format!(
-            "yaw amplitude {:.2} deg at {} Hz, {py:.2} deg at {px} Hz, {:.2} deg at {} Hz; correlation with TBF {rho:+.2}",
+            "yaw amplitude {:.2} deg at {} Hz and {:.2} deg at {} Hz; largest {py:.2} deg at {px} Hz, \
+             smallest {my:.2} deg at {mx} Hz; correlation with TBF {rho:+.2}",
             first.1, first.0, last.1, last.0
         ),
     )

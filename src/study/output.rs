@@ -21,7 +21,7 @@ fn opt(v: Option<f64>) -> String {
 
 pub fn table_csv(rows: &[Row], x_name: &str) -> String {
     let mut o = format!(
-        "curve,swept_{x_name},frequency_hz,tail_amplitude_bl,wavelength_m,envelope_ratio,speed_m_s,speed_bl_s,yaw_amplitude_deg,strouhal,lighthill_efficiency,froude_efficiency,cost_of_transport_j_m,servo_rate_ratio,peak_torque_n_m,note\n"
+        "curve,swept_{x_name},frequency_hz,tail_amplitude_bl,wavelength_m,envelope_ratio,speed_m_s,speed_bl_s,yaw_amplitude_deg,strouhal,lighthill_efficiency,froude_efficiency,cost_of_transport_j_m,servo_rate_ratio,peak_torque_n_m,torque_limited_share,note\n"
     );
     for r in rows {
         let _ = write!(o, "{},{}", csv_field(&r.curve), r.x);
@@ -29,7 +29,7 @@ pub fn table_csv(rows: &[Row], x_name: &str) -> String {
             Some(m) => {
                 let _ = write!(
                     o,
-                    ",{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    ",{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     m.gait.frequency_hz,
                     m.gait.tail_amplitude_bl,
                     m.gait.wavelength_m,
@@ -42,10 +42,11 @@ pub fn table_csv(rows: &[Row], x_name: &str) -> String {
                     opt(m.froude_efficiency),
                     opt(m.cost_of_transport_j_m),
                     m.servo_rate_ratio,
-                    m.peak_torque_n_m
+                    m.peak_torque_n_m,
+                    m.torque_limited_share
                 );
             }
-            None => o.push_str(",,,,,,,,,,,,,"),
+            None => o.push_str(",,,,,,,,,,,,,,"),
         }
         let _ = writeln!(o, ",{}", csv_field(r.note.as_deref().unwrap_or("")));
     }

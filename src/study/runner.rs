@@ -24,6 +24,8 @@ pub struct PointMetrics {
     /// Peak servo rate over the servo's top speed (1 = saturated).
     pub servo_rate_ratio: f64,
     pub peak_torque_n_m: f64,
+    /// The share of the window a joint is held at its motor's torque limit.
+    pub torque_limited_share: f64,
 }
 
 /// One row of a study's table.
@@ -93,6 +95,7 @@ fn metrics(s: &SwimSettings, out: &RunOutcome) -> Option<PointMetrics> {
         cost_of_transport_j_m: w.cost_of_transport_j_m,
         servo_rate_ratio: w.servo_rate_to_max_ratio,
         peak_torque_n_m: w.peak_joint_torque_n_m,
+        torque_limited_share: w.torque_limited_share,
     })
 }
 

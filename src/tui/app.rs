@@ -582,7 +582,12 @@ impl App {
             }
             if let Some(p) = &tel.physics {
                 let torque = p.joint_torque_n_m[j].abs();
-                if torque > fish.servo.stall_torque_n_m {
+                if p.torque_limited[j] {
+                    out.push(format!(
+                        "joint {}: at its motor's torque limit ({torque:.2} N m), behind its command",
+                        j + 1
+                    ));
+                } else if torque > fish.servo.stall_torque_n_m {
                     out.push(format!(
                         "joint {}: torque {torque:.2} N m over stall {:.2}",
                         j + 1,

@@ -42,7 +42,7 @@ pub fn film(fish: &Fish, scene: &Scene) -> Result<Vec<TruthSample>, crate::model
     let frame_s = 1.0 / scene.fps;
     let dt = batch_dt_within_tick_s(fish, &settings, frame_s);
     let steps_per_frame = (frame_s / dt).round().max(1.0) as u64;
-    let model = FishModel::new(fish.clone(), HydroModel::Lighthill, ServoModel::Lag);
+    let model = FishModel::new(fish.clone(), HydroModel::Lighthill, ServoModel::default());
     let mut sim = Simulation::new(model, settings.shape(), dt)?;
     let steering = match scene.manoeuvre {
         Manoeuvre::Turning { steering_rad } => steering_rad,

@@ -16,6 +16,30 @@ pub fn simulation(fish: Fish, hydro: HydroModel, servo: ServoModel, dt_s: f64) -
     Simulation::new(FishModel::new(fish, hydro, servo), settings.shape(), dt_s).unwrap()
 }
 
+/// `f` of each of `items`, one thread each (runs of the model are independent and CPU-bound).
+pub fn in_parallel<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    std::thread::scope(|scope| {
+        let f = &f;
+        let handles: Vec<_> = items.iter().map(|x| scope.spawn(move || f(x))).collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    })
+}
+
+/// The fish's default gait with another TBF (Hz), tail amplitude (BL) and wavelength (m).
+pub fn gait_at(
+    fish: &Fish,
+    frequency_hz: f64,
+    amplitude_bl: f64,
+    wavelength_m: f64,
+) -> SwimSettings {
+    SwimSettings {
+        frequency_hz,
+        tail_amplitude_bl: amplitude_bl,
+        wavelength_m,
+        ..SwimSettings::defaults(fish)
+    }
+}
+
 pub fn inputs(frequency_hz: f64, bias_command_rad: f64) -> StepInputs {
     StepInputs::gait(frequency_hz, bias_command_rad)
 }

@@ -23,7 +23,7 @@ impl Predictor {
         fish: crate::model::Fish,
         start: &SwimSettings,
     ) -> Result<Self, crate::model::gait::GaitError> {
-        let model = FishModel::new(fish, HydroModel::Lighthill, ServoModel::Lag);
+        let model = FishModel::new(fish, HydroModel::Lighthill, ServoModel::default());
         Ok(Self {
             sim: Simulation::new(model, start.shape(), PREDICTOR_DT_S)?,
             last_rad: None,
