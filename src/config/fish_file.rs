@@ -69,6 +69,8 @@ struct RawWater {
     density_kg_m3: Num,
     tangential_drag_coefficient: Num,
     normal_drag_coefficient: Num,
+    added_mass_scale: Option<Num>,
+    lighthill_force_scale: Option<Num>,
 }
 
 #[derive(Deserialize)]
@@ -249,6 +251,8 @@ pub struct PhysicalRanges {
     pub density_kg_m3: (f64, f64),
     /// `C_t` and `C_n`.
     pub drag_coefficient: (f64, f64),
+    /// `C_a` and `C_L`, the scales on the added mass and on Lighthill's tail force.
+    pub hydro_scale: (f64, f64),
     /// The servo lag's time constant.
     pub servo_time_constant_s: (f64, f64),
     /// The servo's top speed.
@@ -277,6 +281,7 @@ pub const PHYSICAL_RANGES: PhysicalRanges = PhysicalRanges {
     fin_span_m: (0.0, 1.5),
     density_kg_m3: (0.0, 2000.0),
     drag_coefficient: (0.0, 10.0),
+    hydro_scale: (0.0, 5.0),
     servo_time_constant_s: (0.001, 1.0),
     servo_max_rate_rad_s: (0.1, 100.0),
     stall_torque_n_m: (0.001, 1000.0),
@@ -521,6 +526,17 @@ impl Checker<'_> {
                 "(dimensionless)",
             )
         };
+        // Absent: the theory's own value, 1.
+        let scale = |key: &str, v: &Option<Num>| match v {
+            None => Ok(1.0),
+            Some(v) => c.within(
+                key,
+                v,
+                r.hydro_scale.0,
+                r.hydro_scale.1,
+                "(dimensionless; 1 is the theory's value)",
+            ),
+        };
         Ok(Fluid {
             density_kg_m3: c.within(
                 "water.density_kg_m3",
@@ -534,6 +550,8 @@ impl Checker<'_> {
                 &w.tangential_drag_coefficient,
             )?,
             normal_drag: drag("water.normal_drag_coefficient", &w.normal_drag_coefficient)?,
+            added_mass_scale: scale("water.added_mass_scale", &w.added_mass_scale)?,
+            lighthill_scale: scale("water.lighthill_force_scale", &w.lighthill_force_scale)?,
         })
     }
 

@@ -37,6 +37,11 @@ pub struct Fluid {
     pub tangential_drag: f64,
     /// Normal (cross-flow) coefficient `C_n`.
     pub normal_drag: f64,
+    /// `C_a`, the scale on the links' sideways added mass `mu_i` (1: the strip theory's
+    /// flat plate; fitted by `robofish identify`).
+    pub added_mass_scale: f64,
+    /// `C_L`, the scale on Lighthill's reactive tail force (1: the slender-body theory's).
+    pub lighthill_scale: f64,
 }
 
 /// The joint servos (both the same model, HS-5646WP on the prototype).
@@ -111,6 +116,8 @@ impl Fish {
                 density_kg_m3: 1000.0,
                 tangential_drag: 0.03,
                 normal_drag: 1.5,
+                added_mass_scale: 1.0,
+                lighthill_scale: 1.0,
             },
             servo: ServoSpec {
                 time_constant_s: 0.02,
@@ -148,10 +155,16 @@ impl Fish {
         self.links.iter().map(|l| l.mass_kg).sum()
     }
 
-    /// Sideways added mass of link `i`, `mu_i = (pi/4) rho d_i^2 l_i`.
+    /// Sideways added mass of link `i`, `mu_i = C_a (pi/4) rho d_i^2 l_i`.
     pub fn added_mass_kg(&self, i: usize) -> f64 {
         let l = &self.links[i];
-        0.25 * PI * self.fluid.density_kg_m3 * l.depth_m * l.depth_m * l.length_m
+        self.fluid.added_mass_scale
+            * 0.25
+            * PI
+            * self.fluid.density_kg_m3
+            * l.depth_m
+            * l.depth_m
+            * l.length_m
     }
 
     /// Yaw inertia with the added mass's share, `J_i + mu_i l_i^2 / 12`.

@@ -49,7 +49,7 @@ pub struct DragConstants {
     normal_segment_kg_per_m: [f64; 3],
     /// Segment midpoints' offsets along `e_i` from the centre of mass.
     segment_offsets_m: [[f64; 4]; 3],
-    /// `m_L = (pi/4) rho s^2`.
+    /// `C_L m_L`, `m_L = (pi/4) rho s^2`: the Lighthill force's factor.
     trailing_edge_kg_per_m: f64,
 }
 
@@ -71,7 +71,8 @@ impl DragConstants {
                 let l = fish.links[i].length_m;
                 [-3.0, -1.0, 1.0, 3.0].map(|k| k * l / 8.0)
             }),
-            trailing_edge_kg_per_m: fish.trailing_edge_added_mass_kg_per_m(),
+            trailing_edge_kg_per_m: fish.fluid.lighthill_scale
+                * fish.trailing_edge_added_mass_kg_per_m(),
         }
     }
 }
