@@ -16,13 +16,15 @@
 //! 5. [`live`]: the [`live::Stepper`] that advances a tick, and the real-time control loop;
 //!    [`optimize`]: the best gait under the servos' limits, searched on the simulator;
 //!    [`tracks`]: the trackers' files (TRex, idtracker.ai, DeepLabCut, ...) on the tank's floor.
-//! 6. [`tui`]: the live interface (state + update + view).
+//! 6. [`tui`]: the live interface (state + update + view); [`identify`]: the simulator fitted
+//!    to a measured fish from its runs (the tracks, the recordings, the model).
 //! 7. [`cli`]: the command line.
 
 pub mod backends;
 pub mod cli;
 pub mod config;
 pub mod control;
+pub mod identify;
 pub mod live;
 pub mod model;
 pub mod optimize;

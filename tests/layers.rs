@@ -21,6 +21,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("optimize", 5),
     ("tracks", 5),
     ("tui", 6),
+    ("identify", 6),
     ("cli", 7),
 ];
 

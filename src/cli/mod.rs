@@ -3,6 +3,7 @@
 pub mod args;
 pub mod camera_args;
 pub mod camera_cmd;
+pub mod identify_cmd;
 pub mod kinematics_cmd;
 pub mod optimize_cmd;
 pub mod output;
@@ -57,6 +58,9 @@ pub enum Command {
     Track(track_cmd::TrackArgs),
     /// The body wave a fish swam, from a track of three or more points along its midline.
     Kinematics(kinematics_cmd::KinematicsArgs),
+    /// Fit the simulator's coefficients to this fish from its measured runs, with their
+    /// uncertainty; `identify plan` writes the profile that pins them.
+    Identify(identify_cmd::IdentifyArgs),
 }
 
 /// An error in what the user asked for: reported with exit code 2, like clap's own.
@@ -80,6 +84,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Camera(args)) => camera_cmd::run(args),
         Some(Command::Track(args)) => track_cmd::run(args),
         Some(Command::Kinematics(args)) => kinematics_cmd::run(args),
+        Some(Command::Identify(args)) => identify_cmd::run(args),
         None => run(Cli::parse_from(["robofish", "sim"])),
     }
 }

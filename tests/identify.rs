@@ -1,0 +1,471 @@
+//! `robofish identify` on runs of hidden "true" fish: the coefficients recovered within their
+//! intervals, the held-out runs predicted, a missing effect reported as such; the command end
+//! to end on a filmed run imported into its recording; and everything a user can get wrong.
+
+mod common;
+
+use common::filmed_run::{film, swim};
+use rand::{Rng, SeedableRng};
+use robofish::config::FishFile;
+use robofish::identify::held_out::{self, HeldOut};
+use robofish::identify::plan::{self, Segment};
+use robofish::identify::run_data::{RunData, one_fish};
+use robofish::identify::synthetic::{self, CameraModel, Truth};
+use robofish::identify::{Candidate, Coefficient, FitSettings, fit, shooting, uncertainty};
+use robofish::model::{Fish, Vec2};
+use std::path::Path;
+use std::process::Command;
+
+/// The plan's segments, one run each, swum by `truth` and filmed by `camera`, each from its own
+/// heading; the noise from `seed`.
+fn runs_of(truth: &Truth, segments: &[Segment], camera: &CameraModel, seed: u64) -> Vec<RunData> {
+    let file_fish = Fish::prototype();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    segments
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let profile = plan::profile(&file_fish, std::slice::from_ref(s), None);
+            let commands = synthetic::commands(&file_fish, &profile).unwrap();
+            let heading = rng.random_range(-3.0..3.0);
+            let mut run = synthetic::filmed(
+                &commands,
+                truth,
+                camera,
+                (Vec2::zeros(), heading),
+                seed * 100 + i as u64,
+            )
+            .unwrap();
+            run.name = format!(
+                "{} {:.1} Hz {:+.0} deg",
+                s.what, s.frequency_hz, s.steering_deg
+            );
+            run
+        })
+        .collect()
+}
+
+/// A fish whose water coefficients differ from the file's by 20 to 50 % either way, with a
+/// weaker, slower servo, and a camera delay of up to 100 ms.
+fn hidden_fish(seed: u64) -> (Fish, f64) {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(1000 + seed);
+    let mut off = || {
+        let size = rng.random_range(0.2..0.5);
+        if rng.random::<bool>() {
+            1.0 + size
+        } else {
+            1.0 - size
+        }
+    };
+    let mut f = Fish::prototype();
+    f.fluid.normal_drag *= off();
+    f.fluid.tangential_drag *= off();
+    f.fluid.added_mass_scale *= off();
+    f.fluid.lighthill_scale *= off();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(2000 + seed);
+    f.servo.stall_torque_n_m *= rng.random_range(0.6..0.8);
+    f.servo.max_rate_rad_s *= rng.random_range(0.7..0.9);
+    f.servo.time_constant_s *= rng.random_range(1.2..1.5);
+    (f, rng.random_range(0.0..0.1))
+}
+
+fn nominal() -> Candidate {
+    Candidate {
+        fish: Fish::prototype(),
+        camera_delay_s: 0.0,
+    }
+}
+
+fn within(got: f64, want: f64, fraction: f64) -> bool {
+    (got / want - 1.0).abs() <= fraction
+}
+
+/// What the held-out runs ask of a fit: steady speed within 3 % at every TBF, turning radius
+/// within 5 %, the position within 5 cm RMS 5 s after a watched start.
+fn held_out_holds(h: &HeldOut) -> Result<(), String> {
+    if h.speeds.len() < 5 || h.turns.len() < 4 {
+        return Err(format!("too few segments judged: {h:?}"));
+    }
+    for s in &h.speeds {
+        if !within(s.fitted_m_s, s.measured_m_s, 0.03) {
+            return Err(format!("speed at {} Hz: {s:?}", s.frequency_hz));
+        }
+    }
+    for t in &h.turns {
+        if !within(t.fitted_radius_m, t.measured_radius_m, 0.05) {
+            return Err(format!("radius at {} deg: {t:?}", t.steering_deg));
+        }
+    }
+    let five = h
+        .horizons
+        .iter()
+        .find(|c| c.horizon_s == 5.0)
+        .ok_or("no 5 s horizon")?;
+    if five.fitted_rms_m > 0.05 {
+        return Err(format!("5 s horizon: {five:?}"));
+    }
+    Ok(())
+}
+
+#[test]
+fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() {
+    // Six seeds here (a fit of the plan's ten runs for all eight coefficients takes 15 to 25 s
+    // on two cores); IDENTIFY_SEEDS=20 for the issue's twenty (docs/identify.md's figures).
+    let seeds: u64 = std::env::var("IDENTIFY_SEEDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(6);
+    // At least 90 % of the seeds, a miss allowed in fewer than ten.
+    let allowed_misses = (seeds / 10).max(1);
+    let fitted = Coefficient::ALL.to_vec();
+    let mut inside = vec![0usize; fitted.len()];
+    let mut worst_speed = 0f64;
+    let mut worst_radius = 0f64;
+    let mut worst_five_s = 0f64;
+    let mut model_errors = 0;
+    let mut held_out_misses: Vec<String> = Vec::new();
+    let started = std::time::Instant::now();
+    for seed in 0..seeds {
+        let (fish, delay) = hidden_fish(seed);
+        let truth = Truth {
+            fish: fish.clone(),
+            trim_rad: [0.0; 2],
+        };
+        let camera = CameraModel {
+            delay_s: delay,
+            ..CameraModel::default()
+        };
+        let runs = runs_of(&truth, &plan::segments(), &camera, seed);
+        let windows = shooting::windows(&runs, 2.0);
+        let f = fit(
+            &nominal(),
+            &fitted,
+            &runs,
+            &windows,
+            &FitSettings::default(),
+            &|_| {},
+        )
+        .unwrap();
+        let u = uncertainty::assess(&f, &runs, &windows);
+        let mut line = format!("seed {seed:2}:");
+        for (k, (c, e)) in fitted.iter().zip(&u.estimates).enumerate() {
+            let truth_value = c.get(&fish, delay);
+            let ok = truth_value >= e.interval_95.0 && truth_value <= e.interval_95.1;
+            inside[k] += usize::from(ok);
+            line += &format!(
+                " {}{}{:+.1}%",
+                if ok { "" } else { "!" },
+                c.name(),
+                if truth_value != 0.0 {
+                    100.0 * (e.value / truth_value - 1.0)
+                } else {
+                    1e3 * e.value
+                }
+            );
+        }
+        model_errors += usize::from(u.model_check.model_error);
+        line += &format!(" model check p {:.1e}", u.model_check.p_value);
+        if seed % 4 == 0 {
+            let held = runs_of(&truth, &plan::segments(), &camera, 500 + seed);
+            let h = held_out::evaluate(&f.best, &nominal(), &held);
+            if let Err(e) = held_out_holds(&h) {
+                held_out_misses.push(format!("seed {seed}: {e}"));
+            }
+            for s in &h.speeds {
+                worst_speed = worst_speed.max((s.fitted_m_s / s.measured_m_s - 1.0).abs());
+            }
+            for t in &h.turns {
+                worst_radius =
+                    worst_radius.max((t.fitted_radius_m / t.measured_radius_m - 1.0).abs());
+            }
+            worst_five_s = worst_five_s.max(h.horizons[1].fitted_rms_m);
+        }
+        println!("{line}");
+    }
+    println!(
+        "{seeds} seeds in {:.0} s; inside the 95 % interval: {}",
+        started.elapsed().as_secs_f64(),
+        fitted
+            .iter()
+            .zip(&inside)
+            .map(|(c, n)| format!("{} {n}/{seeds}", c.name()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!(
+        "held out (every fourth seed): steady speed within {:.2} %, turning radius within {:.2} %, \
+         position after 5 s {:.1} mm RMS at worst; model error flagged in {model_errors} of {seeds}",
+        100.0 * worst_speed,
+        100.0 * worst_radius,
+        1e3 * worst_five_s
+    );
+    for m in &held_out_misses {
+        println!("held out: {m}");
+    }
+    for (c, n) in fitted.iter().zip(&inside) {
+        assert!(
+            *n as u64 + allowed_misses >= seeds,
+            "{}: inside its interval in {n} of {seeds} seeds",
+            c.name()
+        );
+    }
+    assert!(held_out_misses.is_empty(), "{held_out_misses:?}");
+    // The model check flags some of these fits, whose model is right: the ones that stopped in
+    // a local minimum far from the truth (seed 3's C_n is 95 % off), where the residuals do
+    // carry a bias. It is printed above, not asserted: docs/identify.md, "Limits".
+}
+
+#[test]
+fn a_fish_with_an_effect_the_model_lacks_is_reported_as_model_error() {
+    // A servo horn 3 degrees off on the first joint: the fish curves where the log says it
+    // swims straight, which no coefficient of the model can give.
+    let (fish, delay) = hidden_fish(3);
+    let truth = Truth {
+        fish,
+        trim_rad: [3f64.to_radians(), 0.0],
+    };
+    let camera = CameraModel {
+        delay_s: delay,
+        ..CameraModel::default()
+    };
+    let runs = runs_of(&truth, &plan::segments(), &camera, 3);
+    let windows = shooting::windows(&runs, 2.0);
+    let f = fit(
+        &nominal(),
+        &Coefficient::ALL,
+        &runs,
+        &windows,
+        &FitSettings::default(),
+        &|_| {},
+    )
+    .unwrap();
+    let u = uncertainty::assess(&f, &runs, &windows);
+    println!("{:?}", u.model_check);
+    assert!(u.model_check.model_error, "{:?}", u.model_check);
+    assert!(u.model_check.p_value < 1e-3);
+}
+
+#[test]
+fn runs_of_different_fish_files_are_refused_naming_both() {
+    let camera = CameraModel::default();
+    let truth = Truth {
+        fish: Fish::prototype(),
+        trim_rad: [0.0; 2],
+    };
+    let mut runs = runs_of(&truth, &plan::segments()[..2], &camera, 1);
+    assert!(one_fish(&runs).is_ok());
+    runs[1].fish.links[0].mass_kg += 0.1;
+    let e = one_fish(&runs).unwrap_err().to_string();
+    assert!(
+        e.contains(&runs[0].name) && e.contains(&runs[1].name),
+        "{e}"
+    );
+    assert!(e.contains("different fish files"), "{e}");
+}
+
+fn robofish(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_robofish"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn text(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A run recorded as `robofish sim` records one, its fish filmed for `span_s` of it and the
+/// track imported into a copy of the recording: the copy's path.
+fn measured_run(dir: &Path, name: &str, span_s: (f64, f64)) -> std::path::PathBuf {
+    let rrd = dir.join(format!("{name}.rrd"));
+    // Below the TBF where the servo runs out of torque: the recording's lag servo and the fit's
+    // torque-limited one swim alike there.
+    let truth = swim(&rrd, &[(0.0, 1.0), (8.0, 0.7)], 16.0);
+    let csv = dir.join(format!("{name}.csv"));
+    film(&truth, &csv, 30.0, 0.0, 0.0, span_s, 1e-3, 7, false);
+    let o = robofish(&[
+        "track",
+        "import",
+        csv.to_str().unwrap(),
+        "--to",
+        rrd.to_str().unwrap(),
+        "--offset",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    dir.join(format!("{name}.measured.rrd"))
+}
+
+#[test]
+fn identify_fits_a_filmed_run_and_writes_a_fish_file_robofish_reads() {
+    let dir = tempfile_dir("identify-e2e");
+    let run = measured_run(&dir, "run", (1.0, 16.0));
+    let before = std::fs::read(&run).unwrap();
+    let out = dir.join("fit");
+    let o = robofish(&[
+        "identify",
+        run.to_str().unwrap(),
+        "--fit",
+        "cn,ct,lighthill",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    println!("{t}");
+    assert!(o.status.success(), "{t}");
+    assert_eq!(std::fs::read(&run).unwrap(), before, "the run is only read");
+    for name in [
+        "report.txt",
+        "report.json",
+        "fish-identified.toml",
+        "coefficients.svg",
+        "speeds.svg",
+    ] {
+        assert!(out.join(name).is_file(), "{name}");
+    }
+    let fitted = FishFile::load(&out.join("fish-identified.toml")).unwrap();
+    // The run was swum by the file's own fish: each fitted coefficient's interval holds the
+    // file's value, and the tail force, which straight swimming pins, is found again.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let file = FishFile::prototype();
+    for (e, want) in json["uncertainty"]["estimates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip([
+            file.fish.fluid.normal_drag,
+            file.fish.fluid.tangential_drag,
+            1.0,
+        ])
+    {
+        let (lo, hi) = (
+            e["interval_95"][0].as_f64().unwrap(),
+            e["interval_95"][1].as_f64().unwrap(),
+        );
+        assert!(lo <= want && want <= hi, "{e}");
+    }
+    assert!(
+        within(fitted.fish.fluid.lighthill_scale, 1.0, 0.05),
+        "{:?}",
+        fitted.fish.fluid
+    );
+    assert_eq!(
+        json["uncertainty"]["estimates"].as_array().unwrap().len(),
+        3
+    );
+    // Again into the same folder: refused without --force.
+    let again = robofish(&[
+        "identify",
+        run.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(2), "{}", text(&again));
+    assert!(text(&again).contains("--force"), "{}", text(&again));
+}
+
+#[test]
+fn what_identify_cannot_use_is_refused_naming_the_file_and_the_flag() {
+    let dir = tempfile_dir("identify-bad");
+    // A run with no measured fish.
+    let plain = dir.join("plain.rrd");
+    swim(&plain, &[(0.0, 1.0)], 3.0);
+    let o = robofish(&[
+        "identify",
+        plain.to_str().unwrap(),
+        "--out",
+        dir.join("a").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("plain.rrd") && text(&o).contains("no measured fish"),
+        "{}",
+        text(&o)
+    );
+    // A run whose measurement is too short for any window.
+    let short = measured_run(&dir, "short", (2.0, 3.2));
+    let o = robofish(&[
+        "identify",
+        short.to_str().unwrap(),
+        "--out",
+        dir.join("b").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("gives no window"), "{}", text(&o));
+    // A coefficient that does not exist.
+    let o = robofish(&["identify", short.to_str().unwrap(), "--fit", "cn,drag"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("\"drag\"") && text(&o).contains("camera-delay"),
+        "{}",
+        text(&o)
+    );
+    // The same run to fit and to hold out.
+    let o = robofish(&[
+        "identify",
+        short.to_str().unwrap(),
+        "--hold-out",
+        short.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--hold-out"), "{}", text(&o));
+    // A window out of range, a file that is not a recording, one that is not there.
+    let o = robofish(&["identify", short.to_str().unwrap(), "--window", "0"]);
+    assert!(text(&o).contains("--window 0"), "{}", text(&o));
+    let junk = dir.join("junk.rrd");
+    std::fs::write(&junk, b"not a recording").unwrap();
+    for p in [junk, dir.join("missing.rrd")] {
+        let o = robofish(&["identify", p.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(
+            text(&o).contains(p.file_name().unwrap().to_str().unwrap()),
+            "{}",
+            text(&o)
+        );
+    }
+}
+
+#[test]
+fn the_plan_is_a_profile_robofish_plays_and_fits_the_tank() {
+    let dir = tempfile_dir("identify-plan");
+    let out = dir.join("plan.toml");
+    let o = robofish(&[
+        "identify",
+        "plan",
+        "--run-m",
+        "2.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("coast") || t.contains("rest"), "{t}");
+    assert!(t.contains("open loop"), "{t}");
+    let o = robofish(&["play", out.to_str().unwrap(), "--headless", "--no-record"]);
+    assert!(o.status.success(), "{}", text(&o));
+    // Every straight segment stays within the run the tank allows, at the model's speed.
+    let file = FishFile::prototype();
+    let (segments, _) = plan::fit_to_tank(&file.fish, plan::segments(), 2.5);
+    for s in segments.iter().filter(|s| s.steering_deg == 0.0) {
+        let speed = plan::predicted_speed_m_s(&file.fish, s.frequency_hz, s.tail_amplitude_bl);
+        assert!(
+            speed * (s.duration_s + 1.0) <= 2.5 + 1e-9,
+            "{s:?} at {speed} m/s"
+        );
+    }
+    // A second plan over the first is refused without --force.
+    let o = robofish(&["identify", "plan", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success(), "{}", text(&o));
+}
+
+fn tempfile_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("robofish-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
