@@ -397,6 +397,43 @@ fn what_identify_cannot_use_is_refused_naming_the_file_and_the_flag() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("gives no window"), "{}", text(&o));
+    // robofish's own camera track imported into a run: no heading of the head in it.
+    let run = dir.join("cam.rrd");
+    let truth = swim(&run, &[(0.0, 1.0)], 6.0);
+    let mut csv = String::from(
+        "frame,time_s,found,head_x_m,head_y_m,heading_rad,tail_x_m,tail_y_m,\
+         tail_heading_rad,bend_rad,head_tag_margin,tail_tag_margin,lost\n",
+    );
+    for k in 0..150 {
+        let t = k as f64 / 30.0;
+        let o = truth.outline_at(t);
+        let head = (o[0] + o[1]) / 2.0;
+        let tail = (o[2] + o[3]) / 2.0;
+        csv += &format!(
+            "{k},{t:.6},1,{:.6},{:.6},0,{:.6},{:.6},,,100,100,\n",
+            head.x, head.y, tail.x, tail.y
+        );
+    }
+    let cam_csv = dir.join("cam-track.csv");
+    std::fs::write(&cam_csv, csv).unwrap();
+    let o = robofish(&[
+        "track",
+        "import",
+        cam_csv.to_str().unwrap(),
+        "--to",
+        run.to_str().unwrap(),
+        "--offset",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let cam = dir.join("cam.measured.rrd");
+    let o = robofish(&["identify", cam.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("cam.measured.rrd") && text(&o).contains("not its heading"),
+        "{}",
+        text(&o)
+    );
     // A coefficient that does not exist.
     let o = robofish(&["identify", short.to_str().unwrap(), "--fit", "cn,drag"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));

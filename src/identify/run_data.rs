@@ -66,6 +66,13 @@ pub enum RunDataError {
     )]
     DifferentFish { first: String, other: String },
     #[error(
+        "{path}: the imported track is a robofish camera track (the head's and the tail's \
+         centres), which keeps the head's centre but not its heading; identify needs both: \
+         record the run with the camera in the session (`robofish tank --camera`), or import a \
+         track whose first two points are the nose and a point on the head's axis"
+    )]
+    CameraTrackWithoutHeading { path: PathBuf },
+    #[error(
         "{path}: the imported track has {points} point(s); the head's heading needs two on the \
          head, the first two of the track"
     )]
@@ -227,6 +234,13 @@ fn measured_poses(log: &RunLog, head_length_m: f64) -> Result<Vec<PoseSample>, R
             }
         }
     } else if let Some(track) = log.imported_track() {
+        if track.point_names.first().map(String::as_str) == Some("head")
+            && track.point_names.get(1).map(String::as_str) == Some("tail")
+        {
+            return Err(RunDataError::CameraTrackWithoutHeading {
+                path: log.path.clone(),
+            });
+        }
         if track.point_names.len() < 2 {
             return Err(RunDataError::TrackTooThin {
                 path: log.path.clone(),
