@@ -238,7 +238,7 @@ impl GaitArgs {
         self.check_dt(
             dt,
             hi,
-            "at most a tenth of the servo's and the steering's time constants",
+            "at most a tenth of the servo's and the steering's time constants and of the motor's",
         )
     }
 

@@ -304,12 +304,28 @@ pub use crate::model::settings::{
     MAX_ENVELOPE_RATIO, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ, OperatorLimits, WAVELENGTH_RANGE_M,
 };
 
-/// The largest step the fish's own time constants allow: the servo's and the steering's lags.
+/// The largest step the fish's own time constants allow: the servo's and the steering's lags,
+/// and the motor's own time scale ([`motor_time_scale_s`]).
 pub fn max_dt_s(fish: &Fish) -> f64 {
     fish.servo
         .time_constant_s
         .min(fish.steering.time_constant_s)
+        .min(motor_time_scale_s(fish))
         / STEPS_PER_TIME_CONSTANT
+}
+
+/// How fast the torque-limited servo's motor changes a joint's speed where it holds the joint
+/// at the edge of its speed-torque line: the torque there falls by the stall torque over the
+/// no-load speed for each rad/s, so the joint's speed settles with the time constant
+/// `J w_max / tau_stall`, `J` the joint's inertia. A strong motor on a light link is fast,
+/// and a step that does not resolve it makes RK4 diverge. `J` is taken as half the lightest
+/// link's yaw inertia with its added mass (a joint between two free links moves against
+/// their reduced inertia), which errs on the short side.
+pub fn motor_time_scale_s(fish: &Fish) -> f64 {
+    let lightest = (0..3)
+        .map(|i| fish.augmented_inertia_kg_m2(i))
+        .fold(f64::INFINITY, f64::min);
+    0.5 * lightest * fish.servo.max_rate_rad_s / fish.servo.stall_torque_n_m
 }
 
 /// The shortest time scale of a link's sideways motion in the water, and which link: its mass
@@ -630,7 +646,8 @@ impl Checker<'_> {
             |x| (r.dt_s.0..=r.dt_s.1.min(max_dt)).contains(&x),
             &format!(
                 "it must be from {} to {} seconds, and at most a tenth of the servo's and the \
-                 steering's time constants ({} s here)",
+                 steering's time constants and of the motor's (joint inertia times no-load \
+                 speed over stall torque) ({} s here)",
                 r.dt_s.0, r.dt_s.1, max_dt
             ),
         )

@@ -39,6 +39,7 @@ pub fn batch_dt_s(fish: &Fish, settings: &SwimSettings) -> f64 {
         .servo
         .time_constant_s
         .min(fish.steering.time_constant_s)
+        .min(crate::config::fish_file::motor_time_scale_s(fish))
         .min(drag_s);
     let per_period_s = 1.0 / (settings.frequency_hz.max(1e-3) * BATCH_STEPS_PER_PERIOD);
     per_period_s.min(fastest_s * BATCH_STEP_PER_TIME_CONSTANT)
