@@ -196,23 +196,33 @@ fn physics_that_cannot_be_right_is_refused_with_file_and_key() {
 #[test]
 fn a_light_link_in_dense_water_that_the_step_cannot_follow_is_refused() {
     // Each value is within its own range; together they make a stiff fish: a tail of 10 g in
-    // water twice as dense, with ten times the drag.
+    // water twice as dense, with ten times the drag. Its servo is weak enough (20 mN m) that
+    // the motor's own time scale (14 ms) is not what refuses it.
     let mut text = PROTOTYPE.to_string();
     for (table, key, value) in [
         ("tail", "mass_kg", "0.01"),
         ("tail", "depth_m", "0.005"),
         ("water", "density_kg_m3", "2000.0"),
         ("water", "normal_drag_coefficient", "10.0"),
+        ("servo", "stall_torque_n_m", "0.02"),
     ] {
         text = toml_with(&text, table, key, value);
     }
     let dir = temp_dir("stiff");
     let path = dir.join("stiff.toml");
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, &text).unwrap();
     refused(
         &sim_with_fish(&path),
         "a stiff fish",
         "simulation.dt_s = 0.001 is not allowed: the tail link's sideways motion has a time scale",
+    );
+    // The same tail on the prototype's servo: its motor would whip the 10 g tail round faster
+    // than the step follows.
+    std::fs::write(&path, toml_with(&text, "servo", "stall_torque_n_m", "1.11")).unwrap();
+    refused(
+        &sim_with_fish(&path),
+        "a strong motor on a light tail",
+        "and of the motor's (joint inertia times no-load speed over stall torque)",
     );
     let _ = std::fs::remove_dir_all(dir);
 }
