@@ -38,7 +38,11 @@ fn with_a_torque_that_never_runs_out_it_is_the_lag_servo() {
         let mut spec = RunSpec::new(strong.clone());
         spec.settings = s;
         spec.duration_s = 1.0;
-        let spec = spec.at_batch_step();
+        // The prototype's batch step: a motor this strong never holds a joint, so its own time
+        // scale (which bounds the batch step, and is a hundred-billionth of a second here) never
+        // comes into play.
+        let mut spec = spec.at_batch_step();
+        spec.dt_s = robofish::sim::batch_dt_s(&Fish::prototype(), &s);
         let mut lag = spec.clone();
         lag.servo = ServoModel::Lag;
         let mut torque = spec;
