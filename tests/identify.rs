@@ -109,14 +109,13 @@ fn held_out_holds(h: &HeldOut) -> Result<(), String> {
 
 #[test]
 fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() {
-    // Six seeds here (a fit of the plan's ten runs for all eight coefficients takes 15 to 25 s
-    // on two cores); IDENTIFY_SEEDS=20 for the twenty (docs/identify.md's figures).
+    // The twenty seeds (a fit of the plan's ten runs for all eight coefficients takes
+    // about 11 s on two cores); IDENTIFY_SEEDS=N for another number.
     let seeds: u64 = std::env::var("IDENTIFY_SEEDS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(6);
+        .unwrap_or(20);
     // At least 90 % of the seeds, a miss allowed in fewer than ten.
-    let allowed_misses = (seeds / 10).max(1);
     let fitted = Coefficient::ALL.to_vec();
     let mut inside = vec![0usize; fitted.len()];
     let mut worst_speed = 0f64;
@@ -125,7 +124,16 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
     let mut model_errors = 0;
     let mut held_out_misses: Vec<String> = Vec::new();
     let started = std::time::Instant::now();
-    for seed in 0..seeds {
+    // IDENTIFY_SEED_LIST=3,6 fits just those seeds (and IDENTIFY_PROGRESS=1 prints each
+    // fit's iterations): for looking into one fit.
+    let seed_list: Vec<u64> = match std::env::var("IDENTIFY_SEED_LIST") {
+        Ok(v) => v.split(',').filter_map(|s| s.trim().parse().ok()).collect(),
+        Err(_) => (0..seeds).collect(),
+    };
+    let seeds = seed_list.len() as u64;
+    let allowed_misses = (seeds / 10).max(1);
+    let progress = std::env::var_os("IDENTIFY_PROGRESS").is_some();
+    for seed in seed_list {
         let (fish, delay) = hidden_fish(seed);
         let truth = Truth {
             fish: fish.clone(),
@@ -143,10 +151,37 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
             &runs,
             &windows,
             &FitSettings::default(),
-            &|_| {},
+            &|s| {
+                if progress {
+                    println!("  seed {seed}: {s}");
+                }
+            },
         )
         .unwrap();
         let u = uncertainty::assess(&f, &runs, &windows);
+        if progress {
+            for (c, e) in fitted.iter().zip(&u.estimates) {
+                let t = c.get(&fish, delay);
+                let (x, xt) = if c.is_logarithmic() {
+                    (e.value.ln(), t.ln())
+                } else {
+                    (e.value, t)
+                };
+                println!(
+                    "  seed {seed}: {:12} z {:+.2} sd covariance {:.4} left out {:.4}",
+                    c.name(),
+                    (x - xt) / e.sd,
+                    e.sd_covariance,
+                    e.sd_left_out.unwrap_or(f64::NAN)
+                );
+            }
+            println!(
+                "  seed {seed}: RMS {:.3} mm at the start, {:.3} mm at the end; model check {:?}",
+                1e3 * f.start_rms_m,
+                1e3 * f.rms_m,
+                u.model_check
+            );
+        }
         let mut line = format!("seed {seed:2}:");
         for (k, (c, e)) in fitted.iter().zip(&u.estimates).enumerate() {
             let truth_value = c.get(&fish, delay);
@@ -210,9 +245,11 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
         );
     }
     assert!(held_out_misses.is_empty(), "{held_out_misses:?}");
-    // The model check flags some of these fits, whose model is right: the ones that stopped in
-    // a local minimum far from the truth (seed 3's C_n is 95 % off), where the residuals do
-    // carry a bias. It is printed above, not asserted: docs/identify.md, "Limits".
+    // The model is right here: the check (p under 1e-3) should flag almost none of them.
+    assert!(
+        model_errors as u64 <= allowed_misses,
+        "a right model flagged as wrong in {model_errors} of {seeds} fits"
+    );
 }
 
 #[test]
@@ -324,9 +361,34 @@ fn identify_fits_a_filmed_run_and_writes_a_fish_file_robofish_reads() {
         "fish-identified.toml",
         "coefficients.svg",
         "speeds.svg",
+        "identify.rrd",
     ] {
         assert!(out.join(name).is_file(), "{name}");
     }
+    // The recording, read by Rerun's decoder and store: the run's head measured and swum
+    // through each window; swum by the file's own fish, the refitted prediction stays within
+    // millimetres of the measurement.
+    let rec = robofish::recording::reader::RecordingData::read(&out.join("identify.rrd")).unwrap();
+    assert!(rec.damage.is_none());
+    let recorded = rec.entities_over_time();
+    for e in [
+        "/identify/floor/01_run_measured_rrd/measured",
+        "/identify/floor/01_run_measured_rrd/refitted",
+        "/identify/floor/01_run_measured_rrd/original",
+        "/identify/report",
+    ] {
+        assert!(recorded.contains(e), "no {e} in {recorded:?}");
+    }
+    let errors = rec.scalars(
+        "/identify/error/01_run_measured_rrd/refitted",
+        robofish::recording::schema::TIMELINE_TIME,
+    );
+    assert!(errors.len() > 300, "{} errors", errors.len());
+    let rms_mm = (errors.iter().map(|(_, e)| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+    assert!(
+        rms_mm < 15.0,
+        "refitted prediction {rms_mm:.1} mm RMS from the measurement"
+    );
     let fitted = FishFile::load(&out.join("fish-identified.toml")).unwrap();
     // The run was swum by the file's own fish: each fitted coefficient's interval holds the
     // file's value, and the tail force, which straight swimming pins, is found again.

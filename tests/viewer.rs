@@ -607,3 +607,76 @@ fn an_imported_track_shows_the_measured_midline_and_the_commanded_body_in_one_vi
         std::fs::copy(dir.join("wave.png"), out).unwrap();
     }
 }
+
+#[test]
+fn identify_s_recording_shows_the_measured_the_refitted_and_the_original_fish() {
+    let dir = temp_dir("viewer-identify");
+    // A straight run at 1 Hz, below where the servo runs out of torque (the recording's lag
+    // servo and the fit's torque-limited one swim alike there), filmed and imported.
+    use common::filmed_run::{film, swim};
+    let raw = dir.join("run.rrd");
+    let truth = swim(&raw, &[(0.0, 1.0), (8.0, 0.7)], 16.0);
+    let csv = dir.join("video.csv");
+    film(&truth, &csv, 30.0, 0.0, 0.0, (1.0, 16.0), 1e-3, 7, false);
+    let o = robofish_in(
+        &dir,
+        &[
+            "track",
+            "import",
+            csv.to_str().unwrap(),
+            "--to",
+            raw.to_str().unwrap(),
+            "--offset",
+            "0",
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    let run = dir.join("run.measured.rrd");
+    let o = robofish_in(
+        &dir,
+        &[
+            "identify",
+            run.to_str().unwrap(),
+            "--fit",
+            "cn,ct,lighthill",
+            "--out",
+            "fit",
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    let rrd = dir.join("fit").join("identify.rrd");
+    let views = check_views(
+        &rrd,
+        &[
+            "Tank floor (m): the head MEASURED",
+            "The head's distance from the measurement",
+            "The report",
+        ],
+    );
+    let floor = views
+        .iter()
+        .find(|v| v.name.starts_with("Tank floor"))
+        .unwrap();
+    for which in ["measured", "refitted", "original"] {
+        let e = format!("/identify/floor/01_run_measured_rrd/{which}");
+        assert!(
+            floor.queries.iter().any(|q| matches(q, &e)),
+            "{e} is not in the floor's view: {:?}",
+            floor.queries
+        );
+    }
+    let data = RecordingData::read(&rrd).unwrap();
+    let report = data
+        .text_documents(
+            "/identify/report",
+            robofish::recording::schema::TIMELINE_TIME,
+        )
+        .pop()
+        .map(|(_, t)| t)
+        .unwrap_or_default();
+    assert!(report.contains("lighthill"), "{report}");
+    screenshot(&rrd, &dir.join("identify.png"));
+    if let Ok(out) = std::env::var("ROBOFISH_IDENTIFY_SCREENSHOT_TO") {
+        std::fs::copy(dir.join("identify.png"), out).unwrap();
+    }
+}

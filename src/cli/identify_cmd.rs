@@ -86,12 +86,13 @@ pub struct PlanArgs {
 }
 
 /// The files a fit writes in its folder.
-pub const RESULT_FILES: [&str; 5] = [
+pub const RESULT_FILES: [&str; 6] = [
     "report.txt",
     "report.json",
     "fish-identified.toml",
     "coefficients.svg",
     "speeds.svg",
+    "identify.rrd",
 ];
 
 pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
@@ -216,12 +217,39 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
             .map_err(|e| anyhow::anyhow!("speeds.svg: {e}"))?
             .as_bytes(),
     )?;
+    let predicted = crate::identify::predicted::predicted_runs(
+        &result.best,
+        &nominal,
+        &runs,
+        &held,
+        args.window,
+    );
+    write_recording(
+        &out_dir.join(RESULT_FILES[5]),
+        &crate::identify::predicted::recording(&predicted, format!("```\n{text}\n```")),
+    )?;
     out!("{text}");
     outln!(
         "\n  {} files in {}; the fish file swum with is unchanged",
         RESULT_FILES.len(),
         out_dir.display()
     );
+    Ok(())
+}
+
+/// Writes the fit's recording at `path` (a regular file of an earlier fit there is replaced:
+/// the folder was prepared for it).
+fn write_recording(
+    path: &Path,
+    w: &crate::recording::fit_recording::FitRecording,
+) -> anyhow::Result<()> {
+    use crate::recording::output_file::OwnedFile;
+    let mut owned = OwnedFile::create(path, crate::recording::Existing::Replace)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+    if let Err(e) = crate::recording::fit_recording::write(w, owned.file()) {
+        owned.remove();
+        anyhow::bail!("cannot write {}: {e}", path.display());
+    }
     Ok(())
 }
 

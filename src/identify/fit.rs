@@ -6,7 +6,10 @@
 
 use super::coefficients::{Candidate, Coefficient, internal_bounds};
 use super::run_data::RunData;
-use super::shooting::{StartProjection, Swimmer, Window, residuals};
+use super::shooting::{Joints, StartProjection, Swimmer, Window, swum};
+
+/// The windows' plain residuals and the joints each started from.
+type Swum = (Vec<Vec<f64>>, Vec<Option<Joints>>);
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::particleswarm::ParticleSwarm;
 use nalgebra::{DMatrix, DVector};
@@ -103,14 +106,15 @@ struct Problem<'a> {
 impl Problem<'_> {
     /// The windows' residuals with their starts' part taken out.
     fn residuals(&self, x: &[f64]) -> Vec<Vec<f64>> {
-        let mut r = self.plain(x);
+        let mut r = self.plain(x).0;
         self.projection.project(&mut r);
         r
     }
 
-    fn plain(&self, x: &[f64]) -> Vec<Vec<f64>> {
+    fn plain(&self, x: &[f64]) -> Swum {
         let candidate = self.nominal.with_internal(self.fitted, x);
-        residuals(self.swimmer, &candidate, self.runs, self.windows)
+        let windows = self.projection.applied(self.windows);
+        swum(self.swimmer, &candidate, self.runs, &windows)
     }
 
     /// The starts' projection at `x`, and the residuals under it.
@@ -118,17 +122,22 @@ impl Problem<'_> {
         self.refreshed_from(x, self.plain(x))
     }
 
-    /// The same, from the plain residuals at `x` already swum.
-    fn refreshed_from(
-        &self,
-        x: &[f64],
-        mut base: Vec<Vec<f64>>,
-    ) -> (StartProjection, Vec<Vec<f64>>) {
+    /// The same, from the plain residuals at `x` already swum under this problem's
+    /// projection: the starts moved and the sensitivities taken there, and the windows swum
+    /// again from the new starts.
+    fn refreshed_from(&self, x: &[f64], (base, joints): Swum) -> (StartProjection, Vec<Vec<f64>>) {
         let candidate = self.nominal.with_internal(self.fitted, x);
-        let projection =
-            StartProjection::at(self.swimmer, &candidate, self.runs, self.windows, &base);
-        projection.project(&mut base);
-        (projection, base)
+        let windows = self.projection.applied(self.windows);
+        let projection = StartProjection::at(
+            self.swimmer,
+            &candidate,
+            self.runs,
+            &windows,
+            (&base, &joints),
+        );
+        let mut moved = under(*self, &projection).plain(x).0;
+        projection.project(&mut moved);
+        (projection, moved)
     }
 
     /// The Jacobian by central differences (the fit's valleys are long and shallow, and a
@@ -202,6 +211,7 @@ fn descend(
     // more than 1 % (its sensitivities change with the coefficients); then it is held, so that
     // the last steps minimise one cost and stop at its minimum.
     let mut refreshing = true;
+    let mut stopped = "the iteration limit";
     let mut jacobian = under(*unprojected, &projection).jacobian(&x, &r, bounds);
     evaluations += 2 * x.len();
     while iterations < max_iterations && !x.is_empty() {
@@ -226,7 +236,7 @@ fn descend(
                 .map(|((xi, d), (lo, hi))| (xi + d).clamp(*lo, *hi))
                 .collect();
             let plain = under(*unprojected, &projection).plain(&trial);
-            let mut projected = plain.clone();
+            let mut projected = plain.0.clone();
             projection.project(&mut projected);
             let rt = flat(&projected);
             evaluations += 1;
@@ -238,6 +248,7 @@ fn descend(
             lambda *= 4.0;
         }
         let Some((trial, rt, plain)) = improved else {
+            stopped = "no step lowers the cost";
             break;
         };
         // The gain under the projection the step was judged by.
@@ -250,8 +261,8 @@ fn descend(
         x = trial;
         if refreshing {
             // The starts' sensitivities at the new point, and the residuals under them.
-            let (p, rr) = unprojected.refreshed_from(&x, plain);
-            evaluations += 3;
+            let (p, rr) = under(*unprojected, &projection).refreshed_from(&x, plain);
+            evaluations += 4;
             projection = p;
             r = flat(&rr);
             refreshing = r.norm_squared() < cost * 0.99;
@@ -265,9 +276,11 @@ fn descend(
         jacobian = under(*unprojected, &projection).jacobian(&x, &r, bounds);
         evaluations += 2 * x.len();
         if !refreshing && (gain < 1e-6 || moved < 1e-4) {
+            stopped = "converged";
             break;
         }
     }
+    progress(&format!("stopped after {iterations} iterations: {stopped}"));
     Descent {
         x,
         r,

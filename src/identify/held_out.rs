@@ -274,7 +274,7 @@ fn prediction_error_m(
 ) -> Option<f64> {
     let frames = &run.measured[w.first + 1..=w.last];
     let r0 = pose_residuals(&swimmer.swim(candidate, run, w)?, frames);
-    let s = start_sensitivities(swimmer, candidate, run, w, &r0);
+    let s = start_sensitivities(swimmer, candidate, run, w, None, &r0);
     let watched_end = run.measured[w.first].time_s + WATCHED_S;
     let rows: Vec<usize> = (0..frames.len())
         .filter(|&k| frames[k].time_s <= watched_end)
@@ -286,13 +286,10 @@ fn prediction_error_m(
     let a = s.select_rows(&rows);
     let b = nalgebra::DVector::from_iterator(rows.len(), rows.iter().map(|&i| -r0[i]));
     let d = a.svd(true, true).solve(&b, 1e-12).ok()?;
-    let mut better = *w;
-    better.start.head_m += Vec2::new(d[0], d[1]);
-    better.start.heading_rad += d[2];
-    // The heading's column turns the whole fish, its velocity with it.
-    let v = w.start.head_velocity_m_s;
-    better.start.head_velocity_m_s += Vec2::new(d[3], d[4]) + Vec2::new(-v.y, v.x) * d[2];
-    better.start.heading_rate_rad_s += d[5];
+    let better = Window {
+        start: w.start.moved(d.as_slice()),
+        ..*w
+    };
     let end = swimmer.swim(candidate, run, &better)?.last()?.0;
     Some((end - run.measured[w.last].head_m).norm())
 }

@@ -6,6 +6,7 @@ pub mod coefficients;
 pub mod fit;
 pub mod held_out;
 pub mod plan;
+pub mod predicted;
 pub mod report;
 pub mod run_data;
 pub mod shooting;

@@ -238,16 +238,49 @@ pub fn fitted_fish_file(file: &FishFile, fit: &Fit, out: &Path) -> Result<String
             }
         }
     }
-    let text = format!(
-        "# Fitted by `robofish identify` to the measured fish ({}); the original is {}.\n{}",
+    let header = format!(
+        "# Fitted by `robofish identify` to the measured fish ({}); the original is {}.\n",
         fit.fitted
             .iter()
             .map(|c| c.name())
             .collect::<Vec<_>>()
             .join(", "),
         file.path.display(),
-        doc
     );
+    // A fitted fish stiffer than the file's (more drag, a quicker servo) may need a shorter
+    // live step than the file's: the step is halved until the file's own rule holds, and the
+    // copy says so.
+    let mut shortened = false;
+    for _ in 0..8 {
+        let text = format!("{header}{doc}");
+        match FishFile::parse(out, &text) {
+            Ok(_) => return Ok(text),
+            Err(FileError::Invalid { ref key, .. }) if key == "simulation.dt_s" => {
+                let Some(dt) = doc
+                    .get("simulation")
+                    .and_then(|t| t.get("dt_s"))
+                    .and_then(toml_edit::Item::as_float)
+                else {
+                    return Err(FishFile::parse(out, &text).unwrap_err());
+                };
+                let half: f64 = format!("{:.3e}", dt / 2.0).parse().unwrap_or(dt / 2.0);
+                doc["simulation"]["dt_s"] = toml_edit::value(half);
+                if !shortened {
+                    doc["simulation"]["dt_s"]
+                        .as_value_mut()
+                        .expect("just set")
+                        .decor_mut()
+                        .set_suffix(
+                            "  # shortened from the original's for the fitted fish: its step rule \
+                             (docs/model.md section 6) asks for it",
+                        );
+                    shortened = true;
+                }
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let text = format!("{header}{doc}");
     FishFile::parse(out, &text)?;
     Ok(text)
 }

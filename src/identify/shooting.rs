@@ -15,9 +15,21 @@ use rayon::prelude::*;
 /// Heading errors weigh as position errors at this lever (m/rad): a degree as 1.7 mm, about
 /// what a camera measures of each.
 pub const HEADING_LEVER_M: f64 = 0.1;
-/// How long each window's joints are swum before its start (s): several of the servo's lags,
-/// and a good part of a beat where the torque holds the joints back.
-pub const JOINT_BURN_IN_S: f64 = 0.5;
+/// How long the joints are swum before a window that starts a chain (s), from where the lag
+/// law alone brings them ([`lag_settled_joints`]): where the torque runs out (a weak servo at
+/// a high TBF) the joints' cycle settles over seconds, not lags, and a half-second burn-in
+/// left the true fish's residuals 20 % above the camera's noise.
+pub const JOINT_BURN_IN_S: f64 = 3.0;
+/// At most this many windows are chained (each starting with the joints the one before it
+/// ended with, as the fish's own joints carried on): the chains are swum in parallel.
+pub const CHAIN_WINDOWS: usize = 8;
+
+/// The joints' angles and rates (rad, rad/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Joints {
+    pub angle_rad: [f64; 2],
+    pub rate_rad_s: [f64; 2],
+}
 /// The span of a start's fit, in beats, and the harmonics of the beat it fits.
 pub const START_FIT_BEATS: f64 = 1.5;
 pub const START_FIT_HARMONICS: usize = 3;
@@ -32,6 +44,21 @@ pub struct Start {
     pub heading_rad: f64,
     pub head_velocity_m_s: Vec2,
     pub heading_rate_rad_s: f64,
+}
+
+impl Start {
+    /// This start moved by `d`, the six of [`start_sensitivities`]' columns: the head by
+    /// `(d0, d1)`, the heading by `d2` (turning the velocity with it), the head's velocity by
+    /// `(d3, d4)` and the heading's rate by `d5`.
+    pub fn moved(&self, d: &[f64]) -> Start {
+        let v = self.head_velocity_m_s;
+        Start {
+            head_m: self.head_m + Vec2::new(d[0], d[1]),
+            heading_rad: self.heading_rad + d[2],
+            head_velocity_m_s: v + Vec2::new(d[3], d[4]) + Vec2::new(-v.y, v.x) * d[2],
+            heading_rate_rad_s: self.heading_rate_rad_s + d[5],
+        }
+    }
 }
 
 /// One window: measured frames `first..=last` of run `run`, swum from `start`.
@@ -221,29 +248,49 @@ impl Swimmer {
     }
 
     /// The model's poses at the stamps of the window's frames after its first, swum from its
-    /// start; `None` where the model failed.
+    /// start with its joints burned in; `None` where the model failed.
     pub fn swim(
         &self,
         candidate: &Candidate,
         run: &RunData,
         window: &Window,
     ) -> Option<Vec<(Vec2, f64)>> {
+        self.swim_from(candidate, run, window, None)
+            .map(|(poses, _)| poses)
+    }
+
+    /// [`Self::swim`] with the joints at the window's start given (the end of the window
+    /// before it, in a chain), or burned in where `joints` is `None`; also the joints at the
+    /// window's end, for the next.
+    pub fn swim_from(
+        &self,
+        candidate: &Candidate,
+        run: &RunData,
+        window: &Window,
+        joints: Option<Joints>,
+    ) -> Option<(Vec<(Vec2, f64)>, Joints)> {
         let m = &run.measured;
         let (first, last) = (window.first, window.last);
         let delay = candidate.camera_delay_s;
         let fish = &candidate.fish;
         let model = FishModel::new(fish.clone(), HydroModel::Lighthill, ServoModel::Torque);
         // The joints at the start are not measured (two markers give their sum at best): they
-        // are swum there, on the commands of the last half second, from where the servo would
-        // have brought them (its lag and dead time behind the command); the servo's own lag and
+        // are swum there, on the commands of the last half second, from where the servo's lag
+        // law alone would have brought them ([`lag_settled_joints`]); the servo's own lag and
         // torque then set them as they set the fish's. The body is then put where it was
         // measured.
         let dt = self.dt_for(fish);
         let t0 = m[first].time_s - delay;
-        let burn_in_steps = (JOINT_BURN_IN_S / dt).ceil() as usize;
+        let burn_in_steps = if joints.is_some() {
+            0
+        } else {
+            (JOINT_BURN_IN_S / dt).ceil() as usize
+        };
         let mut t = t0 - burn_in_steps as f64 * dt;
-        let behind = fish.servo.time_constant_s + fish.servo.dead_time_s;
-        let (q, q_rate) = run.command_at(t - behind);
+        let Joints {
+            angle_rad: q,
+            rate_rad_s: q_rate,
+        } = joints.unwrap_or_else(|| lag_settled_joints(&fish.servo, run, t));
         let body = |mut s: State| {
             s.head_m = window.start.head_m;
             s.heading_rad = window.start.heading_rad;
@@ -278,6 +325,10 @@ impl Swimmer {
         t = t0;
         let mut out = Vec::with_capacity(last - first);
         let mut previous = state;
+        let mut joints_at_end = Joints {
+            angle_rad: state.joint_rad,
+            rate_rad_s: state.joint_rate_rad_s,
+        };
         for p in &m[first + 1..=last] {
             let target = p.time_s - delay;
             while t < target {
@@ -293,8 +344,52 @@ impl Swimmer {
             let head = previous.head_m + (state.head_m - previous.head_m) * u;
             let heading = previous.heading_rad + (state.heading_rad - previous.heading_rad) * u;
             out.push((head, heading));
+            let between = |a: [f64; 2], b: [f64; 2]| [0, 1].map(|j| a[j] + (b[j] - a[j]) * u);
+            joints_at_end = Joints {
+                angle_rad: between(previous.joint_rad, state.joint_rad),
+                rate_rad_s: between(previous.joint_rate_rad_s, state.joint_rate_rad_s),
+            };
         }
-        Some(out)
+        Some((out, joints_at_end))
+    }
+}
+
+/// How long the servo's lag law alone is run before a window's burn-in, in lags (and at least
+/// [`LAG_SETTLE_MIN_S`]): long enough that its start is forgotten.
+const LAG_SETTLE_LAGS: f64 = 10.0;
+const LAG_SETTLE_MIN_S: f64 = 1.0;
+
+/// The joints at `t`, as the servo's lag law alone (`q' = w_max tanh((q_c(t - T_d) - q) /
+/// (tau w_max))`, docs/model.md section 3; no chain, no torque limit) brings them there from
+/// the command some lags earlier: a few scalar steps that put the model's burn-in near the
+/// servo's own response to the beat (its amplitude cut and its phase behind), where a start
+/// on the command one lag back is far off at a high TBF (a weak, slow servo at 2.4 Hz is cut
+/// to half the command's amplitude and 60 degrees behind it), and the burn-in's half second
+/// would not forget it.
+pub fn lag_settled_joints(servo: &crate::model::fish::ServoSpec, run: &RunData, t: f64) -> Joints {
+    let tau = servo.time_constant_s.max(1e-4);
+    let w_max = servo.max_rate_rad_s.max(1e-6);
+    let span = (LAG_SETTLE_LAGS * tau).max(LAG_SETTLE_MIN_S);
+    let dt = (0.1 * tau).min(run.tick_s() / 2.0).max(1e-4);
+    let steps = (span / dt).ceil() as usize;
+    let delay = servo.dead_time_s;
+    let rate = |q: [f64; 2], at: f64| {
+        let (c, _) = run.command_at(at - delay);
+        [0, 1].map(|j| w_max * ((c[j] - q[j]) / (tau * w_max)).tanh())
+    };
+    let mut at = t - steps as f64 * dt;
+    let mut q = run.command_at(at - delay).0;
+    for _ in 0..steps {
+        // Midpoint steps: second order, far below the model's own error over a burn-in.
+        let k1 = rate(q, at);
+        let mid = [0, 1].map(|j| q[j] + 0.5 * dt * k1[j]);
+        let k2 = rate(mid, at + 0.5 * dt);
+        q = [0, 1].map(|j| q[j] + dt * k2[j]);
+        at += dt;
+    }
+    Joints {
+        angle_rad: q,
+        rate_rad_s: rate(q, t),
     }
 }
 
@@ -323,17 +418,64 @@ pub fn residuals(
     runs: &[RunData],
     windows: &[Window],
 ) -> Vec<Vec<f64>> {
-    windows
-        .par_iter()
-        .map(|w| {
-            let run = &runs[w.run];
-            let n = 3 * (w.last - w.first);
-            match swimmer.swim(candidate, run, w) {
-                Some(poses) => pose_residuals(&poses, &run.measured[w.first + 1..=w.last]),
-                None => vec![1.0; n],
-            }
+    swum(swimmer, candidate, runs, windows).0
+}
+
+/// The windows in chains: runs of back-to-back windows of one run (each starting at the frame
+/// the one before it ends on), at most [`CHAIN_WINDOWS`] long.
+pub fn chains(windows: &[Window]) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut from = 0;
+    for i in 1..=windows.len() {
+        let ends = i == windows.len()
+            || i - from >= CHAIN_WINDOWS
+            || windows[i].run != windows[i - 1].run
+            || windows[i].first != windows[i - 1].last;
+        if ends {
+            out.push(from..i);
+            from = i;
+        }
+    }
+    out
+}
+
+/// [`residuals`], and the joints each window started from (`None`: burned in): the windows of
+/// a chain one after the other, each from the joints the one before it ended with, the
+/// chains in parallel.
+pub fn swum(
+    swimmer: &Swimmer,
+    candidate: &Candidate,
+    runs: &[RunData],
+    windows: &[Window],
+) -> (Vec<Vec<f64>>, Vec<Option<Joints>>) {
+    let per_chain: Vec<Vec<(Vec<f64>, Option<Joints>)>> = chains(windows)
+        .into_par_iter()
+        .map(|range| {
+            let mut joints = None;
+            windows[range]
+                .iter()
+                .map(|w| {
+                    let run = &runs[w.run];
+                    let n = 3 * (w.last - w.first);
+                    let started_from = joints;
+                    match swimmer.swim_from(candidate, run, w, started_from) {
+                        Some((poses, end)) => {
+                            joints = Some(end);
+                            (
+                                pose_residuals(&poses, &run.measured[w.first + 1..=w.last]),
+                                started_from,
+                            )
+                        }
+                        None => {
+                            joints = None;
+                            (vec![1.0; n], started_from)
+                        }
+                    }
+                })
+                .collect()
         })
-        .collect()
+        .collect();
+    per_chain.into_iter().flatten().unzip()
 }
 
 /// How a window's residuals `r0` (at `candidate`) move with its start: one column each for the
@@ -345,6 +487,7 @@ pub fn start_sensitivities(
     candidate: &Candidate,
     run: &RunData,
     w: &Window,
+    joints: Option<Joints>,
     r0: &[f64],
 ) -> nalgebra::DMatrix<f64> {
     let frames = &run.measured[w.first + 1..=w.last];
@@ -378,7 +521,7 @@ pub fn start_sensitivities(
         let mut moved = *w;
         moved.start.head_velocity_m_s += dv;
         moved.start.heading_rate_rad_s += dr;
-        if let Some(poses) = swimmer.swim(candidate, run, &moved) {
+        if let Some((poses, _)) = swimmer.swim_from(candidate, run, &moved, joints) {
             for (i, r) in pose_residuals(&poses, frames).iter().enumerate() {
                 s[(i, 3 + c)] = (r - r0[i]) / h;
             }
@@ -398,37 +541,68 @@ const START_RATE_STEP_RAD_S: f64 = 0.02;
 /// heading ones exact, from the model's invariance under moving and turning the whole fish;
 /// the rates' by finite differences), so that the fit sees only what no start explains:
 /// variable projection, with the sensitivities held between refreshes.
+///
+/// The starts themselves are moved too, each by the least-squares step its sensitivities give
+/// (a Gauss-Newton step on the six, taken at each refresh): the projection alone takes out a
+/// start's error to first order, and what is left of it at second order (the drag grows as
+/// the square of a start's sideways speed) biased the fitted coefficients by one to two of
+/// their standard deviations.
 pub struct StartProjection {
     /// Per window, an orthonormal basis of the sensitivities' span.
     bases: Vec<nalgebra::DMatrix<f64>>,
+    /// Per window, the start it is swum from (empty: the windows' own).
+    starts: Vec<Start>,
 }
 
 impl StartProjection {
-    /// The projection at `candidate`, whose plain residuals are `base`.
+    /// The projection at `candidate`, whose plain residuals are `base`, swum from the joints
+    /// `joints` (as [`swum`] gives them).
     pub fn at(
         swimmer: &Swimmer,
         candidate: &Candidate,
         runs: &[RunData],
         windows: &[Window],
-        base: &[Vec<f64>],
+        (base, joints): (&[Vec<f64>], &[Option<Joints>]),
     ) -> Self {
-        let bases = windows
+        let (bases, starts) = windows
             .par_iter()
             .zip(base)
-            .map(|(w, r0)| {
-                let s = start_sensitivities(swimmer, candidate, &runs[w.run], w, r0);
+            .zip(joints)
+            .map(|((w, r0), j)| {
+                let s = start_sensitivities(swimmer, candidate, &runs[w.run], w, *j, r0);
                 // Orthonormal columns through the SVD, dropping any direction the window does
                 // not see (a start the model ignores, a window too short).
-                let svd = s.svd(true, false);
-                let u = svd.u.expect("asked for U");
+                let svd = s.clone().svd(true, true);
                 let top = svd.singular_values.max();
+                let floor = 1e-9 * top.max(1e-300);
                 let keep: Vec<usize> = (0..svd.singular_values.len())
-                    .filter(|&i| svd.singular_values[i] > 1e-9 * top.max(1e-300))
+                    .filter(|&i| svd.singular_values[i] > floor)
                     .collect();
-                u.select_columns(&keep)
+                let moved = if r0.len() == s.nrows() {
+                    let b = -nalgebra::DVector::from_column_slice(r0);
+                    svd.solve(&b, floor)
+                        .ok()
+                        .map_or(w.start, |d| w.start.moved(d.as_slice()))
+                } else {
+                    w.start
+                };
+                let u = svd.u.expect("asked for U");
+                (u.select_columns(&keep), moved)
             })
-            .collect();
-        Self { bases }
+            .unzip();
+        Self { bases, starts }
+    }
+
+    /// `windows` swum from this projection's starts.
+    pub fn applied(&self, windows: &[Window]) -> Vec<Window> {
+        windows
+            .iter()
+            .enumerate()
+            .map(|(i, w)| Window {
+                start: self.starts.get(i).copied().unwrap_or(w.start),
+                ..*w
+            })
+            .collect()
     }
 
     /// `residuals` (one vector per window) with the starts' part taken out.
@@ -448,7 +622,10 @@ impl StartProjection {
 
     /// No projection: the residuals as they are.
     pub fn empty() -> Self {
-        Self { bases: Vec::new() }
+        Self {
+            bases: Vec::new(),
+            starts: Vec::new(),
+        }
     }
 
     /// The projection of the windows `which`, in that order.
@@ -457,6 +634,10 @@ impl StartProjection {
             bases: which
                 .iter()
                 .filter_map(|&i| self.bases.get(i).cloned())
+                .collect(),
+            starts: which
+                .iter()
+                .filter_map(|&i| self.starts.get(i).copied())
                 .collect(),
         }
     }

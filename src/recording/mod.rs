@@ -5,6 +5,7 @@
 pub mod blueprint;
 pub mod compact;
 pub mod entities;
+pub mod fit_recording;
 pub mod framing;
 pub mod imported_track;
 pub mod inspect;
