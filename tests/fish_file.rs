@@ -165,3 +165,29 @@ fn a_servo_dead_time_out_of_range_is_refused_and_an_absent_one_is_none() {
     let file = FishFile::parse(Path::new("fish.toml"), &text).unwrap();
     assert_eq!(file.fish.servo.dead_time_s, 0.0);
 }
+
+#[test]
+fn a_fence_bias_below_the_navigation_s_or_past_the_joints_is_refused() {
+    let line = line_of("fence_bias_deg = 35.0");
+    for (bad, why) in [
+        (
+            "10.0",
+            "it must be from steering.max_bias_deg (20) to the joint limit, 60 degrees",
+        ),
+        (
+            "75.0",
+            "it must be from steering.max_bias_deg (20) to the joint limit, 60 degrees",
+        ),
+    ] {
+        let e = parse_with("fence_bias_deg = 35.0", &format!("fence_bias_deg = {bad}"));
+        assert!(
+            e.starts_with(&format!("fish.toml:{line}:")) && e.contains("steering.fence_bias_deg"),
+            "{e}"
+        );
+        assert!(e.ends_with(why), "{e}");
+    }
+    // Absent, it is navigation's own.
+    let text = PROTOTYPE_TOML.replacen("fence_bias_deg = 35.0\n", "", 1);
+    let f = FishFile::parse(Path::new("fish.toml"), &text).unwrap();
+    assert_eq!(f.fish.steering.fence_bias_rad, f.fish.steering.max_bias_rad);
+}

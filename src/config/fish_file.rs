@@ -95,6 +95,7 @@ struct RawSteering {
     time_constant_s: Num,
     heading_gain: Num,
     max_bias_deg: Num,
+    fence_bias_deg: Option<Num>,
 }
 
 #[derive(Deserialize)]
@@ -610,6 +611,14 @@ impl Checker<'_> {
 
     fn steering(&self, st: &RawSteering, limit_deg: f64) -> Result<Steering, FileError> {
         let (c, r) = (self, &PHYSICAL_RANGES);
+        let max_bias_rad = c
+            .num(
+                "steering.max_bias_deg",
+                &st.max_bias_deg,
+                |x| (0.0..=limit_deg).contains(&x),
+                &format!("it must be from 0 to the joint limit, {limit_deg} degrees"),
+            )?
+            .to_radians();
         Ok(Steering {
             time_constant_s: c.within(
                 "steering.time_constant_s",
@@ -625,14 +634,22 @@ impl Checker<'_> {
                 r.heading_gain.1,
                 "rad of bias per rad of heading error",
             )?,
-            max_bias_rad: c
-                .num(
-                    "steering.max_bias_deg",
-                    &st.max_bias_deg,
-                    |x| (0.0..=limit_deg).contains(&x),
-                    &format!("it must be from 0 to the joint limit, {limit_deg} degrees"),
-                )?
-                .to_radians(),
+            max_bias_rad,
+            fence_bias_rad: match &st.fence_bias_deg {
+                None => max_bias_rad,
+                Some(v) => c
+                    .num(
+                        "steering.fence_bias_deg",
+                        v,
+                        |x| x >= max_bias_rad.to_degrees() - 1e-9 && x <= limit_deg,
+                        &format!(
+                            "it must be from steering.max_bias_deg ({}) to the joint limit, \
+                             {limit_deg} degrees",
+                            max_bias_rad.to_degrees()
+                        ),
+                    )?
+                    .to_radians(),
+            },
         })
     }
 

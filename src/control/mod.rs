@@ -1,6 +1,8 @@
 //! Pure control: what the fish is told to do, as a function of time and observations.
 
 pub mod controller;
+pub mod geofence;
+pub mod guidance;
 pub mod navigation;
 
 pub use controller::{ControlEvent, Controller, OperatorCommand, Param, Safety, TickCommand};

@@ -68,6 +68,10 @@ pub struct Steering {
     pub heading_gain: f64,
     /// `b_max`, the largest bias navigation commands.
     pub max_bias_rad: f64,
+    /// The bias the geofence may turn away from a wall with (docs/navigation.md): more than
+    /// navigation's comfortable `b_max` where that turns too wide for the tank, within the
+    /// joints' limit.
+    pub fence_bias_rad: f64,
 }
 
 /// Operator parameters of the gait.
@@ -130,6 +134,7 @@ impl Fish {
                 time_constant_s: 0.5,
                 heading_gain: 0.8,
                 max_bias_rad: 20f64.to_radians(),
+                fence_bias_rad: 35f64.to_radians(),
             },
             default_gait: GaitParams {
                 frequency_hz: 1.0,

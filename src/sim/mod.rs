@@ -1,6 +1,9 @@
 //! Running the model over time: stepping, the report window, and whole headless runs.
 
+pub mod closed_loop;
 pub mod live_metrics;
+pub mod manoeuvre;
+pub mod pose_camera;
 pub mod report;
 pub mod run;
 pub mod simulation;

@@ -67,6 +67,13 @@ impl Simulation {
         })
     }
 
+    /// Puts the fish, at rest, with its head link's centre at `head_m` heading
+    /// `heading_rad`: a run's start anywhere in the tank.
+    pub fn place(&mut self, head_m: Vec2, heading_rad: f64) {
+        self.state.head_m = head_m;
+        self.state.heading_rad = heading_rad;
+    }
+
     pub fn time_s(&self) -> f64 {
         self.base_time_s + (self.steps - self.base_steps) as f64 * self.dt_s
     }

@@ -1,0 +1,385 @@
+//! Closing the loop on the measured fish (docs/navigation.md): heading hold, a route of
+//! waypoints (a goal is a route of one), the tank's geofence, and what happens when the
+//! measurement is lost. Pure: it takes the time, the gait's phase and the latest measured
+//! pose (if a new one came), and says what the steering and the tail should do this tick.
+//!
+//! The operator's keys always win: the caller ends the automatic mode ([`Guidance::manual`])
+//! on any steering or parameter key, and Space is E-STOP whatever the mode.
+
+use super::geofence::{FenceAction, Geofence, Manoeuvre};
+use super::navigation::{PhaseAveragedHeading, wrap_angle};
+use crate::model::Vec2;
+
+/// Gains and limits (the fish file's navigation gains, and the loop's own).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct GuidanceGains {
+    /// `K_psi`: bias per radian of heading error.
+    pub heading_gain: f64,
+    /// `b_max`.
+    pub max_bias_rad: f64,
+    /// The bias the geofence turns away with (at least `b_max`).
+    pub fence_bias_rad: f64,
+    /// A waypoint is reached within this distance of the head (m; 0.5 BL).
+    pub arrival_radius_m: f64,
+    /// The measurement is lost once no pose came for this long (s).
+    pub lost_after_s: f64,
+    /// Lost, the tail's amplitude falls from full to nothing over this long (s).
+    pub ramp_down_s: f64,
+}
+
+impl GuidanceGains {
+    pub const DEFAULT_LOST_AFTER_S: f64 = 0.5;
+    pub const DEFAULT_RAMP_DOWN_S: f64 = 3.0;
+}
+
+/// A measured pose of the head link: when the fish was there (s, on the run's clock), its
+/// centre (m) and heading (rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fix {
+    pub time_s: f64,
+    pub head_m: Vec2,
+    pub heading_rad: f64,
+}
+
+/// What the loop is doing.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub enum Mode {
+    /// The operator steers.
+    Manual,
+    /// Holding a heading (rad).
+    HeadingHold { heading_rad: f64 },
+    /// Swimming a route, `next` the waypoint it heads for.
+    Route {
+        waypoints: Vec<[f64; 2]>,
+        next: usize,
+    },
+    /// The measurement was lost: steering centred, amplitude ramping down, until the
+    /// operator takes over or resumes.
+    Lost {
+        since_s: f64,
+        /// The mode it was in (resumed on the operator's word).
+        was: Box<Mode>,
+    },
+    /// The geofence stopped the tail (E-STOP).
+    Fenced,
+    /// The route's last waypoint was reached: the steering is the operator's again.
+    Arrived,
+}
+
+impl Mode {
+    pub fn label(&self) -> String {
+        match self {
+            Mode::Manual => "MANUAL".into(),
+            Mode::HeadingHold { heading_rad } => {
+                format!("HOLD {:.0} deg", heading_rad.to_degrees())
+            }
+            Mode::Route { waypoints, next } => format!("ROUTE {}/{}", next + 1, waypoints.len()),
+            Mode::Lost { .. } => "TRACKING LOST".into(),
+            Mode::Fenced => "FENCE STOP".into(),
+            Mode::Arrived => "ARRIVED".into(),
+        }
+    }
+
+    fn automatic(&self) -> bool {
+        matches!(self, Mode::HeadingHold { .. } | Mode::Route { .. })
+    }
+}
+
+/// What the loop says for one tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GuidanceOutput {
+    /// The steering bias to command (rad); `None`: the operator's stands.
+    pub bias_command_rad: Option<f64>,
+    /// The share of the operator's amplitude to swim with (1 but while lost).
+    pub amplitude_scale: f64,
+    /// Stop the tail and latch E-STOP.
+    pub estop: bool,
+    /// What changed this tick, for the operator and the recording.
+    pub events: Vec<String>,
+    /// The heading the loop steers to, and its error (rad), while it steers.
+    pub set_heading_rad: Option<f64>,
+    pub heading_error_rad: Option<f64>,
+    /// The fence's verdict, if the fence acted.
+    pub fence: Option<FenceAction>,
+}
+
+/// The loop's state.
+#[derive(Clone, Debug)]
+pub struct Guidance {
+    pub gains: GuidanceGains,
+    pub fence: Option<Geofence>,
+    /// From the head's centre to the nose (m): half the head link.
+    pub nose_ahead_m: f64,
+    mode: Mode,
+    filter: PhaseAveragedHeading,
+    filtered_heading_rad: Option<f64>,
+    /// The last fix, and the fixes over the last beat for the speed.
+    last_fix: Option<Fix>,
+    recent: std::collections::VecDeque<Fix>,
+    /// When the automatic mode was engaged (s): a loss counts from the later of it and the
+    /// last fix. `None` until the first tick after engaging.
+    engaged_at_s: Option<f64>,
+    /// The fence's turn in progress: its bias and the wall it turns from. Its side is held
+    /// until the fence is clear, so that the turn does not flip between two walls.
+    fence_turn: Option<(f64, super::geofence::Wall)>,
+}
+
+impl Guidance {
+    pub fn new(gains: GuidanceGains, fence: Option<Geofence>, nose_ahead_m: f64) -> Self {
+        Self {
+            gains,
+            fence,
+            nose_ahead_m,
+            mode: Mode::Manual,
+            filter: PhaseAveragedHeading::default(),
+            filtered_heading_rad: None,
+            last_fix: None,
+            recent: Default::default(),
+            engaged_at_s: None,
+            fence_turn: None,
+        }
+    }
+
+    pub fn mode(&self) -> &Mode {
+        &self.mode
+    }
+
+    /// The heading filtered over the last beat (rad), once a fix came.
+    pub fn heading_rad(&self) -> Option<f64> {
+        self.filtered_heading_rad
+    }
+
+    /// The last measured pose.
+    pub fn last_fix(&self) -> Option<Fix> {
+        self.last_fix
+    }
+
+    /// Holds `heading_rad`, or the measured heading now where `None` (refused, and `false`,
+    /// before any fix).
+    pub fn hold_heading(&mut self, heading_rad: Option<f64>) -> bool {
+        let Some(h) = heading_rad.or(self.filtered_heading_rad) else {
+            return false;
+        };
+        self.mode = Mode::HeadingHold {
+            heading_rad: wrap_angle(h),
+        };
+        self.engaged_at_s = None;
+        true
+    }
+
+    /// Swims `waypoints` (tank metres) in order.
+    pub fn follow(&mut self, waypoints: Vec<[f64; 2]>) {
+        self.mode = if waypoints.is_empty() {
+            Mode::Manual
+        } else {
+            Mode::Route { waypoints, next: 0 }
+        };
+        self.engaged_at_s = None;
+    }
+
+    /// The operator took over (a steering or parameter key, Space): the automatic mode ends.
+    pub fn manual(&mut self) {
+        self.mode = Mode::Manual;
+    }
+
+    /// The operator asks the loop back after a loss: the mode it was in resumes (refused, and
+    /// `false`, while the measurement is still lost).
+    pub fn resume(&mut self, time_s: f64) -> bool {
+        if let Mode::Lost { was, .. } = &self.mode {
+            let fresh = self
+                .last_fix
+                .is_some_and(|f| time_s - f.time_s <= self.gains.lost_after_s);
+            if !fresh {
+                return false;
+            }
+            self.mode = (**was).clone();
+            self.engaged_at_s = Some(time_s);
+            return true;
+        }
+        false
+    }
+
+    /// Whether a fix came within the loss time (or the automatic mode was engaged within it).
+    pub fn measuring(&self, time_s: f64) -> bool {
+        let latest = self
+            .last_fix
+            .map(|f| f.time_s)
+            .into_iter()
+            .chain(self.engaged_at_s)
+            .fold(f64::NEG_INFINITY, f64::max);
+        time_s - latest <= self.gains.lost_after_s
+    }
+
+    /// The speed over the last beat of fixes (m/s).
+    pub fn speed_m_s(&self) -> f64 {
+        match (self.recent.front(), self.recent.back()) {
+            (Some(a), Some(b)) if b.time_s > a.time_s + 1e-6 => {
+                (b.head_m - a.head_m).norm() / (b.time_s - a.time_s)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// One tick at `time_s` and gait phase `phase_rad`, with `fix` the pose measured since
+    /// the last tick (if any), `beat_s` the tail-beat period (for the speed's average) and
+    /// `manoeuvre` what the fish can do at its speed (the caller reads it at
+    /// [`Self::speed_m_s`]).
+    pub fn update(
+        &mut self,
+        time_s: f64,
+        phase_rad: f64,
+        fix: Option<Fix>,
+        beat_s: f64,
+        manoeuvre: &Manoeuvre,
+    ) -> GuidanceOutput {
+        let mut out = GuidanceOutput {
+            bias_command_rad: None,
+            amplitude_scale: 1.0,
+            estop: false,
+            events: Vec::new(),
+            set_heading_rad: None,
+            heading_error_rad: None,
+            fence: None,
+        };
+        if let Some(f) = fix {
+            self.last_fix = Some(f);
+            self.recent.push_back(f);
+            while self.recent.len() > 2 && self.recent[0].time_s < f.time_s - beat_s.max(0.2) {
+                self.recent.pop_front();
+            }
+            self.filtered_heading_rad = Some(self.filter.update(phase_rad, f.heading_rad));
+        }
+        if self.mode.automatic() && self.engaged_at_s.is_none() {
+            self.engaged_at_s = Some(time_s);
+        }
+        // Lost: no pose for too long, in an automatic mode.
+        if self.mode.automatic() && !self.measuring(time_s) {
+            out.events.push(format!(
+                "tracking lost (no pose for {:.1} s): steering centred, amplitude ramping down; \
+                 the loop resumes only when asked",
+                self.last_fix
+                    .map_or(f64::INFINITY, |f| time_s - f.time_s)
+                    .min(99.0)
+            ));
+            self.mode = Mode::Lost {
+                since_s: time_s,
+                was: Box::new(self.mode.clone()),
+            };
+        }
+        match &self.mode {
+            Mode::Lost { since_s, .. } => {
+                out.bias_command_rad = Some(0.0);
+                out.amplitude_scale =
+                    (1.0 - (time_s - since_s) / self.gains.ramp_down_s.max(1e-3)).clamp(0.0, 1.0);
+                return out;
+            }
+            Mode::Fenced => {
+                out.estop = true;
+                return out;
+            }
+            _ => {}
+        }
+        // What the mode asks.
+        let Some(heading) = self.filtered_heading_rad else {
+            return out;
+        };
+        let Some(last) = self.last_fix else {
+            return out;
+        };
+        let set = match &mut self.mode {
+            Mode::HeadingHold { heading_rad } => Some(*heading_rad),
+            Mode::Route { waypoints, next } => {
+                let mut target = waypoints[*next];
+                let mut distance = (Vec2::new(target[0], target[1]) - last.head_m).norm();
+                while distance < self.gains.arrival_radius_m && *next + 1 < waypoints.len() {
+                    *next += 1;
+                    out.events.push(format!(
+                        "waypoint {} reached; heading for waypoint {} ({:.2}, {:.2}) m",
+                        *next,
+                        *next + 1,
+                        waypoints[*next][0],
+                        waypoints[*next][1]
+                    ));
+                    target = waypoints[*next];
+                    distance = (Vec2::new(target[0], target[1]) - last.head_m).norm();
+                }
+                if distance < self.gains.arrival_radius_m {
+                    out.events.push(format!(
+                        "arrived: the last waypoint ({:.2}, {:.2}) m is {:.2} m from the head",
+                        target[0], target[1], distance
+                    ));
+                    self.mode = Mode::Arrived;
+                    None
+                } else {
+                    let to = Vec2::new(target[0], target[1]) - last.head_m;
+                    Some(to.y.atan2(to.x))
+                }
+            }
+            _ => None,
+        };
+        if let Some(set) = set {
+            let error = wrap_angle(set - heading);
+            let b = self.gains.max_bias_rad;
+            out.bias_command_rad = Some((self.gains.heading_gain * error).clamp(-b, b));
+            out.set_heading_rad = Some(set);
+            out.heading_error_rad = Some(error);
+        }
+        // The fence, in every mode but the operator's own (where it still stops the tail).
+        if let Some(fence) = &self.fence {
+            // The nose now: the last pose's own heading (the beat's average lags a turn by half
+            // a beat), carried on by the speed over the pose's age.
+            let now_heading = last.heading_rad;
+            let dir = Vec2::new(now_heading.cos(), now_heading.sin());
+            let age_s = (time_s - last.time_s).max(0.0);
+            let nose = last.head_m + dir * (self.nose_ahead_m + self.speed_m_s() * age_s);
+            let verdict = fence.judge(nose, now_heading, manoeuvre, self.gains.fence_bias_rad);
+            // A turn ends where the fence is clear again (a turn a reaction later would still
+            // keep the fish inside): a held heading is held from there.
+            if verdict == FenceAction::Clear
+                && let Some((_, wall)) = self.fence_turn.take()
+                && let Mode::HeadingHold { heading_rad } = &mut self.mode
+            {
+                // The heading the fish has as the fence lets go (the last pose's own, not the
+                // beat's average, which lags a turn by half a beat): clear by the fence's own
+                // test, and the hold keeps it so.
+                let _ = wall;
+                *heading_rad = wrap_angle(last.heading_rad);
+            }
+            match verdict {
+                FenceAction::Clear => {}
+                FenceAction::TurnAway { bias_rad, wall, .. } => {
+                    if self.mode.automatic() {
+                        // A turn in progress keeps its side until it is done.
+                        let bias_rad = match self.fence_turn {
+                            Some((b, _)) => b,
+                            None => {
+                                out.events.push(format!(
+                                    "geofence: turning away from the {} at {:.2} m/s",
+                                    wall.name(),
+                                    self.speed_m_s()
+                                ));
+                                self.fence_turn = Some((bias_rad, wall));
+                                bias_rad
+                            }
+                        };
+                        out.bias_command_rad = Some(bias_rad);
+                        out.fence = Some(verdict);
+                    }
+                }
+                FenceAction::Stop { wall, clearance_m } => {
+                    out.events.push(format!(
+                        "geofence: {:.2} m from the {}'s margin at {:.2} m/s, too close to turn: \
+                         tail stopped, E-STOP",
+                        clearance_m,
+                        wall.name(),
+                        self.speed_m_s()
+                    ));
+                    self.mode = Mode::Fenced;
+                    out.estop = true;
+                    out.fence = Some(verdict);
+                }
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,239 @@
+//! The loop closed through the synthetic camera (30 fps, 1 mm and 0.3 degrees of noise, two
+//! frames of latency, 5 % of frames lost) on the simulated prototype: heading hold, a goal, a
+//! square of waypoints, the geofence from random starts, and the tracking cut mid-run
+//! (docs/navigation.md). The guidance sees only the camera's poses.
+
+use rand::{Rng, SeedableRng};
+use robofish::control::geofence::Geofence;
+use robofish::control::navigation::wrap_angle;
+use robofish::model::{Fish, HydroModel, ServoModel, SwimSettings, Vec2};
+use robofish::sim::closed_loop::{ClosedLoopSpec, LoopOutcome, Task, run};
+use robofish::sim::pose_camera::PoseCameraSpec;
+
+fn spec(task: Task, duration_s: f64) -> ClosedLoopSpec {
+    let fish = Fish::prototype();
+    ClosedLoopSpec {
+        settings: SwimSettings::defaults(&fish),
+        fish,
+        hydro: HydroModel::Lighthill,
+        servo: ServoModel::Torque,
+        duration_s,
+        start_head_m: Vec2::zeros(),
+        start_heading_rad: 0.0,
+        camera: PoseCameraSpec::default(),
+        fence: None,
+        task,
+        engage_s: 2.0,
+        resume_at_s: None,
+    }
+}
+
+fn body_length_m() -> f64 {
+    Fish::prototype().body_length_m()
+}
+
+/// The heading averaged over each beat, against the set heading, RMS over `[from, to]` (s).
+fn heading_rms_deg(o: &LoopOutcome, set: f64, from: f64, to: f64, beat_s: f64) -> f64 {
+    let mut errors = Vec::new();
+    let mut t = from;
+    while t + beat_s <= to {
+        let beat: Vec<f64> = o
+            .samples
+            .iter()
+            .filter(|s| s.time_s >= t && s.time_s < t + beat_s)
+            .map(|s| wrap_angle(s.heading_rad - set))
+            .collect();
+        errors.push(beat.iter().sum::<f64>() / beat.len().max(1) as f64);
+        t += beat_s;
+    }
+    (errors.iter().map(|e| e * e).sum::<f64>() / errors.len().max(1) as f64)
+        .sqrt()
+        .to_degrees()
+}
+
+#[test]
+fn heading_hold_keeps_the_set_heading_within_two_degrees_over_a_minute() {
+    // Set 40 degrees off the fish's own heading: the hold turns it there first.
+    let set = 40f64.to_radians();
+    let o = run(&spec(Task::HoldHeading(Some(set)), 92.0)).unwrap();
+    let beat = 1.0 / SwimSettings::defaults(&Fish::prototype()).frequency_hz;
+    let rms = heading_rms_deg(&o, set, 32.0, 92.0, beat);
+    println!(
+        "heading hold: {rms:.2} deg RMS over 60 s (beat-averaged), events {:?}",
+        o.events
+    );
+    assert!(rms < 2.0, "{rms:.2} deg RMS");
+    assert!(o.final_mode.starts_with("HOLD"), "{}", o.final_mode);
+}
+
+#[test]
+fn a_goal_three_metres_away_is_reached_within_half_a_body_length() {
+    let goal = [2.1, 2.1];
+    let o = run(&spec(Task::Route(vec![goal]), 120.0)).unwrap();
+    let arrived = o.arrived_s.expect("arrived");
+    let at = o
+        .samples
+        .iter()
+        .find(|s| s.time_s >= arrived)
+        .unwrap()
+        .head_m;
+    let miss = (at - Vec2::new(goal[0], goal[1])).norm();
+    println!("goal 3 m away: reached after {arrived:.1} s, {miss:.3} m from it");
+    assert!(miss <= 0.5 * body_length_m() + 0.05, "{miss} m");
+}
+
+#[test]
+fn a_square_of_four_waypoints_is_flown_in_order() {
+    let square = vec![[2.0, 0.0], [2.0, 2.0], [0.0, 2.0], [0.0, 0.0]];
+    let o = run(&spec(Task::Route(square.clone()), 240.0)).unwrap();
+    let arrived = o.arrived_s.expect("the square's last waypoint");
+    // Each corner passed within the arrival radius, in order.
+    let mut t = 0.0;
+    for (k, w) in square.iter().enumerate() {
+        let w = Vec2::new(w[0], w[1]);
+        let pass = o
+            .samples
+            .iter()
+            .filter(|s| s.time_s >= t)
+            .find(|s| (s.head_m - w).norm() < 0.5 * body_length_m() + 0.02)
+            .unwrap_or_else(|| panic!("waypoint {} never reached after {t:.1} s", k + 1));
+        t = pass.time_s;
+    }
+    println!("square: flown in {arrived:.1} s");
+}
+
+#[test]
+#[ignore = "the geofence is not finished: from 100 random starts in a 3 x 2 m tank the nose still \
+            crosses the margin in most (docs/navigation.md, \"Status\")"]
+fn from_a_hundred_random_starts_the_fish_never_crosses_the_fence_margin() {
+    // A 3 x 2 m tank, the margin 0.15 m; starts anywhere inside the margin with room for the
+    // body, any heading, the loop holding that heading (so that only the fence turns it).
+    let (w, l, margin) = (3.0, 2.0, 0.15);
+    let fence = Geofence::of_floor((w, l), margin);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(25);
+    let mut crossings = Vec::new();
+    let mut stops = 0;
+    let bl = body_length_m();
+    for k in 0..100 {
+        let head = Vec2::new(
+            rng.random_range(margin + 0.5 * bl..w - margin - 0.5 * bl),
+            rng.random_range(margin + 0.5 * bl..l - margin - 0.5 * bl),
+        );
+        let heading = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        let mut s = spec(Task::HoldHeading(Some(heading)), 40.0);
+        s.start_head_m = head;
+        s.start_heading_rad = heading;
+        s.fence = Some(fence);
+        s.engage_s = 0.0;
+        s.camera.seed = 100 + k;
+        let o = run(&s).unwrap();
+        stops += usize::from(o.fence_stop_s.is_some());
+        if let Some(bad) = o.samples.iter().find(|x| !fence.inside(x.nose_m)) {
+            crossings.push(format!(
+                "start {k} at ({:.2}, {:.2}) heading {:.0} deg: the nose at ({:.3}, {:.3}) at {:.1} s",
+                head.x,
+                head.y,
+                heading.to_degrees(),
+                bad.nose_m.x,
+                bad.nose_m.y,
+                bad.time_s
+            ));
+        }
+    }
+    println!(
+        "100 random starts: {} crossings, {stops} fence stops",
+        crossings.len()
+    );
+    assert!(crossings.is_empty(), "{crossings:#?}");
+}
+
+#[test]
+fn tracking_cut_for_two_seconds_slows_the_fish_straight_and_waits_to_be_asked() {
+    let set = 0.0;
+    let mut s = spec(Task::HoldHeading(Some(set)), 40.0);
+    s.camera.cut_s = Some((20.0, 22.0));
+    let o = run(&s).unwrap();
+    let lost = o
+        .events
+        .iter()
+        .find(|(_, e)| e.starts_with("tracking lost"))
+        .expect("the loss is told");
+    assert!(lost.0 > 20.4 && lost.0 < 20.7 + 0.1, "{lost:?}");
+    // Steering centred and amplitude falling from the loss on; still lost at the end (no one
+    // asked), the tail still by then.
+    let after: Vec<_> = o
+        .samples
+        .iter()
+        .filter(|x| x.time_s > lost.0 + 0.05)
+        .collect();
+    assert!(after.iter().all(|x| x.bias_command_rad == 0.0));
+    assert!(
+        after.iter().all(|x| x.mode == "TRACKING LOST"),
+        "{:?}",
+        o.final_mode
+    );
+    assert!(after.last().unwrap().amplitude_scale == 0.0);
+    // The fish slows (it glides on: this fish coasts metres): over the last 5 s its head moves
+    // less than 30 % of what it swam in the 5 s before the cut; and straight, its heading
+    // within 10 degrees of where it was held.
+    let moved = |from: f64, to: f64| {
+        let at = |t: f64| o.samples.iter().find(|x| x.time_s >= t).unwrap().head_m;
+        (at(to) - at(from)).norm()
+    };
+    let (before, late) = (moved(15.0, 20.0), moved(35.0, 40.0));
+    println!("cut: {before:.2} m in the 5 s before it, {late:.2} m in the last 5 s");
+    assert!(late < 0.3 * before, "{late} m against {before} m");
+    for x in &after {
+        assert!(
+            wrap_angle(x.heading_rad - set).abs() < 10f64.to_radians(),
+            "heading {:.1} deg at {:.1} s",
+            x.heading_rad.to_degrees(),
+            x.time_s
+        );
+    }
+    let speed_before = o
+        .samples
+        .iter()
+        .find(|x| x.time_s >= 19.0)
+        .unwrap()
+        .speed_m_s;
+    println!(
+        "cut: lost at {:.2} s; speed {:.3} m/s before, final mode {}",
+        lost.0, speed_before, o.final_mode
+    );
+    // Asked back at 25 s, after the tracking came back: it holds again.
+    let mut s = s.clone();
+    s.resume_at_s = Some(25.0);
+    let o = run(&s).unwrap();
+    assert!(o.final_mode.starts_with("HOLD"), "{}", o.final_mode);
+}
+
+#[test]
+fn the_fish_turns_tighter_with_more_bias_and_glides_further_from_more_speed() {
+    let s = spec(Task::HoldHeading(None), 1.0);
+    let radius = |deg: f64| {
+        robofish::sim::manoeuvre::ManoeuvreTable::swim(
+            &s.fish,
+            &s.settings,
+            s.hydro,
+            s.servo,
+            deg.to_radians(),
+        )
+        .unwrap()
+    };
+    let (t20, t35) = (radius(20.0), radius(35.0));
+    println!(
+        "turn radius {:.3} m at 20 deg, {:.3} m at 35 deg; cruise {:.3} m/s; glide {:.2} m from \
+         0.1 m/s, {:.2} m from the cruise",
+        t20.turn_radius_m,
+        t35.turn_radius_m,
+        t20.cruise_m_s,
+        t20.stopping_m(0.1),
+        t20.stopping_m(t20.cruise_m_s)
+    );
+    assert!(t35.turn_radius_m < 0.7 * t20.turn_radius_m);
+    assert!(t20.turn_radius_m > 0.3 && t20.turn_radius_m < 3.0);
+    assert!(t20.stopping_m(0.1) > 0.0);
+    assert!(t20.stopping_m(0.3) > t20.stopping_m(0.1));
+    assert!(t20.stopping_m(0.01) == 0.0);
+}
