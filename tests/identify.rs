@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::filmed_run::{film, swim};
+use common::filmed_run::{measured_run, swim};
 use rand::{Rng, SeedableRng};
 use robofish::config::FishFile;
 use robofish::identify::held_out::{self, HeldOut};
@@ -36,6 +36,110 @@ fn runs_of(truth: &Truth, segments: &[Segment], camera: &CameraModel, seed: u64)
                 seed * 100 + i as u64,
             )
             .unwrap();
+            run.name = format!(
+                "{} {:.1} Hz {:+.0} deg",
+                s.what, s.frequency_hz, s.steering_deg
+            );
+            run
+        })
+        .collect()
+}
+
+/// The same runs as the tank gives them to identify: each segment's commands recorded as
+/// robofish records a run (the fish file's text, a tick every 20 ms), the true fish's midline
+/// written as a tracker's CSV (the nose, the two joints and the tail's tip, 1 mm of noise on
+/// each, stamped the camera's delay after the fish was there), imported into the run with
+/// `robofish track import --to --offset 0`, and read back from the copy.
+fn imported_runs(
+    dir: &Path,
+    truth: &Truth,
+    segments: &[Segment],
+    camera: &CameraModel,
+    seed: u64,
+) -> Vec<RunData> {
+    use robofish::recording::records::SAFETY_ARMED;
+    use robofish::recording::writer::Recorder;
+    use robofish::recording::{Record, RecordingTarget, StaticInfo, TickRecord};
+    let file = FishFile::prototype();
+    let file_fish = file.fish.clone();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    std::fs::create_dir_all(dir).unwrap();
+    segments
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let profile = plan::profile(&file_fish, std::slice::from_ref(s), None);
+            let commands = synthetic::commands(&file_fish, &profile).unwrap();
+            let heading = rng.random_range(-3.0..3.0);
+            let (_, midlines) = synthetic::filmed_with_midline(
+                &commands,
+                truth,
+                camera,
+                (Vec2::zeros(), heading),
+                seed * 100 + i as u64,
+            )
+            .unwrap();
+            let rrd = dir.join(format!("seed{seed}-run{i}.rrd"));
+            let info = StaticInfo {
+                version: "test".into(),
+                backend: "tank".into(),
+                command_line: "tests/identify.rs".into(),
+                fish_file_text: file.text.clone(),
+                fish_file_path: file.path.display().to_string(),
+                body_length_m: file_fish.body_length_m(),
+                link_lengths_m: file_fish.links.map(|l| l.length_m),
+                joint_limit_rad: file_fish.joint_limit_rad,
+                tick_rate_hz: 1.0 / synthetic::TICK_S,
+                floor_m: None,
+                camera_video: false,
+            };
+            let recorder = Recorder::start_lossless(&RecordingTarget::file(&rrd), info).unwrap();
+            let handle = recorder.handle();
+            for (k, t) in commands.tick_time_s.iter().enumerate() {
+                let mut applied = robofish::model::SwimSettings::defaults(&file_fish);
+                applied.frequency_hz = commands.frequency_hz[k];
+                applied.steering_rad = commands.steering_rad[k];
+                applied.tail_amplitude_bl = commands.tail_amplitude_bl[k];
+                handle.log(Record::Tick(TickRecord {
+                    tick: k as u64,
+                    time_s: *t,
+                    unix_time_s: None,
+                    target: applied,
+                    applied,
+                    safety_code: SAFETY_ARMED,
+                    joint_command_rad: commands.joint_command_rad[k],
+                    joint_rad: commands.joint_command_rad[k],
+                    pulse_us: [1500.0; 2],
+                    physics: None,
+                    link: None,
+                }));
+            }
+            recorder.finish();
+            let mut csv = String::from(
+                "frame,time_s,nose_x_m,nose_y_m,joint1_x_m,joint1_y_m,joint2_x_m,joint2_y_m,\
+                 tail_tip_x_m,tail_tip_y_m\n",
+            );
+            for (k, (stamp, points)) in midlines.iter().enumerate() {
+                csv += &format!("{k},{stamp:.6}");
+                for p in points {
+                    csv += &format!(",{:.6},{:.6}", p.x, p.y);
+                }
+                csv.push('\n');
+            }
+            let track = dir.join(format!("seed{seed}-run{i}.csv"));
+            std::fs::write(&track, csv).unwrap();
+            let o = robofish(&[
+                "track",
+                "import",
+                track.to_str().unwrap(),
+                "--to",
+                rrd.to_str().unwrap(),
+                "--offset",
+                "0",
+            ]);
+            assert!(o.status.success(), "{}", text(&o));
+            let mut run = RunData::read(&dir.join(format!("seed{seed}-run{i}.measured.rrd")))
+                .unwrap_or_else(|e| panic!("{e}"));
             run.name = format!(
                 "{} {:.1} Hz {:+.0} deg",
                 s.what, s.frequency_hz, s.steering_deg
@@ -133,6 +237,11 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
     let seeds = seed_list.len() as u64;
     let allowed_misses = (seeds / 10).max(1);
     let progress = std::env::var_os("IDENTIFY_PROGRESS").is_some();
+    // The runs go to the fit as the tank gives them: recorded, their midlines imported from a
+    // tracker's file (IDENTIFY_POSES=1 hands the camera's poses straight to the fit instead,
+    // the same noise without the files).
+    let through_import = std::env::var_os("IDENTIFY_POSES").is_none();
+    let scratch = tempfile_dir("identify-recovery");
     for seed in seed_list {
         let (fish, delay) = hidden_fish(seed);
         let truth = Truth {
@@ -143,7 +252,11 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
             delay_s: delay,
             ..CameraModel::default()
         };
-        let runs = runs_of(&truth, &plan::segments(), &camera, seed);
+        let runs = if through_import {
+            imported_runs(&scratch, &truth, &plan::segments(), &camera, seed)
+        } else {
+            runs_of(&truth, &plan::segments(), &camera, seed)
+        };
         let windows = shooting::windows(&runs, 2.0);
         let f = fit(
             &nominal(),
@@ -201,7 +314,11 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
         model_errors += usize::from(u.model_check.model_error);
         line += &format!(" model check p {:.1e}", u.model_check.p_value);
         if seed % 4 == 0 {
-            let held = runs_of(&truth, &plan::segments(), &camera, 500 + seed);
+            let held = if through_import {
+                imported_runs(&scratch, &truth, &plan::segments(), &camera, 500 + seed)
+            } else {
+                runs_of(&truth, &plan::segments(), &camera, 500 + seed)
+            };
             let h = held_out::evaluate(&f.best, &nominal(), &held);
             if let Err(e) = held_out_holds(&h) {
                 held_out_misses.push(format!("seed {seed}: {e}"));
@@ -313,28 +430,6 @@ fn text(o: &std::process::Output) -> String {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     )
-}
-
-/// A run recorded as `robofish sim` records one, its fish filmed for `span_s` of it and the
-/// track imported into a copy of the recording: the copy's path.
-fn measured_run(dir: &Path, name: &str, span_s: (f64, f64)) -> std::path::PathBuf {
-    let rrd = dir.join(format!("{name}.rrd"));
-    // Below the TBF where the servo runs out of torque: the recording's lag servo and the fit's
-    // torque-limited one swim alike there.
-    let truth = swim(&rrd, &[(0.0, 1.0), (8.0, 0.7)], 16.0);
-    let csv = dir.join(format!("{name}.csv"));
-    film(&truth, &csv, 30.0, 0.0, 0.0, span_s, 1e-3, 7, false);
-    let o = robofish(&[
-        "track",
-        "import",
-        csv.to_str().unwrap(),
-        "--to",
-        rrd.to_str().unwrap(),
-        "--offset",
-        "0",
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    dir.join(format!("{name}.measured.rrd"))
 }
 
 #[test]

@@ -324,10 +324,12 @@ fn connect_streams_to_a_real_receiver_what_the_file_holds() {
 /// `rrd` rendered by the real viewer under Xvfb at 1600x1000: the picture's bytes, checked to be
 /// a picture of that size with something in it.
 fn screenshot(rrd: &Path, shot: &Path) -> Vec<u8> {
-    let display = format!(
-        ":{}",
-        90 + (std::process::id() + shot.as_os_str().len() as u32) % 100
-    );
+    // A display of its own for each screenshot of this process (the tests run in parallel;
+    // two Xvfb on one display and the second viewer finds no X server), and apart from other
+    // processes' by the process id.
+    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed) % 16;
+    let display = format!(":{}", 100 + (std::process::id() % 500) * 16 + n);
     let mut xvfb = Command::new("Xvfb")
         .args([display.as_str(), "-screen", "0", "1600x1000x24"])
         .stdout(Stdio::null())
@@ -611,27 +613,7 @@ fn an_imported_track_shows_the_measured_midline_and_the_commanded_body_in_one_vi
 #[test]
 fn identify_s_recording_shows_the_measured_the_refitted_and_the_original_fish() {
     let dir = temp_dir("viewer-identify");
-    // A straight run at 1 Hz, below where the servo runs out of torque (the recording's lag
-    // servo and the fit's torque-limited one swim alike there), filmed and imported.
-    use common::filmed_run::{film, swim};
-    let raw = dir.join("run.rrd");
-    let truth = swim(&raw, &[(0.0, 1.0), (8.0, 0.7)], 16.0);
-    let csv = dir.join("video.csv");
-    film(&truth, &csv, 30.0, 0.0, 0.0, (1.0, 16.0), 1e-3, 7, false);
-    let o = robofish_in(
-        &dir,
-        &[
-            "track",
-            "import",
-            csv.to_str().unwrap(),
-            "--to",
-            raw.to_str().unwrap(),
-            "--offset",
-            "0",
-        ],
-    );
-    assert!(o.status.success(), "{}", output_text(&o));
-    let run = dir.join("run.measured.rrd");
+    let run = common::filmed_run::measured_run(&dir, "run", (1.0, 16.0));
     let o = robofish_in(
         &dir,
         &[

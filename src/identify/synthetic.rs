@@ -111,6 +111,22 @@ pub fn filmed(
     start: (Vec2, f64),
     seed: u64,
 ) -> Result<RunData, crate::model::gait::GaitError> {
+    filmed_with_midline(commands, truth, camera, start, seed).map(|(run, _)| run)
+}
+
+/// A frame of the fish's midline as a tracker gives it: its stamp (s, the camera's delay after
+/// the fish was there) and the nose, the two joints and the tail's tip (m), each with the
+/// camera's position noise.
+pub type MidlineFrame = (f64, [Vec2; 4]);
+
+/// [`filmed`], and the same frames' midlines: what a marker tracker would write of the run.
+pub fn filmed_with_midline(
+    commands: &RunData,
+    truth: &Truth,
+    camera: &CameraModel,
+    start: (Vec2, f64),
+    seed: u64,
+) -> Result<(RunData, Vec<MidlineFrame>), crate::model::gait::GaitError> {
     let fish = &truth.fish;
     let model = FishModel::new(fish.clone(), HydroModel::Lighthill, ServoModel::Torque);
     let shape = GaitShape::new(fish, SwimSettings::defaults(fish).shape())?;
@@ -121,42 +137,61 @@ pub fn filmed(
         ..State::at_rest()
     };
     let mut rng = StdRng::seed_from_u64(seed);
+    let mut midline_rng = StdRng::seed_from_u64(seed ^ 0x5eed_1d1e);
     let end_s = commands.tick_time_s.last().copied().unwrap_or(0.0);
     let frame_s = 1.0 / camera.fps;
     let mut next_frame_s = 0.0;
     let mut measured = Vec::new();
+    let mut midlines = Vec::new();
     let mut t = 0.0;
     let steps = (end_s / dt).round() as usize;
-    for k in 0..=steps {
-        // A frame whose true time falls in this step, at the state nearest it.
-        while next_frame_s <= t + 0.5 * dt {
-            measured.push(PoseSample {
-                time_s: next_frame_s + camera.delay_s,
-                head_m: state.head_m
-                    + Vec2::new(normal(&mut rng), normal(&mut rng)) * camera.position_noise_m,
-                heading_rad: state.heading_rad + normal(&mut rng) * camera.heading_noise_rad,
-            });
-            next_frame_s += frame_s;
-        }
-        if k == steps {
-            break;
-        }
+    let inputs_at = |t: f64| {
         let (angle, rate) = commands.command_at(t + 0.5 * dt);
-        let inputs = StepInputs {
+        StepInputs {
             prescribed: Some(PrescribedCommand {
                 angle_rad: [0, 1].map(|j| angle[j] + truth.trim_rad[j]),
                 rate_rad_s: rate,
             }),
             ..StepInputs::gait(0.0, 0.0)
-        };
-        state = model.step(&shape, &state, &inputs, dt).0;
+        }
+    };
+    for k in 0..=steps {
+        let inputs = inputs_at(t);
+        let (next, e) = model.step(&shape, &state, &inputs, dt);
+        // A frame whose true time falls in this step, at the state nearest it.
+        while next_frame_s <= t + 0.5 * dt {
+            let stamp = next_frame_s + camera.delay_s;
+            measured.push(PoseSample {
+                time_s: stamp,
+                head_m: state.head_m
+                    + Vec2::new(normal(&mut rng), normal(&mut rng)) * camera.position_noise_m,
+                heading_rad: state.heading_rad + normal(&mut rng) * camera.heading_noise_rad,
+            });
+            let outline = e.chain.outline_world_m();
+            midlines.push((
+                stamp,
+                outline.map(|p| {
+                    p + Vec2::new(normal(&mut midline_rng), normal(&mut midline_rng))
+                        * camera.position_noise_m
+                }),
+            ));
+            next_frame_s += frame_s;
+        }
+        if k == steps {
+            break;
+        }
+        state = next;
         t += dt;
     }
     // The camera sees the fish only once its stamp is within the run.
     measured.retain(|p| p.time_s <= end_s);
+    midlines.retain(|(stamp, _)| *stamp <= end_s);
     unwrap_headings(&mut measured);
-    Ok(RunData {
-        measured,
-        ..commands.clone()
-    })
+    Ok((
+        RunData {
+            measured,
+            ..commands.clone()
+        },
+        midlines,
+    ))
 }

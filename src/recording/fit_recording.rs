@@ -168,11 +168,5 @@ fn layout(w: &FitRecording) -> Layout {
 
 /// Writes `w` as a new recording into `out`.
 pub fn write(w: &FitRecording, out: &mut std::fs::File) -> std::result::Result<(), String> {
-    let (rec, storage) = rerun::RecordingStreamBuilder::new("robofish")
-        .recording_name("robofish identify")
-        .memory()
-        .map_err(|e| e.to_string())?;
-    log(&rec, w).map_err(|e| e.to_string())?;
-    let _ = rec.flush_blocking();
-    super::imported_track::encode(storage.take().into_iter(), out)
+    super::imported_track::write_new("robofish identify", out, |rec| log(rec, w))
 }

@@ -308,6 +308,22 @@ pub fn write_copy_with_track(
     encode(original.chain(added), out)
 }
 
+/// Writes a new recording named `name` into `out`: what `log` logs, in memory first, then
+/// encoded (the recordings `robofish kinematics` and `robofish identify` write whole).
+pub fn write_new(
+    name: &str,
+    out: &mut std::fs::File,
+    log: impl FnOnce(&rerun::RecordingStream) -> std::result::Result<(), rerun::RecordingStreamError>,
+) -> Result {
+    let (rec, storage) = rerun::RecordingStreamBuilder::new("robofish")
+        .recording_name(name)
+        .memory()
+        .map_err(|e| e.to_string())?;
+    log(&rec).map_err(|e| e.to_string())?;
+    let _ = rec.flush_blocking();
+    encode(storage.take().into_iter(), out)
+}
+
 /// Writes `messages` to `out` as a recording, with Rerun's encoder, and syncs it.
 pub fn encode(messages: impl Iterator<Item = LogMsg>, out: &mut std::fs::File) -> Result {
     let writer =

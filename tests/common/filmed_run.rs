@@ -156,3 +156,29 @@ pub fn film(
     // longer video), so its times say where it is.
     std::fs::write(csv, text).unwrap();
 }
+
+/// A run as `identify` takes one: 1 Hz for 8 s then 0.7 Hz, 16 s in all (below the TBF where
+/// the servo runs out of torque, so that the recording's lag servo and the fit's
+/// torque-limited one swim alike), its midline filmed at 30 fps with 1 mm of noise over
+/// `span_s` of run time and imported into it with `track import --to --offset 0`: the
+/// `NAME.measured.rrd` beside `NAME.rrd` in `dir`.
+pub fn measured_run(dir: &Path, name: &str, span_s: (f64, f64)) -> std::path::PathBuf {
+    let rrd = dir.join(format!("{name}.rrd"));
+    let truth = swim(&rrd, &[(0.0, 1.0), (8.0, 0.7)], 16.0);
+    let csv = dir.join(format!("{name}.csv"));
+    film(&truth, &csv, 30.0, 0.0, 0.0, span_s, 1e-3, 7, false);
+    let o = super::robofish_in(
+        dir,
+        &[
+            "track",
+            "import",
+            csv.to_str().unwrap(),
+            "--to",
+            rrd.to_str().unwrap(),
+            "--offset",
+            "0",
+        ],
+    );
+    assert!(o.status.success(), "{}", super::output_text(&o));
+    dir.join(format!("{name}.measured.rrd"))
+}
