@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::filmed_run::{measured_run, swim};
+use common::filmed_run::{import_into, measured_run, swim};
 use rand::{Rng, SeedableRng};
 use robofish::config::FishFile;
 use robofish::identify::held_out::{self, HeldOut};
@@ -128,18 +128,8 @@ fn imported_runs(
             }
             let track = dir.join(format!("seed{seed}-run{i}.csv"));
             std::fs::write(&track, csv).unwrap();
-            let o = robofish(&[
-                "track",
-                "import",
-                track.to_str().unwrap(),
-                "--to",
-                rrd.to_str().unwrap(),
-                "--offset",
-                "0",
-            ]);
-            assert!(o.status.success(), "{}", text(&o));
-            let mut run = RunData::read(&dir.join(format!("seed{seed}-run{i}.measured.rrd")))
-                .unwrap_or_else(|e| panic!("{e}"));
+            let mut run =
+                RunData::read(&import_into(dir, &track, &rrd)).unwrap_or_else(|e| panic!("{e}"));
             run.name = format!(
                 "{} {:.1} Hz {:+.0} deg",
                 s.what, s.frequency_hz, s.steering_deg
@@ -573,17 +563,7 @@ fn what_identify_cannot_use_is_refused_naming_the_file_and_the_flag() {
     }
     let cam_csv = dir.join("cam-track.csv");
     std::fs::write(&cam_csv, csv).unwrap();
-    let o = robofish(&[
-        "track",
-        "import",
-        cam_csv.to_str().unwrap(),
-        "--to",
-        run.to_str().unwrap(),
-        "--offset",
-        "0",
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let cam = dir.join("cam.measured.rrd");
+    let cam = import_into(&dir, &cam_csv, &run);
     let o = robofish(&["identify", cam.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(

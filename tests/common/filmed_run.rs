@@ -167,18 +167,26 @@ pub fn measured_run(dir: &Path, name: &str, span_s: (f64, f64)) -> std::path::Pa
     let truth = swim(&rrd, &[(0.0, 1.0), (8.0, 0.7)], 16.0);
     let csv = dir.join(format!("{name}.csv"));
     film(&truth, &csv, 30.0, 0.0, 0.0, span_s, 1e-3, 7, false);
+    import_into(dir, &csv, &rrd)
+}
+
+/// `track` imported into the run `run` with `robofish track import --to --offset 0` (the
+/// video's clock taken as the run's), checked to succeed: the copy's path, `NAME.measured.rrd`
+/// beside `NAME.rrd`.
+pub fn import_into(dir: &Path, track: &Path, run: &Path) -> std::path::PathBuf {
     let o = super::robofish_in(
         dir,
         &[
             "track",
             "import",
-            csv.to_str().unwrap(),
+            track.to_str().unwrap(),
             "--to",
-            rrd.to_str().unwrap(),
+            run.to_str().unwrap(),
             "--offset",
             "0",
         ],
     );
     assert!(o.status.success(), "{}", super::output_text(&o));
-    dir.join(format!("{name}.measured.rrd"))
+    let stem = run.file_stem().unwrap().to_string_lossy();
+    run.with_file_name(format!("{stem}.measured.rrd"))
 }
