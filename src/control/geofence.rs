@@ -42,12 +42,11 @@ impl Wall {
     }
 }
 
-/// What the fish can do at a speed: the distance a glide carries it, the lag before a turn
-/// takes hold and the turn's radius.
+/// What the fish can do at a speed: the run before a turn takes hold and the turn's radius.
+/// (Not the glide: this fish coasts metres, so the fence does not look ahead by it; see
+/// `judge`.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Manoeuvre {
-    /// The glide's distance from this speed (m).
-    pub stopping_m: f64,
     /// The distance run before a full steering bias turns the fish: the steering's lag and
     /// the measurement's latency at this speed (m).
     pub reaction_m: f64,
@@ -209,7 +208,6 @@ mod tests {
     }
 
     const M: Manoeuvre = Manoeuvre {
-        stopping_m: 0.3,
         reaction_m: 0.15,
         turn_radius_m: 0.4,
     };

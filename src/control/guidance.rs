@@ -119,9 +119,9 @@ pub struct Guidance {
     /// When the automatic mode was engaged (s): a loss counts from the later of it and the
     /// last fix. `None` until the first tick after engaging.
     engaged_at_s: Option<f64>,
-    /// The fence's turn in progress: its bias and the wall it turns from. Its side is held
-    /// until the fence is clear, so that the turn does not flip between two walls.
-    fence_turn: Option<(f64, super::geofence::Wall)>,
+    /// The fence's turn in progress: its bias, held until the fence is clear, so that the
+    /// turn does not flip between two walls.
+    fence_turn: Option<f64>,
 }
 
 impl Guidance {
@@ -336,13 +336,12 @@ impl Guidance {
             // A turn ends where the fence is clear again (a turn a reaction later would still
             // keep the fish inside): a held heading is held from there.
             if verdict == FenceAction::Clear
-                && let Some((_, wall)) = self.fence_turn.take()
+                && self.fence_turn.take().is_some()
                 && let Mode::HeadingHold { heading_rad } = &mut self.mode
             {
                 // The heading the fish has as the fence lets go (the last pose's own, not the
                 // beat's average, which lags a turn by half a beat): clear by the fence's own
                 // test, and the hold keeps it so.
-                let _ = wall;
                 *heading_rad = wrap_angle(last.heading_rad);
             }
             match verdict {
@@ -351,14 +350,14 @@ impl Guidance {
                     if self.mode.automatic() {
                         // A turn in progress keeps its side until it is done.
                         let bias_rad = match self.fence_turn {
-                            Some((b, _)) => b,
+                            Some(b) => b,
                             None => {
                                 out.events.push(format!(
                                     "geofence: turning away from the {} at {:.2} m/s",
                                     wall.name(),
                                     self.speed_m_s()
                                 ));
-                                self.fence_turn = Some((bias_rad, wall));
+                                self.fence_turn = Some(bias_rad);
                                 bias_rad
                             }
                         };

@@ -154,7 +154,6 @@ impl ManoeuvreTable {
     /// What the fish can do at `speed_m_s` with the measurement `latency_s` old.
     pub fn at(&self, speed_m_s: f64, latency_s: f64) -> Manoeuvre {
         Manoeuvre {
-            stopping_m: self.stopping_m(speed_m_s),
             reaction_m: speed_m_s * (self.steering_time_constant_s + latency_s),
             turn_radius_m: self.turn_radius_m,
         }
