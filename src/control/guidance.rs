@@ -6,7 +6,7 @@
 //! The operator's keys always win: the caller ends the automatic mode ([`Guidance::manual`])
 //! on any steering or parameter key, and Space is E-STOP whatever the mode.
 
-use super::geofence::{FenceAction, Geofence, Manoeuvre};
+use super::geofence::{EscapeTable, FenceAction, FishNow, Geofence};
 use super::navigation::{PhaseAveragedHeading, wrap_angle};
 use crate::model::Vec2;
 
@@ -119,9 +119,15 @@ pub struct Guidance {
     /// When the automatic mode was engaged (s): a loss counts from the later of it and the
     /// last fix. `None` until the first tick after engaging.
     engaged_at_s: Option<f64>,
-    /// The fence's turn in progress: its bias, held until the fence is clear, so that the
-    /// turn does not flip between two walls.
+    /// The side the fence's turn in progress circles to (+1 left, -1 right), kept until the
+    /// fence is clear, so that the turn does not flip between two walls.
     fence_turn: Option<f64>,
+    /// The bias the fish has (rad): the biases commanded, through the steering's lag.
+    bias_estimate_rad: f64,
+    /// The bias the fish's turn has caught up with: the bias estimate through the body's yaw
+    /// response (taken as a second lag of the steering's time constant).
+    turning_estimate_rad: f64,
+    last_tick_s: Option<f64>,
 }
 
 impl Guidance {
@@ -137,6 +143,9 @@ impl Guidance {
             recent: Default::default(),
             engaged_at_s: None,
             fence_turn: None,
+            bias_estimate_rad: 0.0,
+            turning_estimate_rad: 0.0,
+            last_tick_s: None,
         }
     }
 
@@ -221,17 +230,27 @@ impl Guidance {
     }
 
     /// One tick at `time_s` and gait phase `phase_rad`, with `fix` the pose measured since
-    /// the last tick (if any), `beat_s` the tail-beat period (for the speed's average) and
-    /// `manoeuvre` what the fish can do at its speed (the caller reads it at
-    /// [`Self::speed_m_s`]).
+    /// the last tick (if any), `beat_s` the tail-beat period (for the speed's average),
+    /// `escapes` the fence's escape turns for the gait, and `bias_in_effect_rad` the bias
+    /// the fish was commanded since the last tick (the operator's or the loop's).
     pub fn update(
         &mut self,
         time_s: f64,
         phase_rad: f64,
         fix: Option<Fix>,
         beat_s: f64,
-        manoeuvre: &Manoeuvre,
+        escapes: &EscapeTable,
+        bias_in_effect_rad: f64,
     ) -> GuidanceOutput {
+        if let Some(t0) = self.last_tick_s {
+            let dt = (time_s - t0).max(0.0);
+            let keep = (-dt / escapes.steering_time_constant_s.max(1e-3)).exp();
+            self.bias_estimate_rad =
+                bias_in_effect_rad + (self.bias_estimate_rad - bias_in_effect_rad) * keep;
+            self.turning_estimate_rad = self.bias_estimate_rad
+                + (self.turning_estimate_rad - self.bias_estimate_rad) * keep;
+        }
+        self.last_tick_s = Some(time_s);
         let mut out = GuidanceOutput {
             bias_command_rad: None,
             amplitude_scale: 1.0,
@@ -324,56 +343,66 @@ impl Guidance {
             out.set_heading_rad = Some(set);
             out.heading_error_rad = Some(error);
         }
-        // The fence, in every mode but the operator's own (where it still stops the tail).
+        // The fence, in every mode; in the operator's own it only stops the tail.
         if let Some(fence) = &self.fence {
-            // The nose now: the last pose's own heading (the beat's average lags a turn by half
+            // The fish now: the last pose's own heading (the beat's average lags a turn by half
             // a beat), carried on by the speed over the pose's age.
-            let now_heading = last.heading_rad;
-            let dir = Vec2::new(now_heading.cos(), now_heading.sin());
+            let dir = Vec2::new(last.heading_rad.cos(), last.heading_rad.sin());
+            let speed = self.speed_m_s();
             let age_s = (time_s - last.time_s).max(0.0);
-            let nose = last.head_m + dir * (self.nose_ahead_m + self.speed_m_s() * age_s);
-            let verdict = fence.judge(nose, now_heading, manoeuvre, self.gains.fence_bias_rad);
-            // A turn ends where the fence is clear again (a turn a reaction later would still
-            // keep the fish inside): a held heading is held from there.
-            if verdict == FenceAction::Clear
-                && self.fence_turn.take().is_some()
-                && let Mode::HeadingHold { heading_rad } = &mut self.mode
-            {
-                // The heading the fish has as the fence lets go (the last pose's own, not the
-                // beat's average, which lags a turn by half a beat): clear by the fence's own
-                // test, and the hold keeps it so.
-                *heading_rad = wrap_angle(last.heading_rad);
-            }
+            let fish = FishNow {
+                head_m: last.head_m + dir * (speed * age_s),
+                heading_rad: last.heading_rad,
+                speed_m_s: speed,
+                bias_rad: self.bias_estimate_rad,
+                turning_rad: self.turning_estimate_rad,
+                nose_ahead_m: self.nose_ahead_m,
+            };
+            let mode_bias = out.bias_command_rad.unwrap_or(bias_in_effect_rad);
+            let verdict = fence.judge(
+                &fish,
+                mode_bias,
+                escapes,
+                self.gains.fence_bias_rad,
+                self.fence_turn,
+            );
             match verdict {
-                FenceAction::Clear => {}
-                FenceAction::TurnAway { bias_rad, wall, .. } => {
+                FenceAction::Clear => {
+                    if self.fence_turn.take().is_some() {
+                        out.events
+                            .push("geofence: clear again; the mode steers".to_string());
+                    }
+                }
+                FenceAction::TurnAway {
+                    bias_rad,
+                    plan,
+                    wall,
+                    ..
+                } => {
                     if self.mode.automatic() {
-                        // A turn in progress keeps its side until it is done.
-                        let bias_rad = match self.fence_turn {
-                            Some(b) => b,
-                            None => {
-                                out.events.push(format!(
-                                    "geofence: turning away from the {} at {:.2} m/s",
-                                    wall.name(),
-                                    self.speed_m_s()
-                                ));
-                                self.fence_turn = Some(bias_rad);
-                                bias_rad
-                            }
-                        };
+                        if self.fence_turn.is_none() {
+                            out.events.push(format!(
+                                "geofence: turning {} away from the {} at {:.2} m/s",
+                                if bias_rad > 0.0 { "left" } else { "right" },
+                                wall.name(),
+                                speed
+                            ));
+                        }
+                        self.fence_turn = Some(plan.side);
                         out.bias_command_rad = Some(bias_rad);
                         out.fence = Some(verdict);
                     }
                 }
                 FenceAction::Stop { wall, clearance_m } => {
                     out.events.push(format!(
-                        "geofence: {:.2} m from the {}'s margin at {:.2} m/s, too close to turn: \
-                         tail stopped, E-STOP",
+                        "geofence: {:.2} m from the {}'s margin at {:.2} m/s, no turn keeps \
+                         the nose inside: tail stopped, E-STOP",
                         clearance_m,
                         wall.name(),
-                        self.speed_m_s()
+                        speed
                     ));
                     self.mode = Mode::Fenced;
+                    self.fence_turn = None;
                     out.estop = true;
                     out.fence = Some(verdict);
                 }

@@ -171,8 +171,7 @@ pub fn run(spec: &ClosedLoopSpec) -> Result<LoopOutcome, GaitError> {
             out.events.push((t, "the operator resumed the loop".into()));
         }
         let speed = guidance.speed_m_s();
-        let m = table.at(speed, spec.camera.latency_s());
-        let g = guidance.update(t, state.phase_rad, fix, beat_s, &m);
+        let g = guidance.update(t, state.phase_rad, fix, beat_s, &table.escapes, bias);
         for e in g.events {
             out.events.push((t, e));
         }

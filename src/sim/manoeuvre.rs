@@ -3,7 +3,7 @@
 //! does), and the radius of its tightest turn. Swum once for a gait, before a run; the
 //! geofence then reads them at the measured speed.
 
-use crate::control::geofence::Manoeuvre;
+use crate::control::geofence::{Escape, EscapeRow, EscapeTable};
 use crate::model::gait::GaitError;
 use crate::model::{
     Fish, FishModel, HydroModel, PrescribedCommand, ServoModel, StepInputs, SwimSettings,
@@ -12,6 +12,12 @@ use crate::sim::simulation::Simulation;
 
 /// The glide ends below this speed (m/s): a fish drifting slower is stopped for the fence.
 pub const GLIDE_STOPPED_M_S: f64 = 0.02;
+/// The steady biases the escapes are swum from at cruise, as shares of the fence's bias
+/// (positive toward the escape's side).
+const ESCAPE_START_BIASES: [f64; 5] = [-1.0, -0.5, 0.0, 0.5, 1.0];
+/// When the escapes are commanded in each swim from rest (s): the standing start, the
+/// acceleration, and the steady swim.
+const ESCAPE_START_TIMES_S: &[f64] = &[0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 9.0, SETTLE_S];
 /// How long the swims last (s): the straight and the turn to settle, the glide to end.
 const SETTLE_S: f64 = 24.0;
 const GLIDE_MAX_S: f64 = 40.0;
@@ -25,8 +31,8 @@ pub struct ManoeuvreTable {
     pub cruise_m_s: f64,
     /// The steady turn's radius at the largest bias (m).
     pub turn_radius_m: f64,
-    /// The steering's time constant (s).
-    pub steering_time_constant_s: f64,
+    /// The escape turns at the fence's bias, for the geofence.
+    pub escapes: EscapeTable,
 }
 
 impl ManoeuvreTable {
@@ -101,7 +107,7 @@ impl ManoeuvreTable {
         }
         glide.insert(0, (cruise.max(glide.first().map_or(0.0, |g| g.0)), total));
         // The turn.
-        let mut sim = Simulation::new(model, settings.shape(), dt)?;
+        let mut sim = Simulation::new(model.clone(), settings.shape(), dt)?;
         let turning = StepInputs::gait(settings.frequency_hz, max_bias_rad);
         while sim.time_s() < SETTLE_S {
             sim.step(&turning);
@@ -121,11 +127,21 @@ impl ManoeuvreTable {
         } else {
             f64::INFINITY
         };
+        let rows = ESCAPE_START_BIASES
+            .iter()
+            .map(|share| {
+                let mut sim = Simulation::new(model.clone(), settings.shape(), dt)?;
+                escape_row(&mut sim, settings, share * max_bias_rad, max_bias_rad)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             glide,
             cruise_m_s: cruise,
             turn_radius_m,
-            steering_time_constant_s: fish.steering.time_constant_s,
+            escapes: EscapeTable {
+                rows,
+                steering_time_constant_s: fish.steering.time_constant_s,
+            },
         })
     }
 
@@ -150,12 +166,109 @@ impl ManoeuvreTable {
         }
         d1 + (d0 - d1) * (speed_m_s - s1) / (s0 - s1)
     }
+}
 
-    /// What the fish can do at `speed_m_s` with the measurement `latency_s` old.
-    pub fn at(&self, speed_m_s: f64, latency_s: f64) -> Manoeuvre {
-        Manoeuvre {
-            reaction_m: speed_m_s * (self.steering_time_constant_s + latency_s),
-            turn_radius_m: self.turn_radius_m,
+/// The escapes from the swims at `bias_rad`: the fish started from rest at that bias, and
+/// the escape (`escape_bias_rad`, to the left) commanded after each of
+/// [`ESCAPE_START_TIMES_S`], each from a copy of the one swim.
+fn escape_row(
+    sim: &mut Simulation,
+    settings: &SwimSettings,
+    bias_rad: f64,
+    escape_bias_rad: f64,
+) -> Result<EscapeRow, GaitError> {
+    let beat_s = 1.0 / settings.frequency_hz.max(0.1);
+    let swim = StepInputs::gait(settings.frequency_hz, bias_rad);
+    let mut heads: std::collections::VecDeque<(f64, crate::model::Vec2)> = Default::default();
+    heads.push_back((sim.time_s(), sim.state().head_m));
+    let mut by_speed = Vec::new();
+    for &start_s in ESCAPE_START_TIMES_S {
+        while sim.time_s() < start_s - 1e-9 {
+            sim.step(&swim);
+            heads.push_back((sim.time_s(), sim.state().head_m));
+            while heads.len() > 2 && heads[1].0 <= sim.time_s() - beat_s {
+                heads.pop_front();
+            }
         }
+        // The speed as the guidance measures it: the chord over the last beat.
+        let (&(t0, p0), &(t1, p1)) = (heads.front().unwrap(), heads.back().unwrap());
+        let speed = if t1 > t0 + 1e-9 {
+            (p1 - p0).norm() / (t1 - t0)
+        } else {
+            0.0
+        };
+        by_speed.push((
+            speed,
+            swim_escape(&mut sim.clone(), settings, escape_bias_rad),
+        ));
+    }
+    by_speed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(EscapeRow { bias_rad, by_speed })
+}
+
+/// Commands `escape_bias_rad` (to the left) from the fish as `sim` has it and holds it until
+/// the turn is steady, then round one more whole turn. The circle's centre is fitted to the
+/// head's path over that last turn; the reach is the nose's farthest from it over the whole
+/// swim from the command on.
+fn swim_escape(sim: &mut Simulation, settings: &SwimSettings, escape_bias_rad: f64) -> Escape {
+    let nose_ahead_m = 0.5 * sim.model.fish.links[0].length_m;
+    let s0 = *sim.state();
+    let turning = StepInputs::gait(settings.frequency_hz, escape_bias_rad);
+    let nose = |s: &crate::model::State| {
+        s.head_m + crate::model::Vec2::new(s.heading_rad.cos(), s.heading_rad.sin()) * nose_ahead_m
+    };
+    let mut noses = vec![nose(&s0)];
+    // Until the turn is steady: eight steering time constants, at least a quarter turn.
+    let t_start = sim.time_s();
+    let settle_until = t_start + 8.0 * sim.model.fish.steering.time_constant_s;
+    while sim.time_s() < settle_until
+        || (sim.state().heading_rad - s0.heading_rad) < std::f64::consts::FRAC_PI_2
+    {
+        sim.step(&turning);
+        noses.push(nose(sim.state()));
+        if sim.time_s() > t_start + GLIDE_MAX_S {
+            break;
+        }
+    }
+    let h1 = sim.state().heading_rad;
+    let mut heads = Vec::new();
+    while sim.state().heading_rad - h1 < std::f64::consts::TAU
+        && sim.time_s() < t_start + 2.0 * GLIDE_MAX_S
+    {
+        sim.step(&turning);
+        heads.push(sim.state().head_m);
+        noses.push(nose(sim.state()));
+    }
+    let centre = fit_circle_centre(&heads);
+    let d = centre - s0.head_m;
+    let dir = crate::model::Vec2::new(s0.heading_rad.cos(), s0.heading_rad.sin());
+    let left = crate::model::Vec2::new(-dir.y, dir.x);
+    let reach = noses
+        .iter()
+        .map(|n| (n - centre).norm())
+        .fold(0.0, f64::max);
+    Escape {
+        centre_ahead_m: d.dot(&dir),
+        centre_aside_m: d.dot(&left),
+        reach_m: reach,
+    }
+}
+
+/// The centre of the circle through `points` in least squares (the algebraic fit:
+/// `x^2 + y^2 + D x + E y + F = 0`, linear in `D, E, F`).
+fn fit_circle_centre(points: &[crate::model::Vec2]) -> crate::model::Vec2 {
+    let mut a = nalgebra::Matrix3::<f64>::zeros();
+    let mut b = nalgebra::Vector3::<f64>::zeros();
+    for p in points {
+        let row = nalgebra::Vector3::new(p.x, p.y, 1.0);
+        a += row * row.transpose();
+        b -= row * (p.x * p.x + p.y * p.y);
+    }
+    match a.lu().solve(&b) {
+        Some(x) => crate::model::Vec2::new(-0.5 * x[0], -0.5 * x[1]),
+        None => points
+            .first()
+            .copied()
+            .unwrap_or_else(crate::model::Vec2::zeros),
     }
 }
