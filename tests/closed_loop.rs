@@ -285,6 +285,7 @@ fn the_fish_turns_tighter_with_more_bias_and_glides_further_from_more_speed() {
         ManoeuvreTable::swim(&s.fish, &s.settings, s.hydro, s.servo, deg.to_radians()).unwrap()
     };
     let (t20, t35) = (radius(20.0), radius(35.0));
+    let bl = body_length_m();
     println!(
         "turn radius {:.3} m at 20 deg, {:.3} m at 35 deg; cruise {:.3} m/s; glide {:.2} m from \
          0.1 m/s, {:.2} m from the cruise",
@@ -294,7 +295,21 @@ fn the_fish_turns_tighter_with_more_bias_and_glides_further_from_more_speed() {
         t20.stopping_m(0.1),
         t20.stopping_m(t20.cruise_m_s)
     );
-    println!("escapes at 35 deg: {:#?}", t35.escapes);
+    // The escapes: positive bias turns the fish left, so every escape's circle lies to the
+    // left of the head (the fence mirrors them for the right), a little over the steady
+    // radius away, with the nose's path within a body length of its centre.
+    for row in &t35.escapes.rows {
+        for (speed, e) in &row.by_speed {
+            assert!(
+                e.centre_aside_m > 0.3
+                    && e.centre_aside_m < 0.8
+                    && e.reach_m > 0.3
+                    && e.reach_m < bl,
+                "from bias {:.2} rad at {speed:.2} m/s: {e:?}",
+                row.bias_rad
+            );
+        }
+    }
     assert!(t35.turn_radius_m < 0.7 * t20.turn_radius_m);
     assert!(t20.turn_radius_m > 0.3 && t20.turn_radius_m < 3.0);
     assert!(t20.stopping_m(0.1) > 0.0);

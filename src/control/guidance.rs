@@ -396,7 +396,7 @@ impl Guidance {
                 FenceAction::Stop { wall, clearance_m } => {
                     out.events.push(format!(
                         "geofence: {:.2} m from the {}'s margin at {:.2} m/s, no turn keeps \
-                         the nose inside: tail stopped, E-STOP",
+                         the nose off the wall: tail stopped, E-STOP",
                         clearance_m,
                         wall.name(),
                         speed

@@ -1,7 +1,9 @@
 //! What the fish can still do at a speed, from the model (docs/navigation.md, "the geofence"):
 //! how far a glide carries it once the tail stops (the servos brought to neutral, as E-STOP
-//! does), and the radius of its tightest turn. Swum once for a gait, before a run; the
-//! geofence then reads them at the measured speed.
+//! does), the radius of its tightest turn, and the geofence's escape turns (that turn
+//! commanded from rest and from the swims at several biases, each summed up as the circle it
+//! settles on and how far the nose strays from its centre on the way). Swum once for a gait,
+//! before a run; the geofence then reads them at the measured speed and bias.
 
 use crate::control::geofence::{Escape, EscapeRow, EscapeTable};
 use crate::model::gait::GaitError;
@@ -12,8 +14,8 @@ use crate::sim::simulation::Simulation;
 
 /// The glide ends below this speed (m/s): a fish drifting slower is stopped for the fence.
 pub const GLIDE_STOPPED_M_S: f64 = 0.02;
-/// The steady biases the escapes are swum from at cruise, as shares of the fence's bias
-/// (positive toward the escape's side).
+/// The biases the escapes are swum from, as shares of the fence's bias (positive toward the
+/// escape's side).
 const ESCAPE_START_BIASES: [f64; 5] = [-1.0, -0.5, 0.0, 0.5, 1.0];
 /// When the escapes are commanded in each swim from rest (s): the standing start, the
 /// acceleration, and the steady swim.
@@ -191,11 +193,9 @@ fn escape_row(
             }
         }
         // The speed as the guidance measures it: the chord over the last beat.
-        let (&(t0, p0), &(t1, p1)) = (heads.front().unwrap(), heads.back().unwrap());
-        let speed = if t1 > t0 + 1e-9 {
-            (p1 - p0).norm() / (t1 - t0)
-        } else {
-            0.0
+        let speed = match (heads.front(), heads.back()) {
+            (Some(&(t0, p0)), Some(&(t1, p1))) if t1 > t0 + 1e-9 => (p1 - p0).norm() / (t1 - t0),
+            _ => 0.0,
         };
         by_speed.push((
             speed,
