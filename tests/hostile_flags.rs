@@ -81,6 +81,40 @@ fn sim_flags_beyond_the_operator_limits_are_refused_with_the_limit() {
 }
 
 #[test]
+fn the_live_loop_s_flags_are_refused_naming_the_flag_and_what_is_allowed() {
+    // Refused before the terminal is asked for: each says so from a script too.
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["sim", "--goal", "1,1"],
+            "--goal in the live interface goes with --camera",
+        ),
+        (
+            &["sim", "--camera", "synthetic", "--goal", "5,0.5"],
+            "--goal 5,0.5: the camera's floor is 0 to 2.46 m along X and 0 to 1.38 m along Y",
+        ),
+        (
+            &["sim", "--camera", "synthetic", "--goal", "1,-0.1"],
+            "the camera's floor is 0 to",
+        ),
+        (
+            &["sim", "--camera", "synthetic", "--fence-margin", "-0.1"],
+            "--fence-margin -0.1: must be from 0 to 1 m",
+        ),
+        (
+            &["sim", "--camera", "synthetic", "--fence-margin", "nan"],
+            "--fence-margin NaN: must be from 0 to 1 m",
+        ),
+        (
+            &["tank", "--port", "/dev/null", "--goal", "1,1"],
+            "--camera",
+        ),
+    ];
+    for (args, message) in cases {
+        refused(&robofish(args), &format!("{args:?}"), message);
+    }
+}
+
+#[test]
 fn unlimited_lets_a_study_go_beyond_the_operator_limits() {
     let o = robofish(&[
         "sim",

@@ -14,7 +14,10 @@ fn sent(effects: &[Effect]) -> Vec<OperatorCommand> {
         .iter()
         .filter_map(|e| match e {
             Effect::Send(c) => Some(c.clone()),
-            Effect::Quit | Effect::SaveProfile(_) | Effect::WriteCalibration(_) => None,
+            Effect::Quit
+            | Effect::SaveProfile(_)
+            | Effect::WriteCalibration(_)
+            | Effect::Note(..) => None,
         })
         .collect()
 }
@@ -628,7 +631,7 @@ fn status_case(tank: bool) -> Harness {
             board_estop: false,
             reconnects: 0,
         });
-        h.app.on_snapshot(s);
+        let _ = h.app.on_snapshot(s);
     }
     h
 }

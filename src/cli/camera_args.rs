@@ -40,6 +40,16 @@ pub struct CameraArgs {
         allow_negative_numbers = true
     )]
     pub camera_video_mbps: f64,
+    /// The closed loop's geofence: how far inside the tank's walls the fish's nose is kept
+    /// (m; with a tank file; the synthetic camera's dry-run floor wraps around and has none)
+    #[arg(
+        long,
+        value_name = "METRES",
+        default_value_t = 0.15,
+        requires = "camera",
+        allow_negative_numbers = true
+    )]
+    pub fence_margin: f64,
 }
 
 /// The camera of a session, the floor it measures on (m), and whether its video is recorded.
@@ -47,6 +57,32 @@ pub struct SessionCamera {
     pub setup: CameraSetup,
     pub floor_m: (f64, f64),
     pub video: bool,
+    /// The closed loop's geofence: the tank's walls less the margin (none on the dry run's
+    /// floor, which wraps around).
+    pub fence: Option<crate::control::geofence::Geofence>,
+}
+
+impl SessionCamera {
+    /// The closed loop on this camera's poses for `file`'s fish, `goal` the command line's
+    /// (tank metres).
+    pub fn guidance(
+        &self,
+        file: &FishFile,
+        goal: Option<crate::model::Vec2>,
+    ) -> Result<crate::tui::guidance_state::LiveGuidance, UsageError> {
+        let route = goal.map(|g| vec![[g.x, g.y]]).unwrap_or_default();
+        if let Some(g) = goal {
+            let (x, y) = self.floor_m;
+            if !(0.0..=x).contains(&g.x) || !(0.0..=y).contains(&g.y) {
+                return Err(UsageError(format!(
+                    "--goal {},{}: the camera's floor is 0 to {x} m along X and 0 to {y} m along Y",
+                    g.x, g.y
+                )));
+            }
+        }
+        crate::tui::guidance_state::LiveGuidance::new(&file.fish, self.fence, route)
+            .map_err(UsageError)
+    }
 }
 
 /// The highest video bit rate taken, Mbit/s (a 1080p30 camera's raw grey frames are 500).
@@ -64,6 +100,12 @@ impl CameraArgs {
         {
             return Err(UsageError(format!(
                 "--camera-fps {fps}: must be more than 0 and at most 1000 frames a second"
+            )));
+        }
+        let margin_m = self.fence_margin;
+        if !(margin_m.is_finite() && (0.0..=1.0).contains(&margin_m)) {
+            return Err(UsageError(format!(
+                "--fence-margin {margin_m}: must be from 0 to 1 m"
             )));
         }
         let mbit_s = self.camera_video_mbps;
@@ -92,6 +134,7 @@ impl CameraArgs {
                 setup,
                 floor_m,
                 video,
+                fence: None,
             }));
         }
         let tank_path = self.tank.as_deref().ok_or_else(|| {
@@ -122,6 +165,10 @@ impl CameraArgs {
             },
             floor_m: tank.floor_m,
             video,
+            fence: Some(crate::control::geofence::Geofence::of_floor(
+                tank.floor_m,
+                margin_m,
+            )),
         }))
     }
 }

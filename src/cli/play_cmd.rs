@@ -149,6 +149,7 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
             recording: args.record.target("sim"),
             profile: Some((profile, args.speed, args.looped)),
             camera: None,
+            guidance: None,
         });
     }
     if args.looped && args.duration.is_none() {
@@ -285,6 +286,7 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
             fish: file.clone(),
             profile: Some((profile, args.speed, args.looped)),
             camera: None,
+            guidance: None,
         });
     }
     if args.looped && args.duration.is_none() {

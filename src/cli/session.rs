@@ -99,6 +99,8 @@ pub struct LiveSim<'a> {
     pub recording: RecordingTarget,
     pub profile: Option<(crate::config::profile::Profile, f64, bool)>,
     pub camera: Option<super::camera_args::SessionCamera>,
+    /// The closed loop on the camera's poses.
+    pub guidance: Option<crate::tui::guidance_state::LiveGuidance>,
 }
 
 /// The live interface on the simulated fish.
@@ -112,6 +114,7 @@ pub fn live_on_sim(session: LiveSim) -> anyhow::Result<()> {
         recording,
         profile,
         camera,
+        guidance,
     } = session;
     let model = crate::model::FishModel::new(file.fish.clone(), hydro, servo);
     let backend =
@@ -130,5 +133,6 @@ pub fn live_on_sim(session: LiveSim) -> anyhow::Result<()> {
         fish: file.clone(),
         profile,
         camera: camera.map(|c| c.setup),
+        guidance,
     })
 }

@@ -152,12 +152,26 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
     // Every flag is checked before the terminal is asked for: a wrong one says so anywhere.
     let file = args.gait.fish_file()?;
     let start = args.gait.settings(&file)?;
-    if args.goal.is_some() || args.json {
-        return Err(UsageError("--goal and --json go with --headless".into()).into());
+    if args.json {
+        return Err(UsageError("--json goes with --headless".into()).into());
     }
     let mut file = file;
     file.dt_s = args.gait.dt_s(&file)?;
     let camera = args.camera.session_camera(&file)?;
+    // Live, a goal is steered to from the camera's poses, on its floor.
+    let guidance = match &camera {
+        Some(c) => Some(c.guidance(&file, args.goal)?),
+        None if args.goal.is_some() => {
+            return Err(UsageError(
+                "--goal in the live interface goes with --camera (the loop steers from the \
+                 camera's poses, in tank metres); without a camera, --headless navigates the \
+                 simulated fish"
+                    .into(),
+            )
+            .into());
+        }
+        None => None,
+    };
     super::args::require_terminal()?;
     live_on_sim(LiveSim {
         file: &file,
@@ -168,5 +182,6 @@ fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
         recording: args.record.target("sim"),
         profile: None,
         camera,
+        guidance,
     })
 }

@@ -26,6 +26,9 @@ pub struct TankArgs {
     pub record: RecordArgs,
     #[command(flatten)]
     pub camera: super::camera_args::CameraArgs,
+    /// The closed loop's goal on the camera's floor (tank metres, X,Y): `G` swims there
+    #[arg(long, value_name = "X,Y", value_parser = super::args::parse_point, allow_hyphen_values = true, requires = "camera")]
+    pub goal: Option<crate::model::Vec2>,
 }
 
 #[derive(Clone, Debug, Args)]
@@ -48,6 +51,10 @@ pub fn tank(args: TankArgs) -> anyhow::Result<()> {
     check_rate_hz(args.rate.rate_hz)?;
     // The camera is checked before the terminal and the board: a wrong flag says so anywhere.
     let camera = args.camera.session_camera(&file)?;
+    let guidance = camera
+        .as_ref()
+        .map(|c| c.guidance(&file, args.goal))
+        .transpose()?;
     require_terminal()?;
     let backend = TankBackend::connect(&args.port, file.fish.clone(), file.calibration)
         .map_err(|e| UsageError(e.to_string()))?;
@@ -66,6 +73,7 @@ pub fn tank(args: TankArgs) -> anyhow::Result<()> {
         fish: file,
         profile: None,
         camera: camera.map(|c| c.setup),
+        guidance,
     })
 }
 

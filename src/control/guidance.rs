@@ -343,8 +343,11 @@ impl Guidance {
             out.set_heading_rad = Some(set);
             out.heading_error_rad = Some(error);
         }
-        // The fence, in every mode; in the operator's own it only stops the tail.
-        if let Some(fence) = &self.fence {
+        // The fence, in the automatic modes: in the operator's own the operator steers, and
+        // answers for the walls (the operator's keys always win).
+        if let Some(fence) = &self.fence
+            && self.mode.automatic()
+        {
             // The fish now: the last pose's own heading (the beat's average lags a turn by half
             // a beat), carried on by the speed over the pose's age.
             let dir = Vec2::new(last.heading_rad.cos(), last.heading_rad.sin());
@@ -379,19 +382,17 @@ impl Guidance {
                     wall,
                     ..
                 } => {
-                    if self.mode.automatic() {
-                        if self.fence_turn.is_none() {
-                            out.events.push(format!(
-                                "geofence: turning {} away from the {} at {:.2} m/s",
-                                if bias_rad > 0.0 { "left" } else { "right" },
-                                wall.name(),
-                                speed
-                            ));
-                        }
-                        self.fence_turn = Some(plan.side);
-                        out.bias_command_rad = Some(bias_rad);
-                        out.fence = Some(verdict);
+                    if self.fence_turn.is_none() {
+                        out.events.push(format!(
+                            "geofence: turning {} away from the {} at {:.2} m/s",
+                            if bias_rad > 0.0 { "left" } else { "right" },
+                            wall.name(),
+                            speed
+                        ));
                     }
+                    self.fence_turn = Some(plan.side);
+                    out.bias_command_rad = Some(bias_rad);
+                    out.fence = Some(verdict);
                 }
                 FenceAction::Stop { wall, clearance_m } => {
                     out.events.push(format!(

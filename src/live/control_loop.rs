@@ -19,8 +19,8 @@ pub const COMMAND_BUDGET: Duration = Duration::from_millis(3);
 pub enum LoopMessage {
     /// A command, with the instant its key was pressed.
     Command(OperatorCommand, Instant),
-    /// A warning for the event log and the recording, with the next tick.
-    Note(String),
+    /// A line for the event log and the recording, with the next tick.
+    Note { text: String, warning: bool },
     /// E-stop, one last tick so the fish is told, then stop.
     Stop,
 }
@@ -58,7 +58,18 @@ impl LoopHandle {
 
     /// Puts a warning in the event log and the recording.
     pub fn note(&self, text: impl Into<String>) {
-        let _ = self.commands.send(LoopMessage::Note(text.into()));
+        let _ = self.commands.send(LoopMessage::Note {
+            text: text.into(),
+            warning: true,
+        });
+    }
+
+    /// Puts a line (not a warning) in the event log and the recording.
+    pub fn tell(&self, text: impl Into<String>, warning: bool) {
+        let _ = self.commands.send(LoopMessage::Note {
+            text: text.into(),
+            warning,
+        });
     }
 
     /// Stops the loop (after an e-stop tick, and its closing report) and returns its statistics.
@@ -277,10 +288,9 @@ impl<B: Backend, S: SnapshotSink> ControlLoop<B, S> {
         loop {
             match self.receiver.try_recv() {
                 Ok(LoopMessage::Command(c, at)) => self.backlog.push_back((c, at)),
-                Ok(LoopMessage::Note(text)) => self.stepper.note(ControlEvent {
-                    warning: true,
-                    text,
-                }),
+                Ok(LoopMessage::Note { text, warning }) => {
+                    self.stepper.note(ControlEvent { warning, text })
+                }
                 Ok(LoopMessage::Stop) | Err(TryRecvError::Disconnected) => {
                     self.stopping = true;
                     break;

@@ -78,6 +78,10 @@ pub enum Action {
     MarkMin,
     MarkMax,
     WriteCalibration,
+    /// The closed loop: hold the measured heading (or resume it after a loss).
+    HoldHeading,
+    /// The closed loop: swim to the command line's goal (or resume after a loss).
+    GoToGoal,
 }
 
 /// What the runtime must do after an update.
@@ -88,6 +92,9 @@ pub enum Effect {
     SaveProfile(Profile),
     /// Write this calibration into the fish file.
     WriteCalibration([ServoCalibration; 2]),
+    /// A line for the event log and the recording, through the control loop: `(a warning,
+    /// text)`.
+    Note(bool, String),
     Quit,
 }
 
@@ -145,6 +152,8 @@ pub struct App {
     pub loop_priority: Option<crate::live::priority::LoopPriority>,
     /// The overhead camera, when the session has one.
     pub camera: Option<super::camera_state::CameraState>,
+    /// The closed loop on the camera's poses, when the session has a camera.
+    pub guidance: Option<super::guidance_state::LiveGuidance>,
 }
 
 impl App {
@@ -164,11 +173,17 @@ impl App {
             profile_recording: None,
             loop_priority: None,
             camera: None,
+            guidance: None,
         }
     }
 
     /// Takes in one event of the camera thread.
     pub fn on_camera(&mut self, event: crate::live::camera::CameraEvent) {
+        if let (Some(g), crate::live::camera::CameraEvent::Frame(f)) = (&mut self.guidance, &event)
+            && let crate::vision::pose::Measurement::Found(p) = &f.measurement
+        {
+            g.on_pose(p);
+        }
         let Some(camera) = &mut self.camera else {
             return;
         };
@@ -243,19 +258,22 @@ impl App {
     pub fn update(&mut self, action: Action) -> Vec<Effect> {
         let send = |c| vec![Effect::Send(c)];
         match (self.mode.clone(), action) {
-            // Space stops everything, in every mode (and ends a calibration).
+            // Space stops everything, in every mode (and ends a calibration and the loop).
             (_, Action::EStop) => {
                 self.mode = if self.mode == Mode::Help {
                     Mode::Help
                 } else {
                     Mode::Normal
                 };
-                send(OperatorCommand::EStop)
+                let mut effects = send(OperatorCommand::EStop);
+                effects.extend(self.take_over());
+                effects
             }
             (Mode::Calibrate(_), a) => self.calibrate(a),
             (Mode::ConfirmArm, Action::Confirm) => {
                 self.mode = Mode::Normal;
-                let mut effects = send(OperatorCommand::Arm);
+                let mut effects = self.take_over();
+                effects.extend(send(OperatorCommand::Arm));
                 effects.extend(self.start_pending_profile());
                 effects
             }
@@ -295,9 +313,68 @@ impl App {
         }
     }
 
+    /// The operator's own steering or parameter change: the loop's automatic mode ends first.
+    fn take_over(&mut self) -> Vec<Effect> {
+        self.guidance
+            .as_mut()
+            .and_then(|g| g.manual())
+            .map(|note| Effect::Note(false, note))
+            .into_iter()
+            .collect()
+    }
+
+    /// `H` and `G`: the loop engaged (only armed: a fish at rest has no heading to hold).
+    fn engage(&mut self, action: Action) -> Vec<Effect> {
+        let Some(g) = &mut self.guidance else {
+            self.log(
+                true,
+                "the closed loop needs the camera: start with --camera (synthetic, or a video or \
+                 device with --tank)",
+            );
+            return vec![];
+        };
+        if self.latest.as_ref().map(|s| s.safety) != Some(Safety::Armed) {
+            self.log(true, "arm first (a): the loop steers a swimming fish");
+            return vec![];
+        }
+        let latest = self.latest.as_ref();
+        let result = match action {
+            Action::HoldHeading => g.hold(latest),
+            _ => g.go(latest),
+        };
+        match result {
+            Ok(note) => vec![Effect::Note(false, note)],
+            Err(why) => {
+                self.log(true, why);
+                vec![]
+            }
+        }
+    }
+
     fn normal(&mut self, action: Action) -> Vec<Effect> {
+        let operator_steers = matches!(
+            action,
+            Action::Adjust(..)
+                | Action::CentreSteering
+                | Action::SwitchGait
+                | Action::Preset(_)
+                | Action::Disarm
+                | Action::PlayPause
+                | Action::ToggleCalibration
+        );
+        let mut effects = if operator_steers {
+            self.take_over()
+        } else {
+            vec![]
+        };
+        effects.extend(self.normal_action(action));
+        effects
+    }
+
+    fn normal_action(&mut self, action: Action) -> Vec<Effect> {
         let send = |c| vec![Effect::Send(c)];
         match action {
+            Action::HoldHeading | Action::GoToGoal => self.engage(action),
             Action::Adjust(param, delta) => send(OperatorCommand::Adjust { param, delta }),
             Action::CentreSteering => send(OperatorCommand::Set {
                 param: Param::Steering,
@@ -475,8 +552,15 @@ impl App {
         }
     }
 
-    /// Takes in one snapshot from the control loop.
-    pub fn on_snapshot(&mut self, snapshot: Snapshot) {
+    /// Takes in one snapshot from the control loop; returns what the closed loop asks this
+    /// tick (its steering, and its notes).
+    pub fn on_snapshot(&mut self, snapshot: Snapshot) -> Vec<Effect> {
+        let mut effects = vec![];
+        if let Some(g) = &mut self.guidance {
+            let tick = g.tick(&snapshot);
+            effects.extend(tick.commands.into_iter().map(Effect::Send));
+            effects.extend(tick.notes.into_iter().map(|(w, t)| Effect::Note(w, t)));
+        }
         let t = snapshot.time_s;
         if let Some(rec) = &mut self.profile_recording {
             let now = snapshot.target;
@@ -547,6 +631,7 @@ impl App {
             LATENESS_WINDOW_S,
         );
         self.latest = Some(snapshot);
+        effects
     }
 
     /// Feasibility warnings for the operator: what the real servos would complain about.

@@ -285,6 +285,13 @@ pub const BINDINGS: &[Binding] = &[
     ),
     row(
         Normal,
+        &[(ch('H'), Action::HoldHeading), (ch('G'), Action::GoToGoal)],
+        "H / G",
+        Help::Text("camera loop: hold the heading / swim to --goal"),
+        None,
+    ),
+    row(
+        Normal,
         &[
             (ch('1'), Action::Preset(0)),
             (ch('2'), Action::Preset(1)),
@@ -302,16 +309,12 @@ pub const BINDINGS: &[Binding] = &[
     ),
     row(
         Normal,
-        &[(ch('p'), Action::PlayPause)],
-        "p",
-        Help::Text("play the loaded profile / pause / resume"),
-        None,
-    ),
-    row(
-        Normal,
-        &[(ch('x'), Action::StopPlayback)],
-        "x",
-        Help::Text("stop the profile (parameter keys also take over)"),
+        &[
+            (ch('p'), Action::PlayPause),
+            (ch('x'), Action::StopPlayback),
+        ],
+        "p / x",
+        Help::Text("play the loaded profile, pause, resume / stop it"),
         None,
     ),
     row(

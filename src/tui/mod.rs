@@ -4,6 +4,7 @@
 
 pub mod app;
 pub mod camera_state;
+pub mod guidance_state;
 pub mod input;
 pub mod keys;
 pub mod runtime;

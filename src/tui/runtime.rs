@@ -36,6 +36,8 @@ pub struct TuiConfig {
     pub profile: Option<(crate::config::profile::Profile, f64, bool)>,
     /// An overhead camera measuring the fish, on its own thread.
     pub camera: Option<CameraSetup>,
+    /// The closed loop on the camera's poses (with a camera).
+    pub guidance: Option<super::guidance_state::LiveGuidance>,
 }
 
 /// Runs the interface until the operator quits (or a signal: SIGINT, SIGTERM, SIGHUP), then
@@ -216,6 +218,24 @@ impl Session {
             None => None,
         };
         app.pending_profile = config.profile;
+        if let Some(g) = config.guidance {
+            match g.fence() {
+                Some(f) => app.log(
+                    false,
+                    format!(
+                        "closed loop: H holds the heading, G swims to the goal; geofence {:.2} m \
+                         inside the {:.2} x {:.2} m floor",
+                        f.margin_m, f.floor_max_m[0], f.floor_max_m[1]
+                    ),
+                ),
+                None => app.log(
+                    false,
+                    "closed loop: H holds the heading, G swims to the goal; no geofence (the \
+                     dry-run floor wraps around)",
+                ),
+            }
+            app.guidance = Some(g);
+        }
         app.log(
             false,
             "disarmed: press a to arm, Space for E-STOP at any time, ? for help",
@@ -276,7 +296,8 @@ impl Session {
                 }
                 Some(snapshot) = self.snapshots.recv() => {
                     self.offer_to_camera(&snapshot);
-                    self.app.on_snapshot(snapshot);
+                    let effects = self.app.on_snapshot(snapshot);
+                    self.apply(effects);
                 }
                 Some(event) = camera_event(&mut self.camera) => self.app.on_camera(event),
                 _ = frame.tick() => {
@@ -302,6 +323,19 @@ impl Session {
         }
     }
 
+    /// Does what the interface asked.
+    fn apply(&mut self, effects: Vec<Effect>) {
+        for effect in effects {
+            match effect {
+                Effect::Send(c) => self.control.send(c),
+                Effect::SaveProfile(p) => save_profile(&mut self.app, &self.log, &p),
+                Effect::WriteCalibration(c) => write_calibration(&mut self.app, &self.log, c),
+                Effect::Note(warning, text) => self.control.tell(text, warning),
+                Effect::Quit => {}
+            }
+        }
+    }
+
     /// One turn's input: the keys handled as one batch, pastes ignored, the first error kept.
     fn on_input(&mut self, batch: Vec<std::io::Result<Event>>) -> anyhow::Result<()> {
         let mut pressed = Vec::with_capacity(batch.len());
@@ -314,14 +348,8 @@ impl Session {
                 Err(e) => failure = Some(e),
             }
         }
-        for effect in self.app.on_keys(&pressed) {
-            match effect {
-                Effect::Send(c) => self.control.send(c),
-                Effect::SaveProfile(p) => save_profile(&mut self.app, &self.log, &p),
-                Effect::WriteCalibration(c) => write_calibration(&mut self.app, &self.log, c),
-                Effect::Quit => {}
-            }
-        }
+        let effects = self.app.on_keys(&pressed);
+        self.apply(effects);
         match failure {
             Some(e) => Err(anyhow::anyhow!("the terminal's input failed: {e}")),
             None => Ok(()),

@@ -89,6 +89,11 @@ fn segments(app: &App) -> Vec<Segment> {
         };
         out.push(seg(2, vec![format!(" {board} ").into()], None));
     }
+    if let Some(g) = &app.guidance
+        && let Some(seg) = loop_segment(g)
+    {
+        out.push(seg);
+    }
     if let Some(c) = &app.camera {
         out.push(camera_segment(c));
     }
@@ -181,6 +186,32 @@ fn segments(app: &App) -> Vec<Segment> {
         ));
     }
     out
+}
+
+/// The closed loop's mode while it is not the operator's (never dropped: the operator must
+/// see who steers): the held heading, the waypoint, TRACKING LOST, FENCE STOP.
+fn loop_segment(g: &super::guidance_state::LiveGuidance) -> Option<Segment> {
+    use crate::control::guidance::Mode;
+    let mode = g.mode();
+    let label = mode.label();
+    let full = match mode {
+        Mode::Manual => return None,
+        Mode::HeadingHold { .. } | Mode::Route { .. } => {
+            let set = g
+                .set_heading_rad()
+                .map(|h| format!(" to {:.0} deg", h.to_degrees()))
+                .unwrap_or_default();
+            format!(" LOOP {label}{set} ").black().on_cyan().bold()
+        }
+        Mode::Arrived => format!(" LOOP {label} ").black().on_cyan(),
+        Mode::Lost { .. } | Mode::Fenced => format!(" LOOP {label} ").white().on_red().bold(),
+    };
+    Some(Segment {
+        priority: 1,
+        short: Some(vec![format!(" {label} ").black().on_cyan()]),
+        full: vec![full],
+        essential: true,
+    })
 }
 
 /// The camera, after the link: its frame rate while the fish is found, a warning when the

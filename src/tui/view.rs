@@ -371,6 +371,28 @@ fn draw_floor_view(frame: &mut Frame, app: &App, c: &CameraState, area: Rect) {
     frame.render_widget(canvas, area);
 }
 
+/// Points along a rectangle's sides, for a canvas of points.
+fn rectangle_points(x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<(f64, f64)> {
+    let n = 200;
+    (0..=n)
+        .flat_map(|k| {
+            let t = k as f64 / n as f64;
+            let (x, y) = (x0 + (x1 - x0) * t, y0 + (y1 - y0) * t);
+            [(x, y0), (x, y1), (x0, y), (x1, y)]
+        })
+        .collect()
+}
+
+/// Points round a circle: a goal's arrival radius.
+fn circle_points(x: f64, y: f64, r: f64) -> Vec<(f64, f64)> {
+    (0..48)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 48.0;
+            (x + r * a.cos(), y + r * a.sin())
+        })
+        .collect()
+}
+
 fn draw_path(frame: &mut Frame, app: &App, area: Rect) {
     if let Some(c) = &app.camera
         && let Some(a) = c.anchor
@@ -383,13 +405,26 @@ fn draw_path(frame: &mut Frame, app: &App, area: Rect) {
             .map(|v| a.to_floor(*v))
             .map(|v| (v.x, v.y))
             .collect();
-        return draw_paths(
-            frame,
-            area,
-            " Paths on the floor: measured, model",
-            vec![(model, Color::DarkGray), (measured, Color::Green)],
-            false,
-        );
+        let mut layers = vec![(model, Color::DarkGray), (measured, Color::Green)];
+        let mut title = " Paths on the floor: measured, model".to_string();
+        if let Some(g) = &app.guidance {
+            if let Some(f) = g.fence() {
+                let [x0, x1, y0, y1] = f.inner_m();
+                layers.push((rectangle_points(x0, x1, y0, y1), Color::Red));
+                title.push_str(", fence (red)");
+            }
+            if !g.route.is_empty() {
+                let r = 0.5 * app.fish.fish.body_length_m();
+                let marks = g
+                    .route
+                    .iter()
+                    .flat_map(|w| circle_points(w[0], w[1], r))
+                    .collect();
+                layers.push((marks, Color::Yellow));
+                title.push_str(", goal (yellow)");
+            }
+        }
+        return draw_paths(frame, area, &title, layers, false);
     }
     let path: Vec<(f64, f64)> = app.history.path_m.iter().map(|v| (v.x, v.y)).collect();
     let name = if predicted(app) {

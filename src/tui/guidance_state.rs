@@ -1,0 +1,285 @@
+//! The closed loop in the live interface (docs/navigation.md): the guidance fed with the
+//! camera's poses of the fish on the tank's floor and with the control loop's ticks, its
+//! steering sent to the loop as the operator's own commands would be. State and update only:
+//! the interface turns what it returns into commands and notes.
+
+use crate::control::geofence::{EscapeTable, Geofence};
+use crate::control::guidance::{Fix, Guidance, GuidanceGains, Mode};
+use crate::control::{OperatorCommand, Param};
+use crate::live::stepper::Snapshot;
+use crate::model::{Fish, HydroModel, ServoModel, SwimSettings};
+use crate::sim::manoeuvre::ManoeuvreTable;
+use crate::vision::MeasuredPose;
+
+/// The guidance of a live session, and what it needs besides the poses and the ticks.
+#[derive(Clone, Debug)]
+pub struct LiveGuidance {
+    guidance: Guidance,
+    /// The route `G` swims: the command line's goal (tank metres), if one was given.
+    pub route: Vec<[f64; 2]>,
+    /// The escapes of the gait the loop was engaged at (the fence reads them).
+    escapes: EscapeTable,
+    fish: Fish,
+    /// The newest pose not yet handed to the guidance.
+    pending: Option<Fix>,
+    /// The operator's amplitude when the loop found the measurement lost (BL): given back
+    /// when the loop resumes.
+    amplitude_before_loss_bl: Option<f64>,
+    /// The steering last sent (deg), so that a steady command is not sent every tick.
+    last_sent_deg: Option<f64>,
+    last_label: String,
+}
+
+/// What a tick asks of the interface.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GuidanceTick {
+    pub commands: Vec<OperatorCommand>,
+    /// For the event log and the recording: `(a warning, text)`.
+    pub notes: Vec<(bool, String)>,
+}
+
+impl LiveGuidance {
+    /// The loop for `fish`, with the tank's `fence` (none where the floor has no walls to
+    /// keep to) and `route` the goal given on the command line. With a fence, its escapes are
+    /// swum for the fish file's default gait (again at each engaging, for the gait then).
+    pub fn new(fish: &Fish, fence: Option<Geofence>, route: Vec<[f64; 2]>) -> Result<Self, String> {
+        let gains = GuidanceGains {
+            heading_gain: fish.steering.heading_gain,
+            max_bias_rad: fish.steering.max_bias_rad,
+            fence_bias_rad: fish.steering.fence_bias_rad,
+            arrival_radius_m: 0.5 * fish.body_length_m(),
+            lost_after_s: GuidanceGains::DEFAULT_LOST_AFTER_S,
+            ramp_down_s: GuidanceGains::DEFAULT_RAMP_DOWN_S,
+        };
+        let nose_ahead_m = 0.5 * fish.links[0].length_m;
+        let escapes = match fence {
+            Some(_) => swim_escapes(fish, &SwimSettings::defaults(fish), HydroModel::Lighthill)?,
+            None => EscapeTable {
+                rows: Vec::new(),
+                steering_time_constant_s: fish.steering.time_constant_s,
+            },
+        };
+        Ok(Self {
+            guidance: Guidance::new(gains, fence, nose_ahead_m),
+            route,
+            escapes,
+            fish: fish.clone(),
+            pending: None,
+            amplitude_before_loss_bl: None,
+            last_sent_deg: None,
+            last_label: Mode::Manual.label(),
+        })
+    }
+
+    pub fn mode(&self) -> &Mode {
+        self.guidance.mode()
+    }
+
+    pub fn fence(&self) -> Option<&Geofence> {
+        self.guidance.fence.as_ref()
+    }
+
+    /// The heading the loop steers to now (rad), while it steers one.
+    pub fn set_heading_rad(&self) -> Option<f64> {
+        match self.mode() {
+            Mode::HeadingHold { heading_rad } => Some(*heading_rad),
+            Mode::Route { waypoints, next } => {
+                let fix = self.guidance.last_fix()?;
+                let w = waypoints[*next];
+                Some((w[1] - fix.head_m.y).atan2(w[0] - fix.head_m.x))
+            }
+            _ => None,
+        }
+    }
+
+    /// A measured pose (tank floor, the session's clock).
+    pub fn on_pose(&mut self, pose: &MeasuredPose) {
+        self.pending = Some(Fix {
+            time_s: pose.time_s,
+            head_m: crate::model::Vec2::new(pose.head_m[0], pose.head_m[1]),
+            heading_rad: pose.heading_rad,
+        });
+    }
+
+    /// `H`: hold the measured heading; after a loss, resume. Returns what to tell the
+    /// operator.
+    pub fn hold(&mut self, snapshot: Option<&Snapshot>) -> Result<String, String> {
+        let time_s = snapshot.map_or(0.0, |s| s.time_s);
+        if matches!(self.mode(), Mode::Lost { .. }) {
+            return self.resume(time_s);
+        }
+        self.prepare(snapshot)?;
+        if !self.guidance.hold_heading(None) {
+            return Err(
+                "heading hold: no measured pose yet (the camera has not found the fish)".into(),
+            );
+        }
+        Ok(format!("loop: {}", self.mode().label()))
+    }
+
+    /// `G`: swim the command line's goal; after a loss, resume.
+    pub fn go(&mut self, snapshot: Option<&Snapshot>) -> Result<String, String> {
+        let time_s = snapshot.map_or(0.0, |s| s.time_s);
+        if matches!(self.mode(), Mode::Lost { .. }) {
+            return self.resume(time_s);
+        }
+        if self.route.is_empty() {
+            return Err("no goal: give one with --goal X,Y (tank metres)".into());
+        }
+        if self.guidance.last_fix().is_none() {
+            return Err("goal: no measured pose yet (the camera has not found the fish)".into());
+        }
+        self.prepare(snapshot)?;
+        self.guidance.follow(self.route.clone());
+        let w = self.route[self.route.len() - 1];
+        Ok(format!(
+            "loop: {} to ({:.2}, {:.2}) m on the tank's floor",
+            self.mode().label(),
+            w[0],
+            w[1]
+        ))
+    }
+
+    fn resume(&mut self, time_s: f64) -> Result<String, String> {
+        if self.guidance.resume(time_s) {
+            Ok(format!("loop resumed: {}", self.mode().label()))
+        } else {
+            Err("the measurement is still lost: the loop resumes once poses come again".into())
+        }
+    }
+
+    /// Swims the fence's escapes for the gait now (a fraction of a second), so that the fence
+    /// judges the fish as it swims.
+    fn prepare(&mut self, snapshot: Option<&Snapshot>) -> Result<(), String> {
+        if self.guidance.fence.is_none() {
+            return Ok(());
+        }
+        let settings: SwimSettings =
+            snapshot.map_or_else(|| SwimSettings::defaults(&self.fish), |s| s.target);
+        let hydro = snapshot.map_or(HydroModel::Lighthill, |s| s.hydro);
+        self.escapes = swim_escapes(&self.fish, &settings, hydro)?;
+        Ok(())
+    }
+
+    /// The operator took over: a steering or parameter key, a preset, a profile, Space.
+    /// Returns the note to make, if an automatic mode ended.
+    pub fn manual(&mut self) -> Option<String> {
+        if matches!(self.mode(), Mode::Manual) {
+            return None;
+        }
+        let was = self.mode().label();
+        self.guidance.manual();
+        self.last_sent_deg = None;
+        // A loss's lowered amplitude stays the operator's to raise.
+        self.amplitude_before_loss_bl = None;
+        self.last_label = self.mode().label();
+        Some(format!("loop: {was} -> MANUAL (the operator's key)"))
+    }
+
+    /// One control tick.
+    pub fn tick(&mut self, snapshot: &Snapshot) -> GuidanceTick {
+        let mut out = GuidanceTick::default();
+        let fix = self.pending.take();
+        let automatic = !matches!(self.mode(), Mode::Manual | Mode::Arrived);
+        if !automatic && self.guidance.fence.is_none() {
+            // Nothing to steer and no fence to keep: the poses still go in, for the speed and
+            // the heading filter.
+            if let Some(f) = fix {
+                self.feed(snapshot, Some(f));
+            }
+            return out;
+        }
+        let g = self.feed(snapshot, fix);
+        out.notes.extend(g.events.iter().map(|e| {
+            let warning = e.starts_with("tracking lost") || e.starts_with("geofence");
+            (warning, format!("loop: {e}"))
+        }));
+        // The fence's stop latches: E-STOP is sent once, as the mode changes.
+        if g.estop && self.last_label != Mode::Fenced.label() {
+            out.commands.push(OperatorCommand::EStop);
+        }
+        if let Some(b) = g.bias_command_rad {
+            let deg = b.to_degrees();
+            if self
+                .last_sent_deg
+                .is_none_or(|last| (last - deg).abs() > 0.05)
+            {
+                out.commands.push(OperatorCommand::Set {
+                    param: Param::Steering,
+                    value: deg,
+                });
+                self.last_sent_deg = Some(deg);
+            }
+        }
+        // Lost: the amplitude ramps down from the operator's; it is given back on resuming.
+        match self.mode() {
+            Mode::Lost { .. } => {
+                let base = *self
+                    .amplitude_before_loss_bl
+                    .get_or_insert(snapshot.target.tail_amplitude_bl);
+                let want = base * g.amplitude_scale;
+                if (snapshot.target.tail_amplitude_bl - want).abs() > 1e-4 {
+                    out.commands.push(OperatorCommand::Set {
+                        param: Param::Amplitude,
+                        value: want,
+                    });
+                }
+            }
+            Mode::HeadingHold { .. } | Mode::Route { .. } => {
+                if let Some(base) = self.amplitude_before_loss_bl.take() {
+                    out.commands.push(OperatorCommand::Set {
+                        param: Param::Amplitude,
+                        value: base,
+                    });
+                }
+            }
+            _ => {}
+        }
+        let label = self.mode().label();
+        if label.split(' ').next() != self.last_label.split(' ').next() {
+            out.notes
+                .push((false, format!("loop: {} -> {label}", self.last_label)));
+        }
+        self.last_label = label;
+        out
+    }
+
+    fn feed(
+        &mut self,
+        snapshot: &Snapshot,
+        fix: Option<Fix>,
+    ) -> crate::control::guidance::GuidanceOutput {
+        let settings = &snapshot.applied;
+        let beat_s = 1.0 / settings.frequency_hz.max(0.1);
+        let phase_rad = snapshot.telemetry.physics.map_or(
+            std::f64::consts::TAU * settings.frequency_hz * snapshot.time_s,
+            |p| p.phase_rad,
+        );
+        self.guidance.update(
+            snapshot.time_s,
+            phase_rad,
+            fix,
+            beat_s,
+            &self.escapes,
+            settings.steering_rad,
+        )
+    }
+}
+
+/// The fence's escapes for `settings` (the turn at the fence's bias, on the torque-limited
+/// servo the tank has).
+fn swim_escapes(
+    fish: &Fish,
+    settings: &SwimSettings,
+    hydro: HydroModel,
+) -> Result<EscapeTable, String> {
+    ManoeuvreTable::swim(
+        fish,
+        settings,
+        hydro,
+        ServoModel::Torque,
+        fish.steering.fence_bias_rad,
+    )
+    .map(|t| t.escapes)
+    .map_err(|e| format!("the geofence cannot swim this gait's turns: {e}"))
+}
