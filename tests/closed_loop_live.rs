@@ -8,6 +8,8 @@ mod common;
 
 use common::tmux::Tmux;
 use common::{temp_dir, wait_until};
+use robofish::recording::entities;
+use robofish::recording::reader::RecordingData;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
@@ -98,13 +100,56 @@ fn drive_the_loop(tmux: &Tmux) {
 fn on_the_simulator_the_loop_holds_a_heading_swims_to_a_goal_and_gives_way_to_the_operator() {
     // The dry-run floor is 2.46 x 1.38 m; the fish starts at (1.0, 0.69) heading along X.
     let dir = temp_dir("loop-live-sim");
+    let rrd = dir.join("loop.rrd");
     let tmux = Tmux::start_sized(
         "loop-sim",
-        &format!("{BIN} sim --camera synthetic --goal 2.1,1.0 --no-record"),
+        &format!(
+            "{BIN} sim --camera synthetic --goal 2.1,1.0 --camera-video-mbps 0 --record {}",
+            rrd.display()
+        ),
         160,
         45,
     );
     drive_the_loop(&tmux);
+    // The recording, read back by Rerun's own decoder: the set heading while the loop
+    // steered, whether it steered, the goal on the floor, and every mode change in the events.
+    let data = RecordingData::read(&rrd).unwrap();
+    let over_time = data.entities_over_time();
+    for e in [
+        entities::LOOP_SET_HEADING_DEG,
+        entities::LOOP_STEERS,
+        entities::LOOP_GOAL,
+        entities::LOOP_ROUTE,
+    ] {
+        assert!(over_time.contains(&format!("/{e}")), "{e}: {over_time:?}");
+    }
+    let steers = data.scalars(&format!("/{}", entities::LOOP_STEERS), "time");
+    assert!(steers.iter().any(|(_, v)| *v == 1.0) && steers.iter().any(|(_, v)| *v == 0.0));
+    let events: Vec<String> = data
+        .text_log(&format!("/{}", entities::EVENTS), "time")
+        .into_iter()
+        .map(|(_, t)| t)
+        .collect();
+    for change in [
+        "loop: MANUAL -> HOLD",
+        "-> MANUAL (the operator's key)",
+        "loop: MANUAL -> ROUTE",
+        "loop: ROUTE 1/1 -> ARRIVED",
+    ] {
+        assert!(
+            events.iter().any(|e| e.contains(change)),
+            "no '{change}' in {events:#?}"
+        );
+    }
+    // The blueprint's heading series draws the set heading beside the measured one.
+    let views = data.blueprint_views();
+    assert!(
+        views.iter().any(|v| v
+            .name
+            .starts_with("Found (1) or lost (0); the loop steering")),
+        "{:?}",
+        views.iter().map(|v| &v.name).collect::<Vec<_>>()
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -17,7 +17,8 @@ fn sent(effects: &[Effect]) -> Vec<OperatorCommand> {
             Effect::Quit
             | Effect::SaveProfile(_)
             | Effect::WriteCalibration(_)
-            | Effect::Note(..) => None,
+            | Effect::Note(..)
+            | Effect::Record(_) => None,
         })
         .collect()
 }

@@ -54,6 +54,13 @@ pub const MEASURED_Y_M: &str = "measured/state/y_m";
 pub const MEASURED_HEADING_DEG: &str = "measured/state/heading_deg";
 pub const MEASURED_SPEED_M_S: &str = "measured/state/speed_m_s";
 pub const MEASURED_BEND_DEG: &str = "measured/state/bend_deg";
+/// The closed loop's (docs/navigation.md): the heading it steers to, whether it steers (1) or
+/// the operator does (0), its route's waypoints and next one, and the geofence's margin line.
+pub const LOOP_SET_HEADING_DEG: &str = "measured/state/set_heading_deg";
+pub const LOOP_STEERS: &str = "measured/state/loop_steers";
+pub const LOOP_ROUTE: &str = "measured/world/loop/route";
+pub const LOOP_GOAL: &str = "measured/world/loop/goal";
+pub const LOOP_FENCE: &str = "measured/world/loop/fence";
 /// A track imported into a run's recording (`track import --to`): its points' names (one a
 /// line) and where it came from (`TextDocument`s), each point's coordinates
 /// (`measured/track/p<i>/x_m`, `.../y_m`) and the source's frame number, on the run's timeline.

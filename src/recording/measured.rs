@@ -5,7 +5,7 @@
 
 use super::blueprint::{History, Layout, ViewKind, ViewSpec};
 use super::entities::{self, EVENTS};
-use super::records::MeasuredRecord;
+use super::records::{GuidanceRecord, MeasuredRecord};
 use rerun::RecordingStream;
 
 type Result = std::result::Result<(), rerun::RecordingStreamError>;
@@ -140,6 +140,56 @@ pub fn log_measured(rec: &RecordingStream, m: &MeasuredRecord) -> Result {
     }
 }
 
+/// The closed loop at a tick (the caller has set the time): whether it steers, the heading it
+/// steers to, the route with its next waypoint, and the fence's margin line, on the floor.
+pub fn log_guidance(rec: &RecordingStream, g: &GuidanceRecord) -> Result {
+    let steers = g.set_heading_rad.is_some();
+    rec.log(
+        entities::LOOP_STEERS,
+        &rerun::Scalars::single(if steers { 1.0 } else { 0.0 }),
+    )?;
+    match g.set_heading_rad {
+        Some(h) => rec.log(
+            entities::LOOP_SET_HEADING_DEG,
+            &rerun::Scalars::single(h.to_degrees()),
+        )?,
+        None => rec.log(entities::LOOP_SET_HEADING_DEG, &rerun::Clear::flat())?,
+    }
+    let f32s = |p: &[f64; 2]| [p[0] as f32, p[1] as f32];
+    if g.route_m.is_empty() {
+        rec.log(entities::LOOP_ROUTE, &rerun::Clear::flat())?;
+        rec.log(entities::LOOP_GOAL, &rerun::Clear::flat())?;
+    } else {
+        let route: Vec<[f32; 2]> = g.route_m.iter().map(f32s).collect();
+        rec.log(
+            entities::LOOP_ROUTE,
+            &rerun::Points2D::new(route)
+                .with_colors([0xE0C030FF])
+                .with_radii([0.02]),
+        )?;
+        match g.next.and_then(|k| g.route_m.get(k)) {
+            Some(w) => rec.log(
+                entities::LOOP_GOAL,
+                &rerun::Points2D::new([f32s(w)])
+                    .with_colors([0xFFD020FF])
+                    .with_radii([0.04])
+                    .with_labels([g.mode.clone()]),
+            )?,
+            None => rec.log(entities::LOOP_GOAL, &rerun::Clear::flat())?,
+        }
+    }
+    if let Some([x0, x1, y0, y1]) = g.fence_m {
+        let (x0, x1, y0, y1) = (x0 as f32, x1 as f32, y0 as f32, y1 as f32);
+        rec.log(
+            entities::LOOP_FENCE,
+            &rerun::LineStrips2D::new([[[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]])
+                .with_colors([0xE04040FF])
+                .with_radii([0.005]),
+        )?;
+    }
+    Ok(())
+}
+
 /// The predicted head where the anchor puts it on the floor, with its path.
 fn log_predicted(rec: &RecordingStream, m: &MeasuredRecord) -> Result {
     if let Some(p) = m.predicted_head_m {
@@ -186,7 +236,11 @@ pub fn camera_layout(floor_m: (f64, f64)) -> Layout {
             series("Measured speed (m/s)", &[entities::MEASURED_SPEED_M_S]),
             series(
                 "Measured heading and bend (deg)",
-                &[entities::MEASURED_HEADING_DEG, entities::MEASURED_BEND_DEG],
+                &[
+                    entities::MEASURED_HEADING_DEG,
+                    entities::MEASURED_BEND_DEG,
+                    entities::LOOP_SET_HEADING_DEG,
+                ],
             ),
             series("Found (1) or lost (0)", &[entities::MEASURED_FOUND]),
         ],
@@ -237,9 +291,16 @@ pub fn against_model_tab(floor_m: (f64, f64), model: &str, root: &str, video: bo
                     "Heading (deg): measured on the floor, {} in its own world",
                     model.to_lowercase()
                 ),
-                &[entities::MEASURED_HEADING_DEG, &heading],
+                &[
+                    entities::MEASURED_HEADING_DEG,
+                    &heading,
+                    entities::LOOP_SET_HEADING_DEG,
+                ],
             ),
-            series("Found (1) or lost (0)", &[entities::MEASURED_FOUND]),
+            series(
+                "Found (1) or lost (0); the loop steering (1)",
+                &[entities::MEASURED_FOUND, entities::LOOP_STEERS],
+            ),
         ],
         vec![],
     );

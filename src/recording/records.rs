@@ -148,6 +148,22 @@ pub struct MeasuredRecord {
     pub in_video_stream: bool,
 }
 
+/// The closed loop at one control tick (docs/navigation.md), on the tank's floor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GuidanceRecord {
+    pub tick: u64,
+    pub time_s: f64,
+    /// `MANUAL`, `HOLD 40 deg`, `ROUTE 1/2`, `TRACKING LOST`, `FENCE STOP`, `ARRIVED`.
+    pub mode: String,
+    /// The heading steered to (rad), while the loop steers one.
+    pub set_heading_rad: Option<f64>,
+    /// The route's waypoints (m) and the one swum to, while on a route.
+    pub route_m: Vec<[f64; 2]>,
+    pub next: Option<usize>,
+    /// The geofence's margin line `[x_min, x_max, y_min, y_max]` (m), if there is one.
+    pub fence_m: Option<[f64; 4]>,
+}
+
 /// A measured pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeasuredPoseRecord {
@@ -193,6 +209,8 @@ pub enum Record {
     Dropped { tick: u64, time_s: f64, count: u64 },
     /// One camera frame's measurement.
     Measured(Box<MeasuredRecord>),
+    /// The closed loop's mode, set heading, route and fence at a tick.
+    Guidance(Box<GuidanceRecord>),
     /// The video the measurements were made from (an MP4), logged once so that the viewer plays
     /// it under the markers: its bytes and its frame size.
     Video {

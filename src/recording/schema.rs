@@ -513,6 +513,10 @@ impl SchemaWriter {
                 set_time(rec, m.tick, m.time_s);
                 super::measured::log_measured(rec, m)
             }
+            Record::Guidance(g) => {
+                set_time(rec, g.tick, g.time_s);
+                super::measured::log_guidance(rec, g)
+            }
             Record::Video { bytes, .. } => super::measured::log_video(rec, bytes),
             Record::VideoStreamStart { .. } => super::measured::log_video_stream_start(rec),
             Record::VideoSample {

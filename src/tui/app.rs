@@ -95,6 +95,8 @@ pub enum Effect {
     /// A line for the event log and the recording, through the control loop: `(a warning,
     /// text)`.
     Note(bool, String),
+    /// The closed loop at a tick, for the recording.
+    Record(Box<crate::recording::records::GuidanceRecord>),
     Quit,
 }
 
@@ -560,6 +562,9 @@ impl App {
             let tick = g.tick(&snapshot);
             effects.extend(tick.commands.into_iter().map(Effect::Send));
             effects.extend(tick.notes.into_iter().map(|(w, t)| Effect::Note(w, t)));
+            if let Some(r) = tick.record {
+                effects.push(Effect::Record(Box::new(r)));
+            }
         }
         let t = snapshot.time_s;
         if let Some(rec) = &mut self.profile_recording {

@@ -36,6 +36,8 @@ pub struct GuidanceTick {
     pub commands: Vec<OperatorCommand>,
     /// For the event log and the recording: `(a warning, text)`.
     pub notes: Vec<(bool, String)>,
+    /// For the recording: the loop at this tick, while it steers and as its mode changes.
+    pub record: Option<crate::recording::records::GuidanceRecord>,
 }
 
 impl LiveGuidance {
@@ -236,12 +238,33 @@ impl LiveGuidance {
             _ => {}
         }
         let label = self.mode().label();
-        if label.split(' ').next() != self.last_label.split(' ').next() {
+        let changed = label.split(' ').next() != self.last_label.split(' ').next();
+        if changed {
             out.notes
                 .push((false, format!("loop: {} -> {label}", self.last_label)));
         }
         self.last_label = label;
+        if changed || automatic {
+            out.record = Some(self.record(snapshot));
+        }
         out
+    }
+
+    /// The loop now, for the recording.
+    fn record(&self, snapshot: &Snapshot) -> crate::recording::records::GuidanceRecord {
+        let (route_m, next) = match self.mode() {
+            Mode::Route { waypoints, next } => (waypoints.clone(), Some(*next)),
+            _ => (Vec::new(), None),
+        };
+        crate::recording::records::GuidanceRecord {
+            tick: snapshot.tick,
+            time_s: snapshot.time_s,
+            mode: self.mode().label(),
+            set_heading_rad: self.set_heading_rad(),
+            route_m,
+            next,
+            fence_m: self.fence().map(|f| f.inner_m()),
+        }
     }
 
     fn feed(

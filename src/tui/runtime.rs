@@ -331,6 +331,7 @@ impl Session {
                 Effect::SaveProfile(p) => save_profile(&mut self.app, &self.log, &p),
                 Effect::WriteCalibration(c) => write_calibration(&mut self.app, &self.log, c),
                 Effect::Note(warning, text) => self.control.tell(text, warning),
+                Effect::Record(r) => self.log.log(crate::recording::Record::Guidance(r)),
                 Effect::Quit => {}
             }
         }
