@@ -15,9 +15,28 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(40);
+
+/// One session at a time: two synthetic cameras rendering 1080p frames on two cores film at
+/// 4 fps, and the loop rightly calls a fish measured that seldom lost (no pose for 0.5 s).
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
 const BIN: &str = env!("CARGO_BIN_EXE_robofish");
 
-fn board(port: &Path, firmware: Option<&Path>) -> Child {
+/// The board's process, killed when the test ends, panicking or not (a board left running,
+/// the firmware's simulated AVR above all, would slow every test after it).
+struct Board(Child);
+
+impl Drop for Board {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn board(port: &Path, firmware: Option<&Path>) -> Board {
     let mut c = Command::new(BIN);
     c.args(["emulate", "--path"]).arg(port);
     if let Some(elf) = firmware {
@@ -29,7 +48,7 @@ fn board(port: &Path, firmware: Option<&Path>) -> Child {
         .spawn()
         .unwrap();
     wait_until("the board's port", LIMIT, || port.exists());
-    child
+    Board(child)
 }
 
 fn arm(tmux: &Tmux) {
@@ -99,6 +118,7 @@ fn drive_the_loop(tmux: &Tmux) {
 #[test]
 fn on_the_simulator_the_loop_holds_a_heading_swims_to_a_goal_and_gives_way_to_the_operator() {
     // The dry-run floor is 2.46 x 1.38 m; the fish starts at (1.0, 0.69) heading along X.
+    let _one = one_at_a_time();
     let dir = temp_dir("loop-live-sim");
     let rrd = dir.join("loop.rrd");
     let tmux = Tmux::start_sized(
@@ -155,6 +175,7 @@ fn on_the_simulator_the_loop_holds_a_heading_swims_to_a_goal_and_gives_way_to_th
 
 #[test]
 fn at_80_by_24_the_loop_s_mode_keeps_its_place_in_the_status_bar() {
+    let _one = one_at_a_time();
     let tmux = Tmux::start_sized(
         "loop-small",
         &format!("{BIN} sim --camera synthetic --goal 2.1,1.0 --no-record"),
@@ -179,9 +200,10 @@ fn at_80_by_24_the_loop_s_mode_keeps_its_place_in_the_status_bar() {
 }
 
 fn tank(name: &str, firmware: Option<&Path>) {
+    let _one = one_at_a_time();
     let dir = temp_dir(name);
     let port = dir.join("board");
-    let mut board = board(&port, firmware);
+    let _board = board(&port, firmware);
     let tmux = Tmux::start_sized(
         name,
         &format!(
@@ -193,8 +215,6 @@ fn tank(name: &str, firmware: Option<&Path>) {
     );
     tmux.wait_for("link OK");
     drive_the_loop(&tmux);
-    let _ = board.kill();
-    let _ = board.wait();
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -458,7 +458,7 @@ fn live_camera_recording(dir: &Path) -> PathBuf {
     let tmux = common::tmux::Tmux::start_sized(
         "viewer-live-camera",
         &format!(
-            "{} sim --camera synthetic --record {}",
+            "{} sim --camera synthetic --goal 2.1,1.0 --record {}",
             env!("CARGO_BIN_EXE_robofish"),
             rrd.display()
         ),
@@ -470,7 +470,11 @@ fn live_camera_recording(dir: &Path) -> PathBuf {
     tmux.wait_for("Arm the fish?");
     tmux.keys(&["y"]);
     tmux.wait_for("Tank floor: MEASURED (green)");
-    std::thread::sleep(Duration::from_secs(8));
+    // The closed loop swims to the goal: its route and set heading are in the recording too.
+    std::thread::sleep(Duration::from_secs(1));
+    tmux.keys(&["G"]);
+    tmux.wait_for("LOOP ");
+    std::thread::sleep(Duration::from_secs(7));
     tmux.keys(&["q"]);
     tmux.wait_for("E-stop and quit?");
     tmux.keys(&["y"]);
@@ -506,6 +510,8 @@ fn a_live_session_with_a_camera_shows_the_measured_and_the_simulated_fish_togeth
         "/camera/markers",
         "/measured/world/path",
         "/measured/world/predicted_path",
+        "/measured/world/loop/goal",
+        "/measured/state/set_heading_deg",
         "/world/fish",
     ] {
         assert!(recorded.contains(e), "no {e} over time in {recorded:?}");

@@ -46,6 +46,13 @@ pub enum OperatorCommand {
         param: Param,
         value: f64,
     },
+    /// The closed loop's change of a target (docs/navigation.md): as `Set`, within the same
+    /// limits and ramps, but only its warnings go to the event log (the loop changes the
+    /// steering every few ticks, and records what it steers to itself).
+    Guide {
+        param: Param,
+        value: f64,
+    },
     SwitchGait,
     SetGait(GaitKind),
     SetHydro(HydroModel),
@@ -244,6 +251,7 @@ impl Controller {
             command,
             OperatorCommand::Adjust { .. }
                 | OperatorCommand::Set { .. }
+                | OperatorCommand::Guide { .. }
                 | OperatorCommand::SwitchGait
                 | OperatorCommand::SetGait(_)
                 | OperatorCommand::Preset(_)
@@ -278,6 +286,11 @@ impl Controller {
                 self.set_target(param, v)
             }
             OperatorCommand::Set { param, value } => self.set_target(param, value),
+            OperatorCommand::Guide { param, value } => self
+                .set_target(param, value)
+                .into_iter()
+                .filter(|e| e.warning)
+                .collect(),
             OperatorCommand::SwitchGait => {
                 let next = self.pending_gait.unwrap_or(self.target.gait).other();
                 self.set_gait(next)

@@ -206,7 +206,7 @@ impl LiveGuidance {
                 .last_sent_deg
                 .is_none_or(|last| (last - deg).abs() > 0.05)
             {
-                out.commands.push(OperatorCommand::Set {
+                out.commands.push(OperatorCommand::Guide {
                     param: Param::Steering,
                     value: deg,
                 });
@@ -221,7 +221,7 @@ impl LiveGuidance {
                     .get_or_insert(snapshot.target.tail_amplitude_bl);
                 let want = base * g.amplitude_scale;
                 if (snapshot.target.tail_amplitude_bl - want).abs() > 1e-4 {
-                    out.commands.push(OperatorCommand::Set {
+                    out.commands.push(OperatorCommand::Guide {
                         param: Param::Amplitude,
                         value: want,
                     });
@@ -229,7 +229,7 @@ impl LiveGuidance {
             }
             Mode::HeadingHold { .. } | Mode::Route { .. } => {
                 if let Some(base) = self.amplitude_before_loss_bl.take() {
-                    out.commands.push(OperatorCommand::Set {
+                    out.commands.push(OperatorCommand::Guide {
                         param: Param::Amplitude,
                         value: base,
                     });
