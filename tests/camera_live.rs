@@ -9,42 +9,18 @@
 
 mod common;
 
-use common::camera_rig::{self as rig, encode_mp4, rendered, scene};
+use common::board_process::BoardProcess;
+use common::camera_rig as rig;
+use common::temp_dir;
 use common::tmux::Tmux;
-use common::{temp_dir, wait_until};
 use robofish::recording::entities;
 use robofish::recording::reader::RecordingData;
-use robofish::vision::film::{Manoeuvre, film};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(40);
 const BIN: &str = env!("CARGO_BIN_EXE_robofish");
-
-/// A board (`robofish emulate`, with `--firmware ELF` for the firmware in simavr) on a
-/// pseudo-terminal at `port`.
-fn board(port: &Path, firmware: Option<&Path>) -> Child {
-    let mut c = Command::new(BIN);
-    c.args(["emulate", "--path"]).arg(port);
-    if let Some(elf) = firmware {
-        c.arg("--firmware").arg(elf);
-    }
-    let child = c
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    wait_until("the board's port", LIMIT, || port.exists());
-    child
-}
-
-fn arm(tmux: &Tmux) {
-    tmux.keys(&["a"]);
-    tmux.wait_for("Arm the fish?");
-    tmux.keys(&["y"]);
-    tmux.wait_for("ARMED");
-}
 
 fn quit_armed(tmux: &Tmux) -> String {
     tmux.keys(&["q"]);
@@ -116,7 +92,7 @@ fn a_dry_run_with_the_synthetic_camera_measures_the_simulated_fish_it_films() {
     );
     let s = tmux.wait_for("camera: synthetic camera");
     assert!(s.contains("robofish sim |"), "{s}");
-    arm(&tmux);
+    tmux.arm();
     let s = tmux.wait_until("the measured fish", LIMIT, |s| {
         s.contains("Tank floor: MEASURED (green) beside SIMULATED")
             && s.contains("measured   0.")
@@ -191,7 +167,7 @@ fn at_80_by_24_the_camera_keeps_its_place_in_the_status_bar() {
 fn tank_with_the_synthetic_camera(name: &str, firmware: Option<PathBuf>) {
     let dir = temp_dir(name);
     let port = dir.join("board");
-    let mut board = board(&port, firmware.as_deref());
+    let _board = BoardProcess::start(&port, firmware.as_deref());
     let rrd = dir.join("tank.rrd");
     let tmux = Tmux::start_sized(
         name,
@@ -204,7 +180,7 @@ fn tank_with_the_synthetic_camera(name: &str, firmware: Option<PathBuf>) {
         45,
     );
     tmux.wait_for("link OK");
-    arm(&tmux);
+    tmux.arm();
     let s = tmux.wait_until("the measured fish at the tank", LIMIT, |s| {
         s.contains("Tank floor: MEASURED (green) beside PREDICTED")
             && s.contains("measured   0.")
@@ -222,8 +198,6 @@ fn tank_with_the_synthetic_camera(name: &str, firmware: Option<PathBuf>) {
         (ratio - 1.0).abs() < 0.05,
         "the measured speed is {ratio:.3} times the predicted one"
     );
-    let _ = board.kill();
-    let _ = board.wait();
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -238,52 +212,12 @@ fn the_tank_interface_on_the_firmware_in_simavr_shows_the_measured_fish() {
     tank_with_the_synthetic_camera("camera-tank-firmware", Some(common::boards::firmware_elf()));
 }
 
-/// A 9.6 s video of the camera rig (a 1.6 s clip of the fish swimming, played six times) and
-/// the rig's tank file, calibrated by `robofish camera calibrate` from it.
-fn rig_video(dir: &Path) -> (PathBuf, PathBuf) {
-    let fish = robofish::config::FishFile::prototype().fish;
-    let truth = film(&fish, &scene(Manoeuvre::Straight)).unwrap();
-    let clip = dir.join("clip.mp4");
-    encode_mp4(&rendered(&truth, 3), 30.0, &clip, &[]);
-    let video = dir.join("run.mp4");
-    let status = Command::new("ffmpeg")
-        .args([
-            "-hide_banner",
-            "-loglevel",
-            "error",
-            "-stream_loop",
-            "5",
-            "-i",
-        ])
-        .arg(&clip)
-        .args(["-c", "copy"])
-        .arg(&video)
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let tank = dir.join("tank.toml");
-    std::fs::write(&tank, rig::tank_text(true)).unwrap();
-    let o = common::robofish_in(
-        dir,
-        &[
-            "camera",
-            "calibrate",
-            "--tank",
-            "tank.toml",
-            "--from",
-            "run.mp4",
-        ],
-    );
-    assert!(o.status.success(), "{}", common::output_text(&o));
-    (video, tank)
-}
-
 #[test]
 fn a_camera_killed_while_armed_is_lost_then_back_and_the_control_loop_carries_on() {
     let dir = temp_dir("camera-live-lost");
-    let (video, tank) = rig_video(&dir);
+    let (video, tank) = common::rig_video::looped_video(&dir);
     let port = dir.join("board");
-    let mut board = board(&port, None);
+    let _board = BoardProcess::start(&port, None);
     let rrd = dir.join("tank.rrd");
     let tmux = Tmux::start_sized(
         "camera-lost",
@@ -298,7 +232,7 @@ fn a_camera_killed_while_armed_is_lost_then_back_and_the_control_loop_carries_on
         45,
     );
     tmux.wait_for("link OK");
-    arm(&tmux);
+    tmux.arm();
     tmux.wait_until("the video's fish", LIMIT, |s| {
         s.contains("measured   0.") && s.contains(" fps |")
     });
@@ -347,8 +281,6 @@ fn a_camera_killed_while_armed_is_lost_then_back_and_the_control_loop_carries_on
             .any(|(t, _)| *t > lost_ns),
         "no measurement after the camera came back"
     );
-    let _ = board.kill();
-    let _ = board.wait();
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -411,7 +343,7 @@ fn ffmpeg(args: &[&str]) {
 #[test]
 fn a_v4l2_camera_streams_into_the_tank_interface_is_unplugged_and_comes_back() {
     let dir = temp_dir("camera-live-v4l2");
-    let (video, tank) = rig_video(&dir);
+    let (video, tank) = common::rig_video::looped_video(&dir);
     // What a USB webcam sends at 1080p: a JPEG a frame, made by FFmpeg's MJPEG encoder.
     let frames = dir.join("frames");
     std::fs::create_dir_all(&frames).unwrap();
@@ -435,7 +367,7 @@ fn a_v4l2_camera_streams_into_the_tank_interface_is_unplugged_and_comes_back() {
         .map(|(k, v)| format!("{k}={v}"))
         .collect();
     let port = dir.join("board");
-    let mut board = board(&port, None);
+    let _board = BoardProcess::start(&port, None);
     let rrd = dir.join("tank.rrd");
     let tmux = Tmux::start_sized(
         "camera-v4l2",
@@ -450,7 +382,7 @@ fn a_v4l2_camera_streams_into_the_tank_interface_is_unplugged_and_comes_back() {
         45,
     );
     tmux.wait_for("link OK");
-    arm(&tmux);
+    tmux.arm();
     let s = tmux.wait_until("the camera's fish", LIMIT, |s| {
         s.contains("measured   0.") && s.contains(" fps |")
     });
@@ -470,15 +402,13 @@ fn a_v4l2_camera_streams_into_the_tank_interface_is_unplugged_and_comes_back() {
     let data = RecordingData::read(&rrd).unwrap();
     let found = data.scalars(entities::MEASURED_FOUND, "time");
     assert!(found.len() >= 5, "{} measurements", found.len());
-    let _ = board.kill();
-    let _ = board.wait();
     let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn a_yuyv_v4l2_camera_calibrates_the_floor_and_is_tracked_until_ctrl_c() {
     let dir = temp_dir("camera-v4l2-yuyv");
-    let (video, _) = rig_video(&dir);
+    let (video, _) = common::rig_video::looped_video(&dir);
     let raw = dir.join("frames.yuyv");
     let (video_s, raw_s) = (video.display().to_string(), raw.display().to_string());
     ffmpeg(&[

@@ -1,10 +1,12 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod board_process;
 pub mod boards;
 pub mod camera_rig;
 pub mod filmed_run;
 pub mod harness;
+pub mod rig_video;
 pub mod tmux;
 
 use robofish::model::{Fish, FishModel, HydroModel, ServoModel, StepInputs};

@@ -104,6 +104,17 @@ impl Tmux {
         String::from_utf8_lossy(&o.stdout).into_owned()
     }
 
+    /// Arms the fish in a live session (`a`, confirmed with `y`) and waits for the status bar,
+    /// the screen's first line, to say ARMED.
+    pub fn arm(&self) {
+        self.keys(&["a"]);
+        self.wait_for("Arm the fish?");
+        self.keys(&["y"]);
+        self.wait_until("armed", Duration::from_secs(40), |s| {
+            s.lines().next().unwrap_or("").contains("ARMED")
+        });
+    }
+
     pub fn wait_for(&self, needle: &str) -> String {
         self.wait_for_within(needle, Duration::from_secs(20))
     }
