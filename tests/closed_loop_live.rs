@@ -6,12 +6,12 @@
 
 mod common;
 
+use common::board_process::BoardProcess;
 use common::tmux::Tmux;
 use common::{temp_dir, wait_until};
 use robofish::recording::entities;
 use robofish::recording::reader::RecordingData;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(40);
@@ -25,39 +25,6 @@ fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
 }
 const BIN: &str = env!("CARGO_BIN_EXE_robofish");
 
-/// The board's process, killed when the test ends, panicking or not (a board left running,
-/// the firmware's simulated AVR above all, would slow every test after it).
-struct Board(Child);
-
-impl Drop for Board {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn board(port: &Path, firmware: Option<&Path>) -> Board {
-    let mut c = Command::new(BIN);
-    c.args(["emulate", "--path"]).arg(port);
-    if let Some(elf) = firmware {
-        c.arg("--firmware").arg(elf);
-    }
-    let child = c
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    wait_until("the board's port", LIMIT, || port.exists());
-    Board(child)
-}
-
-fn arm(tmux: &Tmux) {
-    tmux.keys(&["a"]);
-    tmux.wait_for("Arm the fish?");
-    tmux.keys(&["y"]);
-    tmux.wait_until("armed", LIMIT, |s| status(s).contains("ARMED"));
-}
-
 /// The status bar: the screen's first line.
 fn status(screen: &str) -> &str {
     screen.lines().next().unwrap_or("")
@@ -68,7 +35,7 @@ fn status(screen: &str) -> &str {
 /// or not, E-STOPped; re-armed, MANUAL again.
 fn drive_the_loop(tmux: &Tmux) {
     tmux.wait_for("closed loop: H holds the heading");
-    arm(tmux);
+    tmux.arm();
     tmux.wait_until("the measured fish", LIMIT, |s| {
         s.contains("MEASURED (green)") && s.contains("model, goal")
     });
@@ -92,8 +59,15 @@ fn drive_the_loop(tmux: &Tmux) {
         status(s).contains("E-STOP") && !status(s).contains("LOOP")
     });
     assert!(s.contains("MANUAL"), "{s}");
-    // Armed again: to the goal, then Space from the route.
-    arm(tmux);
+    // Armed again: a typed heading held, then to the goal, then Space from the route.
+    tmux.arm();
+    tmux.keys(&["T"]);
+    tmux.wait_for("Heading to hold, deg:");
+    tmux.type_literal("45");
+    tmux.keys(&["Enter"]);
+    tmux.wait_until("the typed heading held", LIMIT, |s| {
+        status(s).contains("LOOP HOLD 45 deg")
+    });
     tmux.keys(&["G"]);
     let s = tmux.wait_until("the route on screen", LIMIT, |s| {
         status(s).contains("LOOP ROUTE 1/1") || status(s).contains("LOOP ARRIVED")
@@ -153,7 +127,8 @@ fn on_the_simulator_the_loop_holds_a_heading_swims_to_a_goal_and_gives_way_to_th
     for change in [
         "loop: MANUAL -> HOLD",
         "-> MANUAL (the operator's key)",
-        "loop: MANUAL -> ROUTE",
+        "loop: MANUAL -> HOLD 45 deg",
+        "loop: HOLD 45 deg -> ROUTE 1/1",
         "loop: ROUTE 1/1 -> ARRIVED",
     ] {
         assert!(
@@ -185,7 +160,7 @@ fn at_80_by_24_the_loop_s_mode_keeps_its_place_in_the_status_bar() {
     tmux.wait_until("the camera in the status bar", LIMIT, |s| {
         status(s).contains("cam ")
     });
-    arm(&tmux);
+    tmux.arm();
     wait_until("the camera to find the fish", LIMIT, || {
         tmux.keys(&["H"]);
         std::thread::sleep(Duration::from_millis(300));
@@ -199,11 +174,137 @@ fn at_80_by_24_the_loop_s_mode_keeps_its_place_in_the_status_bar() {
     tmux.wait_for("EXIT=0");
 }
 
+#[test]
+fn a_profile_hands_the_steering_to_the_loop_holds_then_swims_its_route() {
+    let _one = one_at_a_time();
+    let dir = temp_dir("loop-live-profile");
+    let rrd = dir.join("profile.rrd");
+    let profile = concat!(env!("CARGO_MANIFEST_DIR"), "/profiles/camera-route.toml");
+    let tmux = Tmux::start_sized(
+        "loop-profile",
+        &format!(
+            "{BIN} play {profile} --camera synthetic --camera-video-mbps 0 --record {}",
+            rrd.display()
+        ),
+        160,
+        45,
+    );
+    tmux.wait_for("closed loop: H holds the heading");
+    // Arming starts the profile; at 1 s it holds 10 degrees, at 2.5 s it swims its route.
+    tmux.arm();
+    // The note reaches the event log through the control loop, a tick after the mode.
+    tmux.wait_until("the profile's hold, told", LIMIT, |s| {
+        status(s).contains("LOOP HOLD 10 deg") && s.contains("HOLD 10 deg (profile keyframe 1)")
+    });
+    tmux.wait_until("the profile's route", LIMIT, |s| {
+        status(s).contains("LOOP ROUTE 1/2")
+    });
+    tmux.wait_until("the route swum", LIMIT, |s| {
+        status(s).contains("LOOP ARRIVED") && s.contains("arrived: the last waypoint")
+    });
+    // Space: E-STOP, the profile ended.
+    tmux.keys(&["Space"]);
+    tmux.wait_until("E-STOP, the profile ended", LIMIT, |s| {
+        status(s).contains("E-STOP") && !status(s).contains("profile '")
+    });
+    tmux.keys(&["q"]);
+    let end = tmux.wait_for_within("EXIT=", LIMIT);
+    assert!(end.contains("EXIT=0"), "{end}");
+    // The recording has the profile's route as the loop swam it, and the cues' notes.
+    let data = RecordingData::read(&rrd).unwrap();
+    assert!(
+        data.entities_over_time()
+            .contains(&format!("/{}", entities::LOOP_ROUTE)),
+        "no route in {:?}",
+        data.entities_over_time()
+    );
+    let events: Vec<String> = data
+        .text_log(&format!("/{}", entities::EVENTS), "time")
+        .into_iter()
+        .map(|(_, t)| t)
+        .collect();
+    for said in [
+        "profile 'camera route' started",
+        "loop: HOLD 10 deg (profile keyframe 1)",
+        "(profile keyframe 2)",
+        "loop: waypoint 1 reached; heading for waypoint 2",
+    ] {
+        assert!(
+            events.iter().any(|e| e.contains(said)),
+            "no '{said}' in {events:#?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The fence from a real tank file, live: a video of the rig's 1.54 x 0.86 m tank (decoded by
+/// FFmpeg) filmed with the fish swimming along its middle. The fish is 0.74 m long and turns
+/// on a circle about 1.1 m across: no turn fits in this tank, so once the loop steers, the
+/// fence stops the tail and E-STOPs the board at once, and says so.
+#[test]
+fn in_a_tank_too_small_to_turn_in_the_fence_stops_the_tail_and_says_why() {
+    let _one = one_at_a_time();
+    let dir = temp_dir("loop-live-fence");
+    let (video, tank) = common::rig_video::looped_video(&dir);
+    let port = dir.join("board");
+    let _board = BoardProcess::start(&port, None);
+    let rrd = dir.join("fence.rrd");
+    let tmux = Tmux::start_sized(
+        "loop-fence",
+        &format!(
+            "{BIN} tank --port {} --camera {} --tank {} --fence-margin 0.1 \
+             --camera-video-mbps 0 --record {}",
+            port.display(),
+            video.display(),
+            tank.display(),
+            rrd.display()
+        ),
+        160,
+        45,
+    );
+    tmux.wait_for("link OK");
+    // In MANUAL the fence stands by: the operator steers and answers for the walls.
+    tmux.arm();
+    tmux.wait_until("the video's fish", LIMIT, |s| s.contains("measured   0."));
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(status(&tmux.screen()).contains("ARMED"));
+    tmux.keys(&["H"]);
+    tmux.wait_until("the fence's stop, told", LIMIT, |s| {
+        status(s).contains("LOOP FENCE STOP") && s.contains("no turn keeps the nose off the wall")
+    });
+    tmux.wait_until("the board's E-STOP", LIMIT, |s| {
+        status(s).contains("E-STOP")
+    });
+    tmux.keys(&["q"]);
+    let end = tmux.wait_for_within("EXIT=", LIMIT);
+    assert!(end.contains("EXIT=0"), "{end}");
+    // In the recording: the fence's margin on the floor, the stop and the mode change.
+    let data = RecordingData::read(&rrd).unwrap();
+    assert!(
+        data.entities_over_time()
+            .contains(&format!("/{}", entities::LOOP_FENCE)),
+        "no fence in {:?}",
+        data.entities_over_time()
+    );
+    let events: Vec<String> = data
+        .text_log(&format!("/{}", entities::EVENTS), "time")
+        .into_iter()
+        .map(|(_, t)| t)
+        .collect();
+    for said in ["tail stopped, E-STOP", "-> FENCE STOP"] {
+        assert!(
+            events.iter().any(|e| e.contains(said)),
+            "no '{said}' in {events:#?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 fn tank(name: &str, firmware: Option<&Path>) {
     let _one = one_at_a_time();
     let dir = temp_dir(name);
     let port = dir.join("board");
-    let _board = board(&port, firmware);
+    let _board = BoardProcess::start(&port, firmware);
     let tmux = Tmux::start_sized(
         name,
         &format!(

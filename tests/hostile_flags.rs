@@ -112,6 +112,43 @@ fn the_live_loop_s_flags_are_refused_naming_the_flag_and_what_is_allowed() {
     for (args, message) in cases {
         refused(&robofish(args), &format!("{args:?}"), message);
     }
+    // A profile that hands the steering to the loop: refused without a camera (naming its
+    // keyframe), headless with one, and with a waypoint off the camera's floor.
+    let route = concat!(env!("CARGO_MANIFEST_DIR"), "/profiles/camera-route.toml");
+    let dir = common::temp_dir("loop-profile-flags");
+    let off = dir.join("off.toml");
+    std::fs::write(
+        &off,
+        "name = \"off\"\n[route]\nwaypoints_m = [[1, 1], [5, 1]]\n[[keyframe]]\ntime_s = 0\n\
+         guidance = \"route\"\n[[keyframe]]\ntime_s = 5\n",
+    )
+    .unwrap();
+    let off = off.to_str().unwrap();
+    let cases: &[(&[&str], String)] = &[
+        (
+            &["play", route],
+            format!("{route}: keyframe[1] hands the steering to the closed loop"),
+        ),
+        (
+            &["play", route, "--headless", "--no-record"],
+            "play it in the live interface with --camera".into(),
+        ),
+        (
+            &["play", route, "--camera", "synthetic", "--headless"],
+            "--camera goes with the live interface (leave out --headless)".into(),
+        ),
+        (
+            &["play", off, "--camera", "synthetic"],
+            format!(
+                "{off}: route.waypoints_m[1] = [5, 1] is off the camera's floor: 0 to 2.46 m \
+                 along X and 0 to 1.38 m along Y"
+            ),
+        ),
+    ];
+    for (args, message) in cases {
+        refused(&robofish(args), &format!("{args:?}"), message);
+    }
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]

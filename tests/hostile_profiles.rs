@@ -42,7 +42,18 @@ fn a_profile_finds_its_fish_file_beside_it_from_any_directory() {
             continue;
         }
         let o = play_in(&elsewhere, &path, &["--duration", "1"]);
-        assert!(o.status.success(), "{name}: {}", text(&o));
+        let file = FishFile::prototype();
+        let steered_by_the_camera = Profile::load(&path, &file.fish, &file.limits)
+            .unwrap()
+            .uses_the_loop()
+            .is_some();
+        if steered_by_the_camera {
+            // Headless there is no camera to steer by: refused, saying what it needs.
+            assert_eq!(o.status.code(), Some(2), "{name}: {}", text(&o));
+            assert!(text(&o).contains("--camera"), "{name}: {}", text(&o));
+        } else {
+            assert!(o.status.success(), "{name}: {}", text(&o));
+        }
     }
     // A profile whose fish file is missing says which file it looked for.
     std::fs::remove_file(kit.join("fish-74cm.toml")).unwrap();

@@ -50,7 +50,7 @@ fn broken_profiles_get_exact_errors() {
         ),
         (
             "name = \"x\"\n[[keyframe]]\ntime_s = 0\nspeed = 2\n",
-            "bad.toml:4:1: unknown field `speed`, expected one of `time_s`, `frequency_hz`, `tail_amplitude_bl`, `wavelength_m`, `envelope_ratio`, `steering_deg`, `gait`",
+            "bad.toml:4:1: unknown field `speed`, expected one of `time_s`, `frequency_hz`, `tail_amplitude_bl`, `wavelength_m`, `envelope_ratio`, `steering_deg`, `gait`, `guidance`, `heading_deg`",
         ),
         (
             "name = \"x\"\n[[keyframe]]\ntime_s = 10\n[[keyframe]]\ntime_s = 5\n",
@@ -99,6 +99,85 @@ fn broken_profiles_get_exact_errors() {
         ),
         "{steep}"
     );
+}
+
+/// The closed loop's fields: a route of waypoints, a heading to hold, who steers. Each
+/// mistake names the file, line, field and value, and what is allowed.
+#[test]
+fn the_loop_s_fields_get_exact_errors() {
+    let key = "[[keyframe]]\ntime_s = 0\n";
+    let cases: &[(String, &str)] = &[
+        (
+            format!("name = \"x\"\n[route]\nwaypoints_m = []\n{key}"),
+            "bad.toml:3:15: route.waypoints_m = 0 waypoints is not allowed: a route has 1 to 1000 waypoints, each [x, y] in tank metres",
+        ),
+        (
+            format!("name = \"x\"\n[route]\nwaypoints_m = [[1, 1], [1, 2, 3]]\n{key}"),
+            "bad.toml:3:24: route.waypoints_m[1] = [1, 2, 3] is not allowed: a waypoint is [x, y]: two numbers of tank metres, each within 1000 m of the floor's origin",
+        ),
+        (
+            format!("name = \"x\"\n[route]\nwaypoints_m = [[1e9, 1]]\n{key}"),
+            "bad.toml:3:16: route.waypoints_m[0] = [1000000000, 1] is not allowed: a waypoint is [x, y]: two numbers of tank metres, each within 1000 m of the floor's origin",
+        ),
+        (
+            format!("name = \"x\"\n[route]\nwaypoints = [[1, 1]]\n{key}"),
+            "bad.toml:3:1: unknown field `waypoints`, expected `waypoints_m`",
+        ),
+        (
+            format!("name = \"x\"\n{key}guidance = \"autopilot\"\n"),
+            "bad.toml:4:12: keyframe[0].guidance = \"autopilot\" is not allowed: it must be \"manual\", \"hold\" or \"route\"",
+        ),
+        (
+            format!("name = \"x\"\n{key}heading_deg = 400\n"),
+            "bad.toml:4:15: keyframe[0].heading_deg = 400 is not allowed: it must be from -360 to 360 degrees (on the tank's floor, from its X axis toward its Y axis)",
+        ),
+        (
+            format!("name = \"x\"\n{key}guidance = \"route\"\n"),
+            "bad.toml:4:12: keyframe[0].guidance = \"route\" is not allowed: the profile has no route: add [route] waypoints_m = [[x, y], ...] in tank metres",
+        ),
+        (
+            format!(
+                "name = \"x\"\n[route]\nwaypoints_m = [[1, 1]]\n{key}guidance = \"route\"\nheading_deg = 10\n"
+            ),
+            "bad.toml:7:15: keyframe[0].heading_deg = 10 with guidance = \"route\" is not allowed: a heading to hold goes with guidance = \"hold\", or alone",
+        ),
+        (
+            format!("name = \"x\"\n{key}heading_deg = 10\nsteering_deg = 5\n"),
+            "bad.toml:5:16: keyframe[0].steering_deg = 5 is not allowed: the closed loop steers from this keyframe on (its guidance or heading_deg): leave steering_deg out",
+        ),
+    ];
+    for (text, expected) in cases {
+        let got = parse(text).expect_err(text);
+        assert_eq!(&got, expected, "for\n{text}");
+    }
+}
+
+/// A profile with a route and cues survives its own TOML, and the schedule says who steers
+/// when.
+#[test]
+fn a_route_and_its_cues_come_back_through_toml() {
+    use robofish::config::profile::{GuidanceCue, Schedule};
+    let text = "name = \"square\"\n[route]\nwaypoints_m = [[1.5, 0.5], [2.5, 0.5], [2.5, 1.5]]\n\
+                [[keyframe]]\ntime_s = 0\nfrequency_hz = 1.0\n\
+                [[keyframe]]\ntime_s = 2\nheading_deg = -90\n\
+                [[keyframe]]\ntime_s = 5\nguidance = \"hold\"\n\
+                [[keyframe]]\ntime_s = 8\nguidance = \"route\"\n\
+                [[keyframe]]\ntime_s = 30\nguidance = \"manual\"\nsteering_deg = 0\n";
+    let p = parse(text).unwrap();
+    assert_eq!(p.route_m, vec![[1.5, 0.5], [2.5, 0.5], [2.5, 1.5]]);
+    assert_eq!(p.uses_the_loop(), Some(1));
+    let again = parse(&p.to_toml()).unwrap();
+    assert_eq!(again, p, "{}", p.to_toml());
+    let s = Schedule::new(&p);
+    assert_eq!(s.cue_at(1.0), None);
+    assert_eq!(s.cue_at(2.0), Some((1, GuidanceCue::Hold(Some(-90.0)))));
+    assert_eq!(s.cue_at(6.0), Some((2, GuidanceCue::Hold(None))));
+    assert_eq!(s.cue_at(9.0), Some((3, GuidanceCue::Route)));
+    assert_eq!(s.cue_at(31.0), Some((4, GuidanceCue::Manual)));
+    // A profile without any of it hands nothing to the loop.
+    let plain = parse("name = \"x\"\n[[keyframe]]\ntime_s = 0\n").unwrap();
+    assert_eq!(plain.uses_the_loop(), None);
+    assert!(plain.route_m.is_empty());
 }
 
 /// The targets of each tick, for comparing timelines.

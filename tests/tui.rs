@@ -589,6 +589,7 @@ fn every_key_of_the_map_reaches_its_action() {
                 pulses_us: [1500.0; 2],
                 values: calibration,
             }),
+            Scope::Prompt => Mode::TypeHeading(String::new()),
         };
         for (key, action) in b.keys {
             let mut modifiers = KeyModifiers::NONE;

@@ -63,6 +63,27 @@ pub struct SessionCamera {
 }
 
 impl SessionCamera {
+    /// Every waypoint of `profile`'s route on the camera's floor (tank metres).
+    pub fn check_route(
+        &self,
+        profile: &std::path::Path,
+        route: &[[f64; 2]],
+    ) -> Result<(), UsageError> {
+        let (x, y) = self.floor_m;
+        for (i, w) in route.iter().enumerate() {
+            if !(0.0..=x).contains(&w[0]) || !(0.0..=y).contains(&w[1]) {
+                return Err(UsageError(format!(
+                    "{}: route.waypoints_m[{i}] = [{}, {}] is off the camera's floor: 0 to {x} m \
+                     along X and 0 to {y} m along Y",
+                    profile.display(),
+                    w[0],
+                    w[1]
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// The closed loop on this camera's poses for `file`'s fish, `goal` the command line's
     /// (tank metres).
     pub fn guidance(

@@ -3,6 +3,7 @@
 
 use super::UsageError;
 use super::args::{HydroArg, ServoArg, check_rate_hz, load_fish};
+use super::camera_args::{CameraArgs, SessionCamera};
 use super::output::outln;
 use super::report_table::swim_rows;
 use super::session::{RateArgs, RecordArgs, static_info};
@@ -63,6 +64,10 @@ pub struct PlayArgs {
     pub rate: RateArgs,
     #[command(flatten)]
     pub record: RecordArgs,
+    /// The overhead camera, for a profile that hands the steering to the closed loop
+    /// (`heading_deg`, `guidance`, `[route]`; docs/navigation.md), in the live interface
+    #[command(flatten)]
+    pub camera: CameraArgs,
 }
 
 /// The fish file: `--fish`, else the one the profile names (relative to the profile's own
@@ -129,15 +134,55 @@ pub fn load(args: &PlayArgs) -> anyhow::Result<(FishFile, Profile)> {
     Ok((file, profile))
 }
 
+/// The camera and the closed loop for a live playback: a profile that hands the steering to
+/// the loop needs the camera, and its route must lie on the camera's floor.
+fn camera_for(
+    args: &PlayArgs,
+    file: &FishFile,
+    profile: &Profile,
+) -> Result<
+    (
+        Option<SessionCamera>,
+        Option<crate::tui::guidance_state::LiveGuidance>,
+    ),
+    UsageError,
+> {
+    if args.headless && args.camera.camera.is_some() {
+        return Err(UsageError(
+            "--camera goes with the live interface (leave out --headless): the closed loop \
+             steers from the camera's poses in real time"
+                .into(),
+        ));
+    }
+    let camera = args.camera.session_camera(file)?;
+    let Some(camera) = camera else {
+        if let Some(i) = profile.uses_the_loop() {
+            return Err(UsageError(format!(
+                "{}: keyframe[{i}] hands the steering to the closed loop, which steers from \
+                 the camera's poses: play it in the live interface with --camera (synthetic, \
+                 or a video or device with --tank)",
+                args.file.display()
+            )));
+        }
+        return Ok((None, None));
+    };
+    camera.check_route(&args.file, &profile.route_m)?;
+    let guidance = camera.guidance(file, None)?;
+    Ok((Some(camera), Some(guidance)))
+}
+
 pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
+    // Every flag and the profile are checked before the terminal is asked for: a wrong one
+    // says so from a script too.
+    let (file, profile) = load(&args)?;
+    let (camera, guidance) = camera_for(&args, &file, &profile)?;
     if !args.headless {
         super::args::require_terminal()?;
     }
-    let (file, profile) = load(&args)?;
     // `loop = true` in the file loops as `--loop` does.
     args.looped |= profile.looped;
     if args.on == OnArg::Tank {
-        return play_on_tank(&args, &file, profile);
+        return play_on_tank(&args, &file, profile, camera, guidance);
     }
     if !args.headless {
         return super::session::live_on_sim(super::session::LiveSim {
@@ -148,8 +193,8 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
             rate_hz: args.rate.rate_hz,
             recording: args.record.target("sim"),
             profile: Some((profile, args.speed, args.looped)),
-            camera: None,
-            guidance: None,
+            camera,
+            guidance,
         });
     }
     if args.looped && args.duration.is_none() {
@@ -265,7 +310,13 @@ fn play_headless_on_sim(args: &PlayArgs, file: &FishFile, profile: Profile) -> a
 
 /// A profile on the robot: in the live interface (it starts once the operator arms), or headless
 /// in real time (armed at once, stopped with E-STOP then neutral at the end or on Ctrl-C).
-fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::Result<()> {
+fn play_on_tank(
+    args: &PlayArgs,
+    file: &FishFile,
+    profile: Profile,
+    camera: Option<SessionCamera>,
+    guidance: Option<crate::tui::guidance_state::LiveGuidance>,
+) -> anyhow::Result<()> {
     let port = args
         .port
         .clone()
@@ -276,17 +327,20 @@ fn play_on_tank(args: &PlayArgs, file: &FishFile, profile: Profile) -> anyhow::R
     let start = SwimSettings::defaults(&file.fish);
     let hydro = args.hydro.into();
     if !args.headless {
+        let mut info = static_info(file, "tank", args.rate.rate_hz);
+        info.floor_m = camera.as_ref().map(|c| c.floor_m);
+        info.camera_video = camera.as_ref().is_some_and(|c| c.video);
         return crate::tui::runtime::run(crate::tui::runtime::TuiConfig {
             start,
             hydro,
             backend: Box::new(backend),
             control_rate_hz: args.rate.rate_hz,
             recording: args.record.target("tank"),
-            info: static_info(file, "tank", args.rate.rate_hz),
+            info,
             fish: file.clone(),
             profile: Some((profile, args.speed, args.looped)),
-            camera: None,
-            guidance: None,
+            camera: camera.map(|c| c.setup),
+            guidance,
         });
     }
     if args.looped && args.duration.is_none() {

@@ -97,6 +97,7 @@ pub fn profile_from_recording(data: &RecordingData, name: &str) -> Option<Profil
         interpolation: Interpolation::Hold,
         looped: false,
         keyframes,
+        route_m: vec![],
     })
 }
 

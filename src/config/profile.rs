@@ -1,7 +1,9 @@
 //! Gait profiles: timed schedules of operator parameters, in TOML (documented in
 //! `docs/profiles.md`). Parsing validates everything a playback relies on, so nothing starts
 //! moving on a file that failed: times that never go backwards, known keys, known gaits, values
-//! inside the fish's limits and waves the chord fit can follow.
+//! inside the fish's limits and waves the chord fit can follow. A profile may also hand the
+//! steering to the camera's closed loop (docs/navigation.md): a heading to hold, or its route
+//! of waypoints on the tank's floor.
 
 use super::error::FileError;
 use super::fish_file::OperatorLimits;
@@ -22,6 +24,32 @@ pub enum Interpolation {
     Linear,
 }
 
+/// Who steers from a keyframe on: the profile's own `steering_deg`, or the camera's closed
+/// loop on the measured fish.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub enum GuidanceCue {
+    /// The profile steers (its `steering_deg`), the loop stands by.
+    Manual,
+    /// The loop holds this heading (degrees as written, on the tank's floor, from its X axis
+    /// toward its Y axis), or the measured one when `None`.
+    Hold(Option<f64>),
+    /// The loop swims the profile's route.
+    Route,
+}
+
+impl GuidanceCue {
+    /// Whether the loop steers (and the profile's own steering stands aside).
+    pub fn loop_steers(self) -> bool {
+        !matches!(self, GuidanceCue::Manual)
+    }
+}
+
+/// The most waypoints a route may have.
+pub const MAX_WAYPOINTS: usize = 1000;
+
+/// How far a waypoint may be from the floor's origin (m): no tank is larger.
+pub const MAX_WAYPOINT_M: f64 = 1000.0;
+
 /// One point of the schedule; a parameter it does not name keeps its value.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Keyframe {
@@ -31,6 +59,8 @@ pub struct Keyframe {
     values: [Option<f64>; 5],
     /// The gait from this keyframe on, if it sets one.
     pub gait: Option<GaitKind>,
+    /// Who steers from this keyframe on, if it says.
+    pub guidance: Option<GuidanceCue>,
 }
 
 impl Keyframe {
@@ -68,6 +98,15 @@ pub struct Profile {
     pub looped: bool,
     /// The keyframes, in time order.
     pub keyframes: Vec<Keyframe>,
+    /// The waypoints the closed loop swims (`guidance = "route"`, or `G`), in tank metres on
+    /// the camera's floor; empty if the profile has none.
+    pub route_m: Vec<[f64; 2]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRoute {
+    waypoints_m: Spanned<Vec<Spanned<Vec<Spanned<f64>>>>>,
 }
 
 #[derive(Deserialize)]
@@ -82,6 +121,7 @@ struct RawProfile {
     looped: bool,
     #[serde(rename = "keyframe")]
     keyframes: Vec<RawKeyframe>,
+    route: Option<RawRoute>,
 }
 
 #[derive(Deserialize)]
@@ -94,6 +134,8 @@ struct RawKeyframe {
     envelope_ratio: Option<Spanned<f64>>,
     steering_deg: Option<Spanned<f64>>,
     gait: Option<Spanned<String>>,
+    guidance: Option<Spanned<String>>,
+    heading_deg: Option<Spanned<f64>>,
 }
 
 impl Profile {
@@ -140,6 +182,10 @@ impl Profile {
                 allowed: "a profile needs at least one [[keyframe]]".into(),
             });
         }
+        let route_m = match &raw.route {
+            Some(r) => parse_route(r, &invalid)?,
+            None => vec![],
+        };
         let mut keyframes = vec![];
         let mut previous_time = f64::NEG_INFINITY;
         for (i, k) in raw.keyframes.iter().enumerate() {
@@ -201,6 +247,7 @@ impl Profile {
                     )
                 })?);
             }
+            frame.guidance = parse_cue(k, &key, !route_m.is_empty(), &invalid)?;
             keyframes.push(frame);
         }
         let profile = Self {
@@ -210,6 +257,7 @@ impl Profile {
             interpolation,
             looped: raw.looped,
             keyframes,
+            route_m,
         };
         // Every keyframe's parameters, resolved from the fish's defaults, must be a wave the
         // chord fit can follow (linear interpolation between two such waves stays one: the wave
@@ -276,6 +324,14 @@ impl Profile {
             Interpolation::Linear => "linear",
         };
         let _ = writeln!(o, "interpolation = \"{interp}\"\nloop = {}", self.looped);
+        if !self.route_m.is_empty() {
+            let points: Vec<String> = self
+                .route_m
+                .iter()
+                .map(|[x, y]| format!("[{}, {}]", float(*x), float(*y)))
+                .collect();
+            let _ = writeln!(o, "\n[route]\nwaypoints_m = [{}]", points.join(", "));
+        }
         for k in &self.keyframes {
             let _ = writeln!(o, "\n[[keyframe]]\ntime_s = {}", float(k.time_s));
             for p in Param::ALL {
@@ -286,9 +342,153 @@ impl Profile {
             if let Some(g) = k.gait {
                 let _ = writeln!(o, "gait = \"{g}\"");
             }
+            match k.guidance {
+                None => {}
+                Some(GuidanceCue::Manual) => {
+                    let _ = writeln!(o, "guidance = \"manual\"");
+                }
+                Some(GuidanceCue::Hold(None)) => {
+                    let _ = writeln!(o, "guidance = \"hold\"");
+                }
+                Some(GuidanceCue::Hold(Some(h))) => {
+                    let _ = writeln!(o, "heading_deg = {}", float(h));
+                }
+                Some(GuidanceCue::Route) => {
+                    let _ = writeln!(o, "guidance = \"route\"");
+                }
+            }
         }
         o
     }
+
+    /// Whether any keyframe hands the steering to the camera's closed loop.
+    pub fn uses_the_loop(&self) -> Option<usize> {
+        self.keyframes
+            .iter()
+            .position(|k| k.guidance.is_some_and(GuidanceCue::loop_steers))
+    }
+}
+
+type Invalid<'a> = dyn Fn(std::ops::Range<usize>, String, String, String) -> FileError + 'a;
+
+/// `[route] waypoints_m = [[x, y], ...]`: at least one waypoint, each two finite numbers of
+/// tank metres.
+fn parse_route(raw: &RawRoute, invalid: &Invalid) -> Result<Vec<[f64; 2]>, FileError> {
+    let points = raw.waypoints_m.get_ref();
+    if points.is_empty() || points.len() > MAX_WAYPOINTS {
+        return Err(invalid(
+            raw.waypoints_m.span(),
+            "route.waypoints_m".into(),
+            format!("{} waypoints", points.len()),
+            format!("a route has 1 to {MAX_WAYPOINTS} waypoints, each [x, y] in tank metres"),
+        ));
+    }
+    let mut route = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        let xy: Vec<f64> = p.get_ref().iter().map(|v| *v.get_ref()).collect();
+        let written = format!(
+            "[{}]",
+            xy.iter().map(f64::to_string).collect::<Vec<_>>().join(", ")
+        );
+        let fits = xy.len() == 2
+            && xy
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= MAX_WAYPOINT_M);
+        if !fits {
+            return Err(invalid(
+                p.span(),
+                format!("route.waypoints_m[{i}]"),
+                written,
+                format!(
+                    "a waypoint is [x, y]: two numbers of tank metres, each within \
+                     {MAX_WAYPOINT_M} m of the floor's origin"
+                ),
+            ));
+        }
+        route.push([xy[0], xy[1]]);
+    }
+    Ok(route)
+}
+
+/// A keyframe's `guidance` and `heading_deg`.
+fn parse_cue(
+    k: &RawKeyframe,
+    key: &dyn Fn(&str) -> String,
+    has_route: bool,
+    invalid: &Invalid,
+) -> Result<Option<GuidanceCue>, FileError> {
+    let heading = match &k.heading_deg {
+        None => None,
+        Some(h) => {
+            let x = *h.get_ref();
+            if !(x.is_finite() && (-360.0..=360.0).contains(&x)) {
+                return Err(invalid(
+                    h.span(),
+                    key("heading_deg"),
+                    x.to_string(),
+                    "it must be from -360 to 360 degrees (on the tank's floor, from its X axis \
+                     toward its Y axis)"
+                        .into(),
+                ));
+            }
+            Some(x)
+        }
+    };
+    let cue = match &k.guidance {
+        None => match heading {
+            None => return Ok(None),
+            Some(h) => GuidanceCue::Hold(Some(h)),
+        },
+        Some(g) => {
+            let cue = match g.get_ref().as_str() {
+                "manual" => GuidanceCue::Manual,
+                "hold" => GuidanceCue::Hold(heading),
+                "route" => GuidanceCue::Route,
+                other => {
+                    return Err(invalid(
+                        g.span(),
+                        key("guidance"),
+                        format!("\"{other}\""),
+                        "it must be \"manual\", \"hold\" or \"route\"".into(),
+                    ));
+                }
+            };
+            if let Some(h) = &k.heading_deg
+                && !matches!(cue, GuidanceCue::Hold(_))
+            {
+                return Err(invalid(
+                    h.span(),
+                    key("heading_deg"),
+                    format!("{} with guidance = \"{}\"", h.get_ref(), g.get_ref()),
+                    "a heading to hold goes with guidance = \"hold\", or alone".into(),
+                ));
+            }
+            if cue == GuidanceCue::Route && !has_route {
+                return Err(invalid(
+                    g.span(),
+                    key("guidance"),
+                    "\"route\"".into(),
+                    "the profile has no route: add [route] waypoints_m = [[x, y], ...] in \
+                     tank metres"
+                        .into(),
+                ));
+            }
+            cue
+        }
+    };
+    if cue.loop_steers()
+        && let Some(s) = &k.steering_deg
+    {
+        return Err(invalid(
+            s.span(),
+            key("steering_deg"),
+            s.get_ref().to_string(),
+            "the closed loop steers from this keyframe on (its guidance or heading_deg): leave \
+             steering_deg out"
+                .into(),
+        ));
+    }
+    Ok(Some(cue))
 }
 
 /// A profile's keyframes sorted into one track per parameter, so that the parameters at any
@@ -299,6 +499,8 @@ pub struct Schedule {
     /// `(time, value)` of the keyframes that set each parameter, in [`Param::ALL`] order.
     tracks: [Vec<(f64, f64)>; 5],
     gaits: Vec<(f64, GaitKind)>,
+    /// `(time, keyframe index, cue)` of the keyframes that say who steers.
+    cues: Vec<(f64, usize, GuidanceCue)>,
     interpolation: Interpolation,
 }
 
@@ -317,9 +519,16 @@ impl Schedule {
             .iter()
             .filter_map(|k| k.gait.map(|g| (k.time_s, g)))
             .collect();
+        let cues = profile
+            .keyframes
+            .iter()
+            .enumerate()
+            .filter_map(|(i, k)| k.guidance.map(|c| (k.time_s, i, c)))
+            .collect();
         Self {
             tracks,
             gaits,
+            cues,
             interpolation: profile.interpolation,
         }
     }
@@ -350,5 +559,15 @@ impl Schedule {
             s.gait = g;
         }
         s
+    }
+
+    /// Who steers at `time_s` into the profile: the last cue reached, and the index of its
+    /// keyframe (none before the first).
+    pub fn cue_at(&self, time_s: f64) -> Option<(usize, GuidanceCue)> {
+        let time_s = time_s + 1e-9;
+        let reached = self.cues.partition_point(|(t, _, _)| *t <= time_s);
+        reached
+            .checked_sub(1)
+            .map(|i| (self.cues[i].1, self.cues[i].2))
     }
 }

@@ -4,7 +4,7 @@
 //! do this tick.
 
 use crate::config::fish_file::{OperatorLimits, PresetParams};
-use crate::config::profile::{Profile, Schedule};
+use crate::config::profile::{GuidanceCue, Profile, Schedule};
 use crate::model::SwimSettings;
 pub use crate::model::settings::Param;
 use crate::model::{Fish, GaitKind, GaitShape, HydroModel, ShapeParams};
@@ -86,6 +86,19 @@ pub struct Playback {
     base: SwimSettings,
     /// The profile's keyframes by parameter, built once for the ticks to look up.
     schedule: Schedule,
+    /// Times round a looped profile.
+    laps: u32,
+    /// Who steers now, by the profile's cues.
+    cue: Option<ProfileCue>,
+}
+
+/// The profile's word on who steers, and which keyframe said it on which lap: the interface
+/// acts on a cue once, when a new one comes.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ProfileCue {
+    pub keyframe: usize,
+    pub lap: u32,
+    pub cue: GuidanceCue,
 }
 
 /// What the interface shows of a playback.
@@ -96,6 +109,8 @@ pub struct PlaybackStatus {
     pub duration_s: f64,
     pub paused: bool,
     pub looped: bool,
+    /// Who steers, if the profile has said so yet.
+    pub cue: Option<ProfileCue>,
 }
 
 /// Something worth telling the operator and writing in the recording's event log.
@@ -178,6 +193,7 @@ impl Controller {
             duration_s: p.profile.duration_s(),
             paused: p.paused,
             looped: p.looped,
+            cue: p.cue,
         })
     }
 
@@ -247,15 +263,30 @@ impl Controller {
     }
 
     pub fn apply(&mut self, command: OperatorCommand) -> Vec<ControlEvent> {
-        let operator_change = matches!(
+        // The loop's steering plays along with a profile that handed the steering to it; any
+        // other change, the loop's own amplitude when the measurement is lost included, ends
+        // the playback.
+        let cued_steering = matches!(
             command,
-            OperatorCommand::Adjust { .. }
-                | OperatorCommand::Set { .. }
-                | OperatorCommand::Guide { .. }
-                | OperatorCommand::SwitchGait
-                | OperatorCommand::SetGait(_)
-                | OperatorCommand::Preset(_)
-        );
+            OperatorCommand::Guide {
+                param: Param::Steering,
+                ..
+            }
+        ) && self
+            .playback
+            .as_ref()
+            .and_then(|p| p.cue)
+            .is_some_and(|c| c.cue.loop_steers());
+        let operator_change = !cued_steering
+            && matches!(
+                command,
+                OperatorCommand::Adjust { .. }
+                    | OperatorCommand::Set { .. }
+                    | OperatorCommand::Guide { .. }
+                    | OperatorCommand::SwitchGait
+                    | OperatorCommand::SetGait(_)
+                    | OperatorCommand::Preset(_)
+            );
         let mut events = if operator_change {
             self.take_over()
         } else {
@@ -342,6 +373,8 @@ impl Controller {
             looped,
             paused: false,
             base: self.target,
+            laps: 0,
+            cue: None,
         });
         vec![ControlEvent::info(text)]
     }
@@ -425,6 +458,18 @@ impl Controller {
             return vec![];
         };
         let mut next = p.schedule.at(p.elapsed_s, &p.base);
+        p.cue = p
+            .schedule
+            .cue_at(p.elapsed_s)
+            .map(|(keyframe, cue)| ProfileCue {
+                keyframe,
+                lap: p.laps,
+                cue,
+            });
+        if p.cue.is_some_and(|c| c.cue.loop_steers()) {
+            // The loop steers: the profile's own steering stands aside.
+            next.steering_rad = self.target.steering_rad;
+        }
         let limits = self.limits;
         for param in Param::ALL {
             let (lo, hi) = param.range(&limits);
@@ -440,6 +485,7 @@ impl Controller {
         if p.elapsed_s > duration {
             if p.looped && duration > 0.0 {
                 p.elapsed_s -= duration;
+                p.laps += 1;
             } else {
                 events.push(ControlEvent::info(format!(
                     "profile '{}' finished",
@@ -673,5 +719,60 @@ mod tests {
         });
         assert!(events[0].warning, "{events:?}");
         assert_eq!(c.target().tail_amplitude_bl, 0.1);
+    }
+
+    /// A profile that hands the steering to the loop: its steering stands aside while the
+    /// loop's steers, each keyframe's cue is told once per lap, the loop's steering does not
+    /// end the playback, and its amplitude (a loss) does.
+    #[test]
+    fn a_profile_s_cues_hand_the_steering_to_the_loop_and_back() {
+        let f = FishFile::prototype();
+        let text = "name = \"cued\"\nloop = true\n[route]\nwaypoints_m = [[1, 1], [2, 1]]\n\
+                    [[keyframe]]\ntime_s = 0\nsteering_deg = 5\n\
+                    [[keyframe]]\ntime_s = 1\nheading_deg = 90\n\
+                    [[keyframe]]\ntime_s = 2\nguidance = \"manual\"\nsteering_deg = -5\n\
+                    [[keyframe]]\ntime_s = 3\n";
+        let profile =
+            Profile::parse(std::path::Path::new("cued.toml"), text, &f.fish, &f.limits).unwrap();
+        let mut c = controller();
+        c.apply(OperatorCommand::Arm);
+        c.apply(OperatorCommand::Play {
+            profile: Box::new(profile),
+            speed: 1.0,
+            looped: true,
+        });
+        run(&mut c, 0.5);
+        // No cue before the first keyframe that says who steers: the profile steers.
+        assert_eq!(c.playback().unwrap().cue, None);
+        assert!((c.target().steering_rad.to_degrees() - 5.0).abs() < 1e-9);
+        run(&mut c, 1.0);
+        let cue = c.playback().unwrap().cue.unwrap();
+        assert_eq!(cue.keyframe, 1);
+        assert_eq!(cue.cue, GuidanceCue::Hold(Some(90.0)));
+        // The loop steers: its steering stays, and the profile plays on.
+        c.apply(OperatorCommand::Guide {
+            param: Param::Steering,
+            value: 12.0,
+        });
+        run(&mut c, 0.2);
+        assert!(
+            c.playback().is_some(),
+            "the loop's steering ended the playback"
+        );
+        assert!((c.target().steering_rad.to_degrees() - 12.0).abs() < 1e-9);
+        // The profile takes the steering back at its next keyframe.
+        run(&mut c, 0.5);
+        assert_eq!(c.playback().unwrap().cue.unwrap().cue, GuidanceCue::Manual);
+        assert!((c.target().steering_rad.to_degrees() + 5.0).abs() < 1e-9);
+        // Round the loop: the same keyframes, told again as a new lap.
+        run(&mut c, 2.3);
+        let cue = c.playback().unwrap().cue.unwrap();
+        assert_eq!((cue.keyframe, cue.lap), (1, 1));
+        // The loop's amplitude (the measurement lost) is the end of the playback.
+        let events = c.apply(OperatorCommand::Guide {
+            param: Param::Amplitude,
+            value: 0.05,
+        });
+        assert!(c.playback().is_none(), "{events:?}");
     }
 }

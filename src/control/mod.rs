@@ -5,4 +5,6 @@ pub mod geofence;
 pub mod guidance;
 pub mod navigation;
 
-pub use controller::{ControlEvent, Controller, OperatorCommand, Param, Safety, TickCommand};
+pub use controller::{
+    ControlEvent, Controller, OperatorCommand, Param, ProfileCue, Safety, TickCommand,
+};

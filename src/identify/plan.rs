@@ -176,5 +176,6 @@ pub fn profile(fish: &Fish, segments: &[Segment], fish_path: Option<&std::path::
         interpolation: Interpolation::Hold,
         looped: false,
         keyframes,
+        route_m: vec![],
     }
 }

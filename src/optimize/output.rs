@@ -232,6 +232,7 @@ pub fn winners_profile(winners: &[Winner], fish_file_name: &str, hold_s: f64) ->
         interpolation: Interpolation::Hold,
         looped: false,
         keyframes,
+        route_m: vec![],
     }
 }
 

@@ -34,7 +34,12 @@ pub enum Mode {
     ConfirmQuit,
     /// Jogging one servo at a time to find its centre and limits, with what is marked so far.
     Calibrate(CalibrationSession),
+    /// `T`: typing the heading for the loop to hold (degrees, as typed so far).
+    TypeHeading(String),
 }
+
+/// The most characters a typed heading takes (`-359.99` and a little more).
+pub const HEADING_CHARACTERS: usize = 8;
 
 /// Step sizes of the calibration jog, in microseconds.
 pub const JOG_FINE_US: f64 = 1.0;
@@ -69,7 +74,7 @@ pub enum Action {
     /// Start the loaded profile, or pause / resume the one playing.
     PlayPause,
     StopPlayback,
-    /// Start or stop receither the operator's changes as a profile.
+    /// Start or stop recording the operator's changes as a profile.
     ToggleProfileRecording,
     ToggleCalibration,
     NextJoint,
@@ -82,6 +87,12 @@ pub enum Action {
     HoldHeading,
     /// The closed loop: swim to the command line's goal (or resume after a loss).
     GoToGoal,
+    /// The closed loop: type a heading to hold.
+    TypeHeading,
+    /// A character typed into the prompt.
+    TypeChar(char),
+    /// The prompt's last character removed.
+    DeleteChar,
 }
 
 /// What the runtime must do after an update.
@@ -132,6 +143,17 @@ fn push_window<T>(q: &mut VecDeque<(f64, T)>, t: f64, v: T, seconds: f64) {
     q.push_back((t, v));
     while q.front().is_some_and(|(t0, _)| *t0 < t - seconds) {
         q.pop_front();
+    }
+}
+
+/// A typed heading: degrees on the tank's floor, from its X axis toward its Y axis.
+pub fn parse_heading_deg(typed: &str) -> Result<f64, String> {
+    match typed.parse::<f64>() {
+        Ok(deg) if deg.is_finite() && (-360.0..=360.0).contains(&deg) => Ok(deg),
+        _ => Err(format!(
+            "heading '{typed}': type degrees from -360 to 360 (on the tank's floor, from its X \
+             axis toward its Y axis), then Enter; Esc cancels"
+        )),
     }
 }
 
@@ -272,6 +294,7 @@ impl App {
                 effects
             }
             (Mode::Calibrate(_), a) => self.calibrate(a),
+            (Mode::TypeHeading(typed), a) => self.type_heading(typed, a),
             (Mode::ConfirmArm, Action::Confirm) => {
                 self.mode = Mode::Normal;
                 let mut effects = self.take_over();
@@ -327,21 +350,51 @@ impl App {
 
     /// `H` and `G`: the loop engaged (only armed: a fish at rest has no heading to hold).
     fn engage(&mut self, action: Action) -> Vec<Effect> {
-        let Some(g) = &mut self.guidance else {
+        self.engage_with(action, None)
+    }
+
+    /// A typed heading held.
+    fn engage_at(&mut self, heading_rad: Option<f64>) -> Vec<Effect> {
+        self.engage_with(Action::TypeHeading, heading_rad)
+    }
+
+    /// `T`: the prompt opens where the loop could hold what is typed.
+    fn open_heading_prompt(&mut self) -> Vec<Effect> {
+        if self.loop_refuses() {
+            return vec![];
+        }
+        self.mode = Mode::TypeHeading(String::new());
+        vec![]
+    }
+
+    /// Whether the loop cannot engage now (no camera, not armed), told to the operator.
+    fn loop_refuses(&mut self) -> bool {
+        if self.guidance.is_none() {
             self.log(
                 true,
                 "the closed loop needs the camera: start with --camera (synthetic, or a video or \
                  device with --tank)",
             );
-            return vec![];
-        };
+            return true;
+        }
         if self.latest.as_ref().map(|s| s.safety) != Some(Safety::Armed) {
             self.log(true, "arm first (a): the loop steers a swimming fish");
+            return true;
+        }
+        false
+    }
+
+    fn engage_with(&mut self, action: Action, heading_rad: Option<f64>) -> Vec<Effect> {
+        if self.loop_refuses() {
             return vec![];
         }
+        let Some(g) = &mut self.guidance else {
+            return vec![];
+        };
         let latest = self.latest.as_ref();
         let result = match action {
             Action::HoldHeading => g.hold(latest),
+            Action::TypeHeading => g.hold_at(latest, heading_rad),
             _ => g.go(latest),
         };
         match result {
@@ -350,6 +403,41 @@ impl App {
                 self.log(true, why);
                 vec![]
             }
+        }
+    }
+
+    /// The heading prompt: digits, a sign and a point are typed; Enter holds the heading,
+    /// Esc leaves it; anything else is not a number and is ignored.
+    fn type_heading(&mut self, mut typed: String, action: Action) -> Vec<Effect> {
+        match action {
+            Action::TypeChar(c)
+                if (c.is_ascii_digit() || c == '-' || c == '.')
+                    && typed.len() < HEADING_CHARACTERS =>
+            {
+                typed.push(c);
+                self.mode = Mode::TypeHeading(typed);
+                vec![]
+            }
+            Action::DeleteChar => {
+                typed.pop();
+                self.mode = Mode::TypeHeading(typed);
+                vec![]
+            }
+            Action::Cancel => {
+                self.mode = Mode::Normal;
+                vec![]
+            }
+            Action::Confirm => match parse_heading_deg(&typed) {
+                Ok(deg) => {
+                    self.mode = Mode::Normal;
+                    self.engage_at(Some(deg.to_radians()))
+                }
+                Err(why) => {
+                    self.log(true, why);
+                    vec![]
+                }
+            },
+            _ => vec![],
         }
     }
 
@@ -362,6 +450,7 @@ impl App {
                 | Action::Preset(_)
                 | Action::Disarm
                 | Action::PlayPause
+                | Action::StopPlayback
                 | Action::ToggleCalibration
         );
         let mut effects = if operator_steers {
@@ -377,6 +466,7 @@ impl App {
         let send = |c| vec![Effect::Send(c)];
         match action {
             Action::HoldHeading | Action::GoToGoal => self.engage(action),
+            Action::TypeHeading => self.open_heading_prompt(),
             Action::Adjust(param, delta) => send(OperatorCommand::Adjust { param, delta }),
             Action::CentreSteering => send(OperatorCommand::Set {
                 param: Param::Steering,
@@ -408,7 +498,9 @@ impl App {
             | Action::MarkCentre
             | Action::MarkMin
             | Action::MarkMax
-            | Action::WriteCalibration => vec![],
+            | Action::WriteCalibration
+            | Action::TypeChar(_)
+            | Action::DeleteChar => vec![],
             Action::EStop | Action::ToggleHelp | Action::RequestQuit => unreachable!("handled"),
         }
     }
@@ -477,6 +569,7 @@ impl App {
             interpolation: Interpolation::Hold,
             looped: false,
             keyframes: rec.keyframes,
+            route_m: vec![],
         };
         self.pending_profile = Some((profile.clone(), 1.0, false));
         self.log(false, "profile recorded: p plays it back");
@@ -545,11 +638,16 @@ impl App {
 
     fn start_pending_profile(&mut self) -> Vec<Effect> {
         match self.pending_profile.take() {
-            Some((profile, speed, looped)) => vec![Effect::Send(OperatorCommand::Play {
-                profile: Box::new(profile),
-                speed,
-                looped,
-            })],
+            Some((profile, speed, looped)) => {
+                if let Some(g) = &mut self.guidance {
+                    g.new_playback(&profile.route_m);
+                }
+                vec![Effect::Send(OperatorCommand::Play {
+                    profile: Box::new(profile),
+                    speed,
+                    looped,
+                })]
+            }
             None => vec![],
         }
     }
@@ -558,6 +656,12 @@ impl App {
     /// tick (its steering, and its notes).
     pub fn on_snapshot(&mut self, snapshot: Snapshot) -> Vec<Effect> {
         let mut effects = vec![];
+        let cue = snapshot.playback.as_ref().and_then(|p| p.cue);
+        if let (Some(g), Some(cue)) = (&mut self.guidance, cue)
+            && let Some((warning, note)) = g.on_cue(cue, &snapshot)
+        {
+            effects.push(Effect::Note(warning, note));
+        }
         if let Some(g) = &mut self.guidance {
             let tick = g.tick(&snapshot);
             effects.extend(tick.commands.into_iter().map(Effect::Send));

@@ -3,6 +3,8 @@
 //! steering sent to the loop as the operator's own commands would be. State and update only:
 //! the interface turns what it returns into commands and notes.
 
+use crate::config::profile::GuidanceCue;
+use crate::control::ProfileCue;
 use crate::control::geofence::{EscapeTable, Geofence};
 use crate::control::guidance::{Fix, Guidance, GuidanceGains, Mode};
 use crate::control::{OperatorCommand, Param};
@@ -28,6 +30,9 @@ pub struct LiveGuidance {
     /// The steering last sent (deg), so that a steady command is not sent every tick.
     last_sent_deg: Option<f64>,
     last_label: String,
+    /// The profile's cue last acted on, and the last one that could not be (told once).
+    acted_cue: Option<ProfileCue>,
+    warned_cue: Option<ProfileCue>,
 }
 
 /// What a tick asks of the interface.
@@ -70,6 +75,8 @@ impl LiveGuidance {
             amplitude_before_loss_bl: None,
             last_sent_deg: None,
             last_label: Mode::Manual.label(),
+            acted_cue: None,
+            warned_cue: None,
         })
     }
 
@@ -110,26 +117,44 @@ impl LiveGuidance {
         if matches!(self.mode(), Mode::Lost { .. }) {
             return self.resume(time_s);
         }
+        self.hold_at(snapshot, None)
+    }
+
+    /// Holds `heading_rad` (a typed heading, a profile's), or the measured one where `None`.
+    /// Needs a pose: the loop steers by what the camera measures.
+    pub fn hold_at(
+        &mut self,
+        snapshot: Option<&Snapshot>,
+        heading_rad: Option<f64>,
+    ) -> Result<String, String> {
+        const NO_POSE: &str =
+            "heading hold: no measured pose yet (the camera has not found the fish)";
+        if self.guidance.last_fix().is_none() {
+            return Err(NO_POSE.into());
+        }
         self.prepare(snapshot)?;
-        if !self.guidance.hold_heading(None) {
-            return Err(
-                "heading hold: no measured pose yet (the camera has not found the fish)".into(),
-            );
+        if !self.guidance.hold_heading(heading_rad) {
+            return Err(NO_POSE.into());
         }
         Ok(format!("loop: {}", self.mode().label()))
     }
 
-    /// `G`: swim the command line's goal; after a loss, resume.
+    /// `G`: swim the route (the command line's goal, or the profile's waypoints); after a
+    /// loss, resume.
     pub fn go(&mut self, snapshot: Option<&Snapshot>) -> Result<String, String> {
         let time_s = snapshot.map_or(0.0, |s| s.time_s);
         if matches!(self.mode(), Mode::Lost { .. }) {
             return self.resume(time_s);
         }
         if self.route.is_empty() {
-            return Err("no goal: give one with --goal X,Y (tank metres)".into());
+            return Err(
+                "no route: give a goal with --goal X,Y (tank metres), or play a profile with a \
+                 [route]"
+                    .into(),
+            );
         }
         if self.guidance.last_fix().is_none() {
-            return Err("goal: no measured pose yet (the camera has not found the fish)".into());
+            return Err("route: no measured pose yet (the camera has not found the fish)".into());
         }
         self.prepare(snapshot)?;
         self.guidance.follow(self.route.clone());
@@ -140,6 +165,47 @@ impl LiveGuidance {
             w[0],
             w[1]
         ))
+    }
+
+    /// A profile starts: its cues are new, and its route (if it has one) is the one `G` and
+    /// its `guidance = "route"` swim.
+    pub fn new_playback(&mut self, route_m: &[[f64; 2]]) {
+        self.acted_cue = None;
+        self.warned_cue = None;
+        if !route_m.is_empty() {
+            self.route = route_m.to_vec();
+        }
+    }
+
+    /// A profile's word on who steers, acted on once per cue: the loop holds, swims the
+    /// route, or stands by. Returns the note to make; a cue the loop cannot follow yet (no
+    /// pose) is tried again on the next tick, and told once.
+    pub fn on_cue(&mut self, cue: ProfileCue, snapshot: &Snapshot) -> Option<(bool, String)> {
+        if self.acted_cue == Some(cue) {
+            return None;
+        }
+        let said = format!("profile keyframe {}", cue.keyframe);
+        let result = match cue.cue {
+            GuidanceCue::Manual => {
+                self.acted_cue = Some(cue);
+                return self.manual_because(&said).map(|note| (false, note));
+            }
+            GuidanceCue::Hold(heading_deg) => {
+                self.hold_at(Some(snapshot), heading_deg.map(f64::to_radians))
+            }
+            GuidanceCue::Route => self.go(Some(snapshot)),
+        };
+        match result {
+            Ok(note) => {
+                self.acted_cue = Some(cue);
+                Some((false, format!("{note} ({said})")))
+            }
+            Err(why) if self.warned_cue != Some(cue) => {
+                self.warned_cue = Some(cue);
+                Some((true, format!("{said}: {why}; trying again as poses come")))
+            }
+            Err(_) => None,
+        }
     }
 
     fn resume(&mut self, time_s: f64) -> Result<String, String> {
@@ -166,6 +232,11 @@ impl LiveGuidance {
     /// The operator took over: a steering or parameter key, a preset, a profile, Space.
     /// Returns the note to make, if an automatic mode ended.
     pub fn manual(&mut self) -> Option<String> {
+        self.manual_because("the operator's key")
+    }
+
+    /// The automatic mode ends, for `reason`; the note to make, if one was on.
+    fn manual_because(&mut self, reason: &str) -> Option<String> {
         if matches!(self.mode(), Mode::Manual) {
             return None;
         }
@@ -175,7 +246,7 @@ impl LiveGuidance {
         // A loss's lowered amplitude stays the operator's to raise.
         self.amplitude_before_loss_bl = None;
         self.last_label = self.mode().label();
-        Some(format!("loop: {was} -> MANUAL (the operator's key)"))
+        Some(format!("loop: {was} -> MANUAL ({reason})"))
     }
 
     /// One control tick.

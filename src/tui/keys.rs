@@ -17,6 +17,8 @@ pub enum Scope {
     Confirm,
     /// Jogging the servos to calibrate them.
     Calibrate,
+    /// Typing a number (the heading to hold): characters are typed, not looked up.
+    Prompt,
 }
 
 impl Scope {
@@ -25,6 +27,7 @@ impl Scope {
             Mode::Normal | Mode::Help => Scope::Normal,
             Mode::ConfirmArm | Mode::ConfirmQuit => Scope::Confirm,
             Mode::Calibrate(_) => Scope::Calibrate,
+            Mode::TypeHeading(_) => Scope::Prompt,
         }
     }
 }
@@ -123,7 +126,7 @@ const fn step(p: Param, c: Coarseness, sign: f64) -> Action {
 }
 
 use Coarseness::{Coarse, Fine};
-use Scope::{Always, Calibrate, Confirm, Normal};
+use Scope::{Always, Calibrate, Confirm, Normal, Prompt};
 
 const fn row(
     scope: Scope,
@@ -285,9 +288,13 @@ pub const BINDINGS: &[Binding] = &[
     ),
     row(
         Normal,
-        &[(ch('H'), Action::HoldHeading), (ch('G'), Action::GoToGoal)],
-        "H / G",
-        Help::Text("camera loop: hold the heading / swim to --goal"),
+        &[
+            (ch('H'), Action::HoldHeading),
+            (ch('T'), Action::TypeHeading),
+            (ch('G'), Action::GoToGoal),
+        ],
+        "H / T / G",
+        Help::Text("camera loop: hold heading / type one / swim the route"),
         None,
     ),
     row(
@@ -371,6 +378,27 @@ pub const BINDINGS: &[Binding] = &[
             (key(KeyCode::Esc), Action::Cancel),
         ],
         "n",
+        Help::Hidden,
+        None,
+    ),
+    row(
+        Prompt,
+        &[(key(KeyCode::Enter), Action::Confirm)],
+        "Enter",
+        Help::Hidden,
+        Some(("Enter", "hold it")),
+    ),
+    row(
+        Prompt,
+        &[(key(KeyCode::Esc), Action::Cancel)],
+        "Esc",
+        Help::Hidden,
+        Some(("Esc", "cancel")),
+    ),
+    row(
+        Prompt,
+        &[(key(KeyCode::Backspace), Action::DeleteChar)],
+        "Backspace",
         Help::Hidden,
         None,
     ),
@@ -469,14 +497,22 @@ pub fn action_for(mode: &Mode, event: KeyEvent) -> Option<Action> {
         return None;
     }
     let scope = Scope::of(mode);
-    [Always, scope].into_iter().find_map(|s| {
+    let bound = [Always, scope].into_iter().find_map(|s| {
         BINDINGS
             .iter()
             .filter(|b| b.scope == s)
             .flat_map(|b| b.keys.iter())
             .find(|(k, _)| k.matches(&event))
             .map(|(_, a)| *a)
-    })
+    });
+    match (bound, scope, event.code) {
+        (None, Scope::Prompt, KeyCode::Char(c))
+            if !event.modifiers.contains(KeyModifiers::CONTROL) =>
+        {
+            Some(Action::TypeChar(c))
+        }
+        _ => bound,
+    }
 }
 
 /// A step as written in the help (`0.05`, `1`).

@@ -68,6 +68,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
             draw_confirm(frame, area, "The fish is armed. E-stop and quit?  y / n")
         }
         Mode::Calibrate(c) => draw_calibration(frame, c, area),
+        Mode::TypeHeading(typed) => draw_heading_prompt(frame, area, typed),
         Mode::Normal => {}
     }
 }
@@ -648,6 +649,17 @@ fn draw_confirm(frame: &mut Frame, area: Rect, text: &str) {
     frame.render_widget(Clear, popup);
     frame.render_widget(
         Paragraph::new(text.bold()).block(Block::bordered().title(" Confirm ")),
+        popup,
+    );
+}
+
+/// `T`: the heading being typed, with what the keys do.
+fn draw_heading_prompt(frame: &mut Frame, area: Rect, typed: &str) {
+    let text = format!("Heading to hold, deg: {typed:<8}  Enter holds, Esc cancels");
+    let popup = centred(area, text.len() as u16 + 6, 3);
+    frame.render_widget(Clear, popup);
+    frame.render_widget(
+        Paragraph::new(text.bold()).block(Block::bordered().title(" Heading hold ")),
         popup,
     );
 }

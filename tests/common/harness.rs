@@ -21,6 +21,9 @@ pub struct Harness {
     pub app: App,
     pub stepper: Stepper<SimBackend>,
     pending: Vec<OperatorCommand>,
+    /// Each tick, the simulated fish's own head pose goes to the closed loop, as a camera
+    /// that measures it exactly and at once would give it.
+    pub poses_to_the_loop: bool,
 }
 
 impl Harness {
@@ -40,6 +43,7 @@ impl Harness {
             app,
             stepper: Stepper::new(controller, backend),
             pending: vec![],
+            poses_to_the_loop: false,
         };
         h.run(1);
         h
@@ -50,22 +54,14 @@ impl Harness {
             return vec![];
         };
         let effects = self.app.update(action);
-        for e in &effects {
-            if let Effect::Send(c) = e {
-                self.pending.push(c.clone());
-            }
-        }
+        self.route(&effects);
         effects
     }
 
     /// Keys that arrived together, handled as the runtime handles one turn's batch.
     pub fn keys_at_once(&mut self, keys: &[KeyEvent]) -> Vec<Effect> {
         let effects = self.app.on_keys(keys);
-        for e in &effects {
-            if let Effect::Send(c) = e {
-                self.pending.push(c.clone());
-            }
-        }
+        self.route(&effects);
         effects
     }
 
@@ -79,7 +75,28 @@ impl Harness {
             let pending = std::mem::take(&mut self.pending);
             self.stepper.apply_batch(pending);
             let s = self.stepper.step(0.02).unwrap();
-            self.app.on_snapshot(s);
+            if self.poses_to_the_loop
+                && let (Some(g), Some(p)) = (&mut self.app.guidance, &s.telemetry.physics)
+            {
+                g.on_pose(&exact_pose(p));
+            }
+            let effects = self.app.on_snapshot(s);
+            self.route(&effects);
+        }
+    }
+
+    /// What the runtime does with an update's effects that reach the control loop: commands
+    /// are applied at the next tick, notes go to its event log.
+    fn route(&mut self, effects: &[Effect]) {
+        for e in effects {
+            match e {
+                Effect::Send(c) => self.pending.push(c.clone()),
+                Effect::Note(warning, text) => self.stepper.note(robofish::control::ControlEvent {
+                    warning: *warning,
+                    text: text.clone(),
+                }),
+                _ => {}
+            }
         }
     }
 
@@ -100,5 +117,25 @@ impl Harness {
                 _ => None,
             })
             .expect("the key saves a profile")
+    }
+}
+
+/// The head link's pose as a perfect camera would measure it.
+fn exact_pose(p: &robofish::sim::StepSample) -> robofish::vision::MeasuredPose {
+    let head = [p.chain.head_m.x, p.chain.head_m.y];
+    robofish::vision::MeasuredPose {
+        time_s: p.time_s,
+        head_m: head,
+        heading_rad: p.heading_rad,
+        tail_m: None,
+        tail_heading_rad: None,
+        bend_rad: None,
+        head_tag: robofish::vision::pose::FloorTag {
+            centre_m: head,
+            angle_rad: p.heading_rad,
+            side_m: 0.05,
+            decision_margin: 100.0,
+        },
+        tail_tag: None,
     }
 }
