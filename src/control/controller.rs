@@ -46,9 +46,13 @@ pub enum OperatorCommand {
         param: Param,
         value: f64,
     },
-    /// The closed loop's change of a target (docs/navigation.md): as `Set`, within the same
-    /// limits and ramps, but only its warnings go to the event log (the loop changes the
-    /// steering every few ticks, and records what it steers to itself).
+    /// The closed loop's change of a target (docs/navigation.md): as `Set`, but only its
+    /// warnings go to the event log (the loop changes the steering every few ticks, and
+    /// records what it steers to itself). Its steering reaches the fish unramped, up to the
+    /// geofence's bias (beyond the operator's steering limit where the fence's is wider):
+    /// the fence's escapes are turns at that bias from the tick it is commanded, and a ramp
+    /// or a narrower bias would turn the fish wider and later than they plan. The joints stay
+    /// within their calibration and the servos' rate as always.
     Guide {
         param: Param,
         value: f64,
@@ -161,6 +165,8 @@ pub struct Controller {
     /// The wave the ramp last refused to step to; while the next step is still that one, the
     /// ramp stays held without checking the chord fit again every tick.
     refused_shape: Option<ShapeParams>,
+    /// The steering target is the closed loop's: applied at once, not ramped.
+    steering_guided: bool,
 }
 
 fn approach(current: f64, target: f64, max_step: f64) -> f64 {
@@ -183,6 +189,7 @@ impl Controller {
             playback: None,
             jog_pulses_us: None,
             refused_shape: None,
+            steering_guided: false,
         }
     }
 
@@ -262,6 +269,20 @@ impl Controller {
         ))]
     }
 
+    /// The closed loop's steering (deg): up to the wider of the operator's steering limit and
+    /// the geofence's bias, applied without the ramp.
+    fn guide_steering(&mut self, value_deg: f64) -> Vec<ControlEvent> {
+        if !value_deg.is_finite() {
+            return vec![];
+        }
+        let (lo, hi) = Param::Steering.range(&self.limits);
+        let fence_deg = self.fish.steering.fence_bias_rad.to_degrees();
+        let v = value_deg.clamp(lo.min(-fence_deg), hi.max(fence_deg));
+        Param::Steering.set(&mut self.target, v);
+        self.steering_guided = true;
+        vec![]
+    }
+
     pub fn apply(&mut self, command: OperatorCommand) -> Vec<ControlEvent> {
         // The loop's steering plays along with a profile that handed the steering to it; any
         // other change, the loop's own amplitude when the measurement is lost included, ends
@@ -287,6 +308,19 @@ impl Controller {
                     | OperatorCommand::SetGait(_)
                     | OperatorCommand::Preset(_)
             );
+        // The operator's own commands (and arming, stopping, a profile) ramp the steering
+        // again; the loop's other changes and the model's switches leave it as it is.
+        let keeps_the_loop_s_steering = matches!(
+            command,
+            OperatorCommand::Guide { .. }
+                | OperatorCommand::SetHydro(_)
+                | OperatorCommand::PauseResume
+                | OperatorCommand::SwitchGait
+                | OperatorCommand::SetGait(_)
+        );
+        if !keeps_the_loop_s_steering {
+            self.steering_guided = false;
+        }
         let mut events = if operator_change {
             self.take_over()
         } else {
@@ -317,6 +351,10 @@ impl Controller {
                 self.set_target(param, v)
             }
             OperatorCommand::Set { param, value } => self.set_target(param, value),
+            OperatorCommand::Guide {
+                param: Param::Steering,
+                value,
+            } => self.guide_steering(value),
             OperatorCommand::Guide { param, value } => self
                 .set_target(param, value)
                 .into_iter()
@@ -466,15 +504,17 @@ impl Controller {
                 lap: p.laps,
                 cue,
             });
-        if p.cue.is_some_and(|c| c.cue.loop_steers()) {
-            // The loop steers: the profile's own steering stands aside.
-            next.steering_rad = self.target.steering_rad;
-        }
         let limits = self.limits;
         for param in Param::ALL {
             let (lo, hi) = param.range(&limits);
             let v = param.get(&next).clamp(lo, hi);
             param.set(&mut next, v);
+        }
+        if p.cue.is_some_and(|c| c.cue.loop_steers()) {
+            // The loop steers: the profile's own steering stands aside.
+            next.steering_rad = self.target.steering_rad;
+        } else {
+            self.steering_guided = false;
         }
         let gait = next.gait;
         let mut events = vec![];
@@ -560,7 +600,11 @@ impl Controller {
         }
         let before = self.applied;
         for p in Param::ALL {
-            let step = p.ramp_rate_per_s() * dt_s;
+            let step = if p == Param::Steering && self.steering_guided && armed {
+                f64::INFINITY
+            } else {
+                p.ramp_rate_per_s() * dt_s
+            };
             let v = approach(p.get(&self.applied), p.get(&goal), step);
             p.set(&mut self.applied, v);
         }
@@ -774,5 +818,40 @@ mod tests {
             value: 0.05,
         });
         assert!(c.playback().is_none(), "{events:?}");
+    }
+
+    /// The loop's steering reaches the fish at once and as far as the fence's bias: the
+    /// fence's escapes are planned as turns at that bias from the tick they are commanded.
+    /// The operator's steering is ramped and limited as ever.
+    #[test]
+    fn the_loop_s_steering_is_unramped_up_to_the_fence_s_bias() {
+        let mut c = controller();
+        c.apply(OperatorCommand::Arm);
+        run(&mut c, 0.1);
+        c.apply(OperatorCommand::Guide {
+            param: Param::Steering,
+            value: 35.0,
+        });
+        let applied = c.tick(0.02).0.settings.steering_rad.to_degrees();
+        assert!((applied - 35.0).abs() < 1e-9, "{applied}");
+        c.apply(OperatorCommand::Guide {
+            param: Param::Steering,
+            value: -80.0,
+        });
+        let applied = c.tick(0.02).0.settings.steering_rad.to_degrees();
+        assert!((applied + 35.0).abs() < 1e-9, "{applied}");
+        // The operator's key: the operator's limit (20 degrees) and ramp (0.5 rad/s) again.
+        c.apply(OperatorCommand::Set {
+            param: Param::Steering,
+            value: 20.0,
+        });
+        let applied = c.tick(0.02).0.settings.steering_rad.to_degrees();
+        let step = 0.5f64.to_degrees() * 0.02;
+        assert!((applied - (-35.0 + step)).abs() < 1e-9, "{applied}");
+        c.apply(OperatorCommand::Set {
+            param: Param::Steering,
+            value: 35.0,
+        });
+        assert!((c.target().steering_rad.to_degrees() - 20.0).abs() < 1e-9);
     }
 }
