@@ -484,6 +484,11 @@ fn a_live_session_refuses_a_bad_camera_before_it_starts() {
     let dir = temp_dir("camera-live-flags");
     std::fs::write(dir.join("tank.toml"), rig::tank_text(true)).unwrap();
     std::fs::write(dir.join("notes.mp4"), "this is not a video\n").unwrap();
+    // A floor the dry run's camera cannot see the fish's markers on, whole.
+    let large = rig::tank_text(true)
+        .replace("length_m = 1.54", "length_m = 6.0")
+        .replace("width_m = 0.86", "width_m = 4.0");
+    std::fs::write(dir.join("large.toml"), large).unwrap();
     // An uncalibrated tank file is no camera's yet.
     refused(
         &dir,
@@ -508,8 +513,10 @@ fn a_live_session_refuses_a_bad_camera_before_it_starts() {
         (&["sim", "--camera", "/dev/null"], "/dev/null"),
         (&["sim", "--camera", "missing.mp4"], "missing.mp4"),
         (
-            &["sim", "--camera", "synthetic", "--tank", "tank.toml"],
-            "the synthetic camera films its own dry-run tank",
+            &["sim", "--camera", "synthetic", "--tank", "large.toml"],
+            "--tank large.toml: a 6.00 x 4.00 m floor is too large for the synthetic camera: seen \
+             whole at the dry run's 1.3 mm a pixel it takes 4784 x 3200 pixels, and at most \
+             4096 x 3072 are drawn",
         ),
         (&["sim", "--camera", "notes.mp4"], "give the tank file"),
         (

@@ -190,6 +190,10 @@ fn a_profile_hands_the_steering_to_the_loop_holds_then_swims_its_route() {
         45,
     );
     tmux.wait_for("closed loop: H holds the heading");
+    // The profile's waypoints are on the floor's view before it plays.
+    tmux.wait_until("the route on the floor", LIMIT, |s| {
+        s.contains("measured, model, route")
+    });
     // Arming starts the profile; at 1 s it holds 10 degrees, at 2.5 s it swims its route.
     tmux.arm();
     // The note reaches the event log through the control loop, a tick after the mode.
@@ -297,6 +301,83 @@ fn in_a_tank_too_small_to_turn_in_the_fence_stops_the_tail_and_says_why() {
             "no '{said}' in {events:#?}"
         );
     }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The fence on the simulator with the synthetic camera in the loop: the dry run films a 4 x 3
+/// m tank's floor (from a tank file) with its walls, and the loop's hold is turned away from
+/// them, for half a minute, the fish filmed and tracked all the while. (In a 3 x 2 m tank a
+/// fish swimming along the middle has no turn that fits either way: docs/navigation.md.)
+#[test]
+fn a_dry_run_in_a_walled_tank_keeps_the_filmed_fish_inside_the_fence() {
+    let _one = one_at_a_time();
+    let dir = temp_dir("loop-live-walls");
+    let walled = common::camera_rig::tank_text(true)
+        .replace("length_m = 1.54", "length_m = 4.0")
+        .replace("width_m = 0.86", "width_m = 3.0");
+    let tank = dir.join("tank.toml");
+    std::fs::write(&tank, walled).unwrap();
+    let rrd = dir.join("walls.rrd");
+    let tmux = Tmux::start_sized(
+        "loop-walls",
+        &format!(
+            "{BIN} sim --camera synthetic --tank {} --camera-video-mbps 0 --record {}",
+            tank.display(),
+            rrd.display()
+        ),
+        160,
+        45,
+    );
+    tmux.wait_for("geofence 0.15 m inside the 4.00 x 3.00 m floor");
+    tmux.arm();
+    tmux.wait_until("the measured fish", LIMIT, |s| {
+        s.contains("MEASURED (green)") && s.contains("measured   0.")
+    });
+    tmux.keys(&["H"]);
+    tmux.wait_until("the fence turning the hold away", LIMIT, |s| {
+        status(s).contains("LOOP HOLD") && s.contains("geofence: turning")
+    });
+    std::thread::sleep(Duration::from_secs(30));
+    let s = tmux.screen();
+    assert!(status(&s).contains("LOOP HOLD"), "{s}");
+    tmux.keys(&["Space"]);
+    tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
+    tmux.keys(&["q"]);
+    let end = tmux.wait_for_within("EXIT=", LIMIT);
+    assert!(end.contains("EXIT=0"), "{end}");
+    // The measured head, frame by frame, never left the water inside the walls; the fish was
+    // tracked in most frames; the fence never had to stop the tail.
+    let data = RecordingData::read(&rrd).unwrap();
+    let x = data.scalars(entities::MEASURED_X_M, "time");
+    let y = data.scalars(entities::MEASURED_Y_M, "time");
+    let heading = data.scalars(entities::MEASURED_HEADING_DEG, "time");
+    assert!(x.len() > 30 * 25, "{} poses", x.len());
+    assert!(x.len() == y.len() && x.len() == heading.len());
+    // The nose: half the head link ahead of its centre.
+    let ahead_m = 0.5 * robofish::config::FishFile::prototype().fish.links[0].length_m;
+    let inside_m = x
+        .iter()
+        .zip(&y)
+        .zip(&heading)
+        .map(|(((_, x), (_, y)), (_, h))| {
+            let (s, c) = h.to_radians().sin_cos();
+            let (nx, ny) = (x + ahead_m * c, y + ahead_m * s);
+            nx.min(4.0 - nx).min(ny).min(3.0 - ny)
+        })
+        .fold(f64::MAX, f64::min);
+    println!("the nose came within {inside_m:.3} m of a wall (the margin is 0.15 m)");
+    assert!(inside_m > 0.0, "the nose reached a wall: {inside_m:.3} m");
+    let events: Vec<String> = data
+        .text_log(&format!("/{}", entities::EVENTS), "time")
+        .into_iter()
+        .map(|(_, t)| t)
+        .collect();
+    assert!(
+        !events
+            .iter()
+            .any(|e| e.contains("FENCE STOP") || e.contains("tracking lost")),
+        "{events:#?}"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -4,8 +4,9 @@
 use super::UsageError;
 use crate::config::tank_file::TankFile;
 use crate::config::{FishFile, FishMarkers};
+use crate::control::geofence::Geofence;
 use crate::live::camera::{CameraSetup, LiveSource};
-use crate::vision::dry_run::DryRunTank;
+use crate::vision::dry_run::{DryRunFloor, DryRunTank};
 use crate::vision::floor::FloorMap;
 use crate::vision::source::{CameraSpec, open_file_source};
 use clap::Args;
@@ -18,8 +19,8 @@ pub struct CameraArgs {
     /// camera device
     #[arg(long, value_name = "SOURCE")]
     pub camera: Option<String>,
-    /// The tank file the camera is calibrated in (`robofish camera calibrate`); not with
-    /// `synthetic`, which has its own
+    /// The tank file the camera is calibrated in (`robofish camera calibrate`); with
+    /// `synthetic`, the dry run films this tank's floor, with its walls and the loop's fence
     #[arg(long, value_name = "FILE", requires = "camera")]
     pub tank: Option<PathBuf>,
     /// The frame rate of a folder of images
@@ -41,7 +42,8 @@ pub struct CameraArgs {
     )]
     pub camera_video_mbps: f64,
     /// The closed loop's geofence: how far inside the tank's walls the fish's nose is kept
-    /// (m; with a tank file; the synthetic camera's dry-run floor wraps around and has none)
+    /// (m; with a tank file; the synthetic camera's own dry-run floor wraps around and has
+    /// none)
     #[arg(
         long,
         value_name = "METRES",
@@ -140,14 +142,23 @@ impl CameraArgs {
         let spec = CameraSpec::parse(text, self.camera_fps)
             .map_err(|e| UsageError(format!("--camera {text}: {e}")))?;
         if spec == CameraSpec::Synthetic {
-            if let Some(t) = &self.tank {
-                return Err(UsageError(format!(
-                    "--tank {}: the synthetic camera films its own dry-run tank; a tank file \
-                     goes with a real camera or a video",
-                    t.display()
-                )));
-            }
-            let tank = DryRunTank::new(file).map_err(|e| UsageError(e.to_string()))?;
+            // With a tank file, the dry run films that tank's floor, walls and fence included;
+            // without, its own floor, which wraps around and has no walls.
+            let (tank, fence) = match &self.tank {
+                Some(path) => {
+                    let real = load_tank(path)?;
+                    let place = DryRunFloor::walled(real.floor_m)
+                        .map_err(|e| UsageError(format!("--tank {}: {e}", path.display())))?;
+                    let tank =
+                        DryRunTank::on(file, place).map_err(|e| UsageError(e.to_string()))?;
+                    let fence = Geofence::of_floor(real.floor_m, margin_m);
+                    (tank, Some(fence))
+                }
+                None => (
+                    DryRunTank::new(file).map_err(|e| UsageError(e.to_string()))?,
+                    None,
+                ),
+            };
             let floor_m = tank.tank.floor_m;
             let mut setup = CameraSetup::synthetic(tank, file.fish.clone());
             setup.video_mbit_s = video.then_some(mbit_s);
@@ -155,7 +166,7 @@ impl CameraArgs {
                 setup,
                 floor_m,
                 video,
-                fence: None,
+                fence,
             }));
         }
         let tank_path = self.tank.as_deref().ok_or_else(|| {
@@ -186,10 +197,7 @@ impl CameraArgs {
             },
             floor_m: tank.floor_m,
             video,
-            fence: Some(crate::control::geofence::Geofence::of_floor(
-                tank.floor_m,
-                margin_m,
-            )),
+            fence: Some(Geofence::of_floor(tank.floor_m, margin_m)),
         }))
     }
 }

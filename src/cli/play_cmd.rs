@@ -167,7 +167,9 @@ fn camera_for(
         return Ok((None, None));
     };
     camera.check_route(&args.file, &profile.route_m)?;
-    let guidance = camera.guidance(file, None)?;
+    let mut guidance = camera.guidance(file, None)?;
+    // On the floor's view from the start, before the profile swims it.
+    guidance.route = profile.route_m.clone();
     Ok((Some(camera), Some(guidance)))
 }
 

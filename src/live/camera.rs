@@ -14,7 +14,7 @@ use crate::model::kinematics::Chain;
 use crate::recording::records::{MeasuredPoseRecord, MeasuredRecord};
 use crate::recording::{EventLevel, Record, RecorderHandle};
 use crate::vision::anchor::{Anchor, HeadPose};
-use crate::vision::dry_run::DryRunTank;
+use crate::vision::dry_run::{DryRunFloor, DryRunTank};
 use crate::vision::encode::{EncodedFrame, H264Encoder};
 use crate::vision::floor::FloorMap;
 use crate::vision::frame::Frame;
@@ -84,8 +84,9 @@ impl PredictedFish {
 
 /// Where the frames come from.
 pub enum LiveSource {
-    /// The dry run's synthetic camera filming the predicted fish (taken when it is opened).
-    Synthetic(Option<Box<SyntheticCamera>>),
+    /// The dry run's synthetic camera filming the predicted fish (taken when it is opened),
+    /// on its floor.
+    Synthetic(Option<Box<SyntheticCamera>>, DryRunFloor),
     /// A video, a folder, a camera device.
     Spec(CameraSpec),
 }
@@ -107,8 +108,16 @@ impl CameraSetup {
     /// The dry run's synthetic camera over its own tank.
     pub fn synthetic(tank: DryRunTank, fish: Fish) -> Self {
         let describe = format!(
-            "synthetic camera ({}x{}, dry-run tank {:.2} x {:.2} m)",
-            tank.camera.width, tank.camera.height, tank.tank.floor_m.0, tank.tank.floor_m.1
+            "synthetic camera ({}x{}, dry-run tank {:.2} x {:.2} m, {})",
+            tank.camera.width,
+            tank.camera.height,
+            tank.tank.floor_m.0,
+            tank.tank.floor_m.1,
+            if tank.place.walled {
+                "walled"
+            } else {
+                "wrapping around"
+            }
         );
         Self {
             describe,
@@ -116,7 +125,7 @@ impl CameraSetup {
             markers: tank.markers,
             marker_height_m: tank.tank.marker_height_m,
             fish,
-            source: LiveSource::Synthetic(Some(Box::new(tank.camera))),
+            source: LiveSource::Synthetic(Some(Box::new(tank.camera)), tank.place),
             video_mbit_s: Some(crate::vision::encode::DEFAULT_MBIT_S),
         }
     }
@@ -435,13 +444,13 @@ impl CameraThread {
     fn open(&mut self) -> Result<Box<dyn FrameSource>, SourceError> {
         match &mut self.source {
             LiveSource::Spec(spec) => open_file_source(spec),
-            LiveSource::Synthetic(camera) => {
+            LiveSource::Synthetic(camera, place) => {
                 let camera = camera.take().ok_or_else(|| {
                     SourceError::Synthetic("the synthetic camera was opened once already".into())
                 })?;
                 Ok(Box::new(SyntheticSource::live(
                     *camera,
-                    synthetic_feed(self.slot.clone(), self.stop.clone(), SYNTHETIC_FPS),
+                    synthetic_feed(self.slot.clone(), self.stop.clone(), SYNTHETIC_FPS, *place),
                 )))
             }
         }
@@ -565,6 +574,7 @@ fn synthetic_feed(
     slot: PredictedSlot,
     stop: Arc<AtomicBool>,
     fps: f64,
+    place: DryRunFloor,
 ) -> crate::vision::source::TruthFeed {
     let period = Duration::from_secs_f64(1.0 / fps);
     let mut next_due = Instant::now();
@@ -583,7 +593,7 @@ fn synthetic_feed(
             if let Some(p) = slot.get() {
                 return Some(TruthSample {
                     time_s: p.time_s,
-                    truth: DryRunTank::truth(&p.chain),
+                    truth: place.truth(&p.chain),
                     disturbance: None,
                 });
             }

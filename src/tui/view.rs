@@ -422,7 +422,11 @@ fn draw_path(frame: &mut Frame, app: &App, area: Rect) {
                     .flat_map(|w| circle_points(w[0], w[1], r))
                     .collect();
                 layers.push((marks, Color::Yellow));
-                title.push_str(", goal (yellow)");
+                title.push_str(if g.route.len() > 1 {
+                    ", route (yellow)"
+                } else {
+                    ", goal (yellow)"
+                });
             }
         }
         return draw_paths(frame, area, &title, layers, false);
