@@ -11,6 +11,7 @@ mod common;
 
 use common::board_process::BoardProcess;
 use common::camera_rig as rig;
+use common::rig_video::VideoTankSession;
 use common::temp_dir;
 use common::tmux::Tmux;
 use robofish::recording::entities;
@@ -215,23 +216,9 @@ fn the_tank_interface_on_the_firmware_in_simavr_shows_the_measured_fish() {
 #[test]
 fn a_camera_killed_while_armed_is_lost_then_back_and_the_control_loop_carries_on() {
     let dir = temp_dir("camera-live-lost");
-    let (video, tank) = common::rig_video::looped_video(&dir);
-    let port = dir.join("board");
-    let _board = BoardProcess::start(&port, None);
-    let rrd = dir.join("tank.rrd");
-    let tmux = Tmux::start_sized(
-        "camera-lost",
-        &format!(
-            "{BIN} tank --port {} --camera {} --tank {} --record {}",
-            port.display(),
-            video.display(),
-            tank.display(),
-            rrd.display()
-        ),
-        160,
-        45,
-    );
-    tmux.wait_for("link OK");
+    let session = VideoTankSession::start(&dir, "camera-lost", "");
+    let (tmux, rrd) = (&session.tmux, &session.rrd);
+    let video = dir.join("run.mp4");
     tmux.arm();
     tmux.wait_until("the video's fish", LIMIT, |s| {
         s.contains("measured   0.") && s.contains(" fps |")
@@ -250,12 +237,12 @@ fn a_camera_killed_while_armed_is_lost_then_back_and_the_control_loop_carries_on
     let s = tmux.wait_for("camera back");
     assert!(s.contains("ARMED"), "{s}");
     std::thread::sleep(Duration::from_secs(1));
-    let end = quit_armed(&tmux);
+    let end = quit_armed(tmux);
     assert!(end.contains("the source lost 1 time;"), "{end}");
     // The control loop carried on through the loss: its ticks go on in the recording, a tick
     // every 20 ms from the loss to the end (the camera's records too, once it is back). The
     // lateness with a camera is the benchmark's to measure (`cargo bench --bench tui`).
-    let data = RecordingData::read(&rrd).unwrap();
+    let data = RecordingData::read(rrd).unwrap();
     let lost_ns = data
         .text_log(&format!("/{}", entities::EVENTS), "time")
         .into_iter()

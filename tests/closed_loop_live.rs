@@ -7,6 +7,7 @@
 mod common;
 
 use common::board_process::BoardProcess;
+use common::rig_video::VideoTankSession;
 use common::tmux::Tmux;
 use common::{temp_dir, wait_until};
 use robofish::recording::entities;
@@ -24,6 +25,40 @@ fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
     ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
 }
 const BIN: &str = env!("CARGO_BIN_EXE_robofish");
+
+/// Quits a session that is not armed (or was E-STOPped), and checks it ended well.
+fn quit(tmux: &Tmux) {
+    tmux.keys(&["q"]);
+    let end = tmux.wait_for_within("EXIT=", LIMIT);
+    assert!(end.contains("EXIT=0"), "{end}");
+}
+
+/// The recording's event log, read back by Rerun's own decoder.
+fn events_of(data: &RecordingData) -> Vec<String> {
+    data.text_log(&format!("/{}", entities::EVENTS), "time")
+        .into_iter()
+        .map(|(_, t)| t)
+        .collect()
+}
+
+/// Each of `said` is in some line of `events`.
+fn assert_said(events: &[String], said: &[&str]) {
+    for s in said {
+        assert!(
+            events.iter().any(|e| e.contains(s)),
+            "no '{s}' in {events:#?}"
+        );
+    }
+}
+
+/// `entity` was logged over time in the recording.
+fn assert_over_time(data: &RecordingData, entity: &str) {
+    let over_time = data.entities_over_time();
+    assert!(
+        over_time.contains(&format!("/{entity}")),
+        "no {entity} in {over_time:?}"
+    );
+}
 
 /// The status bar: the screen's first line.
 fn status(screen: &str) -> &str {
@@ -84,9 +119,7 @@ fn drive_the_loop(tmux: &Tmux) {
     tmux.wait_until("E-STOP from the route", LIMIT, |s| {
         status(s).contains("E-STOP") && !status(s).contains("LOOP")
     });
-    tmux.keys(&["q"]);
-    let end = tmux.wait_for_within("EXIT=", LIMIT);
-    assert!(end.contains("EXIT=0"), "{end}");
+    quit(tmux);
 }
 
 #[test]
@@ -119,23 +152,17 @@ fn on_the_simulator_the_loop_holds_a_heading_swims_to_a_goal_and_gives_way_to_th
     }
     let steers = data.scalars(&format!("/{}", entities::LOOP_STEERS), "time");
     assert!(steers.iter().any(|(_, v)| *v == 1.0) && steers.iter().any(|(_, v)| *v == 0.0));
-    let events: Vec<String> = data
-        .text_log(&format!("/{}", entities::EVENTS), "time")
-        .into_iter()
-        .map(|(_, t)| t)
-        .collect();
-    for change in [
-        "loop: MANUAL -> HOLD",
-        "-> MANUAL (the operator's key)",
-        "loop: MANUAL -> HOLD 45 deg",
-        "loop: HOLD 45 deg -> ROUTE 1/1",
-        "loop: ROUTE 1/1 -> ARRIVED",
-    ] {
-        assert!(
-            events.iter().any(|e| e.contains(change)),
-            "no '{change}' in {events:#?}"
-        );
-    }
+    let events = events_of(&data);
+    assert_said(
+        &events,
+        &[
+            "loop: MANUAL -> HOLD",
+            "-> MANUAL (the operator's key)",
+            "loop: MANUAL -> HOLD 45 deg",
+            "loop: HOLD 45 deg -> ROUTE 1/1",
+            "loop: ROUTE 1/1 -> ARRIVED",
+        ],
+    );
     // The blueprint's heading series draws the set heading beside the measured one.
     let views = data.blueprint_views();
     assert!(
@@ -211,33 +238,20 @@ fn a_profile_hands_the_steering_to_the_loop_holds_then_swims_its_route() {
     tmux.wait_until("E-STOP, the profile ended", LIMIT, |s| {
         status(s).contains("E-STOP") && !status(s).contains("profile '")
     });
-    tmux.keys(&["q"]);
-    let end = tmux.wait_for_within("EXIT=", LIMIT);
-    assert!(end.contains("EXIT=0"), "{end}");
+    quit(&tmux);
     // The recording has the profile's route as the loop swam it, and the cues' notes.
     let data = RecordingData::read(&rrd).unwrap();
-    assert!(
-        data.entities_over_time()
-            .contains(&format!("/{}", entities::LOOP_ROUTE)),
-        "no route in {:?}",
-        data.entities_over_time()
+    assert_over_time(&data, entities::LOOP_ROUTE);
+    let events = events_of(&data);
+    assert_said(
+        &events,
+        &[
+            "profile 'camera route' started",
+            "loop: HOLD 10 deg (profile keyframe 1)",
+            "(profile keyframe 2)",
+            "loop: waypoint 1 reached; heading for waypoint 2",
+        ],
     );
-    let events: Vec<String> = data
-        .text_log(&format!("/{}", entities::EVENTS), "time")
-        .into_iter()
-        .map(|(_, t)| t)
-        .collect();
-    for said in [
-        "profile 'camera route' started",
-        "loop: HOLD 10 deg (profile keyframe 1)",
-        "(profile keyframe 2)",
-        "loop: waypoint 1 reached; heading for waypoint 2",
-    ] {
-        assert!(
-            events.iter().any(|e| e.contains(said)),
-            "no '{said}' in {events:#?}"
-        );
-    }
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -249,24 +263,12 @@ fn a_profile_hands_the_steering_to_the_loop_holds_then_swims_its_route() {
 fn in_a_tank_too_small_to_turn_in_the_fence_stops_the_tail_and_says_why() {
     let _one = one_at_a_time();
     let dir = temp_dir("loop-live-fence");
-    let (video, tank) = common::rig_video::looped_video(&dir);
-    let port = dir.join("board");
-    let _board = BoardProcess::start(&port, None);
-    let rrd = dir.join("fence.rrd");
-    let tmux = Tmux::start_sized(
+    let session = VideoTankSession::start(
+        &dir,
         "loop-fence",
-        &format!(
-            "{BIN} tank --port {} --camera {} --tank {} --fence-margin 0.1 \
-             --camera-video-mbps 0 --record {}",
-            port.display(),
-            video.display(),
-            tank.display(),
-            rrd.display()
-        ),
-        160,
-        45,
+        "--fence-margin 0.1 --camera-video-mbps 0",
     );
-    tmux.wait_for("link OK");
+    let (tmux, rrd) = (&session.tmux, &session.rrd);
     // In MANUAL the fence stands by: the operator steers and answers for the walls.
     tmux.arm();
     tmux.wait_until("the video's fish", LIMIT, |s| s.contains("measured   0."));
@@ -279,28 +281,12 @@ fn in_a_tank_too_small_to_turn_in_the_fence_stops_the_tail_and_says_why() {
     tmux.wait_until("the board's E-STOP", LIMIT, |s| {
         status(s).contains("E-STOP")
     });
-    tmux.keys(&["q"]);
-    let end = tmux.wait_for_within("EXIT=", LIMIT);
-    assert!(end.contains("EXIT=0"), "{end}");
+    quit(tmux);
     // In the recording: the fence's margin on the floor, the stop and the mode change.
-    let data = RecordingData::read(&rrd).unwrap();
-    assert!(
-        data.entities_over_time()
-            .contains(&format!("/{}", entities::LOOP_FENCE)),
-        "no fence in {:?}",
-        data.entities_over_time()
-    );
-    let events: Vec<String> = data
-        .text_log(&format!("/{}", entities::EVENTS), "time")
-        .into_iter()
-        .map(|(_, t)| t)
-        .collect();
-    for said in ["tail stopped, E-STOP", "-> FENCE STOP"] {
-        assert!(
-            events.iter().any(|e| e.contains(said)),
-            "no '{said}' in {events:#?}"
-        );
-    }
+    let data = RecordingData::read(rrd).unwrap();
+    assert_over_time(&data, entities::LOOP_FENCE);
+    let events = events_of(&data);
+    assert_said(&events, &["tail stopped, E-STOP", "-> FENCE STOP"]);
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -342,9 +328,7 @@ fn a_dry_run_in_a_walled_tank_keeps_the_filmed_fish_inside_the_fence() {
     assert!(status(&s).contains("LOOP HOLD"), "{s}");
     tmux.keys(&["Space"]);
     tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
-    tmux.keys(&["q"]);
-    let end = tmux.wait_for_within("EXIT=", LIMIT);
-    assert!(end.contains("EXIT=0"), "{end}");
+    quit(&tmux);
     // The measured head, frame by frame, never left the water inside the walls; the fish was
     // tracked in most frames; the fence never had to stop the tail.
     let data = RecordingData::read(&rrd).unwrap();
@@ -367,11 +351,7 @@ fn a_dry_run_in_a_walled_tank_keeps_the_filmed_fish_inside_the_fence() {
         .fold(f64::MAX, f64::min);
     println!("the nose came within {inside_m:.3} m of a wall (the margin is 0.15 m)");
     assert!(inside_m > 0.0, "the nose reached a wall: {inside_m:.3} m");
-    let events: Vec<String> = data
-        .text_log(&format!("/{}", entities::EVENTS), "time")
-        .into_iter()
-        .map(|(_, t)| t)
-        .collect();
+    let events = events_of(&data);
     assert!(
         !events
             .iter()

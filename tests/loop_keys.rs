@@ -47,6 +47,17 @@ fn notes(effects: &[Effect]) -> Vec<String> {
         .collect()
 }
 
+/// The steering the control loop steers to now (deg).
+fn target_steering_deg(h: &Harness) -> f64 {
+    h.app
+        .latest
+        .as_ref()
+        .unwrap()
+        .target
+        .steering_rad
+        .to_degrees()
+}
+
 fn type_text(h: &mut Harness, text: &str) {
     for c in text.chars() {
         h.press(c);
@@ -130,14 +141,7 @@ fn a_profile_s_cues_engage_the_loop_and_give_the_steering_back() {
     );
     assert!(logged(&h, "loop: HOLD 45 deg (profile keyframe 1)"));
     // The loop steers, and the profile plays on.
-    let steering = h
-        .app
-        .latest
-        .as_ref()
-        .unwrap()
-        .target
-        .steering_rad
-        .to_degrees();
+    let steering = target_steering_deg(&h);
     assert!((steering - 4.0).abs() > 0.1, "the loop never steered");
     assert!(h.app.latest.as_ref().unwrap().playback.is_some());
     h.run(150);
@@ -151,14 +155,7 @@ fn a_profile_s_cues_engage_the_loop_and_give_the_steering_back() {
     assert_eq!(loop_mode(&h), LoopMode::Manual);
     assert!(logged(&h, "-> MANUAL (profile keyframe 3)"));
     h.run(5);
-    let steering = h
-        .app
-        .latest
-        .as_ref()
-        .unwrap()
-        .target
-        .steering_rad
-        .to_degrees();
+    let steering = target_steering_deg(&h);
     assert!((steering + 3.0).abs() < 1e-6, "steering {steering}");
     // The profile ends at its last keyframe, at 9 s.
     h.run(100);

@@ -2,7 +2,9 @@
 //! simulated fish, encoded by the real FFmpeg, and the rig's tank file calibrated from it by
 //! `robofish camera calibrate`.
 
+use super::board_process::BoardProcess;
 use super::camera_rig::{encode_mp4, rendered, scene, tank_text};
+use super::tmux::Tmux;
 use robofish::config::FishFile;
 use robofish::vision::film::Manoeuvre;
 use std::path::{Path, PathBuf};
@@ -46,4 +48,41 @@ pub fn looped_video(dir: &Path) -> (PathBuf, PathBuf) {
     );
     assert!(o.status.success(), "{}", super::output_text(&o));
     (video, tank)
+}
+
+/// `robofish tank` in tmux (160 x 45) on a board (the emulator), filming the rig's looped
+/// video in its calibrated tank, recorded; `extra` more flags. The board lives as long as it.
+pub struct VideoTankSession {
+    pub tmux: Tmux,
+    pub rrd: PathBuf,
+    _board: BoardProcess,
+}
+
+impl VideoTankSession {
+    /// The session, once its link to the board is up.
+    pub fn start(dir: &Path, name: &str, extra: &str) -> VideoTankSession {
+        let (video, tank) = looped_video(dir);
+        let port = dir.join("board");
+        let board = BoardProcess::start(&port, None);
+        let rrd = dir.join(format!("{name}.rrd"));
+        let tmux = Tmux::start_sized(
+            name,
+            &format!(
+                "{} tank --port {} --camera {} --tank {} {extra} --record {}",
+                env!("CARGO_BIN_EXE_robofish"),
+                port.display(),
+                video.display(),
+                tank.display(),
+                rrd.display()
+            ),
+            160,
+            45,
+        );
+        tmux.wait_for("link OK");
+        VideoTankSession {
+            tmux,
+            rrd,
+            _board: board,
+        }
+    }
 }
