@@ -116,6 +116,12 @@ fn a_typed_heading_is_held_and_a_wrong_one_is_refused_in_the_prompt() {
     h.press(' ');
     assert_eq!(h.app.mode, Mode::Normal);
     assert_eq!(loop_mode(&h), LoopMode::Manual);
+    // Ctrl-C in the prompt asks to quit while armed, as everywhere.
+    h.run(5);
+    arm(&mut h);
+    h.press('T');
+    h.key(KeyCode::Char('c'), KeyModifiers::CONTROL);
+    assert_eq!(h.app.mode, Mode::ConfirmQuit);
 }
 
 #[test]

@@ -427,6 +427,11 @@ impl App {
                 self.mode = Mode::Normal;
                 vec![]
             }
+            // Ctrl-C quits from the prompt too (asking first while armed).
+            Action::RequestQuit => {
+                self.mode = Mode::Normal;
+                self.update(Action::RequestQuit)
+            }
             Action::Confirm => match parse_heading_deg(&typed) {
                 Ok(deg) => {
                     self.mode = Mode::Normal;
