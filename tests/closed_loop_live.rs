@@ -335,7 +335,9 @@ fn a_dry_run_in_a_walled_tank_keeps_the_filmed_fish_inside_the_fence() {
     let x = data.scalars(entities::MEASURED_X_M, "time");
     let y = data.scalars(entities::MEASURED_Y_M, "time");
     let heading = data.scalars(entities::MEASURED_HEADING_DEG, "time");
-    assert!(x.len() > 30 * 25, "{} poses", x.len());
+    // Tracked all the while: the 3200 x 2400 frames come at about 25 a second here, and
+    // less than 15 would mean the fish was lost for whole seconds.
+    assert!(x.len() > 30 * 15, "{} poses in 30 s", x.len());
     assert!(x.len() == y.len() && x.len() == heading.len());
     // The nose: half the head link ahead of its centre.
     let ahead_m = 0.5 * robofish::config::FishFile::prototype().fish.links[0].length_m;
