@@ -297,3 +297,62 @@ fn bad_flags_are_refused_with_what_is_allowed() {
         "nothing written"
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 10, .. proptest::prelude::ProptestConfig::default() })]
+
+    /// Issue: a fish whose fastest gait sits on the servo's rate limit returned no winner (every
+    /// candidate failed the live-step re-check by a hair). For random fish files the validator
+    /// accepts, a small search returns a winner that passes the re-check, or says why nothing can
+    /// swim.
+    #[test]
+    fn optimize_returns_a_winner_that_passes_the_live_step_or_says_why_none_can(
+        speed in 0.4f64..1.5,
+        lag in 0.5f64..3.0,
+        normal in 0.4f64..2.5,
+        tangential in 0.4f64..2.5,
+        added in 0.4f64..2.5,
+        lighthill in 0.4f64..2.5,
+        seed in 0u64..1000,
+    ) {
+        let p = FishFile::prototype();
+        let mut text = p.text.clone();
+        for (table, key, scale, base) in [
+            ("servo", "max_rate_rad_s", speed, p.fish.servo.max_rate_rad_s),
+            ("servo", "time_constant_s", lag, p.fish.servo.time_constant_s),
+            ("water", "normal_drag_coefficient", normal, p.fish.fluid.normal_drag),
+            ("water", "tangential_drag_coefficient", tangential, p.fish.fluid.tangential_drag),
+            ("water", "added_mass_scale", added, 1.0),
+            ("water", "lighthill_force_scale", lighthill, 1.0),
+        ] {
+            text = toml_with(&text, table, key, &format!("{}", base * scale));
+        }
+        let Ok(file) = FishFile::parse(std::path::Path::new("drawn.toml"), &text) else {
+            // Not a file robofish loads (the step rules): not a case.
+            return Ok(());
+        };
+        let s = OptimizeSpec {
+            space: SearchSpace::from_limits(&file.limits),
+            fish: file.fish.clone(),
+            objective: Objective::Speed,
+            constraints: Constraints::Servo,
+            budget: 60,
+            seed,
+            live_dt_s: file.dt_s,
+        };
+        match optimize(&s, &|| {}) {
+            Ok(outcome) => {
+                let w = &outcome.winners[0];
+                let again = evaluate(&s.fish, w.evaluated.settings, Some(s.live_dt_s));
+                proptest::prop_assert!(
+                    robofish::optimize::search::acceptable(Goal::Fastest, &again, s.constraints),
+                    "the winner fails the live step: {again:?}"
+                );
+            }
+            Err(e @ OptimizeError::NothingFeasible { .. }) => {
+                proptest::prop_assert!(e.to_string().contains("nothing feasible"));
+            }
+            Err(e) => proptest::prop_assert!(false, "no winner and no reason: {e}"),
+        }
+    }
+}

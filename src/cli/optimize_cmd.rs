@@ -101,6 +101,10 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
         PathBuf::from("logs").join(format!("optimize-{}", utc_stamp(now)))
     });
     // Before the search: an unusable folder is found now, not after minutes of work.
+    super::file_roles::FileRoles::new()
+        .reads_if("--fish", args.fish.as_deref())
+        .writes_in("--out", &out, &output::FILE_NAMES)
+        .check_against_inputs()?;
     super::output_dir::prepare("--out", &out, &output::FILE_NAMES, args.force)?;
     let bar = indicatif::ProgressBar::new(args.budget as u64);
     bar.set_style(
@@ -190,6 +194,9 @@ pub fn summary(o: &OptimizeOutcome, fish: &str, wall_s: f64) -> String {
         );
         let _ = writeln!(s, "    {}", gait_line(&w.evaluated));
         let _ = writeln!(s, "    binding: {binding}");
+        if let Some(moved) = &w.moved {
+            let _ = writeln!(s, "    moved: {moved}");
+        }
         if let Some(g) = o.grid.iter().find(|g| g.label == w.label) {
             let _ = writeln!(s, "    best of the study's grid ({} points):", g.points);
             let _ = writeln!(s, "    {}", gait_line(&g.evaluated));

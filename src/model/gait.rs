@@ -259,6 +259,19 @@ impl GaitShape {
         }
     }
 
+    /// The steady gait's fastest joint rate per radian of phase, `max_j max_theta |dq_j/dtheta|`
+    /// (times `2 pi f` it is the peak commanded joint rate, rad/s). From the wave itself, not
+    /// from samples of it: a peak read off samples `2 pi f dt` apart is lower the coarser the
+    /// step, and a gait judged at one step and checked at another would fail by that hair.
+    pub fn peak_joint_rate_per_phase(&self) -> f64 {
+        // Two periods in, the soft start is over.
+        let steady = 4.0 * PI;
+        [0, 1]
+            .map(|j| periodic_maximum(|t| self.joint_angles(steady + t)[j].d.abs()))
+            .into_iter()
+            .fold(0.0, f64::max)
+    }
+
     /// The Lighthill joint angles computed by the chord fit itself rather than the table (for
     /// checking the table and for the soft start).
     pub fn lighthill_exact(&self, theta_rad: f64) -> [Jet; 2] {

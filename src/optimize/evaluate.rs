@@ -148,9 +148,14 @@ pub fn evaluate(fish: &Fish, settings: SwimSettings, dt_s: Option<f64>) -> Evalu
         Some(dt) => RunSpec { dt_s: dt, ..spec },
         None => spec.at_batch_step(),
     };
-    if let Err(e) = GaitShape::new(fish, settings.shape()) {
-        return refused(spec.dt_s, e.to_string());
-    }
+    let shape = match GaitShape::new(fish, settings.shape()) {
+        Ok(shape) => shape,
+        Err(e) => return refused(spec.dt_s, e.to_string()),
+    };
+    // The gait's own peak commanded rate, the same at every step (the window's, read off its
+    // samples, is a little lower at the batch step than at the live one).
+    let peak_command_rate_rad_s =
+        2.0 * std::f64::consts::PI * settings.frequency_hz * shape.peak_joint_rate_per_phase();
     let swim = match run(&spec, &mut |_| {}) {
         Ok(o) => o.swim,
         Err(e) => return refused(spec.dt_s, e.to_string()),
@@ -168,7 +173,9 @@ pub fn evaluate(fish: &Fish, settings: SwimSettings, dt_s: Option<f64>) -> Evalu
             speed_bl_s: w.speed_bl_s,
             cost_of_transport_j_m: cot,
             mean_joint_power_w: w.mean_joint_power_w,
-            command_rate_ratio: w.command_rate_to_max_ratio,
+            command_rate_ratio: w
+                .command_rate_to_max_ratio
+                .max(peak_command_rate_rad_s / fish.servo.max_rate_rad_s),
             torque_ratio: w.torque_to_stall_ratio,
             torque_limited_share: w.torque_limited_share,
         }),

@@ -49,6 +49,9 @@ pub struct Winner {
     /// Its figures at the live step (the batch step's are in the archive).
     pub evaluated: Evaluated,
     pub binding: Vec<Binding>,
+    /// When the best candidates all failed at the live step by a hair (a constraint binds),
+    /// how the best was moved into what passes there: said beside the winner.
+    pub moved: Option<String>,
 }
 
 /// The best point of `robofish study`'s grid under the same constraints, for comparison.
@@ -93,9 +96,9 @@ pub enum OptimizeError {
         closest: Box<Evaluated>,
     },
     #[error(
-        "the best {tried} candidates all failed when swum again at the live step, the first at \
-         TBF {:.3} Hz, amplitude {:.4} BL, wavelength {:.3} m ({}): try another --seed or a \
-         larger --budget",
+        "the best {tried} candidates all failed when swum again at the live step, and so did \
+         the first moved along its frequency by up to 20 %: the first at TBF {:.3} Hz, \
+         amplitude {:.4} BL, wavelength {:.3} m ({})",
         first.settings.frequency_hz,
         first.settings.tail_amplitude_bl,
         first.settings.wavelength_m,
@@ -144,34 +147,33 @@ impl OptimizeSpec {
     ) -> Result<Winner, OptimizeError> {
         let all = archive.sorted();
         let candidates = ranked(goal, self.constraints, all.iter().map(|(_, e)| e));
+        let speed = match goal {
+            Goal::Cheapest { speed_m_s } => Some(speed_m_s),
+            Goal::Fastest => None,
+        };
+        let won = |live: Evaluated, moved: Option<String>| Winner {
+            label: label.clone(),
+            goal,
+            binding: evaluate::binding(&self.fish, &self.space, &live, self.constraints, speed),
+            evaluated: live,
+            moved,
+        };
         let mut failed = None;
         for candidate in candidates.iter().take(VERIFIED_CANDIDATES) {
             let settings = evaluate::rounded(candidate.settings);
             let live = evaluate::evaluate(&self.fish, settings, Some(self.live_dt_s));
             if search::acceptable(goal, &live, self.constraints) {
-                let speed = match goal {
-                    Goal::Cheapest { speed_m_s } => Some(speed_m_s),
-                    Goal::Fastest => None,
-                };
-                return Ok(Winner {
-                    label,
-                    goal,
-                    binding: evaluate::binding(
-                        &self.fish,
-                        &self.space,
-                        &live,
-                        self.constraints,
-                        speed,
-                    ),
-                    evaluated: live,
-                });
+                return Ok(won(live, None));
             }
             failed.get_or_insert(live);
         }
-        if let Some(live) = failed {
+        if let Some(first) = failed {
+            if let Some((live, moved)) = self.moved_to_pass(goal, &first) {
+                return Ok(won(live, Some(moved)));
+            }
             return Err(OptimizeError::Unverified {
                 tried: candidates.len().min(VERIFIED_CANDIDATES),
-                first: Box::new(live),
+                first: Box::new(first),
             });
         }
         // Nothing acceptable: the candidate that came closest (the lowest penalised cost).
@@ -194,6 +196,58 @@ impl OptimizeSpec {
         })
     }
 }
+
+impl OptimizeSpec {
+    /// The best candidate `first`, which failed at the live step, moved along its frequency
+    /// into what passes there: lowered while the servo's rate is what it misses (the fastest
+    /// gait of a fish whose servo binds sits on that edge), raised while it is the speed asked
+    /// for. The gait found and what was done, or None if no step within the limits passes.
+    fn moved_to_pass(&self, goal: Goal, first: &Evaluated) -> Option<(Evaluated, String)> {
+        let f0 = first.settings.frequency_hz;
+        let (lo, hi) = (self.space.lower[0], self.space.upper[0]);
+        let misses_speed = |e: &Evaluated| match goal {
+            Goal::Cheapest { speed_m_s } => e.figures.is_some_and(|f| f.speed_m_s < speed_m_s),
+            Goal::Fastest => false,
+        };
+        let direction = if first.feasible(self.constraints) && misses_speed(first) {
+            1.0
+        } else {
+            -1.0
+        };
+        for k in 1..=MOVE_STEPS {
+            let mut settings = first.settings;
+            settings.frequency_hz = (f0 * (1.0 + direction * MOVE_STEP * k as f64)).clamp(lo, hi);
+            let settings = evaluate::rounded(settings);
+            let live = evaluate::evaluate(&self.fish, settings, Some(self.live_dt_s));
+            if search::acceptable(goal, &live, self.constraints) {
+                let why = match first.figures {
+                    Some(f) if !first.feasible(self.constraints) => format!(
+                        "asked {:.1} % of the servo's top speed",
+                        100.0 * f.command_rate_ratio
+                    ),
+                    Some(f) => format!("swam {:.4} m/s", f.speed_m_s),
+                    None => first.refused.clone().unwrap_or_default(),
+                };
+                let moved = format!(
+                    "the search's best, swum again at the live step, {why}: its TBF moved from \
+                     {f0:.3} to {:.3} Hz ({:+.1} %) to pass",
+                    settings.frequency_hz,
+                    100.0 * (settings.frequency_hz / f0 - 1.0)
+                );
+                return Some((live, moved));
+            }
+            if settings.frequency_hz <= lo || settings.frequency_hz >= hi {
+                break;
+            }
+        }
+        None
+    }
+}
+
+/// How far a winner that fails at the live step is moved along its frequency, a step at a
+/// time: 0.5 % a step, up to 20 %.
+const MOVE_STEP: f64 = 0.005;
+const MOVE_STEPS: usize = 40;
 
 /// How many of the best candidates are swum again at the live step before giving up.
 pub const VERIFIED_CANDIDATES: usize = 32;
