@@ -68,6 +68,31 @@ fn heading_hold_keeps_the_set_heading_within_two_degrees_over_a_minute() {
 }
 
 #[test]
+fn the_hold_keeps_headings_at_and_across_180_degrees_within_two_degrees() {
+    // The camera's headings are wrapped at +-180 degrees; the loop's filter averages them on
+    // the circle. Each set heading from a start 10 to 60 degrees off it, the last through the
+    // wrap (150 to -150 degrees is a 60 degree turn through 180).
+    let beat = 1.0 / SwimSettings::defaults(&Fish::prototype()).frequency_hz;
+    for (start_deg, set_deg) in [
+        (170.0, 180.0),
+        (170.0, 179.0),
+        (-170.0, -179.0),
+        (150.0, -150.0),
+    ] {
+        let set = f64::to_radians(set_deg);
+        let mut s = spec(Task::HoldHeading(Some(set)), 62.0);
+        s.start_heading_rad = f64::to_radians(start_deg);
+        let o = run(&s).unwrap();
+        let rms = heading_rms_deg(&o, set, 32.0, 62.0, beat);
+        println!("hold {set_deg} deg from {start_deg}: {rms:.2} deg RMS over 30 s");
+        assert!(
+            rms < 2.0,
+            "hold {set_deg} from {start_deg}: {rms:.2} deg RMS"
+        );
+    }
+}
+
+#[test]
 fn a_goal_three_metres_away_is_reached_within_half_a_body_length() {
     let goal = [2.1, 2.1];
     let o = run(&spec(Task::Route(vec![goal]), 120.0)).unwrap();

@@ -36,17 +36,29 @@ pub fn wrap_angle(angle_rad: f64) -> f64 {
 }
 
 /// The mean of the unwrapped heading over the last `2 pi` of phase: a moving average in phase,
-/// kept as a running integral `I(theta) = int psi dtheta` sampled at each step.
+/// kept as a running integral `I(theta) = int psi dtheta` sampled at each step. The headings
+/// given may be wrapped (a camera's are, at +-180 degrees): each is unwrapped against the last
+/// before it is averaged, so that a fish heading 175 degrees and wagging across 180 averages
+/// to 175, not to the mean of 170 and -170.
 #[derive(Clone, Debug, Default)]
 pub struct PhaseAveragedHeading {
-    /// `(theta, I(theta), psi)` samples; the first one is at or before `theta_now - 2 pi`.
+    /// `(theta, I(theta), psi)` samples, `psi` unwrapped; the first one is at or before
+    /// `theta_now - 2 pi`.
     samples: VecDeque<(f64, f64, f64)>,
 }
 
 impl PhaseAveragedHeading {
     /// Adds the heading at phase `phase_rad` (phases never decrease) and returns the filtered
-    /// heading: the mean over the last period, or `psi` itself before one period has passed.
+    /// heading: the mean over the last period, or `psi` itself before one period has passed;
+    /// on the same branch as `heading_rad` (within half a turn of it).
     pub fn update(&mut self, phase_rad: f64, heading_rad: f64) -> f64 {
+        let given = heading_rad;
+        // No sample is a turn from the last: the shortest way round is the way it went.
+        let heading_rad = match self.samples.back() {
+            Some(&(_, _, last)) => last + wrap_angle(heading_rad - last),
+            None => heading_rad,
+        };
+        let on_given_branch = |mean: f64| given + wrap_angle(mean - heading_rad);
         let integral = match self.samples.back() {
             Some(&(theta, i, psi)) => i + 0.5 * (psi + heading_rad) * (phase_rad - theta),
             None => 0.0,
@@ -58,7 +70,7 @@ impl PhaseAveragedHeading {
         }
         let (t0, i0, p0) = self.samples[0];
         if t0 > start || self.samples.len() < 2 {
-            return heading_rad;
+            return given;
         }
         // Interpolate the integral at theta_now - 2 pi inside the first interval (psi linear).
         let (t1, _, p1) = self.samples[1];
@@ -69,7 +81,7 @@ impl PhaseAveragedHeading {
         };
         let psi_start = p0 + u * (p1 - p0);
         let i_start = i0 + 0.5 * (p0 + psi_start) * (start - t0);
-        (integral - i_start) / TAU
+        on_given_branch((integral - i_start) / TAU)
     }
 }
 
@@ -141,6 +153,36 @@ mod tests {
         // The mean of a linear trend over the last period is its value half a period back.
         let expected = 0.02 * (theta_now - PI);
         assert!((last - expected).abs() < 1e-4, "{last} vs {expected}");
+    }
+
+    #[test]
+    fn a_heading_wrapped_at_180_degrees_averages_on_the_circle() {
+        // A fish heading 175 degrees, wagging 10 degrees either way, its heading wrapped to
+        // (-180, 180] as a camera gives it; and one turning through 180 at a steady rate.
+        for (mean_deg, turn_deg_per_rad) in
+            [(175.0, 0.0), (180.0, 0.0), (-179.0, 0.0), (150.0, 1.0)]
+        {
+            let mut f = PhaseAveragedHeading::default();
+            let (mut last, mut given, mut truth) = (0.0, 0.0, 0.0);
+            for k in 0..5000 {
+                let theta = k as f64 * 0.01;
+                let psi = (mean_deg + turn_deg_per_rad * theta).to_radians()
+                    + 10f64.to_radians() * theta.sin();
+                given = wrap_angle(psi);
+                last = f.update(theta, given);
+                truth = (mean_deg + turn_deg_per_rad * (theta - PI)).to_radians();
+            }
+            let error = wrap_angle(last - truth).to_degrees();
+            assert!(
+                error.abs() < 0.01,
+                "{mean_deg} deg: filtered {} deg",
+                last.to_degrees()
+            );
+            assert!(
+                (last - given).abs() < PI,
+                "on the given branch: {last} for {given}"
+            );
+        }
     }
 
     #[test]
