@@ -8,6 +8,10 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            // The run finished its files and said what it did before returning this.
+            if let Some(stop) = e.downcast_ref::<robofish::platform::StoppedBySignal>() {
+                return ExitCode::from(stop.exit_code());
+            }
             if robofish::cli::output::is_broken_pipe(&e) {
                 // The reader of our output went away (`robofish inspect FILE | head -1`): what it
                 // wanted it has; there is nobody left to tell.

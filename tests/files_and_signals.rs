@@ -366,8 +366,15 @@ fn every_recording_command_finishes_its_file_on_sigint_sigterm_and_sighup() {
             });
             signal(child.id(), sig);
             let o = finish_within(child, NO_HANG, &format!("{what} after SIG{sig}"));
-            assert!(
-                o.status.success(),
+            // The files finished, and the exit says a signal stopped the run (128 + its number).
+            let code = match sig {
+                "INT" => 130,
+                "TERM" => 143,
+                _ => 129,
+            };
+            assert_eq!(
+                o.status.code(),
+                Some(code),
                 "{what} SIG{sig}: exit {:?}: {}",
                 o.status,
                 output_text(&o)
@@ -390,6 +397,22 @@ fn every_recording_command_finishes_its_file_on_sigint_sigterm_and_sighup() {
                 events.iter().any(|e| e.contains(&format!("SIG{sig}"))),
                 "{what} SIG{sig}: no event of it in {events:?}"
             );
+            // A headless run says when it stopped against what was asked, and inspect shows it.
+            if what != "tank" {
+                assert!(
+                    events
+                        .iter()
+                        .any(|e| e.starts_with(&format!("stopped by SIG{sig} at "))
+                            && e.contains("of the 4000 s asked")),
+                    "{what} SIG{sig}: {events:?}"
+                );
+                let inspect = robofish_in(&dir, &["inspect", path_str(&rrd)]);
+                assert!(
+                    output_text(&inspect).contains(&format!("stopped by SIG{sig} at ")),
+                    "{}",
+                    output_text(&inspect)
+                );
+            }
             if what == "tank" {
                 assert!(
                     events.iter().any(|e| e.starts_with("E-STOP")),
@@ -629,7 +652,7 @@ fn from_rrd_never_writes_over_its_input_or_an_existing_file() {
                 args.push("--force");
             }
             let o = robofish_in(&dir, &args);
-            refused(&o, &format!("{args:?}"), "that is the recording being read");
+            refused(&o, &format!("{args:?}"), "which this command reads");
         }
     }
     assert_eq!(std::fs::read(&rrd).unwrap(), before);
@@ -645,7 +668,7 @@ fn from_rrd_never_writes_over_its_input_or_an_existing_file() {
             path_str(&existing),
         ],
     );
-    refused(&o, "-o onto a file", "it exists already");
+    refused(&o, "-o onto a file", "a file is already there");
     assert_eq!(std::fs::read(&existing).unwrap(), b"# mine");
     let o = robofish_in(
         &dir,

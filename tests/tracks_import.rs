@@ -509,7 +509,10 @@ fn broken_files_and_flags_are_errors_naming_the_file_line_and_field() {
 
     // A frame rate of 0: given, or in idtracker.ai's attributes.json.
     let e = refused(&dir, &["dlc.csv", "--scale", "0.001", "--fps", "0"]);
-    assert!(e.contains("--fps 0: it must be above 0"), "{e}");
+    assert!(
+        e.contains("--fps 0: a frame rate is from 0.01 to 10000 frames a second"),
+        "{e}"
+    );
     std::fs::write(
         dir.join("idtracker_untimed/attributes.json"),
         r#"{"frames_per_second": 0}"#,
@@ -520,7 +523,10 @@ fn broken_files_and_flags_are_errors_naming_the_file_line_and_field() {
         &["idtracker_untimed/trajectories.csv", "--scale", "0.001"],
     );
     assert!(
-        e.contains("attributes.json: frames_per_second: 0: a frame rate is a number above 0"),
+        e.contains(
+            "attributes.json: frames_per_second: 0: a frame rate is from 0.01 to 10000 frames a \
+             second"
+        ),
         "{e}"
     );
 
@@ -569,7 +575,7 @@ fn broken_files_and_flags_are_errors_naming_the_file_line_and_field() {
     );
     let e = refused(&dir, &["dlc.csv", "--scale", "2", "--fps", "30"]);
     assert!(
-        e.contains("--scale 2: metres a pixel is above 0 and under 1"),
+        e.contains("--scale 2: metres a pixel, from 1e-9 to under 1"),
         "{e}"
     );
     let e = refused(

@@ -95,7 +95,9 @@ fn sigint_and_sigterm_e_stop_finish_the_recording_and_give_the_terminal_back() {
         let pid = robofish_pid(&tmux);
         common::signal(pid, sig);
         assert_restored(&tmux, sig);
-        assert!(tmux.screen().contains("RC=0"), "{}", tmux.screen());
+        // Finished properly, and said as a process a signal ended: 128 + its number.
+        let rc = if sig == "INT" { "RC=130" } else { "RC=143" };
+        assert!(tmux.screen().contains(rc), "{}", tmux.screen());
         let events = events(&rrd);
         assert!(
             events

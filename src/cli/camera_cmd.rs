@@ -110,20 +110,8 @@ fn first_frame(source: &Path) -> anyhow::Result<Frame> {
         .and_then(|e| e.to_str())
         .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg"));
     if is_image && source.is_file() {
-        let image = image::open(source).map_err(|e| {
-            UsageError(format!(
-                "{}: not an image that can be read: {e}",
-                source.display()
-            ))
-        })?;
-        let (w, h) = (image.width() as usize, image.height() as usize);
-        return Ok(Frame {
-            width: w,
-            height: h,
-            pixels: image.to_luma8().into_raw(),
-            time_s: 0.0,
-            index: 0,
-        });
+        return crate::vision::image_file::read_grey(source)
+            .map_err(|e| UsageError(format!("{}: {e}", source.display())).into());
     }
     let spec = CameraSpec::parse(&source.to_string_lossy(), Some(1.0))
         .map_err(|e| UsageError(e.to_string()))?;
@@ -187,13 +175,14 @@ fn calibrate_cmd(
     out: Option<&Path>,
     dry_run: bool,
 ) -> anyhow::Result<()> {
+    // --out is a new file, never one read (without it the calibration goes into --tank).
+    super::file_roles::FileRoles::new()
+        .reads("--tank", tank_path)
+        .reads_source("--from", from)
+        .writes_if("--out", out)
+        .check(false)?;
     let tank = load_tank(tank_path)?;
     let given = points.map(parse_points).transpose()?;
-    if let Some(out) = out
-        && std::fs::symlink_metadata(out).is_ok()
-    {
-        return Err(UsageError(format!("--out {}: a file is already there", out.display())).into());
-    }
     let frame = first_frame(from)?;
     let pairs = match given {
         Some(p) => p,
@@ -381,6 +370,14 @@ fn measured_record(
 fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
     let (source, tank_path, fish, fps, out, force) =
         (a.source, a.tank_path, a.fish, a.fps, a.out, a.force);
+    // Every output against every input, before anything is read or written.
+    super::file_roles::FileRoles::new()
+        .reads_source("SOURCE", source)
+        .reads("--tank", tank_path)
+        .reads_if("--fish", fish)
+        .writes("--out", out)
+        .writes_if("--record", a.record)
+        .check(force)?;
     let tank = load_tank(tank_path)?;
     let floor = FloorMap::from_tank(&tank).map_err(|e| UsageError(e.to_string()))?;
     let file = load_fish(fish)?;
@@ -393,22 +390,6 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
     floor
         .check_image_size(w, h)
         .map_err(|e| UsageError(format!("{}: {e}", source.display())))?;
-    if !force && std::fs::symlink_metadata(out).is_ok() {
-        return Err(UsageError(format!(
-            "--out {}: a file is already there (--force replaces it)",
-            out.display()
-        ))
-        .into());
-    }
-    if let Some(r) = a.record
-        && (r == out || r == source)
-    {
-        return Err(UsageError(format!(
-            "--record {}: it is the source or --out; give another file",
-            r.display()
-        ))
-        .into());
-    }
     let recording = start_track_recording(a, &file, &tank, (w, h))?;
     // A camera never ends: Ctrl-C (or SIGTERM, SIGHUP) stops the tracking and keeps what was
     // tracked; so it does for a file, whose track then stops where it was asked to.
@@ -491,5 +472,10 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
     if let Some(Some(path)) = recorded {
         outln!("recording: {}", path.display());
     }
-    Ok(())
+    // A camera device streams until it is stopped: a signal is its end. A video or a folder
+    // stopped part way exits as a run a signal stopped.
+    if matches!(spec, CameraSpec::Device(_)) {
+        return Ok(());
+    }
+    Ok(signals.exit_status()?)
 }

@@ -43,7 +43,7 @@ pub struct IdentifyArgs {
     )]
     pub window: f64,
     /// Candidates a particle swarm tries for a second start (Levenberg-Marquardt always starts
-    /// from the fish file's values too; the better end is kept); 0: none
+    /// from the fish file's values too; the better end is kept); 0: none, at most 20000
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub global_evaluations: usize,
     /// The particle swarm's seed
@@ -85,6 +85,9 @@ pub struct PlanArgs {
     pub force: bool,
 }
 
+/// The most candidates `--global-evaluations` may ask of the swarm.
+pub const MAX_GLOBAL_EVALUATIONS: usize = 20_000;
+
 /// The files a fit writes in its folder.
 pub const RESULT_FILES: [&str; 6] = [
     "report.txt",
@@ -107,6 +110,14 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
         return Err(UsageError(format!(
             "--window {}: the windows are 0.5 to 20 s long",
             args.window
+        ))
+        .into());
+    }
+    if args.global_evaluations > MAX_GLOBAL_EVALUATIONS {
+        return Err(UsageError(format!(
+            "--global-evaluations {}: from 0 to {MAX_GLOBAL_EVALUATIONS} candidates (each swims \
+             every window of every run; 20000 is hours)",
+            args.global_evaluations
         ))
         .into());
     }
@@ -150,6 +161,12 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
             .map_or(0, |d| d.as_secs() as i64);
         PathBuf::from("logs").join(format!("identify-{}", utc_stamp(now)))
     });
+    // No result may land on a run it reads (`--out` the runs' own folder is fine).
+    super::file_roles::FileRoles::new()
+        .reads_all("RUN", args.runs.iter().map(PathBuf::as_path))
+        .reads_all("--hold-out", args.hold_out.iter().map(PathBuf::as_path))
+        .writes_in("--out", &out_dir, &RESULT_FILES)
+        .check_against_inputs()?;
     super::output_dir::prepare("--out", &out_dir, &RESULT_FILES, args.force)?;
     let nominal = Candidate {
         fish: first.fish.clone(),
@@ -261,18 +278,35 @@ fn same_file(a: &Path, b: &Path) -> bool {
 }
 
 fn plan_cmd(args: PlanArgs) -> anyhow::Result<()> {
+    super::file_roles::FileRoles::new()
+        .reads_if("--fish", args.fish.as_deref())
+        .reads_if("--tank", args.tank.as_deref())
+        .writes("--out", &args.out)
+        .check(args.force)?;
     let file = super::args::load_fish(args.fish.as_deref())?;
+    let (lo, hi) = (0.5, 100.0);
     let run_m = match &args.tank {
         Some(t) => {
             let tank = crate::config::tank_file::TankFile::load(t)
                 .map_err(|e| UsageError(e.to_string()))?;
-            tank.floor_m.0.max(tank.floor_m.1)
+            let run_m = tank.floor_m.0.max(tank.floor_m.1);
+            if !(lo..=hi).contains(&run_m) {
+                return Err(UsageError(format!(
+                    "--tank {}: its floor is {} x {} m, and a plan needs a longer side of \
+                     {lo} to {hi} m to swim its straight segments in",
+                    t.display(),
+                    tank.floor_m.0,
+                    tank.floor_m.1
+                ))
+                .into());
+            }
+            run_m
         }
         None => args.run_m,
     };
-    if !(0.5..=100.0).contains(&run_m) {
+    if !(lo..=hi).contains(&run_m) {
         return Err(UsageError(format!(
-            "--run-m {run_m}: the straight run the tank allows is 0.5 to 100 m"
+            "--run-m {run_m}: the straight run the tank allows is {lo} to {hi} m"
         ))
         .into());
     }

@@ -101,38 +101,32 @@ pub fn run(a: KinematicsArgs) -> anyhow::Result<()> {
         }
     };
     if let Some(b) = a.body_length
-        && !(b.is_finite() && b > 0.0 && b < 100.0)
+        && !(b.is_finite() && (0.001..=100.0).contains(&b))
     {
         return Err(UsageError(format!(
-            "--body-length {b}: a body length in metres, above 0 and under 100"
+            "--body-length {}: a body length in metres, from 0.001 to 100",
+            crate::config::error::number(b)
         ))
         .into());
     }
     if let Some(w) = a.wave_origin
-        && !(w.is_finite() && w >= 0.0)
+        && !(w.is_finite() && (0.0..=100.0).contains(&w))
     {
         return Err(UsageError(format!(
-            "--wave-origin {w}: metres behind the first point, 0 or more"
+            "--wave-origin {}: metres behind the first point, from 0 to 100",
+            crate::config::error::number(w)
         ))
         .into());
     }
-    for (flag, path) in [
-        ("--out", &a.out),
-        ("--svg", &a.svg),
-        ("--beats", &a.beats),
-        ("--record", &a.record),
-    ] {
-        if let Some(out) = path
-            && !a.force
-            && std::fs::symlink_metadata(out).is_ok()
-        {
-            return Err(UsageError(format!(
-                "{flag} {}: a file is already there (--force replaces it)",
-                out.display()
-            ))
-            .into());
-        }
-    }
+    // Every output against every input and each other, before any is written.
+    super::file_roles::FileRoles::new()
+        .reads("FILE", &a.file)
+        .reads_if("--tank", a.source.tank.as_deref())
+        .writes_if("--out", a.out.as_deref())
+        .writes_if("--svg", a.svg.as_deref())
+        .writes_if("--beats", a.beats.as_deref())
+        .writes_if("--record", a.record.as_deref())
+        .check(a.force)?;
     let run = if is_recording(&a.file) {
         Some(RunLog::read(&a.file).map_err(|e| UsageError(e.to_string()))?)
     } else {
@@ -185,8 +179,11 @@ pub fn run(a: KinematicsArgs) -> anyhow::Result<()> {
             .unwrap_or(0.0),
         frequency_hz: None,
     };
-    let k =
-        analyse(&track, &options).map_err(|e| UsageError(format!("{}: {e}", a.file.display())))?;
+    let k = super::progress::spinner_after_a_second(
+        &format!("the body wave of {} frames", track.frames.len()),
+        || analyse(&track, &options),
+    )
+    .map_err(|e| UsageError(format!("{}: {e}", a.file.display())))?;
     let from_run = run.as_ref().map(|r| from_run(r, &k, &options));
     outln!("{}", table(&k, from_run.as_ref()));
     if let Some(out) = &a.out {
@@ -194,7 +191,9 @@ pub fn run(a: KinematicsArgs) -> anyhow::Result<()> {
         outln!("written to {}", out.display());
     }
     if let Some(beats_csv) = &a.beats {
-        let beats = per_beat(&track, &options, &k);
+        let beats = super::progress::spinner_after_a_second("the tail beats", || {
+            per_beat(&track, &options, &k)
+        });
         let (table, csv) = beats_text(&beats);
         outln!("{table}");
         write_out(beats_csv, a.force, csv.as_bytes(), "--beats")?;
@@ -401,7 +400,12 @@ fn table(k: &Kinematics, run: Option<&FromRun>) -> String {
 fn csv(k: &Kinematics, run: Option<&FromRun>) -> String {
     let mut out = String::from("figure,value,commanded,simulator,unit\n");
     let predicted = run.and_then(|r| r.predicted.as_ref()).map(figures);
-    let number = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+    // A figure that is not a number (a standard error of a tail that does not move) is left
+    // empty, as a figure that does not apply: never NaN or inf in a result file.
+    let number = |v: Option<f64>| {
+        v.filter(|v| v.is_finite())
+            .map_or(String::new(), |v| format!("{v}"))
+    };
     for (i, (name, value, unit)) in figures(k).into_iter().enumerate() {
         let commanded = run
             .and_then(|r| r.commanded.as_ref())
@@ -416,9 +420,10 @@ fn csv(k: &Kinematics, run: Option<&FromRun>) -> String {
         ));
     }
     for p in &k.points {
-        out.push_str(&format!("{} s,{},,,m\n", p.name, p.s_m));
-        out.push_str(&format!("{} amplitude,{},,,m\n", p.name, p.amplitude_m));
-        out.push_str(&format!("{} phase,{},,,rad\n", p.name, p.phase_rad));
+        let (s, a, ph) = (Some(p.s_m), Some(p.amplitude_m), Some(p.phase_rad));
+        out.push_str(&format!("{} s,{},,,m\n", p.name, number(s)));
+        out.push_str(&format!("{} amplitude,{},,,m\n", p.name, number(a)));
+        out.push_str(&format!("{} phase,{},,,rad\n", p.name, number(ph)));
     }
     out
 }
@@ -563,17 +568,20 @@ fn beats_text(beats: &[BeatFigures]) -> (String, String) {
             b.head_yaw_amplitude_rad.to_degrees(),
             opt(b.strouhal, 6),
         ));
-        let cell = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+        let cell = |v: Option<f64>| {
+            v.filter(|v| v.is_finite())
+                .map_or(String::new(), |v| format!("{v}"))
+        };
         csv.push_str(&format!(
             "{},{},{},{},{},{},{},{},{}\n",
             i + 1,
-            b.window_s.0,
-            b.window_s.1,
-            b.frequency_hz,
-            b.speed_m_s,
-            b.tail_amplitude_bl,
+            cell(Some(b.window_s.0)),
+            cell(Some(b.window_s.1)),
+            cell(Some(b.frequency_hz)),
+            cell(Some(b.speed_m_s)),
+            cell(Some(b.tail_amplitude_bl)),
             cell(b.wavelength_m),
-            b.head_yaw_amplitude_rad.to_degrees(),
+            cell(Some(b.head_yaw_amplitude_rad.to_degrees())),
             cell(b.strouhal)
         ));
     }

@@ -3,6 +3,7 @@
 pub mod args;
 pub mod camera_args;
 pub mod camera_cmd;
+pub mod file_roles;
 pub mod identify_cmd;
 pub mod kinematics_cmd;
 pub mod optimize_cmd;
@@ -10,6 +11,7 @@ pub mod output;
 pub mod output_dir;
 pub mod play_cmd;
 pub mod profile_cmd;
+pub mod progress;
 pub mod recording_cmds;
 pub mod report_table;
 pub mod session;

@@ -177,6 +177,9 @@ pub fn run(mut args: PlayArgs) -> anyhow::Result<()> {
     // Every flag and the profile are checked before the terminal is asked for: a wrong one
     // says so from a script too.
     let (file, profile) = load(&args)?;
+    args.record.refuse_inputs(
+        super::session::session_reads(&file, &args.camera).reads("PROFILE", &args.file),
+    )?;
     let (camera, guidance) = camera_for(&args, &file, &profile)?;
     if !args.headless {
         super::args::require_terminal()?;
@@ -238,9 +241,14 @@ fn play_headless_on_sim(args: &PlayArgs, file: &FishFile, profile: Profile) -> a
         // Read once: a signal between two looks would stop the run without a word.
         let signal = signals.which();
         if let Some(signal) = signal {
+            let ran_s = stepper.ticks() as f64 * dt_tick;
+            let asked = match args.duration {
+                Some(d) => format!("the {} s asked", crate::config::error::number(d)),
+                None => format!("the profile's {:.1} s", profile.duration_s() / args.speed),
+            };
             stepper.note(crate::control::ControlEvent {
                 warning: true,
-                text: format!("{signal}: the playback stopped early"),
+                text: format!("stopped by {signal} at {ran_s:.1} s of {asked}"),
             });
             stepper.apply(OperatorCommand::EStop);
         }
@@ -307,7 +315,7 @@ fn play_headless_on_sim(args: &PlayArgs, file: &FishFile, profile: Profile) -> a
     if let Some(p) = path {
         outln!("\n  recording: {}", p.display());
     }
-    Ok(())
+    Ok(signals.exit_status()?)
 }
 
 /// A profile on the robot: in the live interface (it starts once the operator arms), or headless
@@ -401,7 +409,14 @@ fn play_on_tank(
         }
     }
     if let Some(signal) = signals.which() {
-        let text = format!("{signal}: the playback stopped early");
+        let asked = match args.duration {
+            Some(d) => format!("the {} s asked", crate::config::error::number(d)),
+            None => "the profile".into(),
+        };
+        let text = format!(
+            "stopped by {signal} at {:.1} s of {asked}",
+            started.elapsed().as_secs_f64()
+        );
         let _ = super::output::print_line(&format!("  {text}"));
         control.note(text);
     }
@@ -422,5 +437,5 @@ fn play_on_tank(
         summary.lateness.p50_us / 1e3,
         summary.lateness.p99_us / 1e3
     );
-    Ok(())
+    Ok(signals.exit_status()?)
 }

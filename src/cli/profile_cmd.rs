@@ -115,30 +115,11 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     }
 }
 
-/// Whether two paths name the same file (through links, `./`, hard links).
-fn same_file(a: &Path, b: &Path) -> bool {
-    use std::os::unix::fs::MetadataExt as _;
-    match (std::fs::metadata(a), std::fs::metadata(b)) {
-        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
-        _ => false,
-    }
-}
-
 fn from_rrd(file: &Path, output: &Path, force: bool) -> anyhow::Result<()> {
-    if same_file(file, output) {
-        return Err(UsageError(format!(
-            "-o {}: that is the recording being read; give the profile another name",
-            output.display()
-        ))
-        .into());
-    }
-    if std::fs::symlink_metadata(output).is_ok() && !force {
-        return Err(UsageError(format!(
-            "-o {}: it exists already; give another name, or add --force to overwrite it",
-            output.display()
-        ))
-        .into());
-    }
+    super::file_roles::FileRoles::new()
+        .reads("FILE", file)
+        .writes("-o", output)
+        .check(force)?;
     let data = RecordingData::read(file).map_err(|e| UsageError(e.to_string()))?;
     let name = file
         .file_stem()

@@ -46,6 +46,18 @@ pub struct RecordArgs {
 }
 
 impl RecordArgs {
+    /// Refuses a `--record` that is a file the run reads (`roles`: the fish file, a profile,
+    /// the tank file, the camera's video), before the run starts: with `--force` it would be
+    /// replaced by the recording.
+    pub fn refuse_inputs(
+        &self,
+        roles: super::file_roles::FileRoles,
+    ) -> Result<(), super::UsageError> {
+        roles
+            .writes_if("--record", self.record.as_deref())
+            .check_against_inputs()
+    }
+
     pub fn target(&self, backend: &str) -> RecordingTarget {
         if self.no_record {
             return RecordingTarget::None;
@@ -65,6 +77,27 @@ impl RecordArgs {
             path,
             viewer_url: self.connect.clone(),
         }
+    }
+}
+
+/// The files a live or headless session reads: its fish file (unless built in), and the
+/// camera's `--tank` and `--camera` source.
+pub fn session_reads(
+    file: &FishFile,
+    camera: &super::camera_args::CameraArgs,
+) -> super::file_roles::FileRoles {
+    let roles = super::file_roles::FileRoles::new();
+    let roles = if file.builtin {
+        roles
+    } else {
+        roles.reads("--fish", &file.path)
+    };
+    let roles = roles.reads_if("--tank", camera.tank.as_deref());
+    match camera.camera.as_deref() {
+        Some(source) if source != "synthetic" => {
+            roles.reads_source("--camera", std::path::Path::new(source))
+        }
+        _ => roles,
     }
 }
 

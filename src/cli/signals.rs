@@ -2,7 +2,9 @@
 //! own, in its event loop): SIGINT (Ctrl-C), SIGTERM (a service manager, `kill`) and SIGHUP (the
 //! terminal closed, an ssh session dropped). Each only asks the run to stop: the run then e-stops
 //! the fish, writes its closing records and finishes its recording. A second one of them ends the
-//! process at once (exit 130), for a run that does not stop soon enough.
+//! process at once (exit 130), for a run that does not stop soon enough. A run a signal stopped
+//! exits with 128 plus the signal's number once its files are finished
+//! ([`crate::platform::StoppedBySignal`]).
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -46,6 +48,15 @@ impl StopSignals {
 
     pub fn stopped(&self) -> bool {
         self.any.load(Ordering::Relaxed)
+    }
+
+    /// The error a run returns when a signal stopped it (after finishing its files), for the
+    /// exit status 128 + the signal's number; `Ok` when none came.
+    pub fn exit_status(&self) -> Result<(), crate::platform::StoppedBySignal> {
+        match self.which() {
+            Some(name) => Err(crate::platform::StoppedBySignal { name }),
+            None => Ok(()),
+        }
     }
 
     /// The signal that arrived first among those that did (by name), if any.

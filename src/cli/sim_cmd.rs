@@ -62,6 +62,8 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         .into());
     }
     let file = args.gait.fish_file()?;
+    args.record
+        .refuse_inputs(super::session::session_reads(&file, &args.camera))?;
     let settings = args.gait.settings(&file)?;
     if !(args.duration > 0.0 && args.duration <= crate::sim::run::MAX_RUN_S) {
         return Err(UsageError(format!(
@@ -110,16 +112,18 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     };
     let report = simulate(&spec, &mut observer)?;
     if let Some(signal) = signals.which() {
+        let text = format!(
+            "stopped by {signal} at {:.1} s of the {} s asked",
+            report.duration_run_s,
+            number(args.duration)
+        );
         recording.log(Record::Event {
             tick: step / every,
             time_s: report.duration_run_s,
             level: crate::recording::EventLevel::Warn,
-            text: format!("{signal}: the run ended early"),
+            text: text.clone(),
         });
-        super::output::warn_line(&format!(
-            "robofish: {signal}: stopped after {:.2} simulated seconds",
-            report.duration_run_s
-        ));
+        super::output::warn_line(&format!("robofish: {text}"));
     }
     let closing = match &report.swim {
         Some(r) => ClosingReport::Ready(Box::new(r.clone())),
@@ -144,13 +148,15 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         let p = path.as_ref().map(|p| p.display().to_string());
         out!("{}", report_table::render(&report, p.as_deref()));
     }
-    Ok(())
+    Ok(signals.exit_status()?)
 }
 
 /// The live view on the simulated fish, in real time.
 fn run_interactive(args: SimArgs) -> anyhow::Result<()> {
     // Every flag is checked before the terminal is asked for: a wrong one says so anywhere.
     let file = args.gait.fish_file()?;
+    args.record
+        .refuse_inputs(super::session::session_reads(&file, &args.camera))?;
     let start = args.gait.settings(&file)?;
     if args.json {
         return Err(UsageError("--json goes with --headless".into()).into());

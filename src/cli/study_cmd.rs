@@ -46,6 +46,10 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         PathBuf::from("logs").join(format!("study-{}", utc_stamp(now)))
     });
     // Before the studies: an unusable folder is found now, not after the runs.
+    super::file_roles::FileRoles::new()
+        .reads_if("--fish", args.fish.as_deref())
+        .writes_in("--out", &out, &output::FIXED_FILE_NAMES)
+        .check_against_inputs()?;
     super::output_dir::prepare("--out", &out, &output::FIXED_FILE_NAMES, args.force)?;
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(

@@ -49,6 +49,9 @@ pub struct EmulateArgs {
 pub fn tank(args: TankArgs) -> anyhow::Result<()> {
     let file = load_fish(args.fish.as_deref())?;
     check_rate_hz(args.rate.rate_hz)?;
+    args.record.refuse_inputs(
+        super::session::session_reads(&file, &args.camera).reads("--port", &args.port),
+    )?;
     // The camera is checked before the terminal and the board: a wrong flag says so anywhere.
     let camera = args.camera.session_camera(&file)?;
     let guidance = camera

@@ -53,10 +53,17 @@ impl TrackSourceArgs {
     /// The plane the track is put on.
     fn plane(&self) -> Result<ToTank, UsageError> {
         if let Some(c) = self.cm_per_pixel
-            && !(c.is_finite() && c > 0.0)
+            && !(c.is_finite() && (1e-4..=1e4).contains(&c))
         {
             return Err(UsageError(format!(
-                "--cm-per-pixel {c}: it must be a number above 0"
+                "--cm-per-pixel {}: TRex's centimetres a pixel, from 0.0001 to 10000",
+                crate::config::error::number(c)
+            )));
+        }
+        if !(self.min_likelihood.is_finite() && (0.0..=1.0).contains(&self.min_likelihood)) {
+            return Err(UsageError(format!(
+                "--min-likelihood {}: a likelihood is from 0 to 1",
+                crate::config::error::number(self.min_likelihood)
             )));
         }
         if let Some(path) = &self.tank {
@@ -76,10 +83,13 @@ impl TrackSourceArgs {
             });
         }
         match self.scale {
-            Some(s) if s.is_finite() && s > 0.0 && s < 1.0 => Ok(ToTank::Scale { m_per_px: s }),
+            Some(s) if s.is_finite() && (1e-9..1.0).contains(&s) => {
+                Ok(ToTank::Scale { m_per_px: s })
+            }
             Some(s) => Err(UsageError(format!(
-                "--scale {s}: metres a pixel is above 0 and under 1 (0.001 is a millimetre a \
-                 pixel)"
+                "--scale {}: metres a pixel, from 1e-9 to under 1 (0.001 is a millimetre a \
+                 pixel)",
+                crate::config::error::number(s)
             ))),
             None => Ok(ToTank::Unscaled),
         }
@@ -88,10 +98,11 @@ impl TrackSourceArgs {
     /// The track in `file`, on the tank's floor.
     pub fn read(&self, file: &Path) -> Result<ReadTrack, UsageError> {
         if let Some(f) = self.fps
-            && !(f.is_finite() && f > 0.0 && f <= 10_000.0)
+            && let Err(why) = crate::vision::frame::check_fps(f)
         {
             return Err(UsageError(format!(
-                "--fps {f}: it must be above 0 and at most 10000"
+                "--fps {}: {why}",
+                crate::config::error::number(f)
             )));
         }
         let plane = self.plane()?;
@@ -129,16 +140,21 @@ impl ReadTrack {
             .zip(&found)
             .map(|(name, k)| format!("{name} {:.1} %", 100.0 * *k as f64 / n.max(1) as f64))
             .collect();
-        let mut text = format!(
-            "{} ({}): {n} frames over {span:.2} s ({} frames a second), frames {} to {}",
-            file.display(),
-            self.format.name(),
-            track
-                .median_fps_hz()
-                .map_or("one frame".to_string(), |f| format!("{f:.2}")),
-            track.frames.first().map_or(0, |f| f.frame),
-            track.frames.last().map_or(0, |f| f.frame),
-        );
+        let first = track.frames.first().map_or(0, |f| f.frame);
+        let mut text = match track.median_fps_hz() {
+            Some(fps) => format!(
+                "{} ({}): {n} frames over {span:.2} s ({fps:.2} frames a second), frames {first} \
+                 to {}",
+                file.display(),
+                self.format.name(),
+                track.frames.last().map_or(0, |f| f.frame),
+            ),
+            None => format!(
+                "{} ({}): one frame, frame {first}",
+                file.display(),
+                self.format.name()
+            ),
+        };
         if let Some(i) = &self.raw.individual {
             text.push_str(&format!("\nindividual {i}"));
             if !self.raw.others.is_empty() {

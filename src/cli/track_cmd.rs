@@ -83,22 +83,12 @@ fn offset_choice(text: &str) -> Result<OffsetChoice, UsageError> {
 }
 
 fn import(a: &ImportArgs) -> anyhow::Result<()> {
-    if let Some(out) = &a.out {
-        if *out == a.file || a.to.as_ref() == Some(out) {
-            return Err(UsageError(format!(
-                "--out {}: it is a file read; give another",
-                out.display()
-            ))
-            .into());
-        }
-        if !a.force && std::fs::symlink_metadata(out).is_ok() {
-            return Err(UsageError(format!(
-                "--out {}: a file is already there (--force replaces it)",
-                out.display()
-            ))
-            .into());
-        }
-    }
+    super::file_roles::FileRoles::new()
+        .reads("FILE", &a.file)
+        .reads_if("--tank", a.source.tank.as_deref())
+        .reads_if("--to", a.to.as_deref())
+        .writes_if("--out", a.out.as_deref())
+        .check(a.force)?;
     let offset = offset_choice(&a.offset)?;
     // The run first: a wrong --to is said before the track is read.
     let run = match &a.to {

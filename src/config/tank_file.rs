@@ -10,6 +10,12 @@ use toml::Spanned;
 
 type Num = Spanned<f64>;
 
+/// The shortest focal length a lens may have, in pixels (a fisheye on the smallest frame
+/// tracked, 16 pixels across).
+pub const MIN_FOCAL_PX: f64 = 10.0;
+/// The longest, in pixels (a long telephoto on a large sensor).
+pub const MAX_FOCAL_PX: f64 = 1e6;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTank {
@@ -181,8 +187,8 @@ impl Checker<'_> {
                 allowed: "a lens needs fx_px, fy_px, cx_px and cy_px together".into(),
             })
         };
-        let px = |key: &str, v: &Option<Num>, hi: f64| -> Result<f64, FileError> {
-            self.within(&format!("camera.{key}"), &need(key, v)?, 0.0, hi, "pixels")
+        let px = |key: &str, v: &Option<Num>, lo: f64, hi: f64| -> Result<f64, FileError> {
+            self.within(&format!("camera.{key}"), &need(key, v)?, lo, hi, "pixels")
         };
         let k = |key: &str, v: &Option<Num>| -> Result<f64, FileError> {
             match v {
@@ -191,10 +197,12 @@ impl Checker<'_> {
             }
         };
         Ok(Some(LensSpec {
-            fx_px: px("fx_px", &c.fx_px, 1e6)?,
-            fy_px: px("fy_px", &c.fy_px, 1e6)?,
-            cx_px: px("cx_px", &c.cx_px, 1e5)?,
-            cy_px: px("cy_px", &c.cy_px, 1e5)?,
+            // A focal length in pixels: from a fisheye's on the smallest frame tracked (10) to
+            // a long telephoto's; 0 would put the whole floor at the principal point.
+            fx_px: px("fx_px", &c.fx_px, MIN_FOCAL_PX, MAX_FOCAL_PX)?,
+            fy_px: px("fy_px", &c.fy_px, MIN_FOCAL_PX, MAX_FOCAL_PX)?,
+            cx_px: px("cx_px", &c.cx_px, 0.0, 1e5)?,
+            cy_px: px("cy_px", &c.cy_px, 0.0, 1e5)?,
             k1: k("k1", &c.k1)?,
             k2: k("k2", &c.k2)?,
         }))

@@ -3,7 +3,32 @@
 //! time (the control loop, the simulated board), and the command line as recordings keep it.
 
 pub mod clock;
+pub mod contained;
 pub mod priority;
+
+/// A run that a signal stopped before it was done: its files are finished and what it did is
+/// said, and the process then exits as shells expect of a process a signal ended, with 128 plus
+/// the signal's number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP), so that a script can
+/// tell a 60 s run from one stopped at 5 s.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("stopped by {name}")]
+pub struct StoppedBySignal {
+    /// The signal's name: `SIGINT`, `SIGTERM` or `SIGHUP`.
+    pub name: &'static str,
+}
+
+impl StoppedBySignal {
+    /// The exit status: 128 plus the signal's number.
+    pub fn exit_code(&self) -> u8 {
+        let number = match self.name {
+            "SIGHUP" => libc::SIGHUP,
+            "SIGINT" => libc::SIGINT,
+            "SIGTERM" => libc::SIGTERM,
+            _ => 0,
+        };
+        (128 + number) as u8
+    }
+}
 
 /// What kind of thing a file is, for a message that refuses it: `a symbolic link`,
 /// `a directory`, `a character device`, `a FIFO (named pipe)`, ... (`a file` for a regular one).

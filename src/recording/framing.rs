@@ -83,6 +83,44 @@ fn corrupt(whole_bytes: u64, messages: u64, offset: u64, detail: String) -> Scan
     }
 }
 
+/// Where each message (but the end-of-stream markers) starts, in the first `whole_bytes` of a
+/// file [`scan`] found whole: the n-th message Rerun's decoder gives starts at the n-th offset,
+/// so that a message that does not decode is named by its byte.
+pub fn message_offsets(
+    file: &mut (impl Read + Seek),
+    whole_bytes: u64,
+) -> std::io::Result<Vec<u64>> {
+    let mut offsets = vec![];
+    let mut pos = 0u64;
+    while pos + MESSAGE_HEADER_BYTES <= whole_bytes {
+        let mut header = [0u8; 16];
+        read_exact_at(file, pos, &mut header)?;
+        if &header[..4] == FOURCC {
+            pos += STREAM_HEADER_BYTES;
+            continue;
+        }
+        let kind = u64::from_le_bytes(header[..8].try_into().expect("8 bytes"));
+        let size = u64::from_le_bytes(header[8..].try_into().expect("8 bytes"));
+        let end = pos
+            .saturating_add(MESSAGE_HEADER_BYTES)
+            .saturating_add(size);
+        if kind != KIND_END {
+            offsets.push(pos);
+            pos = end;
+            continue;
+        }
+        pos = end;
+        if pos + STREAM_FOOTER_BYTES <= whole_bytes {
+            let mut footer = [0u8; 8];
+            read_exact_at(file, pos + FOOTER_ENTRY_BYTES, &mut footer)?;
+            if &footer[..4] == FOURCC && &footer[4..] == FOOTER_ID {
+                pos += STREAM_FOOTER_BYTES;
+            }
+        }
+    }
+    Ok(offsets)
+}
+
 /// Scans the framing of a file of `len` bytes.
 pub fn scan(
     file: &mut (impl Read + Seek),

@@ -93,20 +93,37 @@ impl RecordingData {
                 )));
             }
         };
+        let offsets = framing::message_offsets(&mut file, scan.whole_bytes).map_err(open_error)?;
         file.seek(std::io::SeekFrom::Start(0)).map_err(open_error)?;
         let whole = std::io::BufReader::new(file).take(scan.whole_bytes);
-        let decoder = DecoderApp::decode_eager(whole).map_err(|e| decode_error(e.to_string()))?;
+        let mut decoder =
+            DecoderApp::decode_eager(whole).map_err(|e| decode_error(e.to_string()))?;
         let mut stores: BTreeMap<_, ChunkStore> = BTreeMap::new();
         let mut damage = scan.damage.clone();
-        let corrupt = |n: usize, e: String| Damage::Corrupt {
-            offset: scan.whole_bytes,
-            detail: format!("message {n} is framed but does not decode: {e}"),
+        // What is read whole: up to the first message that does not decode, if one does not.
+        let mut readable_bytes = scan.whole_bytes;
+        let mut corrupt = |n: usize, e: String| {
+            let offset = offsets.get(n).copied().unwrap_or(scan.whole_bytes);
+            readable_bytes = offset;
+            Damage::Corrupt {
+                offset,
+                detail: format!("message {n} is framed but does not decode: {e}"),
+            }
         };
-        for (n, message) in decoder.enumerate() {
-            let message = match message {
-                Ok(m) => m,
-                Err(e) => {
+        // Rerun's and Arrow's decoders may panic on bad bytes inside a well-framed message (an
+        // offset past a buffer's end): each message is decoded and stored contained, and one
+        // that panics is damage at its byte like one that fails.
+        for n in 0.. {
+            let next = crate::platform::contained::contain(|| decoder.next());
+            let message = match next {
+                Ok(None) => break,
+                Ok(Some(Ok(m))) => m,
+                Ok(Some(Err(e))) => {
                     damage = Some(corrupt(n, e.to_string()));
+                    break;
+                }
+                Err(panic) => {
+                    damage = Some(corrupt(n, format!("the decoder failed on it: {panic}")));
                     break;
                 }
             };
@@ -121,13 +138,16 @@ impl RecordingData {
                     let Some(store) = stores.get_mut(&id) else {
                         continue;
                     };
-                    let inserted = Chunk::from_arrow_msg(&arrow)
-                        .map_err(|e| e.to_string())
-                        .and_then(|chunk| {
-                            store
-                                .insert_chunk(&Arc::new(chunk))
-                                .map_err(|e| e.to_string())
-                        });
+                    let inserted = crate::platform::contained::contain(|| {
+                        Chunk::from_arrow_msg(&arrow)
+                            .map_err(|e| e.to_string())
+                            .and_then(|chunk| {
+                                store
+                                    .insert_chunk(&Arc::new(chunk))
+                                    .map_err(|e| e.to_string())
+                            })
+                    })
+                    .unwrap_or_else(|panic| Err(format!("the decoder failed on it: {panic}")));
                     if let Err(e) = inserted {
                         damage = Some(corrupt(n, e));
                         break;
@@ -155,7 +175,7 @@ impl RecordingData {
             store,
             blueprint,
             damage,
-            whole_bytes: scan.whole_bytes,
+            whole_bytes: readable_bytes,
         })
     }
 

@@ -79,6 +79,36 @@ impl fmt::Display for TrackError {
 /// about 400 MB).
 pub const MAX_TRACK_BYTES: u64 = 2 * 1024 * 1024 * 1024;
 
+/// The most numbers one array of a track file may declare: 64 million (512 MB as doubles; an
+/// hour at 60 fps of 30 points in x and y is 13 million). A declared size is checked against
+/// this, and against what the file's bytes can hold, before anything is allocated for it.
+pub const MAX_TRACK_VALUES: u64 = 64 * 1024 * 1024;
+
+/// The most a compressed array can inflate: deflate's limit is 1032 to 1 (HDF5's gzip chunks
+/// and NPZ's entries are deflate), rounded up.
+pub const MAX_INFLATION: u64 = 1100;
+
+/// Whether an array that declares `values` numbers of `item_bytes` each can be in a file of
+/// `file_bytes` (compressed at most [`MAX_INFLATION`] to 1) and is within
+/// [`MAX_TRACK_VALUES`]; the error says what is declared and what is allowed.
+pub fn check_declared_values(values: u64, item_bytes: u64, file_bytes: u64) -> Result<(), String> {
+    let bytes = values.saturating_mul(item_bytes.max(1));
+    if values > MAX_TRACK_VALUES {
+        return Err(format!(
+            "it declares {values} values; a track's array holds at most {MAX_TRACK_VALUES} \
+             (docs/tracking.md)"
+        ));
+    }
+    if bytes > file_bytes.saturating_mul(MAX_INFLATION) {
+        return Err(format!(
+            "it declares {values} values ({bytes} bytes), more than a file of {file_bytes} \
+             bytes can hold even compressed ({MAX_INFLATION} to 1 at most): the file is \
+             damaged or its data is missing"
+        ));
+    }
+    Ok(())
+}
+
 /// The bytes of the regular file at `path`: a directory, a FIFO, a device or a file above
 /// [`MAX_TRACK_BYTES`] is refused before it is opened (a FIFO would block, a device never end).
 pub fn read_track_file(path: &Path) -> Result<Vec<u8>, TrackError> {

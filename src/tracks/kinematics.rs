@@ -165,69 +165,188 @@ pub struct KinematicsError(pub String);
 
 /// The least squares of `y ~ X b`: the coefficients and the residual's sum of squares.
 fn least_squares(x: &DMatrix<f64>, y: &DVector<f64>) -> Option<(DVector<f64>, f64)> {
+    // nalgebra's SVD panics on a NaN: a value that overflowed is no fit.
+    if !x.iter().chain(y.iter()).all(|v| v.is_finite()) {
+        return None;
+    }
     let svd = x.clone().svd(true, true);
     let b = svd.solve(y, 1e-12).ok()?;
     let r = y - x * &b;
     Some((b, r.norm_squared()))
 }
 
-/// The design of `a cos(wt) + b sin(wt) + c + d t` at times `t`.
-fn sinusoid_design(t: &[f64], omega: f64) -> DMatrix<f64> {
-    let t0 = t[0];
-    let span = (t[t.len() - 1] - t0).max(1e-9);
-    DMatrix::from_fn(t.len(), 4, |i, j| {
-        let ti = t[i];
-        match j {
-            0 => (omega * ti).cos(),
-            1 => (omega * ti).sin(),
-            2 => 1.0,
-            _ => (ti - t0) / span,
-        }
-    })
-}
-
-/// The sinusoid at `omega` fitted to `y`: amplitude, phase (`A sin(wt + phase)`), residual SS.
+/// The sinusoid at `omega` plus an offset and a drift, `a cos(wt) + b sin(wt) + c + d t`,
+/// fitted to `y` at times `t` by its normal equations (4 x 4: linear in the track's length, where
+/// a decomposition of the whole design was quadratic over the frequency search): amplitude,
+/// phase (`A sin(wt + phase)`) and the residual's sum of squares.
 fn fit_sinusoid(t: &[f64], y: &DVector<f64>, omega: f64) -> Option<(f64, f64, f64)> {
-    let (b, ss) = least_squares(&sinusoid_design(t, omega), y)?;
-    Some(((b[0] * b[0] + b[1] * b[1]).sqrt(), b[0].atan2(b[1]), ss))
-}
-
-/// The frequency whose sinusoid leaves the least of `y`, Hz, between `lo` and `hi`.
-fn best_frequency(t: &[f64], y: &DVector<f64>, lo: f64, hi: f64, step: f64) -> Option<f64> {
-    let residual = |f: f64| fit_sinusoid(t, y, 2.0 * PI * f).map_or(f64::INFINITY, |r| r.2);
-    let mut best = (lo, f64::INFINITY);
-    let mut f = lo;
-    while f <= hi {
-        let r = residual(f);
-        if r < best.1 {
-            best = (f, r);
-        }
-        f += step;
-    }
-    if !best.1.is_finite() {
+    let n = t.len();
+    if n < 4 || y.len() != n {
         return None;
     }
-    // Golden-section refinement within a grid step either side.
-    let (mut a, mut b) = ((best.0 - step).max(lo), (best.0 + step).min(hi));
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
-    let (mut rc, mut rd) = (residual(c), residual(d));
-    for _ in 0..60 {
-        if rc < rd {
-            b = d;
-            d = c;
-            rd = rc;
-            c = b - g * (b - a);
-            rc = residual(c);
-        } else {
-            a = c;
-            c = d;
-            rc = rd;
-            d = a + g * (b - a);
-            rd = residual(d);
+    let t0 = t[0];
+    let span = (t[n - 1] - t0).max(1e-9);
+    let row = |i: usize| {
+        let (s, c) = (omega * t[i]).sin_cos();
+        [c, s, 1.0, (t[i] - t0) / span]
+    };
+    let mut xtx = nalgebra::Matrix4::<f64>::zeros();
+    let mut xty = nalgebra::Vector4::<f64>::zeros();
+    for i in 0..n {
+        let r = nalgebra::Vector4::from(row(i));
+        xtx += r * r.transpose();
+        xty += r * y[i];
+    }
+    if !(xtx.iter().chain(xty.iter()).all(|v| v.is_finite())) {
+        return None;
+    }
+    let b = xtx.svd(true, true).solve(&xty, 1e-12).ok()?;
+    let ss: f64 = (0..n)
+        .map(|i| {
+            let r = row(i);
+            let fit = r[0] * b[0] + r[1] * b[1] + r[2] * b[2] + r[3] * b[3];
+            (y[i] - fit).powi(2)
+        })
+        .sum();
+    ss.is_finite()
+        .then(|| ((b[0] * b[0] + b[1] * b[1]).sqrt(), b[0].atan2(b[1]), ss))
+}
+
+/// An in-place radix-2 FFT of `re`, `im` (their length a power of two).
+fn fft(re: &mut [f64], im: &mut [f64]) {
+    let n = re.len();
+    let mut j = 0;
+    for i in 1..n {
+        let mut bit = n >> 1;
+        while j & bit != 0 {
+            j ^= bit;
+            bit >>= 1;
+        }
+        j |= bit;
+        if i < j {
+            re.swap(i, j);
+            im.swap(i, j);
         }
     }
-    Some((a + b) / 2.0)
+    let mut len = 2;
+    while len <= n {
+        let angle = -2.0 * PI / len as f64;
+        let (ws, wc) = angle.sin_cos();
+        for start in (0..n).step_by(len) {
+            let (mut cr, mut ci) = (1.0, 0.0);
+            for k in 0..len / 2 {
+                let (a, b) = (start + k, start + k + len / 2);
+                let (xr, xi) = (re[b] * cr - im[b] * ci, re[b] * ci + im[b] * cr);
+                re[b] = re[a] - xr;
+                im[b] = im[a] - xi;
+                re[a] += xr;
+                im[a] += xi;
+                let next = cr * wc - ci * ws;
+                ci = cr * ws + ci * wc;
+                cr = next;
+            }
+        }
+        len <<= 1;
+    }
+}
+
+/// The frequencies (Hz, between `lo` and `hi`) of the strongest peaks of `y`'s spectrum, on a
+/// grid of about `step` Hz: `y` resampled at the track's median interval `dt` (gaps
+/// interpolated), its line removed, padded and transformed. In time `n log n` of the track.
+fn spectral_peaks(t: &[f64], y: &DVector<f64>, dt: f64, lo: f64, hi: f64, step: f64) -> Vec<f64> {
+    let span = t[t.len() - 1] - t[0];
+    let m = ((span / dt).round() as usize + 1).max(2);
+    let mut grid = Vec::with_capacity(m);
+    let mut j = 0;
+    for k in 0..m {
+        let tk = t[0] + k as f64 * dt;
+        while j + 2 < t.len() && t[j + 1] < tk {
+            j += 1;
+        }
+        let (ta, tb) = (t[j], t[j + 1]);
+        let u = ((tk - ta) / (tb - ta).max(1e-12)).clamp(0.0, 1.0);
+        grid.push(y[j] + (y[j + 1] - y[j]) * u);
+    }
+    // The line through it removed: a drift would be the largest peak of all.
+    let mf = m as f64;
+    let (mean_k, mean_y) = ((mf - 1.0) / 2.0, grid.iter().sum::<f64>() / mf);
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (k, v) in grid.iter().enumerate() {
+        sxy += (k as f64 - mean_k) * (v - mean_y);
+        sxx += (k as f64 - mean_k).powi(2);
+    }
+    let slope = sxy / sxx.max(1e-12);
+    // Padded so that the bins are no coarser than `step`.
+    let wanted = (1.0 / (dt * step)).ceil() as usize;
+    let size = wanted
+        .max(m)
+        .next_power_of_two()
+        .min(1 << 23)
+        .max(m.next_power_of_two());
+    let mut re = vec![0.0; size];
+    let mut im = vec![0.0; size];
+    for (k, v) in grid.iter().enumerate() {
+        re[k] = v - mean_y - slope * (k as f64 - mean_k);
+    }
+    fft(&mut re, &mut im);
+    let bin_hz = 1.0 / (size as f64 * dt);
+    let power = |k: usize| re[k] * re[k] + im[k] * im[k];
+    let (k_lo, k_hi) = (
+        ((lo / bin_hz).ceil() as usize).max(1),
+        ((hi / bin_hz).floor() as usize).min(size / 2 - 1),
+    );
+    let mut peaks: Vec<(usize, f64)> = (k_lo..=k_hi)
+        .filter(|&k| power(k) >= power(k - 1) && power(k) >= power(k + 1))
+        .map(|k| (k, power(k)))
+        .collect();
+    peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
+    peaks
+        .into_iter()
+        .take(5)
+        .map(|(k, _)| k as f64 * bin_hz)
+        .collect()
+}
+
+/// The frequency whose sinusoid leaves the least of `y`, Hz, between `lo` and `hi`: the
+/// spectrum's strongest peaks, each refined on the fit's own residual within a grid step.
+fn best_frequency(
+    t: &[f64],
+    y: &DVector<f64>,
+    dt: f64,
+    lo: f64,
+    hi: f64,
+    step: f64,
+) -> Option<f64> {
+    let residual = |f: f64| fit_sinusoid(t, y, 2.0 * PI * f).map_or(f64::INFINITY, |r| r.2);
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let refine = |centre: f64| -> (f64, f64) {
+        let (mut a, mut b) = ((centre - step).max(lo), (centre + step).min(hi));
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut rc, mut rd) = (residual(c), residual(d));
+        for _ in 0..60 {
+            if rc < rd {
+                b = d;
+                d = c;
+                rd = rc;
+                c = b - g * (b - a);
+                rc = residual(c);
+            } else {
+                a = c;
+                c = d;
+                rc = rd;
+                d = a + g * (b - a);
+                rd = residual(d);
+            }
+        }
+        let f = (a + b) / 2.0;
+        (f, residual(f))
+    };
+    spectral_peaks(t, y, dt, lo, hi, step)
+        .into_iter()
+        .map(refine)
+        .filter(|(_, r)| r.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(f, _)| f)
 }
 
 /// The body wave of `track` over the window of `options`.
@@ -243,11 +362,11 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
     let (t_lo, t_hi) = options
         .window_s
         .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
-    let in_window: Vec<_> = track
-        .frames
-        .iter()
-        .filter(|f| f.time_s >= t_lo && f.time_s <= t_hi)
-        .collect();
+    // The frames' times increase (`RawTrack::to_tank` refuses a track whose do not): the window
+    // is found by bisection, so that a beat of an hour's track costs its own frames only.
+    let first = track.frames.partition_point(|f| f.time_s < t_lo);
+    let end = track.frames.partition_point(|f| f.time_s <= t_hi);
+    let in_window: Vec<_> = track.frames[first..end.max(first)].iter().collect();
     let complete: Vec<(f64, Vec<[f64; 2]>)> = in_window
         .iter()
         .filter_map(|f| {
@@ -362,12 +481,13 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
     let resolution_hz = 1.0 / span_s;
     let lo = (0.5 * resolution_hz).max(0.05);
     let hi = (0.9 * nyquist_hz).min(20.0);
-    let frequency_hz = match options.frequency_hz {
-        Some(f) => f,
-        None => best_frequency(&t, &tail, lo, hi, resolution_hz / 8.0).ok_or_else(|| {
-            KinematicsError("no tail-beat frequency fits the tail's motion".into())
-        })?,
-    };
+    let frequency_hz =
+        match options.frequency_hz {
+            Some(f) => f,
+            None => best_frequency(&t, &tail, dt_median, lo, hi, resolution_hz / 8.0).ok_or_else(
+                || KinematicsError("no tail-beat frequency fits the tail's motion".into()),
+            )?,
+        };
     let omega = 2.0 * PI * frequency_hz;
     let mut points = Vec::with_capacity(n_points);
     for k in 0..n_points {

@@ -65,6 +65,14 @@ pub struct Track {
     pub frames: Vec<TrackFrame>,
 }
 
+/// The farthest a tracked point may lie from the floor's origin, metres: no tank is 10 km
+/// across. A position beyond it (a tracker's 1e308, a scale of 1e-320 that turns every
+/// position to 0 or NaN) is a broken value, refused naming the frame and the point.
+pub const MAX_POSITION_M: f64 = 10_000.0;
+
+/// The latest time a frame may have, seconds (a year).
+pub const MAX_TIME_S: f64 = 365.0 * 86_400.0;
+
 impl RawTrack {
     /// On the tank's floor: positions through `plane`, times from the file or, where it gives
     /// none, from the frame numbers at `fps_hz` (given, else the file's own).
@@ -76,11 +84,14 @@ impl RawTrack {
     ) -> Result<Track, TrackError> {
         let fps = fps_hz.or(self.fps_hz);
         if let Some(f) = fps
-            && !(f.is_finite() && f > 0.0)
+            && let Err(allowed) = crate::vision::frame::check_fps(f)
         {
             return Err(TrackError::file(
                 path,
-                format!("a frame rate of {f} frames a second: it must be above 0"),
+                format!(
+                    "a frame rate of {} frames a second: {allowed}",
+                    crate::config::error::number(f)
+                ),
             ));
         }
         let mut frames = Vec::with_capacity(self.frames.len());
@@ -95,11 +106,41 @@ impl RawTrack {
                     ));
                 }
             };
+            if !(time_s.is_finite() && time_s.abs() <= MAX_TIME_S) {
+                return Err(TrackError::file(
+                    path,
+                    format!(
+                        "frame {}: its time is {} s; a frame's time is finite and within a year \
+                         ({MAX_TIME_S} s) of the video's start",
+                        f.frame,
+                        crate::config::error::number(time_s)
+                    ),
+                ));
+            }
             let points_m = f
                 .points
                 .iter()
-                .map(|p| p.map(|p| plane.apply(self.units, p)).transpose())
-                .collect::<Result<Vec<_>, _>>()
+                .zip(&self.point_names)
+                .map(|(p, name)| {
+                    let Some(p) = p else { return Ok(None) };
+                    let m = plane.apply(self.units, *p)?;
+                    let within = |v: f64| v.is_finite() && v.abs() <= MAX_POSITION_M;
+                    if within(m[0]) && within(m[1]) {
+                        Ok(Some(m))
+                    } else {
+                        Err(format!(
+                            "frame {}: point `{name}` at ({}, {}) in the file is ({}, {}) m on \
+                             the floor; a position is finite and within {MAX_POSITION_M} m of \
+                             the floor's origin",
+                            f.frame,
+                            crate::config::error::number(p[0]),
+                            crate::config::error::number(p[1]),
+                            crate::config::error::number(m[0]),
+                            crate::config::error::number(m[1]),
+                        ))
+                    }
+                })
+                .collect::<Result<Vec<_>, String>>()
                 .map_err(|why| TrackError::file(path, why))?;
             frames.push(TrackFrame {
                 frame: f.frame,

@@ -406,12 +406,13 @@ impl App {
         }
     }
 
-    /// The heading prompt: digits, a sign and a point are typed; Enter holds the heading,
-    /// Esc leaves it; anything else is not a number and is ignored.
+    /// The heading prompt: digits, a sign, a point and an exponent are typed (so that what is
+    /// refused is echoed as typed: `1e999`, not `1999`); Enter holds the heading, Esc leaves
+    /// it; anything else is not a number and is ignored.
     fn type_heading(&mut self, mut typed: String, action: Action) -> Vec<Effect> {
         match action {
             Action::TypeChar(c)
-                if (c.is_ascii_digit() || c == '-' || c == '.')
+                if (c.is_ascii_digit() || matches!(c, '-' | '+' | '.' | 'e' | 'E'))
                     && typed.len() < HEADING_CHARACTERS =>
             {
                 typed.push(c);

@@ -172,7 +172,9 @@ async fn run_async(config: TuiConfig) -> anyhow::Result<()> {
     };
     match ending {
         Ending::Failed(e) => Err(e),
-        Ending::Quit | Ending::Signal(_) => Ok(()),
+        Ending::Quit => Ok(()),
+        // Everything is finished; the exit status says a signal ended the session.
+        Ending::Signal(name) => Err(crate::platform::StoppedBySignal { name }.into()),
     }
 }
 

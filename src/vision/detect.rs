@@ -69,6 +69,20 @@ impl TagDetector {
         offset: (usize, usize),
         decimation: f32,
     ) -> Vec<TagSighting> {
+        use super::frame::{MAX_FRAME_PIXELS, MAX_FRAME_SIDE_PX, MIN_FRAME_SIDE_PX};
+        // The C library crashes on a frame under 3 pixels a side and aborts at 32768: a frame
+        // (or a crop at the image's edge) outside the tracked sizes holds no tag it could read.
+        let side_ok = |s: usize| (MIN_FRAME_SIDE_PX..=MAX_FRAME_SIDE_PX).contains(&s);
+        if !side_ok(frame.width)
+            || !side_ok(frame.height)
+            || frame.width * frame.height > MAX_FRAME_PIXELS
+            || frame.pixels.len() != frame.width * frame.height
+        {
+            return vec![];
+        }
+        // The quads are sought in the decimated image: never let it fall under the least side.
+        let smaller_side = frame.width.min(frame.height) as f32;
+        let decimation = decimation.clamp(1.0, (smaller_side / MIN_FRAME_SIDE_PX as f32).max(1.0));
         let Ok(mut image) =
             apriltag::Image::zeros_with_stride(frame.width, frame.height, frame.width)
         else {
@@ -82,7 +96,7 @@ impl TagDetector {
                     .copy_from_slice(&frame.pixels[y * frame.width..(y + 1) * frame.width]);
             }
         }
-        self.detector.set_decimation(decimation.max(1.0));
+        self.detector.set_decimation(decimation);
         let (dx, dy) = (offset.0 as f64, offset.1 as f64);
         self.detector
             .detect(&image)

@@ -73,6 +73,9 @@ impl DryRunFloor {
             let n = (m / (0.98 * metres_per_px) / 16.0).ceil() as usize * 16;
             n.max(least)
         };
+        if floor_m.0 < MIN_FLOOR_SIDE_M || floor_m.1 < MIN_FLOOR_SIDE_M {
+            return Err(DryRunError::FloorTooSmall { floor_m });
+        }
         let image_px = (px(floor_m.0, WIDTH_PX), px(floor_m.1, HEIGHT_PX));
         if image_px.0 > MAX_IMAGE_PX.0 || image_px.1 > MAX_IMAGE_PX.1 {
             return Err(DryRunError::FloorTooLarge { floor_m, image_px });
@@ -137,6 +140,10 @@ pub fn tank_text(floor: &DryRunFloor) -> String {
     )
 }
 
+/// The shortest side of a dry run's walled floor: its four 8 cm corner tags stand 0.12 to 0.2 m
+/// in from the walls, and must not overlap.
+pub const MIN_FLOOR_SIDE_M: f64 = 0.5;
+
 /// The lens's focal length, pixels.
 const FOCAL_PX: f64 = 1875.0;
 
@@ -166,6 +173,14 @@ pub enum DryRunError {
         floor_m: (f64, f64),
         image_px: (usize, usize),
     },
+    #[error(
+        "a {:.2} x {:.2} m floor is too small for the synthetic camera: its corner tags (8 cm, \
+         about 0.15 m in from the walls) would overlap; a dry run's floor is at least \
+         {MIN_FLOOR_SIDE_M} m a side",
+        floor_m.0,
+        floor_m.1
+    )]
+    FloorTooSmall { floor_m: (f64, f64) },
 }
 
 /// The dry run's camera and what it is calibrated to.

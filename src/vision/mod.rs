@@ -14,6 +14,7 @@ pub mod film;
 pub mod floor;
 pub mod frame;
 pub mod homography;
+pub mod image_file;
 pub mod pose;
 pub mod source;
 pub mod speed;

@@ -54,6 +54,11 @@ pub fn read_rows(path: &Path, bytes: &[u8]) -> Result<Vec<Row>, TrackError> {
     Ok(rows)
 }
 
+/// The largest magnitude a number in a tracker's CSV may have: no pixel, centimetre, second or
+/// likelihood comes near it, and arithmetic on it (a homography, a mean of squares) stays
+/// finite. A larger value (`1e308`) is a broken cell.
+pub const MAX_CELL_MAGNITUDE: f64 = 1e9;
+
 /// A number in a cell, or `None` for a missing value (empty, `nan`, `inf`, which the trackers
 /// write for a frame without the point).
 pub fn number_or_gap(
@@ -67,7 +72,16 @@ pub fn number_or_gap(
         return Ok(None);
     }
     match text.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(Some(v)),
+        Ok(v) if v.is_finite() && v.abs() <= MAX_CELL_MAGNITUDE => Ok(Some(v)),
+        Ok(v) if v.is_finite() => Err(TrackError::line(
+            path,
+            row.line,
+            Some(field),
+            format!(
+                "`{text}` is beyond any position, time or score a tracker writes (at most \
+                 {MAX_CELL_MAGNITUDE:e} either way); a missing value is empty, nan or inf"
+            ),
+        )),
         Ok(_) => Ok(None),
         Err(_) => Err(TrackError::line(
             path,

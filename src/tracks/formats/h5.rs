@@ -10,6 +10,8 @@ use std::path::Path;
 pub struct H5<'a> {
     path: &'a Path,
     file: hdf5_pure::File,
+    /// The file's size, against which a dataset's declared size is believed or not.
+    file_bytes: u64,
 }
 
 /// A dataset's values as numbers, and its shape as stored (row-major, as h5py shows it).
@@ -18,12 +20,70 @@ pub struct Array {
     pub values: Vec<f64>,
 }
 
+/// A dataset's shape as h5py shows it: `3, 2, 100`.
+pub fn shape_text(shape: &[usize]) -> String {
+    shape
+        .iter()
+        .map(usize::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// An attribute's numbers (one for a scalar), or what it is instead, in a user's words.
+fn attribute_numbers(v: &AttrValue) -> Result<Vec<f64>, String> {
+    fn all<T: Copy + Into<f64>>(v: &[T]) -> Vec<f64> {
+        v.iter().map(|x| (*x).into()).collect()
+    }
+    Ok(match v {
+        AttrValue::F64(x) => vec![*x],
+        AttrValue::F32(x) => vec![f64::from(*x)],
+        AttrValue::I64(x) => vec![*x as f64],
+        AttrValue::U64(x) => vec![*x as f64],
+        AttrValue::I32(x) => vec![f64::from(*x)],
+        AttrValue::U32(x) => vec![f64::from(*x)],
+        AttrValue::I16(x) => vec![f64::from(*x)],
+        AttrValue::U16(x) => vec![f64::from(*x)],
+        AttrValue::I8(x) => vec![f64::from(*x)],
+        AttrValue::U8(x) => vec![f64::from(*x)],
+        AttrValue::F64Array(v) => v.clone(),
+        AttrValue::F32Array(v) => all(v),
+        AttrValue::I64Array(v) => v.iter().map(|x| *x as f64).collect(),
+        AttrValue::U64Array(v) => v.iter().map(|x| *x as f64).collect(),
+        AttrValue::I32Array(v) => all(v),
+        AttrValue::U32Array(v) => all(v),
+        AttrValue::I16Array(v) => all(v),
+        AttrValue::U16Array(v) => all(v),
+        AttrValue::I8Array(v) => all(v),
+        AttrValue::U8Array(v) => all(v),
+        AttrValue::String(s)
+        | AttrValue::AsciiString(s)
+        | AttrValue::VarLenString(s)
+        | AttrValue::StringSized { value: s, .. }
+        | AttrValue::AsciiStringSized { value: s, .. } => {
+            return Err(format!("the text `{s}`"));
+        }
+        AttrValue::StringArray(v)
+        | AttrValue::AsciiStringArray(v)
+        | AttrValue::VarLenStringArray(v)
+        | AttrValue::VarLenAsciiCharArray(v)
+        | AttrValue::StringArraySized { values: v, .. }
+        | AttrValue::AsciiStringArraySized { values: v, .. } => {
+            return Err(format!("the texts `{}`", v.join("`, `")));
+        }
+        _ => return Err("a value of a type robofish does not read".into()),
+    })
+}
+
 impl<'a> H5<'a> {
     pub fn open(path: &'a Path, bytes: &[u8]) -> Result<Self, TrackError> {
         let file = hdf5_pure::File::from_bytes(bytes.to_vec()).map_err(|e| {
             TrackError::file(path, format!("not an HDF5 file that can be read: {e}"))
         })?;
-        Ok(Self { path, file })
+        Ok(Self {
+            path,
+            file,
+            file_bytes: bytes.len() as u64,
+        })
     }
 
     /// The datasets at the file's root.
@@ -47,6 +107,23 @@ impl<'a> H5<'a> {
         )
     }
 
+    /// How many values dataset `name` declares, checked before a byte is allocated for them:
+    /// a small file can declare 10^9 values (sparse or chunked) that the reader would reserve
+    /// at once.
+    fn believe_declared(&self, ds: &hdf5_pure::Dataset, name: &str) -> Result<u64, TrackError> {
+        let shape = ds
+            .shape()
+            .map_err(|e| TrackError::dataset(self.path, name, e.to_string()))?;
+        let declared = shape
+            .iter()
+            .try_fold(1u64, |n, d| n.checked_mul(*d))
+            .unwrap_or(u64::MAX);
+        let item = ds.element_size().unwrap_or(8);
+        crate::tracks::error::check_declared_values(declared, item, self.file_bytes)
+            .map_err(|why| TrackError::dataset(self.path, name, why))?;
+        Ok(declared)
+    }
+
     /// A numeric dataset.
     pub fn numbers(&self, name: &str, what: &str) -> Result<Array, TrackError> {
         if !self.has(name) {
@@ -60,14 +137,16 @@ impl<'a> H5<'a> {
             .into_iter()
             .map(|d| d as usize)
             .collect();
+        self.believe_declared(&ds, name)?;
         let values = ds.read_f64().map_err(broken)?;
         if values.len() != shape.iter().product::<usize>() {
             return Err(TrackError::dataset(
                 self.path,
                 name,
                 format!(
-                    "{} values for a shape of {shape:?}: the dataset is cut short",
-                    values.len()
+                    "{} values for a shape of ({}): the dataset is cut short",
+                    values.len(),
+                    shape_text(&shape)
                 ),
             ));
         }
@@ -81,7 +160,7 @@ impl<'a> H5<'a> {
         }
         let broken = |e: hdf5_pure::Error| TrackError::dataset(self.path, name, e.to_string());
         let ds = self.file.dataset(name).map_err(broken)?;
-        if ds.shape().map_err(broken)?.iter().product::<u64>() == 0 {
+        if self.believe_declared(&ds, name)? == 0 {
             return Ok(Vec::new());
         }
         ds.read_string().map_err(broken)
@@ -101,25 +180,28 @@ impl<'a> H5<'a> {
         let Some(v) = attrs.get(name) else {
             return Ok(None);
         };
-        let x = match v {
-            AttrValue::F64(x) => *x,
-            AttrValue::F32(x) => f64::from(*x),
-            AttrValue::I64(x) => *x as f64,
-            AttrValue::I32(x) => f64::from(*x),
-            AttrValue::U64(x) => *x as f64,
-            AttrValue::U32(x) => f64::from(*x),
-            AttrValue::I16(x) => f64::from(*x),
-            AttrValue::U16(x) => f64::from(*x),
-            AttrValue::I8(x) => f64::from(*x),
-            AttrValue::U8(x) => f64::from(*x),
-            other => {
-                return Err(TrackError {
-                    path: self.path.to_path_buf(),
-                    place: crate::tracks::error::Place::File,
-                    field: Some(name.to_string()),
-                    why: format!("{other:?} is not a number"),
-                });
+        let blame = |why: String| TrackError {
+            path: self.path.to_path_buf(),
+            place: crate::tracks::error::Place::File,
+            field: Some(name.to_string()),
+            why,
+        };
+        let x = match attribute_numbers(v) {
+            Ok(numbers) if numbers.len() == 1 => numbers[0],
+            Ok(numbers) => {
+                let shown: Vec<String> = numbers
+                    .iter()
+                    .take(4)
+                    .map(|x| crate::config::error::number(*x))
+                    .collect();
+                return Err(blame(format!(
+                    "{} values ({}{}) where one number is expected",
+                    numbers.len(),
+                    shown.join(", "),
+                    if numbers.len() > 4 { ", ..." } else { "" }
+                )));
             }
+            Err(what) => return Err(blame(format!("{what} is not a number"))),
         };
         Ok(Some(x))
     }

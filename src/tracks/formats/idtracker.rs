@@ -95,12 +95,15 @@ fn attributes_fps(path: &Path) -> Result<Option<f64>, TrackError> {
     match value.get("frames_per_second") {
         None => Ok(None),
         Some(v) => match v.as_f64() {
-            Some(f) if f.is_finite() && f > 0.0 => Ok(Some(f)),
+            Some(f) if crate::vision::frame::check_fps(f).is_ok() => Ok(Some(f)),
             _ => Err(TrackError {
                 path: json.clone(),
                 place: crate::tracks::error::Place::File,
                 field: Some("frames_per_second".into()),
-                why: format!("{v}: a frame rate is a number above 0"),
+                why: format!(
+                    "{v}: {}",
+                    crate::vision::frame::check_fps(f64::NAN).unwrap_err()
+                ),
             }),
         },
     }
@@ -125,7 +128,10 @@ pub fn read_h5(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTr
         return Err(TrackError::dataset(
             path,
             "trajectories",
-            format!("shape {s:?}: idtracker.ai's is (frames, animals, 2)"),
+            format!(
+                "shape ({}): idtracker.ai's is (frames, animals, 2)",
+                super::h5::shape_text(s)
+            ),
         ));
     }
     let (n_frames, n_animals) = (s[0], s[1]);
@@ -143,13 +149,13 @@ pub fn read_h5(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTr
         None => h5.number_attribute(Some("trajectories"), "frames_per_second")?,
     };
     if let Some(f) = fps
-        && !(f.is_finite() && f > 0.0)
+        && let Err(allowed) = crate::vision::frame::check_fps(f)
     {
         return Err(TrackError {
             path: path.to_path_buf(),
             place: crate::tracks::error::Place::File,
             field: Some("frames_per_second".into()),
-            why: format!("{f}: a frame rate is a number above 0"),
+            why: format!("{}: {allowed}", crate::config::error::number(f)),
         });
     }
     let frames = (0..n_frames)

@@ -138,11 +138,16 @@ pub fn detect(path: &Path, bytes: &[u8]) -> Result<Format, TrackError> {
             ),
         ));
     }
-    let text = String::from_utf8_lossy(head);
-    let first = text
-        .lines()
-        .find(|l| !l.trim().is_empty() && !l.starts_with('#'))
-        .unwrap_or("");
+    // The first line that is not empty or a comment, however long (a marker CSV of many
+    // points has lines of more than 64 KB).
+    let first_line = bytes
+        .split(|b| *b == b'\n')
+        .take(1000)
+        .map(|l| l.strip_suffix(b"\r").unwrap_or(l))
+        .find(|l| !l.iter().all(u8::is_ascii_whitespace) && !l.starts_with(b"#"))
+        .unwrap_or(b"");
+    let text = String::from_utf8_lossy(first_line);
+    let first: &str = &text;
     let cells: Vec<String> = first.split(',').map(|c| c.trim().to_string()).collect();
     if dlc::looks_like(&cells) {
         return Ok(Format::Dlc);

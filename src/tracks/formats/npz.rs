@@ -51,14 +51,65 @@ pub fn read(
         if !wanted(&name) {
             continue;
         }
-        let mut npy = Vec::with_capacity(entry.size().min(1 << 30) as usize);
-        entry
-            .read_to_end(&mut npy)
-            .map_err(|e| TrackError::dataset(path, &name, format!("it cannot be read: {e}")))?;
+        // Inflated with a bound: the array's header is read first and its declared size
+        // checked, then exactly that much is read (an entry's declared size may lie, and a few
+        // megabytes of deflate can inflate to gigabytes).
+        let npy = read_bounded(&mut entry, bytes.len() as u64)
+            .map_err(|why| TrackError::dataset(path, &name, why))?;
         let values = numbers(&npy).map_err(|why| TrackError::dataset(path, &name, why))?;
         out.insert(name, values);
     }
     Ok(out)
+}
+
+/// Where a `.npy` file's data starts: after its magic, version, header length and header.
+fn data_start(head: &[u8]) -> Result<u64, String> {
+    if head.len() < 10 || &head[..6] != b"\x93NUMPY" {
+        return Err("not a .npy array (no \\x93NUMPY magic)".into());
+    }
+    match head[6] {
+        1 => Ok(10 + u64::from(u16::from_le_bytes([head[8], head[9]]))),
+        2 | 3 if head.len() >= 12 => {
+            Ok(12 + u64::from(u32::from_le_bytes([head[8], head[9], head[10], head[11]])))
+        }
+        v => Err(format!(
+            "a .npy array of format version {v}, which NumPy does not write"
+        )),
+    }
+}
+
+/// A `.npy` entry, its declared size checked against what a track's array can be and against
+/// the archive's size before its data is read, and no more read than it declares.
+fn read_bounded(entry: &mut impl std::io::Read, archive_bytes: u64) -> Result<Vec<u8>, String> {
+    // NumPy's headers are padded to 64 bytes and at most a few hundred long; 64 KB holds any.
+    let mut head = Vec::new();
+    entry
+        .take(64 * 1024)
+        .read_to_end(&mut head)
+        .map_err(|e| format!("it cannot be read: {e}"))?;
+    let start = data_start(&head)?;
+    let file = npyz::NpyFile::new(&head[..]).map_err(|e| format!("not a .npy array: {e}"))?;
+    let values = file
+        .shape()
+        .iter()
+        .try_fold(1u64, |n, d| n.checked_mul(*d))
+        .unwrap_or(u64::MAX);
+    let item = file.dtype().num_bytes().unwrap_or(1).max(1) as u64;
+    crate::tracks::error::check_declared_values(values, item, archive_bytes)?;
+    let total = start + values * item;
+    let mut npy = Vec::with_capacity(total as usize);
+    npy.extend_from_slice(&head);
+    entry
+        .take((total + 1).saturating_sub(head.len() as u64))
+        .read_to_end(&mut npy)
+        .map_err(|e| format!("it cannot be read: {e}"))?;
+    if npy.len() as u64 > total {
+        return Err(format!(
+            "it holds more than its header declares ({values} values of {item} bytes): the \
+             array is damaged, and is not read further"
+        ));
+    }
+    Ok(npy)
 }
 
 /// A one-dimensional numeric `.npy` array as numbers.
@@ -66,8 +117,20 @@ fn numbers(npy: &[u8]) -> Result<Vec<Option<f64>>, String> {
     let file = npyz::NpyFile::new(npy).map_err(|e| format!("not a .npy array: {e}"))?;
     let shape = file.shape().to_vec();
     if shape.len() != 1 {
+        let shown: Vec<String> = shape.iter().map(u64::to_string).collect();
         return Err(format!(
-            "an array of shape {shape:?}: robofish reads one value a frame (one dimension)"
+            "an array of shape ({}): robofish reads one value a frame (one dimension)",
+            shown.join(", ")
+        ));
+    }
+    // Believed only as far as the bytes go: the reader would reserve the declared length.
+    let item_bytes = file.dtype().num_bytes().unwrap_or(1).max(1) as u64;
+    if shape[0].saturating_mul(item_bytes) > npy.len() as u64 {
+        return Err(format!(
+            "its header declares {} values of {item_bytes} bytes, and it holds {} bytes: the \
+             array is cut short or its header is damaged",
+            shape[0],
+            npy.len()
         ));
     }
     let descr = file.dtype().descr();

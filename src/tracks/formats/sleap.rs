@@ -40,8 +40,9 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
             path,
             "tracks",
             format!(
-                "shape {s:?}: SLEAP's is (tracks, 2, nodes, frames) with {n_nodes} nodes \
-                 (node_names)"
+                "shape ({}): SLEAP's is (tracks, 2, nodes, frames) with {n_nodes} nodes \
+                 (node_names)",
+                super::h5::shape_text(s)
             ),
         ));
     };

@@ -146,7 +146,13 @@ fn assemble(fields: &Fields, options: &ReadOptions) -> Result<RawTrack, Blame> {
                 return Err(Blame {
                     row: i,
                     field: "frame".into(),
-                    why: format!("{other:?} is not a frame number"),
+                    why: match other {
+                        Some(v) => format!(
+                            "{} is not a frame number (a whole number)",
+                            crate::config::error::number(v)
+                        ),
+                        None => "it is empty: every row needs its frame number".into(),
+                    },
                 });
             }
         };

@@ -42,9 +42,10 @@ impl ImageFolder {
             path: shown.clone(),
             why,
         };
-        if !(fps.is_finite() && fps > 0.0 && fps <= 10_000.0) {
+        if let Err(why) = crate::vision::frame::check_fps(fps) {
             return Err(fail(format!(
-                "--fps {fps}: a frame rate from above 0 to 10000 a second"
+                "--fps {}: {why}",
+                crate::config::error::number(fps)
             )));
         }
         let entries = std::fs::read_dir(path).map_err(|e| SourceError::Io {
@@ -85,12 +86,8 @@ impl ImageFolder {
         let Some((_, first)) = files.first() else {
             return Err(fail("no PNG or JPEG images in it".into()));
         };
-        let size = image::image_dimensions(first).map_err(|e| {
-            fail(format!(
-                "{}: not an image that can be read: {e}",
-                first.display()
-            ))
-        })?;
+        let size = crate::vision::image_file::dimensions(first)
+            .map_err(|e| fail(format!("{}: {e}", first.display())))?;
         Ok(Self {
             path: path.to_path_buf(),
             fps,
@@ -108,11 +105,9 @@ impl FrameSource for ImageFolder {
         };
         self.next += 1;
         let shown = self.path.display().to_string();
-        let image = image::open(&file).map_err(|e| SourceError::Folder {
-            path: shown.clone(),
-            why: format!("{}: not an image that can be read: {e}", file.display()),
-        })?;
-        let (w, h) = (image.width(), image.height());
+        // The declared size first: a later image too large to decode is refused unread.
+        let declared = crate::vision::image_file::dimensions(&file);
+        let (w, h) = declared.as_ref().copied().unwrap_or(self.size);
         if (w, h) != self.size {
             return Err(SourceError::MixedSizes {
                 path: shown,
@@ -124,14 +119,16 @@ impl FrameSource for ImageFolder {
                 want_h: self.size.1,
             });
         }
+        let mut frame = declared
+            .and_then(|_| crate::vision::image_file::read_grey(&file))
+            .map_err(|why| SourceError::Folder {
+                path: shown.clone(),
+                why: format!("{}: {why}", file.display()),
+            })?;
         let first = self.files[0].0;
-        Ok(Some(Frame {
-            width: w as usize,
-            height: h as usize,
-            pixels: image.to_luma8().into_raw(),
-            time_s: (n - first) as f64 / self.fps,
-            index: n - first,
-        }))
+        frame.time_s = (n - first) as f64 / self.fps;
+        frame.index = n - first;
+        Ok(Some(frame))
     }
 
     fn size_px(&self) -> (usize, usize) {

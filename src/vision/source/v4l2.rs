@@ -78,6 +78,8 @@ impl V4l2Camera {
             .map_err(|e| refuse(format!("{card}: its format cannot be set: {e}")))?;
         let format = capture.format();
         let (width, height) = (format.width() as usize, format.height() as usize);
+        crate::vision::frame::check_frame_size(width as u64, height as u64)
+            .map_err(|why| refuse(format!("{card}: {why}")))?;
         let pixel_format = format.pixel_format();
         let layout = if pixel_format == PixelFormat::MJPG || pixel_format == PixelFormat::JPEG {
             PixelLayout::Mjpeg

@@ -94,11 +94,7 @@ impl VideoFile {
                 last_line(&why)
             }));
         };
-        if width == 0 || height == 0 || width > 16384 || height > 16384 {
-            return Err(not_a_video(format!(
-                "its frames are {width}x{height} px (1 to 16384 a side are read)"
-            )));
-        }
+        crate::vision::frame::check_frame_size(width, height).map_err(not_a_video)?;
         let mut child = Command::new("ffmpeg")
             // The frames as stored: a rotation tag (phones write one) would otherwise turn them
             // and swap the size ffprobe read.
