@@ -1,6 +1,7 @@
 //! `robofish kinematics`' cost against the track's length: an exactly known travelling wave
-//! (five points, 1 mm of noise) of 3 000 and 30 000 frames at 30 fps (100 s and 17 minutes),
-//! and an hour at 60 fps (216 000 frames); the whole-window analysis and the cut into tail
+//! (five points, 1 mm of noise) of 3 000, 10 000 and 30 000 frames at 30 fps (100 s to 17
+//! minutes), and an hour at 60 fps (216 000 frames; `ROBOFISH_BENCH_MAX_FRAMES` leaves out
+//! the longer); the whole-window analysis and the cut into tail
 //! beats each timed three times, the median printed, and the time per frame, which stays flat
 //! when the cost is linear. Not criterion: one sample of the hour is seconds.
 
@@ -65,7 +66,20 @@ fn main() {
         "  {:>8} {:>5} {:>10} {:>12} {:>10} {:>12}  found",
         "frames", "fps", "analyse s", "us a frame", "beats s", "us a frame"
     );
-    for (frames, fps) in [(3_000, 30.0), (30_000, 30.0), (216_000, 60.0)] {
+    // ROBOFISH_BENCH_MAX_FRAMES leaves out the longer tracks (for a slower build to compare).
+    let most: usize = std::env::var("ROBOFISH_BENCH_MAX_FRAMES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(usize::MAX);
+    for (frames, fps) in [
+        (3_000, 30.0),
+        (10_000, 30.0),
+        (30_000, 30.0),
+        (216_000, 60.0),
+    ] {
+        if frames > most {
+            continue;
+        }
         let track = track(frames, fps);
         let options = KinematicsOptions::default();
         let mut found = None;
