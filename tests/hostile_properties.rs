@@ -150,41 +150,79 @@ fn damaged(bytes: &[u8], at: usize, bits: &[u8], keep: f64) -> Vec<u8> {
     out
 }
 
+/// The recording cut after its `n`-th message, with 16 bits (two bytes) flipped at `offset`
+/// into that message: the place in an Arrow message's schema where a flipped type id made
+/// Arrow's decoder panic ("Type <UNKNOWN 243> not supported").
+fn flipped_in_message(bytes: &[u8], starts: &[u64], n: usize, offset: usize) -> Vec<u8> {
+    let start = starts[n] as usize;
+    let end = starts.get(n + 1).map_or(bytes.len(), |e| *e as usize);
+    let mut out = bytes[..end].to_vec();
+    out[start + offset] ^= 0xff;
+    out[start + offset + 1] ^= 0xff;
+    out
+}
+
 #[test]
-fn sixteen_bits_flipped_a_quarter_in_are_corruption_at_a_byte_and_what_comes_before_is_read() {
-    // Cause 12: such a file panicked inside arrow (an offset past a buffer's end) in inspect
-    // and profile from-rrd. Every flip of 16 bits in a window a quarter of the way in.
+fn sixteen_bits_flipped_in_a_messages_schema_are_corruption_at_its_byte_and_never_a_panic() {
+    // Cause 12: such a file panicked inside Arrow in inspect and profile from-rrd. Every
+    // two-byte flip in the first 700 bytes of four Arrow messages, each read in-process (the
+    // reader under every command), and the ones a decoder panicked on through the binary.
     let bytes = run_recording();
-    let dir = dir().join("quarter");
+    let starts = robofish::recording::framing::message_offsets(
+        &mut std::io::Cursor::new(bytes),
+        bytes.len() as u64,
+    )
+    .unwrap();
+    let dir = dir().join("schema-flips");
     std::fs::create_dir_all(&dir).unwrap();
-    let quarter = bytes.len() / 4;
-    let mut corrupt_seen = 0;
-    for shift in 0..40 {
-        let at = quarter + shift * 97;
-        let bits: Vec<u8> = (0..16).map(|i| (i * 3 + shift) as u8).collect();
-        let file = dir.join(format!("flip-{shift}.rrd"));
-        std::fs::write(&file, damaged(bytes, at, &bits, 1.0)).unwrap();
-        let o = robofish_in(&dir, &["inspect", file.to_str().unwrap()]);
-        ended_cleanly(&o, &format!("inspect flip {shift}"));
-        let text = output_text(&o);
-        if text.contains("CORRUPTED") {
-            corrupt_seen += 1;
-            assert!(text.contains("corrupted at byte"), "{text}");
+    let file = dir.join("flipped.rrd");
+    let mut contained = vec![];
+    for n in 4..8 {
+        let size = (starts[n + 1] - starts[n]) as usize;
+        for offset in 16..size.min(700) - 1 {
+            std::fs::write(&file, flipped_in_message(bytes, &starts, n, offset)).unwrap();
+            let read = std::panic::catch_unwind(|| {
+                robofish::recording::reader::RecordingData::read(&file)
+            });
+            let Ok(read) = read else {
+                panic!("the reader panicked on message {n} flipped at {offset}");
+            };
+            if let Ok(data) = read
+                && let Some(robofish::recording::framing::Damage::Corrupt { offset: at, detail }) =
+                    &data.damage
+                && detail.contains("the decoder failed on it")
+            {
+                assert_eq!(*at, starts[n], "the damage is named at its message's byte");
+                contained.push((n, offset));
+            }
         }
-        let o = robofish_in(
-            &dir,
-            &[
-                "profile",
-                "from-rrd",
-                file.to_str().unwrap(),
-                "-o",
-                "p.toml",
-                "--force",
-            ],
-        );
-        ended_cleanly(&o, &format!("from-rrd flip {shift}"));
     }
-    assert!(corrupt_seen > 0, "the flips were seen as corruption");
+    assert!(
+        !contained.is_empty(),
+        "some flips made a decoder panic, and were contained"
+    );
+    for &(n, offset) in contained.iter().take(3) {
+        std::fs::write(
+            dir.join("run.rrd"),
+            flipped_in_message(bytes, &starts, n, offset),
+        )
+        .unwrap();
+        let o = robofish_in(&dir, &["inspect", "run.rrd"]);
+        ended_cleanly(&o, "inspect");
+        let text = output_text(&o);
+        assert!(
+            text.contains("CORRUPTED")
+                && text.contains(&format!("corrupted at byte {}", starts[n])),
+            "{text}"
+        );
+        for args in [
+            &["profile", "from-rrd", "run.rrd", "-o", "p.toml", "--force"][..],
+            &["kinematics", "run.rrd"],
+            &["identify", "run.rrd", "--out", "fit"],
+        ] {
+            ended_cleanly(&robofish_in(&dir, args), &format!("{args:?}"));
+        }
+    }
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -298,6 +298,37 @@ fn bad_flags_are_refused_with_what_is_allowed() {
     );
 }
 
+#[test]
+fn the_batch_and_the_live_step_judge_the_servo_rate_alike() {
+    // The commanded rate read off samples 2 pi f dt apart was lower at the batch step than at
+    // the live one, and a gait on the servo's edge failed the re-check by that hair.
+    let fish = FishFile::prototype().fish;
+    for (f, a, l) in [
+        (1.0, 0.1, 1.0),
+        (1.5, 0.2, 1.5),
+        (2.0, 0.15, 1.2),
+        (2.5, 0.1, 2.0),
+    ] {
+        let settings = robofish::model::SwimSettings {
+            frequency_hz: f,
+            tail_amplitude_bl: a,
+            wavelength_m: l,
+            ..robofish::model::SwimSettings::defaults(&fish)
+        };
+        let ratio = |dt: Option<f64>| {
+            evaluate(&fish, settings, dt)
+                .figures
+                .expect("swims")
+                .command_rate_ratio
+        };
+        let (batch, live) = (ratio(None), ratio(Some(1e-3)));
+        assert!(
+            (batch - live).abs() <= 1e-9 * live,
+            "{f} Hz {a} BL {l} m: {batch} at the batch step, {live} at the live one"
+        );
+    }
+}
+
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig { cases: 10, .. proptest::prelude::ProptestConfig::default() })]
 
