@@ -330,6 +330,28 @@ fn no_command_writes_over_a_file_it_reads_by_any_name_even_with_force() {
         ],
     );
     refused(&o, "optimize onto its fish", "which this command reads");
+    // A fit whose results would land on a run it fits (its report.json, its identify.rrd).
+    std::fs::write(out.join("identify.rrd"), b"a run").unwrap();
+    let o = robofish_in(
+        &dir,
+        &["identify", "opt/identify.rrd", "--out", "opt", "--force"],
+    );
+    refused(&o, "identify onto its run", "which this command reads");
+    assert_eq!(std::fs::read(out.join("identify.rrd")).unwrap(), b"a run");
+    // A study whose fish file is named as one of its results.
+    std::fs::copy(&fish[0], out.join("summary.txt")).unwrap();
+    let o = robofish_in(
+        &dir,
+        &[
+            "study",
+            "--fish",
+            "opt/summary.txt",
+            "--out",
+            "opt",
+            "--force",
+        ],
+    );
+    refused(&o, "study onto its fish", "which this command reads");
     // Two outputs on one file: refused before either is written.
     let o = robofish_in(
         &dir,

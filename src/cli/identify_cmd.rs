@@ -131,6 +131,19 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
             .into());
         }
     }
+    let out_dir = args.out.clone().unwrap_or_else(|| {
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs() as i64);
+        PathBuf::from("logs").join(format!("identify-{}", utc_stamp(now)))
+    });
+    // No result may land on a run it reads (`--out` the runs' own folder is fine): checked
+    // before a run is read.
+    super::file_roles::FileRoles::new()
+        .reads_all("RUN", args.runs.iter().map(PathBuf::as_path))
+        .reads_all("--hold-out", args.hold_out.iter().map(PathBuf::as_path))
+        .writes_in("--out", &out_dir, &RESULT_FILES)
+        .check_against_inputs()?;
     let read = |paths: &[PathBuf]| -> anyhow::Result<Vec<RunData>> {
         paths
             .iter()
@@ -155,18 +168,6 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
             .into());
         }
     }
-    let out_dir = args.out.clone().unwrap_or_else(|| {
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs() as i64);
-        PathBuf::from("logs").join(format!("identify-{}", utc_stamp(now)))
-    });
-    // No result may land on a run it reads (`--out` the runs' own folder is fine).
-    super::file_roles::FileRoles::new()
-        .reads_all("RUN", args.runs.iter().map(PathBuf::as_path))
-        .reads_all("--hold-out", args.hold_out.iter().map(PathBuf::as_path))
-        .writes_in("--out", &out_dir, &RESULT_FILES)
-        .check_against_inputs()?;
     super::output_dir::prepare("--out", &out_dir, &RESULT_FILES, args.force)?;
     let nominal = Candidate {
         fish: first.fish.clone(),
