@@ -106,6 +106,31 @@ fn a_goal_three_metres_away_is_reached_within_half_a_body_length() {
     let miss = (at - Vec2::new(goal[0], goal[1])).norm();
     println!("goal 3 m away: reached after {arrived:.1} s, {miss:.3} m from it");
     assert!(miss <= 0.5 * body_length_m() + 0.05, "{miss} m");
+    // Arrived, the tail stops and the steering is centred: the fish glides to a stop instead
+    // of circling on the last steering it had (on this fish's low tangential drag, a glide of
+    // metres: the fence keeps it off the walls meanwhile).
+    let after: Vec<_> = o
+        .samples
+        .iter()
+        .filter(|s| s.time_s >= arrived + 0.1)
+        .collect();
+    assert!(
+        after
+            .iter()
+            .all(|s| s.amplitude_scale == 0.0 && s.bias_command_rad == 0.0)
+    );
+    let last = after.last().unwrap();
+    let drift = (last.head_m - Vec2::new(goal[0], goal[1])).norm();
+    println!(
+        "  then {:.1} s later: {:.3} m/s, {drift:.2} m from the goal",
+        last.time_s - arrived,
+        last.speed_m_s
+    );
+    assert!(
+        last.speed_m_s < 0.02,
+        "still swimming at {} m/s",
+        last.speed_m_s
+    );
 }
 
 #[test]

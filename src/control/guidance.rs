@@ -62,8 +62,15 @@ pub enum Mode {
     },
     /// The geofence stopped the tail (E-STOP).
     Fenced,
-    /// The route's last waypoint was reached: the steering is the operator's again.
+    /// The route's last waypoint was reached: the tail stops, the steering is centred, and the
+    /// fence still keeps the gliding fish off the walls, until the operator takes over.
     Arrived,
+}
+
+/// An angle in whole degrees as an operator reads it: `-0` is `0`.
+pub fn whole_degrees(angle_rad: f64) -> String {
+    let d = angle_rad.to_degrees().round();
+    format!("{}", if d == 0.0 { 0.0 } else { d })
 }
 
 impl Mode {
@@ -71,7 +78,7 @@ impl Mode {
         match self {
             Mode::Manual => "MANUAL".into(),
             Mode::HeadingHold { heading_rad } => {
-                format!("HOLD {:.0} deg", heading_rad.to_degrees())
+                format!("HOLD {} deg", whole_degrees(*heading_rad))
             }
             Mode::Route { waypoints, next } => format!("ROUTE {}/{}", next + 1, waypoints.len()),
             Mode::Lost { .. } => "TRACKING LOST".into(),
@@ -328,6 +335,14 @@ impl Guidance {
                         target[0], target[1], distance
                     ));
                     self.mode = Mode::Arrived;
+                    out.events.push(format!(
+                        "arrived: the tail stops and the steering is centred{}",
+                        if self.fence.is_some() {
+                            "; the fence keeps the gliding fish off the walls"
+                        } else {
+                            ""
+                        }
+                    ));
                     None
                 } else {
                     let to = Vec2::new(target[0], target[1]) - last.head_m;
@@ -336,6 +351,11 @@ impl Guidance {
             }
             _ => None,
         };
+        // Arrived: the fish stops where it is, not circling on the last steering it had.
+        if matches!(self.mode, Mode::Arrived) {
+            out.amplitude_scale = 0.0;
+            out.bias_command_rad = Some(0.0);
+        }
         if let Some(set) = set {
             let error = wrap_angle(set - heading);
             let b = self.gains.max_bias_rad;
@@ -346,7 +366,7 @@ impl Guidance {
         // The fence, in the automatic modes: in the operator's own the operator steers, and
         // answers for the walls (the operator's keys always win).
         if let Some(fence) = &self.fence
-            && self.mode.automatic()
+            && (self.mode.automatic() || matches!(self.mode, Mode::Arrived))
         {
             // The fish now: the last pose's own heading (the beat's average lags a turn by half
             // a beat), carried on by the speed over the pose's age.
@@ -410,5 +430,24 @@ impl Guidance {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn whole_degrees_never_shows_minus_zero() {
+        assert_eq!(whole_degrees(-0.004), "0");
+        assert_eq!(whole_degrees(0.0), "0");
+        assert_eq!(whole_degrees(-1f64.to_radians()), "-1");
+        assert_eq!(
+            Mode::HeadingHold {
+                heading_rad: -0.3f64.to_radians()
+            }
+            .label(),
+            "HOLD 0 deg"
+        );
     }
 }

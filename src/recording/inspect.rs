@@ -24,6 +24,20 @@ pub struct ParamChange {
     pub to: f64,
 }
 
+/// The closed loop's steering, as one entry: the loop commands the steering every few ticks,
+/// and listed one by one its commands would bury the operator's own changes.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct LoopSteering {
+    /// The loop's steering commands in the recording.
+    pub changes: usize,
+    /// The first and the last (s).
+    pub from_s: f64,
+    pub to_s: f64,
+    /// The steering it commanded, degrees, at the least and the most.
+    pub min_deg: f64,
+    pub max_deg: f64,
+}
+
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct SpeedStats {
     pub mean_m_s: f64,
@@ -44,7 +58,10 @@ pub struct Inspection {
     /// Control ticks between the first and the last recorded that are not in the file (records
     /// a real-time loop dropped because the writer fell behind).
     pub missing_ticks: u64,
+    /// The operator's (and a profile's) parameter changes.
     pub parameter_changes: Vec<ParamChange>,
+    /// The closed loop's steering, grouped, if the loop steered.
+    pub loop_steering: Option<LoopSteering>,
     pub events: Vec<(f64, String)>,
     pub speed: Option<SpeedStats>,
     pub dropped_records: u64,
@@ -150,6 +167,27 @@ impl Inspection {
             }
         }
         parameter_changes.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        // The steering the closed loop commanded (while it said it steers), grouped.
+        let steers = data.scalars(entities::LOOP_STEERS, TIMELINE_TIME);
+        let loop_steered = |t_s: f64| {
+            let at = steers.partition_point(|(t, _)| seconds(*t) <= t_s);
+            at > 0 && steers[at - 1].1 > 0.5
+        };
+        let steering_key = crate::model::Param::Steering.key();
+        let (by_loop, by_operator): (Vec<ParamChange>, Vec<ParamChange>) = parameter_changes
+            .into_iter()
+            .partition(|c| c.key == steering_key && loop_steered(c.time_s));
+        let parameter_changes = by_operator;
+        let loop_steering = (!by_loop.is_empty()).then(|| LoopSteering {
+            changes: by_loop.len(),
+            from_s: by_loop[0].time_s,
+            to_s: by_loop[by_loop.len() - 1].time_s,
+            min_deg: by_loop.iter().map(|c| c.to).fold(f64::INFINITY, f64::min),
+            max_deg: by_loop
+                .iter()
+                .map(|c| c.to)
+                .fold(f64::NEG_INFINITY, f64::max),
+        });
         let events: Vec<(f64, String)> = data
             .text_log(entities::EVENTS, TIMELINE_TIME)
             .into_iter()
@@ -183,6 +221,7 @@ impl Inspection {
             ticks,
             missing_ticks,
             parameter_changes,
+            loop_steering,
             events,
             speed,
             dropped_records,
@@ -275,11 +314,36 @@ impl Inspection {
             "\n  parameter changes ({}):",
             self.parameter_changes.len()
         );
+        // Four decimals say every step the keys make (0.005 BL, 0.05 Hz).
+        let value = |v: f64| {
+            let text = format!("{v:.4}");
+            let text = text.trim_end_matches('0').trim_end_matches('.');
+            if text == "-0" {
+                "0".to_string()
+            } else {
+                text.to_string()
+            }
+        };
         for c in &self.parameter_changes {
             let _ = writeln!(
                 o,
                 "    {:9.2} s  {:<18} {} -> {}",
-                c.time_s, c.key, c.from, c.to
+                c.time_s,
+                c.key,
+                value(c.from),
+                value(c.to)
+            );
+        }
+        if let Some(l) = &self.loop_steering {
+            let _ = writeln!(
+                o,
+                "  the closed loop's steering: {} commands from {:.2} to {:.2} s, between {} \
+                 and {} deg",
+                l.changes,
+                l.from_s,
+                l.to_s,
+                value(l.min_deg),
+                value(l.max_deg)
             );
         }
         let _ = writeln!(o, "\n  events ({}):", self.events.len());

@@ -254,7 +254,8 @@ impl LiveGuidance {
         let mut out = GuidanceTick::default();
         let fix = self.pending.take();
         let automatic = !matches!(self.mode(), Mode::Manual | Mode::Arrived);
-        if !automatic && self.guidance.fence.is_none() {
+        // Arrived, the loop still stops the tail, centres the steering and keeps the fence.
+        if matches!(self.mode(), Mode::Manual) && self.guidance.fence.is_none() {
             // Nothing to steer and no fence to keep: the poses still go in, for the speed and
             // the heading filter.
             if let Some(f) = fix {
@@ -273,9 +274,10 @@ impl LiveGuidance {
         }
         if let Some(b) = g.bias_command_rad {
             let deg = b.to_degrees();
+            // Centred is centred: a last step under the resolution is sent too.
             if self
                 .last_sent_deg
-                .is_none_or(|last| (last - deg).abs() > 0.05)
+                .is_none_or(|last| (last - deg).abs() > 0.05 || (deg == 0.0 && last != 0.0))
             {
                 out.commands.push(OperatorCommand::Guide {
                     param: Param::Steering,
@@ -297,6 +299,14 @@ impl LiveGuidance {
                         value: want,
                     });
                 }
+            }
+            // Arrived: the tail stops (ramped, as every amplitude change is).
+            Mode::Arrived if snapshot.target.tail_amplitude_bl > 0.0 => {
+                self.amplitude_before_loss_bl = None;
+                out.commands.push(OperatorCommand::Guide {
+                    param: Param::Amplitude,
+                    value: 0.0,
+                });
             }
             Mode::HeadingHold { .. } | Mode::Route { .. } => {
                 if let Some(base) = self.amplitude_before_loss_bl.take() {

@@ -196,10 +196,12 @@ fn loop_segment(g: &super::guidance_state::LiveGuidance) -> Option<Segment> {
     let label = mode.label();
     let full = match mode {
         Mode::Manual => return None,
-        Mode::HeadingHold { .. } | Mode::Route { .. } => {
+        // The hold's label names its heading already; a route's says where it heads now.
+        Mode::HeadingHold { .. } => format!(" LOOP {label} ").black().on_cyan().bold(),
+        Mode::Route { .. } => {
             let set = g
                 .set_heading_rad()
-                .map(|h| format!(" to {:.0} deg", h.to_degrees()))
+                .map(|h| format!(" to {} deg", crate::control::guidance::whole_degrees(h)))
                 .unwrap_or_default();
             format!(" LOOP {label}{set} ").black().on_cyan().bold()
         }
@@ -208,7 +210,8 @@ fn loop_segment(g: &super::guidance_state::LiveGuidance) -> Option<Segment> {
     };
     Some(Segment {
         priority: 1,
-        short: Some(vec![format!(" {label} ").black().on_cyan()]),
+        // Shortened, it still says the loop steers.
+        short: Some(vec![format!(" LOOP {label} ").black().on_cyan()]),
         full: vec![full],
         essential: true,
     })

@@ -90,11 +90,18 @@ fn draw_params(frame: &mut Frame, app: &App, area: Rect) {
             } else {
                 String::new()
             };
+            // Only the loop's fence turns past the operator's limit: say so beside it.
+            let beyond = if target < lo - 1e-9 || target > hi + 1e-9 {
+                " the fence's turn"
+            } else {
+                ""
+            };
             lines.push(Line::from(vec![
                 format!("{:<15}", p.name()).into(),
                 format!("{target:>7.3} {:<3}", p.unit()).bold(),
                 format!(" [{lo}, {hi}]").dark_gray(),
                 ramp.yellow(),
+                beyond.yellow(),
             ]));
         }
         lines.push(Line::from(vec![
