@@ -781,6 +781,40 @@ with h5py.File('array_fps.h5', 'w') as f:
         "{}",
         stderr(&o)
     );
+    // A marker CSV of many points, its lines longer than 64 KB, is still recognised.
+    let wide: String = (0..90)
+        .map(|f| {
+            (0..4000)
+                .map(|p| {
+                    format!(
+                        "{:.3},{:.3}",
+                        1000.0 + p as f64 + f as f64,
+                        500.0 + p as f64
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(",")
+                + "\n"
+        })
+        .collect();
+    assert!(wide.lines().next().unwrap().len() > 64 * 1024);
+    std::fs::write(dir.join("wide.csv"), wide).unwrap();
+    let o = robofish_in(
+        &dir,
+        &[
+            "track",
+            "import",
+            "wide.csv",
+            "--scale",
+            "0.001",
+            "--fps",
+            "30",
+            "--out",
+            "wide-out.csv",
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    assert!(output_text(&o).contains("(markers)"), "{}", output_text(&o));
     // A one-frame track says so in words.
     std::fs::write(
         dir.join("one.csv"),

@@ -88,6 +88,13 @@ fn a_typed_heading_is_held_and_a_wrong_one_is_refused_in_the_prompt() {
     for _ in 0..4 {
         h.key(KeyCode::Backspace, KeyModifiers::NONE);
     }
+    // An exponent is echoed as typed when it is refused, not with its `e` dropped.
+    type_text(&mut h, "1e999");
+    h.key(KeyCode::Enter, KeyModifiers::NONE);
+    assert!(logged(&h, "heading '1e999': type degrees from -360 to 360"));
+    for _ in 0..5 {
+        h.key(KeyCode::Backspace, KeyModifiers::NONE);
+    }
     type_text(&mut h, "-90");
     let effects = h.key(KeyCode::Enter, KeyModifiers::NONE);
     assert_eq!(h.app.mode, Mode::Normal);

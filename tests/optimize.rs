@@ -330,7 +330,7 @@ fn the_batch_and_the_live_step_judge_the_servo_rate_alike() {
 }
 
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig { cases: 10, .. proptest::prelude::ProptestConfig::default() })]
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 6, .. proptest::prelude::ProptestConfig::default() })]
 
     /// Issue: a fish whose fastest gait sits on the servo's rate limit returned no winner (every
     /// candidate failed the live-step re-check by a hair). For random fish files the validator

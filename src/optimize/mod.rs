@@ -391,3 +391,41 @@ fn grid_best(spec: &OptimizeSpec, winners: &[Winner]) -> Vec<GridBest> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::FishFile;
+
+    #[test]
+    fn a_winner_short_of_the_speed_asked_is_moved_up_its_frequency_until_it_passes() {
+        // The batch step's best for "cheapest at U", a hair too slow at the live step: moved
+        // up its TBF, in 0.5 % steps, to the first that swims U.
+        let file = FishFile::prototype();
+        let spec = OptimizeSpec {
+            space: SearchSpace::from_limits(&file.limits),
+            fish: file.fish.clone(),
+            objective: Objective::Cot { speed_m_s: 0.3 },
+            constraints: Constraints::Servo,
+            budget: 20,
+            seed: 1,
+            live_dt_s: file.dt_s,
+        };
+        let settings = crate::model::SwimSettings::defaults(&file.fish);
+        let here = evaluate::evaluate(&spec.fish, settings, Some(spec.live_dt_s));
+        let speed = here.figures.unwrap().speed_m_s;
+        // Asked 1 % faster than it swims.
+        let goal = Goal::Cheapest {
+            speed_m_s: speed * 1.01,
+        };
+        assert!(!search::acceptable(goal, &here, spec.constraints));
+        let (moved, why) = spec.moved_to_pass(goal, &here).expect("moved");
+        assert!(search::acceptable(goal, &moved, spec.constraints));
+        let f = moved.settings.frequency_hz;
+        assert!(
+            f > settings.frequency_hz && f < settings.frequency_hz * 1.05,
+            "{f} Hz"
+        );
+        assert!(why.contains("its TBF moved from 1.000"), "{why}");
+    }
+}
