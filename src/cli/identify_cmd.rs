@@ -7,7 +7,6 @@ use crate::config::FishFile;
 use crate::identify::coefficients::{Candidate, Coefficient, DEFAULT_FIT};
 use crate::identify::report::{self, Report};
 use crate::identify::{FitSettings, RunData, fit, held_out, plan, shooting, uncertainty};
-use crate::recording::writer::utc_stamp;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -131,12 +130,7 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
             .into());
         }
     }
-    let out_dir = args.out.clone().unwrap_or_else(|| {
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs() as i64);
-        PathBuf::from("logs").join(format!("identify-{}", utc_stamp(now)))
-    });
+    let out_dir = super::output_dir::given_or_dated(args.out.as_deref(), "identify");
     // No result may land on a run it reads (`--out` the runs' own folder is fine): checked
     // before a run is read.
     super::file_roles::FileRoles::new()

@@ -6,7 +6,6 @@ use crate::optimize::{
     Constraints, Evaluated, Objective, OptimizeError, OptimizeOutcome, OptimizeSpec, SearchSpace,
     optimize, output,
 };
-use crate::recording::writer::utc_stamp;
 use clap::{Args, ValueEnum};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -94,18 +93,15 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
         seed: args.seed,
         live_dt_s: file.dt_s,
     };
-    let out = args.out.clone().unwrap_or_else(|| {
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs() as i64);
-        PathBuf::from("logs").join(format!("optimize-{}", utc_stamp(now)))
-    });
+    let out = super::output_dir::given_or_dated(args.out.as_deref(), "optimize");
     // Before the search: an unusable folder is found now, not after minutes of work.
-    super::file_roles::FileRoles::new()
-        .reads_if("--fish", args.fish.as_deref())
-        .writes_in("--out", &out, &output::FILE_NAMES)
-        .check_against_inputs()?;
-    super::output_dir::prepare("--out", &out, &output::FILE_NAMES, args.force)?;
+    super::output_dir::prepare_reading(
+        "--out",
+        &out,
+        &output::FILE_NAMES,
+        args.force,
+        super::file_roles::FileRoles::new().reads_if("--fish", args.fish.as_deref()),
+    )?;
     let bar = indicatif::ProgressBar::new(args.budget as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(

@@ -3,7 +3,34 @@
 //! search. An earlier run's files there are never replaced without `--force`.
 
 use super::UsageError;
-use std::path::Path;
+use super::file_roles::FileRoles;
+use std::path::{Path, PathBuf};
+
+/// `--out` as given, or `logs/KIND-YYYYmmdd-HHMMSS` (UTC) when it is not.
+pub fn given_or_dated(out: Option<&Path>, kind: &str) -> PathBuf {
+    out.map(Path::to_path_buf).unwrap_or_else(|| {
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs() as i64);
+        PathBuf::from("logs").join(format!(
+            "{kind}-{}",
+            crate::recording::writer::utc_stamp(now)
+        ))
+    })
+}
+
+/// [`prepare`], after checking that none of the results would land on a file the command
+/// reads (`reads`: its fish file, its runs).
+pub fn prepare_reading(
+    flag: &str,
+    dir: &Path,
+    names: &[&str],
+    force: bool,
+    reads: FileRoles,
+) -> Result<(), UsageError> {
+    reads.writes_in(flag, dir, names).check_against_inputs()?;
+    prepare(flag, dir, names, force)
+}
 
 /// Makes `dir` (given with `flag`) ready for files named `names`: it is, or can be made, a
 /// directory robofish can write in, and none of those files is there, unless `force`; even

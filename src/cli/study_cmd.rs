@@ -1,7 +1,6 @@
 //! `robofish study`: the paper's parameter studies on the simulator.
 
 use super::output::{out, outln};
-use crate::recording::writer::utc_stamp;
 use crate::study::{Grid, StudyName, claims, output, run_studies};
 use clap::Args;
 use std::path::PathBuf;
@@ -39,18 +38,15 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     } else {
         Grid::full()
     };
-    let out = args.out.clone().unwrap_or_else(|| {
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs() as i64);
-        PathBuf::from("logs").join(format!("study-{}", utc_stamp(now)))
-    });
+    let out = super::output_dir::given_or_dated(args.out.as_deref(), "study");
     // Before the studies: an unusable folder is found now, not after the runs.
-    super::file_roles::FileRoles::new()
-        .reads_if("--fish", args.fish.as_deref())
-        .writes_in("--out", &out, &output::FIXED_FILE_NAMES)
-        .check_against_inputs()?;
-    super::output_dir::prepare("--out", &out, &output::FIXED_FILE_NAMES, args.force)?;
+    super::output_dir::prepare_reading(
+        "--out",
+        &out,
+        &output::FIXED_FILE_NAMES,
+        args.force,
+        super::file_roles::FileRoles::new().reads_if("--fish", args.fish.as_deref()),
+    )?;
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{spinner} {bar:40} {pos} runs  {elapsed_precise}")
