@@ -46,6 +46,15 @@ fn resolved(path: &Path) -> PathBuf {
         .join(name)
 }
 
+/// Whether two paths name one file: the same device and inode if both exist, else the same
+/// resolved place.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (identity(a), identity(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => resolved(a) == resolved(b),
+    }
+}
+
 impl FileRoles {
     pub fn new() -> Self {
         Self::default()

@@ -121,7 +121,7 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
         .into());
     }
     for h in &args.hold_out {
-        if args.runs.iter().any(|r| same_file(r, h)) {
+        if args.runs.iter().any(|r| super::file_roles::same_file(r, h)) {
             return Err(UsageError(format!(
                 "--hold-out {}: it is also a run to fit; a run held out must be one the fit \
                  does not see",
@@ -263,13 +263,6 @@ fn write_recording(
         anyhow::bail!("cannot write {}: {e}", path.display());
     }
     Ok(())
-}
-
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => a == b,
-    }
 }
 
 fn plan_cmd(args: PlanArgs) -> anyhow::Result<()> {
