@@ -276,6 +276,37 @@ fn a_steady_run_filmed_after_its_start_is_ambiguous_and_a_mirrored_track_is_name
 }
 
 #[test]
+fn a_video_of_the_whole_run_to_its_last_tick_is_aligned() {
+    // Any video of a whole run starts before its first tick and ends after its last: the
+    // run's samples end inside the track, and the alignment must use what they cover.
+    let dir = common::temp_dir("track-whole-run");
+    let rrd = dir.join("run.rrd");
+    let duration_s = 16.0;
+    let truth = swim(&rrd, &[(0.0, 1.0), (6.0, 1.6), (11.0, 1.2)], duration_s);
+    for (seed, offset_s, span) in [
+        (11, 0.0, (0.0, duration_s)),
+        (12, -0.6137, (0.0, duration_s + 1.0)),
+        (13, 0.2519, (0.3, duration_s)),
+    ] {
+        let csv = dir.join(format!("whole-{seed}.csv"));
+        film(&truth, &csv, 30.0, offset_s, 0.0, span, 1e-3, seed, false);
+        let out = import_to(&csv, &rrd, &[]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "offset {offset_s}, run time {span:?}: {stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (offset, sigma, _, _) = reported_offset(&stdout);
+        assert!(
+            (offset - offset_s).abs() <= 0.005
+                && (offset - offset_s).abs() <= 3.0 * sigma.max(5e-4),
+            "offset {offset} ± {sigma} s found, {offset_s} s hidden:\n{stdout}"
+        );
+    }
+}
+
+#[test]
 fn what_cannot_be_aligned_is_refused_naming_the_file_and_the_flag() {
     let dir = common::temp_dir("track-align-refusals");
     let rrd = dir.join("run.rrd");

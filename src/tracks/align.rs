@@ -184,12 +184,16 @@ const GRID_S: f64 = 0.02;
 const MAX_BRIDGE_S: f64 = 0.2;
 
 /// `samples` (in time order) on a grid from `t0` with step `dt`, linear between samples less
-/// than [`MAX_BRIDGE_S`] apart, `NaN` elsewhere.
+/// than [`MAX_BRIDGE_S`] apart, `NaN` elsewhere. A grid time within a nanosecond of the last
+/// sample is that sample: `t0 + i dt` lands a rounding error past a run's last tick, which a
+/// track filmed to the run's end reaches.
 fn on_grid(samples: &[(f64, f64)], t0: f64, dt: f64, len: usize) -> Vec<f64> {
     let mut out = vec![f64::NAN; len];
     let mut j = 0;
+    let last_s = samples.last().map_or(f64::NAN, |s| s.0);
     for (i, v) in out.iter_mut().enumerate() {
         let t = t0 + i as f64 * dt;
+        let t = if (t - last_s).abs() < 1e-9 { last_s } else { t };
         while j + 1 < samples.len() && samples[j + 1].0 < t {
             j += 1;
         }
@@ -238,16 +242,23 @@ fn correlation_at(x: &[f64], y: &[f64], lag: isize) -> (f64, usize) {
 }
 
 /// The run's signal and its time derivative at `t`, by Catmull-Rom between its samples
-/// (uniformly spaced at `dt` from `t0`); `None` outside them.
+/// (uniformly spaced at `dt` from `t0`); `None` outside them, at a time that is not a number,
+/// and where any of the four samples is unknown (a gap in the run's log, or its end).
 fn interpolate(values: &[f64], t0: f64, dt: f64, t: f64) -> Option<(f64, f64)> {
     let u = (t - t0) / dt;
+    if !u.is_finite() {
+        return None;
+    }
     let i = u.floor();
-    if i < 1.0 || i as usize + 2 >= values.len() {
+    if i < 1.0 || i + 2.0 >= values.len() as f64 {
         return None;
     }
     let i = i as usize;
     let s = u - i as f64;
     let (p0, p1, p2, p3) = (values[i - 1], values[i], values[i + 1], values[i + 2]);
+    if !(p0.is_finite() && p1.is_finite() && p2.is_finite() && p3.is_finite()) {
+        return None;
+    }
     let a = -0.5 * p0 + 1.5 * p1 - 1.5 * p2 + 0.5 * p3;
     let b = p0 - 2.5 * p1 + 2.0 * p2 - 0.5 * p3;
     let c = -0.5 * p0 + 0.5 * p2;
@@ -430,7 +441,11 @@ fn refine(
             normal += j * j.transpose();
             rhs += j * *r;
         }
-        let Some(step) = normal.lu().solve(&rhs) else {
+        let Some(step) = normal
+            .lu()
+            .solve(&rhs)
+            .filter(|s| s.iter().all(|v| v.is_finite()))
+        else {
             return Err(AlignError::NotEnough(
                 "the fit of the offset is singular: the tail angle hardly varies".into(),
             ));
@@ -526,6 +541,7 @@ fn steering_check(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tracks::TrackFrame;
 
     #[test]
     fn catmull_rom_is_exact_on_a_quadratic() {
@@ -537,6 +553,73 @@ mod tests {
         let slope = -2.6 * 0.537 + 2.0;
         assert!((s - slope).abs() < 1e-9, "{s} against {slope}");
         assert!(interpolate(&values, 0.0, 0.1, 1.85).is_none());
+    }
+
+    /// A run whose tail angle steps from 1 to 1.5 Hz at 8 s, ticking at 50 Hz to 20 s with
+    /// no ticks inside `gap_s`, and a track of it at 30 fps on the run's own clock from 0 to
+    /// 21 s (past the run's last tick, as a video of a whole run is).
+    fn run_and_track(gap_s: (f64, f64)) -> (RunSignals, Track) {
+        let phase = |t: f64| if t < 8.0 { t } else { 8.0 + 1.5 * (t - 8.0) };
+        let angle = |t: f64| 0.4 * (std::f64::consts::TAU * phase(t)).sin() * (t / 2.0).min(1.0);
+        let mut run = RunSignals::default();
+        for k in 1..=1000 {
+            let t = k as f64 * GRID_S;
+            if t > gap_s.0 && t < gap_s.1 {
+                continue;
+            }
+            run.time_s.push(t);
+            run.tail_angle_rad.push(angle(t));
+            run.steering_rad.push(0.0);
+        }
+        let frames = (0..=21 * 30)
+            .map(|i| {
+                let t = i as f64 / 30.0;
+                let a = angle(t.min(20.0));
+                TrackFrame {
+                    frame: i,
+                    time_s: t,
+                    points_m: vec![
+                        Some([0.1, 0.0]),
+                        Some([0.0, 0.0]),
+                        Some([-0.3, 0.0]),
+                        Some([-0.3 - 0.2 * a.cos(), -0.2 * a.sin()]),
+                    ],
+                }
+            })
+            .collect();
+        let track = Track {
+            point_names: ["nose", "joint1", "joint2", "tail"]
+                .map(String::from)
+                .to_vec(),
+            frames,
+        };
+        (run, track)
+    }
+
+    #[test]
+    fn a_gap_in_the_runs_log_and_a_track_past_its_end_are_aligned_around() {
+        // A half-second gap in the ticks leaves unknown samples on the run's grid: the fine
+        // fit must step around them (it once indexed the run at -1 there), and the track's
+        // frames past the run's last tick fall outside it.
+        for gap_s in [(14.0, 14.5), (19.5, 19.8), (f64::NAN, f64::NAN)] {
+            let (run, track) = run_and_track(gap_s);
+            let found = align(&run, &track, &AlignOptions::default()).unwrap();
+            assert!(
+                found.offset_s.abs() < 1e-4 && found.offset_sigma_s < 1e-3,
+                "gap {gap_s:?}: {found:?}"
+            );
+            assert!(found.frames_used > 500, "{found:?}");
+        }
+    }
+
+    #[test]
+    fn unknown_samples_are_never_interpolated() {
+        let mut values: Vec<f64> = (0..10).map(|i| i as f64).collect();
+        values[9] = f64::NAN;
+        assert!(interpolate(&values, 0.0, 1.0, 7.5).is_none());
+        assert!(interpolate(&values, 0.0, 1.0, 6.5).is_some());
+        assert!(interpolate(&values, 0.0, 1.0, f64::NAN).is_none());
+        assert!(interpolate(&values, 0.0, 1.0, f64::INFINITY).is_none());
     }
 
     #[test]
