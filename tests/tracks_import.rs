@@ -230,10 +230,17 @@ fn every_format_comes_back_to_the_same_metres_and_gaps() {
             .all(|(f, tt)| (f.time_s - tt).abs() < 1e-12)
     );
 
-    // SLEAP's analysis HDF5, in its MATLAB (transposed) layout and untransposed: every node of
-    // the track seen the most, NaN gaps only (SLEAP's scores are not a cut-off); and the other
-    // track when asked for.
-    for name in ["sleap.analysis.h5", "sleap_untransposed.analysis.h5"] {
+    // SLEAP's analysis HDF5, in its MATLAB (transposed) layout and untransposed, and as
+    // sleap-io's own writer writes it in both its presets (the `standard` one is (frames,
+    // tracks, nodes, 2), whose shape with two tracks also fits SLEAP's transposed layout: its
+    // `dims` attribute tells them apart): every node of the track seen the most, NaN gaps only
+    // (SLEAP's scores are not a cut-off); and the other track when asked for.
+    for name in [
+        "sleap.analysis.h5",
+        "sleap_untransposed.analysis.h5",
+        "sleap_io_matlab.analysis.h5",
+        "sleap_io_standard.analysis.h5",
+    ] {
         let (f, sleap) = import(&dir.join(name), None, &options, Some(30.0));
         assert_eq!(f, Format::Sleap, "{name}");
         assert_eq!(sleap.point_names, BODYPARTS);
@@ -318,7 +325,10 @@ fn the_command_writes_the_track_and_robofish_reads_it_back() {
         "{text}"
     );
     assert!(
-        text.contains("individual fish1 (also in the file: fish2; --individual chooses)"),
+        text.contains(
+            "individual fish1: tracked the most (447 against 223) (also in the file: fish2; \
+             --individual chooses)"
+        ),
         "{text}"
     );
     assert!(text.contains("snout 98.9 %"), "{text}");
@@ -641,7 +651,7 @@ fn broken_files_and_flags_are_errors_naming_the_file_line_and_field() {
     );
     assert!(
         e.contains("neither SLEAP's analysis export")
-            && e.contains("it holds: node_names, track_occupancy"),
+            && e.contains("it holds node_names, track_occupancy"),
         "{e}"
     );
     let e = refused(
@@ -798,5 +808,138 @@ fn kinematics_of_an_imported_track_gives_the_swims_wave() {
         output_text(&o).contains("--window 2,1: two times in seconds"),
         "{}",
         output_text(&o)
+    );
+}
+
+/// What a tracker's own tools read from one of its real files (tests/tracks/read_real_files.py):
+/// a row a frame, the frame number then each point's x and y, NaN for a gap.
+fn read_by_its_tracker(dir: &Path, name: &str) -> Vec<(i64, Vec<Option<[f64; 2]>>)> {
+    let text = std::fs::read_to_string(dir.join(name)).unwrap();
+    text.lines()
+        .map(|line| {
+            let v: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+            let points = v[1..]
+                .chunks(2)
+                .map(|p| (!p[0].is_nan() && !p[1].is_nan()).then_some([p[0], p[1]]))
+                .collect();
+            (v[0] as i64, points)
+        })
+        .collect()
+}
+
+#[test]
+fn the_trackers_real_files_read_as_their_own_tools_read_them() {
+    // Files from TRex's, SLEAP's and DeepLabCut's own repositories (tests/tracks/real/SOURCES.md)
+    // against what pandas, NumPy, sleap-io and SLEAP's documented reading make of them: every
+    // frame, every point within 1 um on the floor (at 1 mm a pixel, 1 cm a TRex centimetre;
+    // sleap-io itself rounds positions to 32-bit floats, a few nm), the gaps exactly.
+    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/tracks/real");
+    let dir = temp_dir("tracks-real");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/tracks/read_real_files.py");
+    let o = Command::new("python3")
+        .arg(&script)
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{} (.ci/test-deps installs pandas, h5py and sleap-io): {}",
+        script.display(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let track_n = |n: &str| ReadOptions {
+        individual: Choice::Named(n.into()),
+        ..ReadOptions::default()
+    };
+    let cases = [
+        (
+            "trex_test_fish0.csv",
+            Format::Trex,
+            ReadOptions::default(),
+            "trex_test_fish0.csv",
+        ),
+        (
+            "trex_test_fish0.npz",
+            Format::TrexNpz,
+            ReadOptions::default(),
+            "trex_test_fish0.npz",
+        ),
+        (
+            "sleap_small_robot_3_frame.analysis.h5",
+            Format::Sleap,
+            ReadOptions::default(),
+            "sleap_small_robot_3_frame.track0.csv",
+        ),
+        (
+            "sleap_predictions.analysis.h5",
+            Format::Sleap,
+            track_n("track_0"),
+            "sleap_predictions.track0.csv",
+        ),
+        (
+            "sleap_predictions.analysis.h5",
+            Format::Sleap,
+            track_n("track_1"),
+            "sleap_predictions.track1.csv",
+        ),
+    ];
+    for (file, format, options, expected) in cases {
+        let (f, raw) = formats::read(&real.join(file), None, &options)
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(f, format, "{file}");
+        let want = read_by_its_tracker(&dir, expected);
+        // 1 um in the file's units: TRex's centimetres, SLEAP's pixels at 1 mm.
+        let tol = match raw.units {
+            robofish::tracks::SourceUnits::Centimetres => 1e-4,
+            _ => 1e-6 / M_PER_PX,
+        };
+        assert_eq!(raw.frames.len(), want.len(), "{file}: frames");
+        let mut points = 0;
+        let mut gaps = 0;
+        for (got, (frame, expect)) in raw.frames.iter().zip(&want) {
+            assert_eq!(got.frame, *frame, "{file}");
+            assert_eq!(got.points.len(), expect.len(), "{file} frame {frame}");
+            for (k, (g, e)) in got.points.iter().zip(expect).enumerate() {
+                match (g, e) {
+                    (Some(g), Some(e)) => {
+                        points += 1;
+                        assert!(
+                            (g[0] - e[0]).abs() <= tol && (g[1] - e[1]).abs() <= tol,
+                            "{file} frame {frame} point {k}: {g:?} against {e:?}"
+                        );
+                    }
+                    (None, None) => gaps += 1,
+                    _ => panic!("{file} frame {frame} point {k}: {g:?} against {e:?}"),
+                }
+            }
+        }
+        println!("{file} ({expected}): {points} points and {gaps} gaps as its tracker reads them");
+        assert!(points > 0, "{file}");
+    }
+    // TRex's positions are in the unit its header names.
+    let (_, trex) = formats::read(
+        &real.join("trex_test_fish0.csv"),
+        None,
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(trex.units, robofish::tracks::SourceUnits::Centimetres);
+    // DeepLabCut's labelled frames and its pandas HDF5: refused, saying what they are and the
+    // way out (copied beside the test's own files: the command runs where it may write).
+    for name in [
+        "dlc_CollectedData_Pranav.csv",
+        "dlc_CollectedData_Pranav.h5",
+    ] {
+        std::fs::copy(real.join(name), dir.join(name)).unwrap();
+    }
+    let e = refused(&dir, &["dlc_CollectedData_Pranav.csv", "--scale", "0.001"]);
+    assert!(
+        e.contains("labelled frames") && e.contains("analyze_videos"),
+        "{e}"
+    );
+    let e = refused(&dir, &["dlc_CollectedData_Pranav.h5", "--scale", "0.001"]);
+    assert!(
+        e.contains("df_with_missing/table") && e.contains("to_csv") && e.contains("analyze_videos"),
+        "{e}"
     );
 }

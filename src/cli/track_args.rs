@@ -157,10 +157,23 @@ impl ReadTrack {
         };
         if let Some(i) = &self.raw.individual {
             text.push_str(&format!("\nindividual {i}"));
+            if let Some(why) = &self.raw.chosen_because {
+                text.push_str(&format!(": {why}"));
+            }
             if !self.raw.others.is_empty() {
+                let others = &self.raw.others;
+                let shown = others
+                    .iter()
+                    .take(10)
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let more = match others.len() {
+                    n if n > 10 => format!(" and {} more", n - 10),
+                    _ => String::new(),
+                };
                 text.push_str(&format!(
-                    " (also in the file: {}; --individual chooses)",
-                    self.raw.others.join(", ")
+                    " (also in the file: {shown}{more}; --individual chooses)"
                 ));
             }
         }
@@ -168,6 +181,39 @@ impl ReadTrack {
             "\npoints, head first, found in: {}",
             points.join(", ")
         ));
+        if let Some((share, k)) = track.out_of_order()
+            && share > 0.5
+        {
+            let names = &track.point_names;
+            text.push_str(&format!(
+                "\nwarning: the points are out of order along the body in {:.0} % of the frames \
+                 that have them all ({} is no farther from {} than {} is): the midline's \
+                 figures (kinematics, the alignment) take them head first; give them in that \
+                 order with --points",
+                100.0 * share,
+                names[k],
+                names[0],
+                names[k - 1]
+            ));
+        }
         text
+    }
+
+    /// A track in which no point was found in any frame is refused: there is nothing to
+    /// import, and an empty track written out would pass for one.
+    pub fn check_found(&self, file: &Path) -> Result<(), UsageError> {
+        if self.track.found_per_point().iter().any(|&k| k > 0) {
+            return Ok(());
+        }
+        Err(UsageError(format!(
+            "{}: no point of {} was found in any of its {} frames{}: nothing to import",
+            file.display(),
+            self.track.point_names.join(", "),
+            self.track.frames.len(),
+            match &self.raw.individual {
+                Some(i) => format!(" (individual {i}; --individual chooses another)"),
+                None => String::new(),
+            }
+        )))
     }
 }

@@ -97,6 +97,7 @@ fn import(a: &ImportArgs) -> anyhow::Result<()> {
     };
     let read = a.source.read(&a.file)?;
     outln!("{}", read.summary(&a.file));
+    read.check_found(&a.file)?;
     if let Some(out) = &a.out {
         let text = track_csv::to_csv(&read.track);
         write_out(out, a.force, text.as_bytes(), "--out")?;

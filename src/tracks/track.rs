@@ -41,6 +41,8 @@ pub struct RawTrack {
     pub individual: Option<String>,
     /// The other individuals in the file, not read.
     pub others: Vec<String>,
+    /// Why the individual read was chosen, when the file holds several.
+    pub chosen_because: Option<String>,
     /// The frames, in the file's order.
     pub frames: Vec<RawFrame>,
 }
@@ -175,6 +177,39 @@ impl Track {
                     .count()
             })
             .collect()
+    }
+
+    /// Whether the points look out of order along the body: among the frames with every point,
+    /// the share in which a point is no farther from the first than the point before it (a
+    /// midline read head first moves away from the head point by point), and the pair that
+    /// breaks the order most often. `None` with fewer than three points or no complete frame.
+    pub fn out_of_order(&self) -> Option<(f64, usize)> {
+        let n = self.point_names.len();
+        if n < 3 {
+            return None;
+        }
+        let mut complete = 0usize;
+        let mut broken = 0usize;
+        let mut by_pair = vec![0usize; n];
+        for f in &self.frames {
+            let Some(points) = f.points_m.iter().copied().collect::<Option<Vec<_>>>() else {
+                continue;
+            };
+            complete += 1;
+            let from_first = |p: [f64; 2]| {
+                ((p[0] - points[0][0]).powi(2) + (p[1] - points[0][1]).powi(2)).sqrt()
+            };
+            let first_break = (2..n).find(|&k| from_first(points[k]) <= from_first(points[k - 1]));
+            if let Some(k) = first_break {
+                broken += 1;
+                by_pair[k] += 1;
+            }
+        }
+        if complete == 0 {
+            return None;
+        }
+        let worst = (0..n).max_by_key(|&k| by_pair[k]).unwrap_or(2);
+        Some((broken as f64 / complete as f64, worst))
     }
 
     /// The median frame interval's rate, frames a second (None under two frames).

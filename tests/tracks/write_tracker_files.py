@@ -17,7 +17,8 @@ and a lab's own marker CSV), following each format's documentation:
   `frames_per_second` attribute, by h5py;
 - SLEAP's analysis HDF5, as SLEAP's `write_tracking_h5` writes it with h5py: `tracks`
   (frames x nodes x 2 x tracks), `track_occupancy` (tracks x frames), `point_scores`, ... each
-  transposed for MATLAB and gzip-compressed, `node_names` and `track_names` as byte strings.
+  transposed for MATLAB and gzip-compressed, `node_names` and `track_names` as byte strings;
+  and as sleap-io's own writer (`sio.save_analysis_h5`) writes it, in both its presets.
 
 The truth (metres on the tank's floor, y up; 1 px = 1 mm, the image's y down) and the gaps each
 file should have go to truth.csv. Usage: write_tracker_files.py OUT_DIR
@@ -162,6 +163,31 @@ for name, transpose in [("sleap.analysis.h5", True), ("sleap_untransposed.analys
         f.create_dataset("video_path", data="fish.mp4")
         f.create_dataset("video_ind", data=0)
         f.create_dataset("provenance", data="{}")
+
+# SLEAP's analysis HDF5 written by sleap-io itself (`save_analysis_h5`), from Labels holding
+# the same two tracks, in its default `matlab` preset (SLEAP's layout) and its `standard` one
+# ((frames, tracks, nodes, 2)), each naming its axes in a `dims` attribute.
+import sleap_io as sio
+
+skeleton = sio.Skeleton(list(BODYPARTS))  # a copy: sleap-io turns the names into Nodes
+video = sio.Video(filename="fish.mp4", open_backend=False)
+sleap_tracks = [sio.Track(name="track_0"), sio.Track(name="track_1")]
+frames = []
+for f in range(N):
+    instances = []
+    for t, points in enumerate([px, other]):
+        if np.all(np.isnan(points[f])):
+            continue
+        instances.append(
+            sio.PredictedInstance.from_numpy(
+                points[f], skeleton, point_scores=np.ones(len(BODYPARTS)), score=1.0,
+                track=sleap_tracks[t],
+            )
+        )
+    frames.append(sio.LabeledFrame(video=video, frame_idx=f, instances=instances))
+labels = sio.Labels(labeled_frames=frames, videos=[video], skeletons=[skeleton], tracks=sleap_tracks)
+for preset in ["matlab", "standard"]:
+    sio.save_analysis_h5(labels, str(out / f"sleap_io_{preset}.analysis.h5"), preset=preset)
 
 # Broken ones: a SLEAP file without its `tracks`, an NPZ without `frame`.
 with h5py.File(out / "sleap_no_tracks.h5", "w") as f:

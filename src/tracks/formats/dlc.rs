@@ -69,6 +69,20 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
     for r in &rows[1..header_rows] {
         check_width(path, r, width, rows[0].line)?;
     }
+    // The labelled frames of a project (labeled-data/*/CollectedData_*.csv): x and y only, a
+    // row an image. They are the training set, not a video's track.
+    let coords = &rows[header_rows - 1].cells;
+    if coords.len() > 1 && coords[1..].iter().all(|c| c == "x" || c == "y") {
+        return Err(TrackError::line(
+            path,
+            rows[header_rows - 1].line,
+            Some("coords"),
+            "x and y without a likelihood, as in DeepLabCut's labelled frames \
+             (CollectedData_*.csv, a row an image): that is a training set, not a video's \
+             track; analyse the video (deeplabcut.analyze_videos(..., save_as_csv=True)) and \
+             import its CSV",
+        ));
+    }
     if width < 4 || !(width - 1).is_multiple_of(3) {
         return Err(TrackError::line(
             path,
@@ -154,6 +168,10 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
     } else {
         None
     };
+    let (chosen, chosen_because) = match chosen {
+        Some((name, why)) => (Some(name), Some(why)),
+        None => (None, None),
+    };
     let mine: Vec<&Columns> = columns
         .iter()
         .filter(|c| chosen.as_ref().is_none_or(|i| &c.individual == i))
@@ -202,6 +220,7 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
             .map(|a| (*a).clone())
             .collect(),
         individual: chosen,
+        chosen_because,
         frames,
     })
 }

@@ -94,6 +94,41 @@ impl<'a> H5<'a> {
             .map_err(|e| TrackError::file(self.path, format!("its datasets cannot be listed: {e}")))
     }
 
+    /// What the file holds, its groups walked: `df_with_missing/table, ...`, at most `limit`
+    /// names (a file of thousands of datasets is summarised, not listed).
+    pub fn contents(&self, limit: usize) -> Vec<String> {
+        fn walk(group: &hdf5_pure::Group, prefix: &str, out: &mut Vec<String>, limit: usize) {
+            for name in group.datasets().unwrap_or_default() {
+                if out.len() >= limit {
+                    return;
+                }
+                out.push(format!("{prefix}{name}"));
+            }
+            for name in group.groups().unwrap_or_default() {
+                if out.len() >= limit || prefix.matches('/').count() >= 4 {
+                    return;
+                }
+                if let Ok(inner) = group.group(&name) {
+                    walk(&inner, &format!("{prefix}{name}/"), out, limit);
+                }
+            }
+        }
+        let mut out = vec![];
+        walk(&self.file.root(), "", &mut out, limit);
+        out
+    }
+
+    /// Whether the file is a pandas table (`DataFrame.to_hdf`, through PyTables): a group
+    /// holding a `table` dataset, as DeepLabCut's `.h5` output is (`df_with_missing/table`).
+    pub fn pandas_table(&self) -> Option<String> {
+        let root = self.file.root();
+        root.groups().unwrap_or_default().into_iter().find(|g| {
+            root.group(g)
+                .and_then(|inner| inner.datasets())
+                .is_ok_and(|d| d.iter().any(|n| n == "table"))
+        })
+    }
+
     pub fn has(&self, name: &str) -> bool {
         self.datasets().is_ok_and(|d| d.iter().any(|n| n == name))
     }
@@ -164,6 +199,39 @@ impl<'a> H5<'a> {
             return Ok(Vec::new());
         }
         ds.read_string().map_err(broken)
+    }
+
+    /// A text attribute of the root or of a dataset, if there (sleap-io's `dims`, a JSON list
+    /// naming the axes); a non-text value is an error naming the attribute.
+    pub fn text_attribute(
+        &self,
+        dataset: Option<&str>,
+        name: &str,
+    ) -> Result<Option<String>, TrackError> {
+        let attrs = match dataset {
+            None => self.file.root().attrs(),
+            Some(d) => self.file.dataset(d).and_then(|ds| ds.attrs()),
+        }
+        .map_err(|e| TrackError::file(self.path, format!("its attributes cannot be read: {e}")))?;
+        match attrs.get(name) {
+            None => Ok(None),
+            Some(
+                AttrValue::String(s)
+                | AttrValue::AsciiString(s)
+                | AttrValue::VarLenString(s)
+                | AttrValue::StringSized { value: s, .. }
+                | AttrValue::AsciiStringSized { value: s, .. },
+            ) => Ok(Some(s.clone())),
+            Some(_) => Err(TrackError {
+                path: self.path.to_path_buf(),
+                place: match dataset {
+                    Some(d) => crate::tracks::error::Place::Dataset(d.to_string()),
+                    None => crate::tracks::error::Place::File,
+                },
+                field: Some(name.to_string()),
+                why: "not a text".into(),
+            }),
+        }
     }
 
     /// A number attribute of the root or of a dataset, if there.

@@ -57,7 +57,7 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
         counts.push(((a + 1).to_string(), found));
     }
     let chosen = choose_individual(path, &counts, &options.individual)?;
-    let a: usize = chosen.parse::<usize>().unwrap_or(1) - 1;
+    let a: usize = chosen.0.parse::<usize>().unwrap_or(1) - 1;
     let (xc, yc) = (first + 2 * a, first + 2 * a + 1);
     let mut frames = Vec::with_capacity(data.len());
     for (i, r) in data.iter().enumerate() {
@@ -143,7 +143,7 @@ pub fn read_h5(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTr
         })
         .collect();
     let chosen = choose_individual(path, &counts, &options.individual)?;
-    let a: usize = chosen.parse::<usize>().unwrap_or(1) - 1;
+    let a: usize = chosen.0.parse::<usize>().unwrap_or(1) - 1;
     let fps = match h5.number_attribute(None, "frames_per_second")? {
         Some(f) => Some(f),
         None => h5.number_attribute(Some("trajectories"), "frames_per_second")?,
@@ -173,7 +173,7 @@ pub fn read_h5(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTr
 
 /// The track of the animal `chosen` (the others named as in the file).
 fn one_animal(
-    chosen: String,
+    (chosen, chosen_because): (String, String),
     counts: &[(String, usize)],
     fps_hz: Option<f64>,
     frames: Vec<RawFrame>,
@@ -188,6 +188,7 @@ fn one_animal(
             .filter(|n| *n != chosen)
             .collect(),
         individual: Some(chosen),
+        chosen_because: Some(chosen_because),
         frames,
     }
 }

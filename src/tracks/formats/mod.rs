@@ -129,12 +129,31 @@ pub fn detect(path: &Path, bytes: &[u8]) -> Result<Format, TrackError> {
         if idtracker::looks_like_h5(&h5) {
             return Ok(Format::IdtrackerH5);
         }
+        if let Some(group) = h5.pandas_table() {
+            return Err(TrackError::file(
+                path,
+                format!(
+                    "a pandas table (`{group}/table`, written by DataFrame.to_hdf through \
+                     PyTables), as DeepLabCut's .h5 output is; robofish reads DeepLabCut's CSV: \
+                     analyse with deeplabcut.analyze_videos(..., save_as_csv=True), or convert \
+                     this file with python3 -c \"import pandas as pd; \
+                     pd.read_hdf('{name}').to_csv('{stem}.csv')\"",
+                    name = path.file_name().unwrap_or_default().to_string_lossy(),
+                    stem = path.file_stem().unwrap_or_default().to_string_lossy(),
+                ),
+            ));
+        }
+        let held = h5.contents(12);
         return Err(TrackError::file(
             path,
             format!(
                 "an HDF5 file that is neither SLEAP's analysis export (`tracks`, \
-                 `node_names`) nor idtracker.ai's (`trajectories`); it holds: {}",
-                h5.datasets()?.join(", ")
+                 `node_names`) nor idtracker.ai's (`trajectories`); it holds {}",
+                if held.is_empty() {
+                    "no dataset".to_string()
+                } else {
+                    held.join(", ")
+                }
             ),
         ));
     }
@@ -181,7 +200,7 @@ pub fn choose_individual(
     path: &Path,
     counts: &[(String, usize)],
     choice: &Choice,
-) -> Result<String, TrackError> {
+) -> Result<(String, String), TrackError> {
     let names = || {
         counts
             .iter()
@@ -193,18 +212,43 @@ pub fn choose_individual(
         Choice::Named(name) => counts
             .iter()
             .find(|(n, _)| n == name)
-            .map(|(n, _)| n.clone())
+            .map(|(n, k)| (n.clone(), format!("named by --individual (tracked {k})")))
             .ok_or_else(|| {
                 TrackError::file(
                     path,
                     format!("--individual {name}: the file holds {}", names()),
                 )
             }),
-        Choice::MostTracked => counts
-            .iter()
-            .max_by_key(|(_, n)| *n)
-            .map(|(n, _)| n.clone())
-            .ok_or_else(|| TrackError::file(path, "it holds no individual")),
+        Choice::MostTracked => {
+            // The first of the most tracked, in the file's order: a tie is said, not hidden.
+            let most = counts
+                .iter()
+                .map(|(_, k)| *k)
+                .max()
+                .ok_or_else(|| TrackError::file(path, "it holds no individual"))?;
+            let tied: Vec<&str> = counts
+                .iter()
+                .filter(|(_, k)| *k == most)
+                .map(|(n, _)| n.as_str())
+                .collect();
+            let why = if tied.len() > 1 {
+                format!(
+                    "tracked as often as {} ({most}): the first in the file taken",
+                    tied[1..].join(", ")
+                )
+            } else {
+                let next = counts
+                    .iter()
+                    .filter(|(n, _)| n != tied[0])
+                    .map(|(_, k)| *k)
+                    .max();
+                match next {
+                    Some(k) => format!("tracked the most ({most} against {k})"),
+                    None => format!("tracked {most}"),
+                }
+            };
+            Ok((tied[0].to_string(), why))
+        }
     }
 }
 

@@ -81,6 +81,7 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
         fps_hz: None,
         individual: None,
         others: Vec::new(),
+        chosen_because: None,
         frames,
     })
 }

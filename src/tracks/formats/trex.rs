@@ -5,6 +5,12 @@
 //! position). TRex writes `inf` for values it does not have. Positions are centimetres on the
 //! image's axes (its `cm_per_pixel`), y down. The NPZ holds the same fields as arrays
 //! (`np.savez`, one `.npy` an array); the CSV as columns.
+//!
+//! TRex's own exports name each column with its unit, `X (cm)`, `X#wcentroid (cm)`,
+//! `SPEED#wcentroid (cm/s)` (its comparison data has since 2023), and may repeat a column
+//! (`frame`); older exports and scripts write bare `X`, `Y`. Both are read: a field is known by
+//! its name without the unit, its first column taken, and a position in `(px)` is pixels (TRex
+//! without a `cm_per_pixel`), in `(cm)` or unmarked centimetres; any other unit is refused.
 
 use super::ReadOptions;
 use super::csv_rows::{check_width, number_or_gap, read_rows};
@@ -23,17 +29,32 @@ const POSITIONS: &[(&str, &str, &str)] = &[
     ("X#pcentroid", "Y#pcentroid", "pcentroid"),
 ];
 
-/// Whether a header is TRex's.
-pub fn looks_like(header: &[String]) -> bool {
-    header.first().is_some_and(|c| c == "frame")
-        && POSITIONS
-            .iter()
-            .any(|(x, y, _)| header.iter().any(|c| c == x) && header.iter().any(|c| c == y))
+/// A column's field and its unit: `X#wcentroid (cm)` is `X#wcentroid` in `cm`; a bare name
+/// has no unit.
+fn field_and_unit(column: &str) -> (&str, Option<&str>) {
+    let column = column.trim();
+    if let Some(open) = column.rfind(" (")
+        && let Some(unit) = column[open + 2..].strip_suffix(')')
+    {
+        return (column[..open].trim_end(), Some(unit.trim()));
+    }
+    (column, None)
 }
 
-/// TRex's fields, a value (or a gap) a frame each.
+/// Whether a header is TRex's.
+pub fn looks_like(header: &[String]) -> bool {
+    let fields: Vec<&str> = header.iter().map(|c| field_and_unit(c).0).collect();
+    fields.first() == Some(&"frame")
+        && POSITIONS
+            .iter()
+            .any(|(x, y, _)| fields.contains(x) && fields.contains(y))
+}
+
+/// TRex's fields, a value (or a gap) a frame each, by their names without the unit, and the
+/// unit each was written in.
 struct Fields {
     values: HashMap<String, Vec<Option<f64>>>,
+    units: HashMap<String, String>,
     frames: usize,
 }
 
@@ -48,7 +69,7 @@ struct Blame {
 pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack, TrackError> {
     let rows = read_rows(path, bytes)?;
     let header = &rows[0];
-    if header.cells.first().map(String::as_str) != Some("frame") {
+    if header.cells.first().map(|c| field_and_unit(c).0) != Some("frame") {
         return Err(TrackError::line(
             path,
             header.line,
@@ -58,22 +79,29 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
     }
     let data = &rows[1..];
     let mut values: HashMap<String, Vec<Option<f64>>> = HashMap::new();
+    let mut units: HashMap<String, String> = HashMap::new();
     for r in data {
         check_width(path, r, header.cells.len(), header.line)?;
     }
-    for (c, name) in header.cells.iter().enumerate() {
-        // Only the fields robofish reads are parsed (TRex's other fields may hold anything).
-        if !wanted_field(name) {
+    for (c, cell) in header.cells.iter().enumerate() {
+        // Only the fields robofish reads are parsed (TRex's other fields may hold anything),
+        // each from its first column (TRex repeats `frame`).
+        let (name, unit) = field_and_unit(cell);
+        if !wanted_field(name) || values.contains_key(name) {
             continue;
         }
         let column = data
             .iter()
-            .map(|r| number_or_gap(path, r, c, name))
+            .map(|r| number_or_gap(path, r, c, cell))
             .collect::<Result<Vec<_>, _>>()?;
-        values.insert(name.clone(), column);
+        values.insert(name.to_string(), column);
+        if let Some(unit) = unit {
+            units.insert(name.to_string(), unit.to_string());
+        }
     }
     let fields = Fields {
         values,
+        units,
         frames: data.len(),
     };
     assemble(&fields, options).map_err(|b| {
@@ -84,7 +112,21 @@ pub fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack
 
 /// TRex's NPZ: the same fields, an array each.
 pub fn read_npz(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawTrack, TrackError> {
-    let arrays = npz::read(path, bytes, wanted_field)?;
+    let named = npz::read(path, bytes, |n| wanted_field(field_and_unit(n).0))?;
+    let mut arrays: HashMap<String, Vec<Option<f64>>> = HashMap::new();
+    let mut units: HashMap<String, String> = HashMap::new();
+    let mut names: Vec<&String> = named.keys().collect();
+    names.sort();
+    for entry in names {
+        let (name, unit) = field_and_unit(entry);
+        if arrays.contains_key(name) {
+            continue;
+        }
+        arrays.insert(name.to_string(), named[entry].clone());
+        if let Some(unit) = unit {
+            units.insert(name.to_string(), unit.to_string());
+        }
+    }
     let Some(frames) = arrays.get("frame").map(Vec::len) else {
         return Err(TrackError::file(
             path,
@@ -105,6 +147,7 @@ pub fn read_npz(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<RawT
     }
     let fields = Fields {
         values: arrays,
+        units,
         frames,
     };
     assemble(&fields, options)
@@ -137,6 +180,7 @@ fn assemble(fields: &Fields, options: &ReadOptions) -> Result<RawTrack, Blame> {
                 .into(),
         });
     };
+    let units = position_units(fields, xc, yc)?;
     let get = |n: &str, i: usize| fields.values.get(n).and_then(|v| v[i]);
     let mut frames = Vec::with_capacity(fields.frames);
     for i in 0..fields.frames {
@@ -185,12 +229,41 @@ fn assemble(fields: &Fields, options: &ReadOptions) -> Result<RawTrack, Blame> {
     fill_times(&mut frames)?;
     Ok(RawTrack {
         point_names: vec![name.to_string()],
-        units: SourceUnits::Centimetres,
+        units,
         fps_hz: None,
         individual: None,
         others: Vec::new(),
+        chosen_because: None,
         frames,
     })
+}
+
+/// The units of the position columns `xc`, `yc`: centimetres when unmarked or `(cm)`, pixels
+/// in `(px)`; the two alike.
+fn position_units(fields: &Fields, xc: &str, yc: &str) -> Result<SourceUnits, Blame> {
+    let unit_of = |c: &str| -> Result<SourceUnits, Blame> {
+        match fields.units.get(c).map(String::as_str) {
+            None | Some("cm") => Ok(SourceUnits::Centimetres),
+            Some("px") => Ok(SourceUnits::Pixels),
+            Some(other) => Err(Blame {
+                row: 0,
+                field: format!("{c} ({other})"),
+                why: format!(
+                    "positions in `{other}`: robofish reads TRex's positions in cm (its \
+                     cm_per_pixel set) or px"
+                ),
+            }),
+        }
+    };
+    let (x, y) = (unit_of(xc)?, unit_of(yc)?);
+    if x != y {
+        return Err(Blame {
+            row: 0,
+            field: format!("{xc}, {yc}"),
+            why: "x and y are in different units".into(),
+        });
+    }
+    Ok(x)
 }
 
 /// Fills a frame's missing time from the frame rate of the times around it, when some frames
@@ -217,4 +290,44 @@ fn fill_times(frames: &mut [RawFrame]) -> Result<(), Blame> {
         f.time_s = Some(t0 + (f.frame - f0) as f64 * per_frame_s);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn csv(text: &str) -> Result<RawTrack, TrackError> {
+        read(
+            Path::new("id0.csv"),
+            text.as_bytes(),
+            &ReadOptions::default(),
+        )
+    }
+
+    #[test]
+    fn columns_named_with_their_units_are_read_in_those_units() {
+        assert_eq!(
+            field_and_unit("X#wcentroid (cm)"),
+            ("X#wcentroid", Some("cm"))
+        );
+        assert_eq!(field_and_unit("SPEED (cm/s)"), ("SPEED", Some("cm/s")));
+        assert_eq!(field_and_unit("X"), ("X", None));
+        // TRex's own header: units, `frame` twice (its first column read).
+        let t =
+            csv("frame,X (cm),Y (cm),missing,frame,time\n0,1.5,2.5,0,0,0\n1,inf,inf,1,1,0.04\n")
+                .unwrap();
+        assert_eq!(t.units, SourceUnits::Centimetres);
+        assert_eq!(t.frames[0].points[0], Some([1.5, 2.5]));
+        assert_eq!(t.frames[1].points[0], None);
+        assert_eq!(t.frames[1].time_s, Some(0.04));
+        let t = csv("frame,X (px),Y (px)\n0,10,20\n1,11,21\n").unwrap();
+        assert_eq!(t.units, SourceUnits::Pixels);
+        let e = csv("frame,X (m),Y (m)\n0,1,2\n").unwrap_err().to_string();
+        assert!(
+            e.contains("X (m)") && e.contains("cm") && e.contains("px"),
+            "{e}"
+        );
+        let e = csv("frame,X (cm),Y (px)\n0,1,2\n").unwrap_err().to_string();
+        assert!(e.contains("different units"), "{e}");
+    }
 }
