@@ -643,3 +643,66 @@ fn tempfile_dir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+#[test]
+fn a_run_of_the_files_own_fish_filmed_without_noise_fits_the_files_values() {
+    // The simulator swims the file's own fish (its torque-limited servo and dead time, the
+    // gait delayed exactly by its phase) through TBF steps and a turn; its midline is filmed
+    // at 30 fps without noise and imported into the run. identify must swim the recorded
+    // commands as the simulator acted on them: every coefficient comes back within 0.2 % of
+    // the file's value (a swim that went back along the commands' rate by the dead time read
+    // `added-mass` and `lighthill` 1.8 % high).
+    use common::filmed_run::{film, swim_steered};
+    let dir = tempfile_dir("identify-own-fish");
+    let rrd = dir.join("own.rrd");
+    let truth = swim_steered(
+        &rrd,
+        &[(0.0, 1.2), (8.0, 2.4), (16.0, 1.6)],
+        &[(0.0, 0.0), (20.0, 12.0), (25.0, 0.0)],
+        30.0,
+        robofish::model::ServoModel::Torque,
+    );
+    let csv = dir.join("own.csv");
+    film(&truth, &csv, 30.0, 0.0, 0.0, (0.0, 30.0), 0.0, 1, false);
+    let measured = import_into(&dir, &csv, &rrd);
+    let out = dir.join("fit");
+    let o = robofish(&[
+        "identify",
+        measured.to_str().unwrap(),
+        "--fit",
+        "cn,ct,added-mass,lighthill",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    println!("{t}");
+    assert!(o.status.success(), "{t}");
+    let fitted = FishFile::load(&out.join("fish-identified.toml"))
+        .unwrap()
+        .fish;
+    let file = FishFile::prototype().fish;
+    for (name, got, want) in [
+        ("cn", fitted.fluid.normal_drag, file.fluid.normal_drag),
+        (
+            "ct",
+            fitted.fluid.tangential_drag,
+            file.fluid.tangential_drag,
+        ),
+        (
+            "added-mass",
+            fitted.fluid.added_mass_scale,
+            file.fluid.added_mass_scale,
+        ),
+        (
+            "lighthill",
+            fitted.fluid.lighthill_scale,
+            file.fluid.lighthill_scale,
+        ),
+    ] {
+        println!("{name}: {got:.5} against the file's {want:.5}");
+        assert!(
+            within(got, want, 0.002),
+            "{name}: {got} fitted, the file's {want}"
+        );
+    }
+}

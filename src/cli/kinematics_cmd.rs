@@ -9,7 +9,9 @@ use super::output::write_out;
 use super::track_args::TrackSourceArgs;
 use crate::model::Param;
 use crate::model::wave::BodyWave;
-use crate::tracks::kinematics::{BeatFigures, Kinematics, KinematicsOptions, analyse, per_beat};
+use crate::tracks::kinematics::{
+    BeatFigures, Kinematics, KinematicsOptions, analyse, beat_spread_hz, per_beat,
+};
 use crate::tracks::prediction::simulated_track;
 use crate::tracks::run_log::{RunLog, value_at};
 use crate::tracks::wave_view::wave_recording;
@@ -179,11 +181,16 @@ pub fn run(a: KinematicsArgs) -> anyhow::Result<()> {
             .unwrap_or(0.0),
         frequency_hz: None,
     };
-    let k = super::progress::spinner_after_a_second(
+    let mut k = super::progress::spinner_after_a_second(
         &format!("the body wave of {} frames", track.frames.len()),
         || analyse(&track, &options),
     )
     .map_err(|e| UsageError(format!("{}: {e}", a.file.display())))?;
+    // The beats, for how much the beat wanders (and for --beats).
+    let beats = super::progress::spinner_after_a_second("the tail beats", || {
+        per_beat(&track, &options, &k)
+    });
+    k.frequency_spread_hz = beat_spread_hz(&beats);
     let from_run = run.as_ref().map(|r| from_run(r, &k, &options));
     outln!("{}", table(&k, from_run.as_ref()));
     if let Some(out) = &a.out {
@@ -191,9 +198,6 @@ pub fn run(a: KinematicsArgs) -> anyhow::Result<()> {
         outln!("written to {}", out.display());
     }
     if let Some(beats_csv) = &a.beats {
-        let beats = super::progress::spinner_after_a_second("the tail beats", || {
-            per_beat(&track, &options, &k)
-        });
         let (table, csv) = beats_text(&beats);
         outln!("{table}");
         write_out(beats_csv, a.force, csv.as_bytes(), "--beats")?;
@@ -302,6 +306,7 @@ fn figures(k: &Kinematics) -> Vec<(&'static str, Option<f64>, &'static str)> {
             "Hz",
         ),
         ("  its standard error", Some(k.frequency_sigma_hz), "Hz"),
+        ("  beat-to-beat spread", k.frequency_spread_hz, "Hz"),
         ("tail beats", Some(k.beats), ""),
         ("speed", Some(k.speed_m_s), "m/s"),
         ("speed", Some(k.speed_bl_s()), "BL/s"),

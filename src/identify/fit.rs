@@ -68,7 +68,29 @@ pub struct Fit {
     pub window_residuals: Vec<Vec<f64>>,
     pub iterations: usize,
     pub evaluations: usize,
+    /// Every start descended from, in order, with its end's residual RMS (m); the one kept is
+    /// `starts[won]`.
+    pub starts: Vec<StartTried>,
+    pub won: usize,
 }
+
+/// One start of Levenberg-Marquardt and where it ended.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StartTried {
+    /// `the fish file's values`, `the swarm's best`, `perturbed 1`, ...
+    pub from: String,
+    pub rms_m: f64,
+    /// Whether the cost rose on the way (a refreshed projection of the starts raised it).
+    pub cost_rose: bool,
+    /// Whether the model check flagged its end.
+    pub flagged: bool,
+}
+
+/// How many perturbed starts a suspect fit tries, and how far they lie from the best so far
+/// in the fit's coordinates (the logarithm of each scale: 0.25 is 28 % up or 22 % down; the
+/// delay in seconds, scaled to its range).
+const RESTARTS: usize = 4;
+const RESTART_SPREAD: f64 = 0.25;
 
 /// Why a fit could not run.
 #[derive(Debug, thiserror::Error)]
@@ -183,6 +205,8 @@ struct Descent {
     jacobian: DMatrix<f64>,
     iterations: usize,
     evaluations: usize,
+    /// Whether the cost rose from one iteration to the next (the refreshed projection).
+    cost_rose: bool,
 }
 
 /// `base` with the starts' projection `p`.
@@ -211,6 +235,7 @@ fn descend(
     // more than 1 % (its sensitivities change with the coefficients); then it is held, so that
     // the last steps minimise one cost and stop at its minimum.
     let mut refreshing = true;
+    let mut cost_rose = false;
     let mut stopped = "the iteration limit";
     let mut jacobian = under(*unprojected, &projection).jacobian(&x, &r, bounds);
     evaluations += 2 * x.len();
@@ -265,6 +290,7 @@ fn descend(
             evaluations += 4;
             projection = p;
             r = flat(&rr);
+            cost_rose |= r.norm_squared() > cost;
             refreshing = r.norm_squared() < cost * 0.99;
         } else {
             r = rt;
@@ -288,6 +314,7 @@ fn descend(
         jacobian,
         iterations,
         evaluations,
+        cost_rose,
     }
 }
 
@@ -358,23 +385,73 @@ pub fn fit(
             starts.push(best.position.clone());
         }
     }
-    let mut best: Option<Descent> = None;
-    for (k, x) in starts.into_iter().enumerate() {
-        progress(if k == 0 {
-            "Levenberg-Marquardt from the fish file's values"
-        } else {
-            "Levenberg-Marquardt from the swarm's best"
-        });
+    let names = ["the fish file's values", "the swarm's best"];
+    let mut starts: Vec<(String, Vec<f64>)> = starts
+        .into_iter()
+        .enumerate()
+        .map(|(k, x)| (names[k.min(1)].to_string(), x))
+        .collect();
+    let mut tried: Vec<StartTried> = Vec::new();
+    let mut best: Option<(usize, Descent)> = None;
+    let mut restarted = false;
+    let mut next = 0;
+    while next < starts.len() {
+        let (from, x) = starts[next].clone();
+        progress(&format!("Levenberg-Marquardt from {from}"));
         let d = descend(&unprojected, x, &bounds, settings.max_iterations, progress);
         evaluations += d.evaluations;
+        let flagged = {
+            let problem = Problem {
+                projection: &d.projection,
+                ..unprojected
+            };
+            evaluations += 1;
+            super::uncertainty::model_check(&problem.residuals(&d.x), runs, windows).model_error
+        };
+        tried.push(StartTried {
+            from,
+            rms_m: rms(&d.r),
+            cost_rose: d.cost_rose,
+            flagged,
+        });
         // Judged each under its own end's projection (the cost the descent minimised).
         if best
             .as_ref()
-            .is_none_or(|b| d.r.norm_squared() < b.r.norm_squared())
+            .is_none_or(|(_, b)| d.r.norm_squared() < b.r.norm_squared())
         {
-            best = Some(d);
+            best = Some((next, d));
+        }
+        next += 1;
+        // A fit the model check flags, or whose cost rose on the way, may have stopped in a
+        // local minimum: once, it is tried again from starts scattered about the best so far.
+        if next == starts.len() && !restarted && !fitted.is_empty() {
+            let (won, _) = best.as_ref().expect("a start was descended");
+            let suspect = tried[*won].flagged || tried.iter().any(|t| t.cost_rose);
+            if suspect {
+                restarted = true;
+                let centre = best.as_ref().map(|(_, b)| b.x.clone()).unwrap_or_default();
+                let mut rng = StdRng::seed_from_u64(settings.seed ^ 0x7e57_a475);
+                for k in 0..RESTARTS {
+                    let x = centre
+                        .iter()
+                        .zip(&bounds)
+                        .map(|(xi, (lo, hi))| {
+                            let width = if hi - lo < 2.0 { hi - lo } else { 1.0 };
+                            let u: f64 = rand::Rng::random_range(&mut rng, -1.0..1.0);
+                            (xi + RESTART_SPREAD * width * u).clamp(*lo, *hi)
+                        })
+                        .collect();
+                    starts.push((format!("perturbed start {}", k + 1), x));
+                }
+            }
         }
     }
+    let (won, best) = best.expect("at least the fish file's start");
+    progress(&format!(
+        "{} start(s) tried; the best from {}",
+        tried.len(),
+        tried[won].from
+    ));
     let Descent {
         x,
         r,
@@ -382,7 +459,7 @@ pub fn fit(
         jacobian,
         iterations,
         ..
-    } = best.expect("at least the fish file's start");
+    } = best;
     let problem = Problem {
         projection: &projection,
         ..unprojected
@@ -413,6 +490,8 @@ pub fn fit(
         window_residuals,
         iterations,
         evaluations,
+        starts: tried,
+        won,
     })
 }
 

@@ -87,13 +87,15 @@ pub fn fit_to_tank(fish: &Fish, segments: Vec<Segment>, run_m: f64) -> (Vec<Segm
                 let speed = predicted_speed_m_s(fish, s.frequency_hz, s.tail_amplitude_bl);
                 // The glide after it carries the fish about a further second of swimming.
                 let longest = (run_m / speed.max(0.05) - 1.0).max(3.0);
-                if s.duration_s > longest {
+                // Whole seconds, and the note says the duration the plan holds.
+                let shortened = longest.floor();
+                if s.duration_s > shortened {
                     notes.push(format!(
                         "{} at {:.1} Hz: {:.0} s, shortened from {:.0} s (the model's {:.2} m/s \
                          in a {run_m:.1} m run)",
-                        s.what, s.frequency_hz, longest, s.duration_s, speed
+                        s.what, s.frequency_hz, shortened, s.duration_s, speed
                     ));
-                    s.duration_s = longest.floor();
+                    s.duration_s = shortened;
                 }
             }
             s

@@ -2,7 +2,7 @@
 //! file, and its plots.
 
 use super::coefficients::Coefficient;
-use super::fit::Fit;
+use super::fit::{Fit, StartTried};
 use super::held_out::HeldOut;
 use super::uncertainty::Uncertainty;
 use crate::config::FishFile;
@@ -23,6 +23,9 @@ pub struct Report {
     pub iterations: usize,
     pub evaluations: usize,
     pub wall_s: f64,
+    /// The starts Levenberg-Marquardt descended from, and which one's end is reported.
+    pub starts: Vec<StartTried>,
+    pub won_start: String,
     pub uncertainty: Uncertainty,
     /// On the held-out runs, or on the fitted runs themselves when none are held out.
     pub held_out: HeldOut,
@@ -51,6 +54,8 @@ impl Report {
             iterations: fit.iterations,
             evaluations: fit.evaluations,
             wall_s,
+            starts: fit.starts.clone(),
+            won_start: fit.starts[fit.won].from.clone(),
             uncertainty,
             held_out,
             held_out_is_fit_data,
@@ -73,6 +78,26 @@ impl Report {
             "  residual RMS {:.2} mm with the fish file's coefficients, {:.2} mm fitted \
              ({} iterations, {} evaluations, {:.1} s)",
             self.start_rms_mm, self.rms_mm, self.iterations, self.evaluations, self.wall_s
+        );
+        let starts: Vec<String> = self
+            .starts
+            .iter()
+            .map(|s| {
+                format!(
+                    "{} {:.2} mm{}{}",
+                    s.from,
+                    1e3 * s.rms_m,
+                    if s.flagged { ", flagged" } else { "" },
+                    if s.cost_rose { ", its cost rose" } else { "" }
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            o,
+            "  {} start(s) tried ({}); the best from {}",
+            self.starts.len(),
+            starts.join("; "),
+            self.won_start
         );
         let _ = writeln!(
             o,

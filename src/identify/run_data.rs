@@ -141,26 +141,78 @@ impl RunData {
         (self.tick_time_s[n - 1] - self.tick_time_s[0]) / (n - 1) as f64
     }
 
-    /// The joint command at `t` (s), linear between ticks, and its rate over that tick; held at
-    /// the ends.
+    /// The joint command at `t` (s) and its rate: [`Self::command_curve_at`] without the
+    /// acceleration.
     pub fn command_at(&self, t: f64) -> ([f64; 2], [f64; 2]) {
+        let (q, rate, _) = self.command_curve_at(t);
+        (q, rate)
+    }
+
+    /// The command stream over a step of `h_s` from `t0_s`, as the quadratic in the time since
+    /// `t0_s` that passes through [`Self::command_curve_at`] at the step's start, middle and end
+    /// (RK4's stage times): its value at the start, rate and acceleration. The curve's own
+    /// second derivative jumps at every tick; the quadratic through its values does not need it.
+    pub fn command_over_step(&self, t0_s: f64, h_s: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+        let q0 = self.command_curve_at(t0_s).0;
+        let qm = self.command_curve_at(t0_s + 0.5 * h_s).0;
+        let q1 = self.command_curve_at(t0_s + h_s).0;
+        let h = h_s.max(1e-9);
+        (
+            q0,
+            [0, 1].map(|j| (4.0 * qm[j] - 3.0 * q0[j] - q1[j]) / h),
+            [0, 1].map(|j| 4.0 * (q1[j] - 2.0 * qm[j] + q0[j]) / (h * h)),
+        )
+    }
+
+    /// The joint command stream at `t` (s), its rate and acceleration: a cubic Hermite curve
+    /// through the recorded ticks, each tick's slope the central difference of its neighbours
+    /// (Catmull-Rom at even ticks); held at the ends, never extrapolated. A sinusoid's ticks
+    /// at 50 Hz come back within 0.05 % of its amplitude at 2.4 Hz, where straight lines
+    /// between them lose 0.8 %, which a fit would read as a weaker fish.
+    pub fn command_curve_at(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
         let times = &self.tick_time_s;
         let q = &self.joint_command_rad;
-        if times.len() < 2 || t <= times[0] {
-            return (q.first().copied().unwrap_or([0.0; 2]), [0.0; 2]);
+        let n = times.len().min(q.len());
+        if n < 2 || t.is_nan() || t <= times[0] {
+            return (q.first().copied().unwrap_or([0.0; 2]), [0.0; 2], [0.0; 2]);
         }
-        let i = times.partition_point(|ts| *ts <= t);
-        if i >= times.len() {
-            return (q[q.len() - 1], [0.0; 2]);
+        let i = times[..n].partition_point(|ts| *ts <= t);
+        if i >= n {
+            return (q[n - 1], [0.0; 2], [0.0; 2]);
         }
         let (t0, t1) = (times[i - 1], times[i]);
-        let span = (t1 - t0).max(1e-9);
-        let u = (t - t0) / span;
-        let rate = [0, 1].map(|j| (q[i][j] - q[i - 1][j]) / span);
-        (
-            [0, 1].map(|j| q[i - 1][j] + (q[i][j] - q[i - 1][j]) * u),
-            rate,
-        )
+        let h = (t1 - t0).max(1e-9);
+        // Each end's slope: central where it has both neighbours, one-sided at the stream's ends.
+        let slope = |k: usize| -> [f64; 2] {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            let span = (times[b] - times[a]).max(1e-9);
+            [0, 1].map(|j| (q[b][j] - q[a][j]) / span)
+        };
+        let (m0, m1) = (slope(i - 1), slope(i));
+        let u = (t - t0) / h;
+        let (u2, u3) = (u * u, u * u * u);
+        let mut value = [0.0; 2];
+        let mut rate = [0.0; 2];
+        let mut acceleration = [0.0; 2];
+        for j in 0..2 {
+            let (p0, p1) = (q[i - 1][j], q[i][j]);
+            let (d0, d1) = (m0[j] * h, m1[j] * h);
+            value[j] = (2.0 * u3 - 3.0 * u2 + 1.0) * p0
+                + (u3 - 2.0 * u2 + u) * d0
+                + (-2.0 * u3 + 3.0 * u2) * p1
+                + (u3 - u2) * d1;
+            rate[j] = ((6.0 * u2 - 6.0 * u) * p0
+                + (3.0 * u2 - 4.0 * u + 1.0) * d0
+                + (-6.0 * u2 + 6.0 * u) * p1
+                + (3.0 * u2 - 2.0 * u) * d1)
+                / h;
+            acceleration[j] = ((12.0 * u - 6.0) * p0
+                + (6.0 * u - 4.0) * d0
+                + (-12.0 * u + 6.0) * p1
+                + (6.0 * u - 2.0) * d1)
+                / (h * h);
+        }
+        (value, rate, acceleration)
     }
 
     /// The tick at or before `t`.
@@ -276,5 +328,67 @@ pub fn one_fish(runs: &[RunData]) -> Result<(), RunDataError> {
             other: other.name.clone(),
         }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run whose joint commands are `a sin(2 pi f t)` and `2a sin(...)`, logged at 50 Hz.
+    fn sinusoid_run(f_hz: f64, a_rad: f64) -> RunData {
+        let tick_time_s: Vec<f64> = (0..500).map(|k| k as f64 * 0.02).collect();
+        let joint_command_rad = tick_time_s
+            .iter()
+            .map(|t| {
+                let s = (std::f64::consts::TAU * f_hz * t).sin();
+                [a_rad * s, 2.0 * a_rad * s]
+            })
+            .collect();
+        RunData {
+            name: "sine".into(),
+            path: None,
+            fish_file: None,
+            fish: crate::config::FishFile::prototype().fish,
+            tick_time_s,
+            joint_command_rad,
+            frequency_hz: vec![f_hz; 500],
+            steering_rad: vec![0.0; 500],
+            tail_amplitude_bl: vec![0.1; 500],
+            measured: vec![],
+        }
+    }
+
+    #[test]
+    fn the_command_stream_between_ticks_keeps_a_beats_amplitude_and_its_derivatives() {
+        let (f, a) = (2.4, 0.3);
+        let run = sinusoid_run(f, a);
+        let w = std::f64::consts::TAU * f;
+        let mut worst = [0.0f64; 2];
+        let mut t = 1.0;
+        while t < 9.0 {
+            let (q, v, _) = run.command_curve_at(t);
+            let phase = w * t;
+            worst[0] = worst[0].max((q[0] - a * phase.sin()).abs() / a);
+            worst[1] = worst[1].max((v[0] - a * w * phase.cos()).abs() / (a * w));
+            assert!((q[1] - 2.0 * q[0]).abs() < 1e-12);
+            // A 10 ms step's quadratic passes through the curve at the step's stage times.
+            let h = 0.01;
+            let (q0, r, acc) = run.command_over_step(t, h);
+            for e in [0.0, 0.5 * h, h] {
+                let on_curve = run.command_curve_at(t + e).0[0];
+                let quadratic = q0[0] + e * (r[0] + 0.5 * e * acc[0]);
+                assert!((quadratic - on_curve).abs() < 1e-12, "{t} + {e}");
+            }
+            t += 0.0013;
+        }
+        // Straight lines between the ticks would be 1.1 % off at worst here.
+        assert!(worst[0] < 1.5e-3, "value {worst:?}");
+        assert!(worst[1] < 0.02, "rate {worst:?}");
+        // Held at the ends, never extrapolated.
+        assert_eq!(run.command_curve_at(-5.0).0, run.joint_command_rad[0]);
+        assert_eq!(run.command_curve_at(1e6).0, run.joint_command_rad[499]);
+        assert_eq!(run.command_curve_at(1e6).1, [0.0; 2]);
+        assert_eq!(run.command_curve_at(f64::NAN).1, [0.0; 2]);
     }
 }

@@ -273,7 +273,13 @@ impl Swimmer {
         let (first, last) = (window.first, window.last);
         let delay = candidate.camera_delay_s;
         let fish = &candidate.fish;
-        let model = FishModel::new(fish.clone(), HydroModel::Lighthill, ServoModel::Torque);
+        // The servos act on the commands of their dead time ago: the recorded stream is looked
+        // up there (as the simulator's gait is delayed by its phase, and as the board acted on
+        // what it received), so the model itself delays nothing.
+        let dead_time_s = fish.servo.dead_time_s;
+        let mut undelayed = fish.clone();
+        undelayed.servo.dead_time_s = 0.0;
+        let model = FishModel::new(undelayed, HydroModel::Lighthill, ServoModel::Torque);
         // The joints at the start are not measured (two markers give their sum at best): they
         // are swum there, on the commands of the last half second, from where the servo's lag
         // law alone would have brought them ([`lag_settled_joints`]); the servo's own lag and
@@ -304,11 +310,12 @@ impl Swimmer {
             ..State::at_rest()
         });
         let step = |state: &State, t: f64| {
-            let (angle, rate_now) = run.command_at(t + 0.5 * dt);
+            let (angle, rate, acceleration) = run.command_over_step(t - dead_time_s, dt);
             let inputs = StepInputs {
                 prescribed: Some(PrescribedCommand {
                     angle_rad: angle,
-                    rate_rad_s: rate_now,
+                    rate_rad_s: rate,
+                    acceleration_rad_s2: acceleration,
                 }),
                 ..StepInputs::gait(0.0, 0.0)
             };

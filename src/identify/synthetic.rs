@@ -128,7 +128,10 @@ pub fn filmed_with_midline(
     seed: u64,
 ) -> Result<(RunData, Vec<MidlineFrame>), crate::model::gait::GaitError> {
     let fish = &truth.fish;
-    let model = FishModel::new(fish.clone(), HydroModel::Lighthill, ServoModel::Torque);
+    // The servos act on the commands of their dead time ago, looked up there in the stream.
+    let mut undelayed = fish.clone();
+    undelayed.servo.dead_time_s = 0.0;
+    let model = FishModel::new(undelayed, HydroModel::Lighthill, ServoModel::Torque);
     let shape = GaitShape::new(fish, SwimSettings::defaults(fish).shape())?;
     let dt = 1e-3;
     let mut state = State {
@@ -146,11 +149,13 @@ pub fn filmed_with_midline(
     let mut t = 0.0;
     let steps = (end_s / dt).round() as usize;
     let inputs_at = |t: f64| {
-        let (angle, rate) = commands.command_at(t + 0.5 * dt);
+        let (angle, rate, acceleration) =
+            commands.command_over_step(t - fish.servo.dead_time_s, dt);
         StepInputs {
             prescribed: Some(PrescribedCommand {
                 angle_rad: [0, 1].map(|j| angle[j] + truth.trim_rad[j]),
                 rate_rad_s: rate,
+                acceleration_rad_s2: acceleration,
             }),
             ..StepInputs::gait(0.0, 0.0)
         }

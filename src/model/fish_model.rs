@@ -41,13 +41,40 @@ impl StepInputs {
     }
 }
 
-/// Joint commands held over a step: angles at its start, and the rate they move at.
+/// Joint commands over a step, as a quadratic in the time since its start: the angles at its
+/// start, their rates and accelerations there. Each stage of the step (and each substep) takes
+/// the command at its own time, as a gait's phase advances through them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PrescribedCommand {
-    /// The joint commands `q_jc`.
+    /// The joint commands `q_jc` at the step's start.
     pub angle_rad: [f64; 2],
     /// Their rates `q_jc'`.
     pub rate_rad_s: [f64; 2],
+    /// Their accelerations `q_jc''`.
+    pub acceleration_rad_s2: [f64; 2],
+}
+
+impl PrescribedCommand {
+    /// A command held still at `angle_rad`.
+    pub fn held(angle_rad: [f64; 2]) -> Self {
+        Self {
+            angle_rad,
+            rate_rad_s: [0.0; 2],
+            acceleration_rad_s2: [0.0; 2],
+        }
+    }
+
+    /// The command `elapsed_s` after the step's start (before it where negative).
+    fn at(&self, elapsed_s: f64) -> Self {
+        let e = elapsed_s;
+        Self {
+            angle_rad: [0, 1].map(|j| {
+                self.angle_rad[j] + e * (self.rate_rad_s[j] + 0.5 * e * self.acceleration_rad_s2[j])
+            }),
+            rate_rad_s: [0, 1].map(|j| self.rate_rad_s[j] + e * self.acceleration_rad_s2[j]),
+            acceleration_rad_s2: self.acceleration_rad_s2,
+        }
+    }
 }
 
 /// Everything computed in one evaluation of the derivative.
@@ -107,8 +134,10 @@ impl FishModel {
 
     /// The joint commands at state `s` as they were `ago_s` earlier: the servos act on the
     /// commands of their dead time `T_d` ago. A steady gait's is its phase `theta - 2 pi f T_d`;
-    /// the bias and a prescribed ramp go back along their rates (first order in `T_d`, a
-    /// hundredth of the steering's time constant at the prototype).
+    /// the bias goes back along its rate (first order in `T_d`, a hundredth of the steering's
+    /// time constant at the prototype), and a prescribed command along its quadratic, taken
+    /// `elapsed_s` into the step (a recorded command stream is better delayed where it is
+    /// looked up, as identify does, than extrapolated here).
     #[inline(always)]
     fn command_ago(
         &self,
@@ -117,6 +146,7 @@ impl FishModel {
         inputs: &StepInputs,
         bias_rate: f64,
         ago_s: f64,
+        elapsed_s: f64,
     ) -> JointCommand {
         let tau_b = self.fish.steering.time_constant_s;
         let phase_rate = TAU * inputs.frequency_hz;
@@ -132,13 +162,7 @@ impl FishModel {
                 ],
                 self.fish.joint_limit_rad,
             ),
-            Some(p) => {
-                let back = PrescribedCommand {
-                    angle_rad: [0, 1].map(|j| p.angle_rad[j] - p.rate_rad_s[j] * ago_s),
-                    rate_rad_s: p.rate_rad_s,
-                };
-                prescribed_command(&back, self.fish.joint_limit_rad)
-            }
+            Some(p) => prescribed_command(&p.at(elapsed_s - ago_s), self.fish.joint_limit_rad),
         }
     }
 
@@ -146,7 +170,7 @@ impl FishModel {
     /// that the three stages which only need the rate do not build the rest.
     #[inline(always)]
     pub fn evaluate(&self, shape: &GaitShape, s: &State, inputs: &StepInputs) -> Evaluation {
-        self.evaluate_stage(shape, s, inputs, true)
+        self.evaluate_stage(shape, s, inputs, true, 0.0)
     }
 
     /// [`Self::evaluate`]; with `report_command` false (RK4's later stages, which only need the
@@ -159,6 +183,7 @@ impl FishModel {
         s: &State,
         inputs: &StepInputs,
         report_command: bool,
+        elapsed_s: f64,
     ) -> Evaluation {
         let tau_b = self.fish.steering.time_constant_s;
         let bias_rate = (inputs.bias_command_rad - s.bias_rad) / tau_b;
@@ -172,9 +197,10 @@ impl FishModel {
             inputs,
             bias_rate,
             if delayed { servo.dead_time_s } else { 0.0 },
+            elapsed_s,
         );
         let command = if delayed && report_command {
-            self.command_ago(shape, s, inputs, bias_rate, 0.0)
+            self.command_ago(shape, s, inputs, bias_rate, 0.0, elapsed_s)
         } else {
             acted_on
         };
@@ -283,15 +309,15 @@ impl FishModel {
         inputs: &StepInputs,
         dt_s: f64,
     ) -> (State, Evaluation) {
-        let (next, e1, held_changed) = self.rk4(shape, s, inputs, dt_s, true);
+        let (next, e1, held_changed) = self.rk4(shape, s, inputs, dt_s, true, 0.0);
         if !held_changed {
             return (next, e1);
         }
         let h = dt_s / KINK_SUBSTEPS as f64;
         let mut sub = *s;
-        for _ in 0..KINK_SUBSTEPS {
+        for k in 0..KINK_SUBSTEPS {
             // Only the state is kept: no stage reports the present command.
-            sub = self.rk4(shape, &sub, inputs, h, false).0;
+            sub = self.rk4(shape, &sub, inputs, h, false, k as f64 * h).0;
         }
         (sub, e1)
     }
@@ -307,14 +333,22 @@ impl FishModel {
         inputs: &StepInputs,
         dt_s: f64,
         report_command: bool,
+        elapsed_s: f64,
     ) -> (State, Evaluation, bool) {
-        let e1 = self.evaluate_stage(shape, s, inputs, report_command);
+        let half = elapsed_s + 0.5 * dt_s;
+        let e1 = self.evaluate_stage(shape, s, inputs, report_command, elapsed_s);
         let k1 = e1.rate;
-        let e2 = self.evaluate_stage(shape, &s.advanced(&k1, 0.5 * dt_s), inputs, false);
+        let e2 = self.evaluate_stage(shape, &s.advanced(&k1, 0.5 * dt_s), inputs, false, half);
         let k2 = e2.rate;
-        let e3 = self.evaluate_stage(shape, &s.advanced(&k2, 0.5 * dt_s), inputs, false);
+        let e3 = self.evaluate_stage(shape, &s.advanced(&k2, 0.5 * dt_s), inputs, false, half);
         let k3 = e3.rate;
-        let e4 = self.evaluate_stage(shape, &s.advanced(&k3, dt_s), inputs, false);
+        let e4 = self.evaluate_stage(
+            shape,
+            &s.advanced(&k3, dt_s),
+            inputs,
+            false,
+            elapsed_s + dt_s,
+        );
         let k4 = e4.rate;
         let mut next = s.advanced(&(k1 + (k2 + k3) * 2.0 + k4), dt_s / 6.0);
         if self.servo == ServoModel::Ideal {
@@ -349,6 +383,11 @@ fn prescribed_command(p: &PrescribedCommand, joint_limit_rad: f64) -> JointComma
         out.clamped[j] = a.abs() > joint_limit_rad;
         out.angle_rad[j] = a.clamp(-joint_limit_rad, joint_limit_rad);
         out.rate_rad_s[j] = if out.clamped[j] { 0.0 } else { p.rate_rad_s[j] };
+        out.acceleration_rad_s2[j] = if out.clamped[j] {
+            0.0
+        } else {
+            p.acceleration_rad_s2[j]
+        };
     }
     out
 }

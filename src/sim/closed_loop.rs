@@ -132,10 +132,7 @@ pub fn run(spec: &ClosedLoopSpec) -> Result<LoopOutcome, GaitError> {
         }
         let inputs = if stopped || amplitude == 0.0 {
             StepInputs {
-                prescribed: Some(PrescribedCommand {
-                    angle_rad: [0.0; 2],
-                    rate_rad_s: [0.0; 2],
-                }),
+                prescribed: Some(PrescribedCommand::held([0.0; 2])),
                 ..StepInputs::gait(spec.settings.frequency_hz, 0.0)
             }
         } else {

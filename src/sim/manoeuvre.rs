@@ -65,10 +65,7 @@ impl ManoeuvreTable {
         let cruise = (last.centre_of_mass_m - from).norm() / (sim.time_s() - t0);
         // The glide.
         let neutral = StepInputs {
-            prescribed: Some(PrescribedCommand {
-                angle_rad: [0.0; 2],
-                rate_rad_s: [0.0; 2],
-            }),
+            prescribed: Some(PrescribedCommand::held([0.0; 2])),
             ..StepInputs::gait(settings.frequency_hz, 0.0)
         };
         let mut path: Vec<(f64, f64)> = Vec::new();

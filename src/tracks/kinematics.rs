@@ -69,8 +69,13 @@ pub struct Kinematics {
     /// The track's frequency resolution `1 / T`: two frequencies closer than this are not told
     /// apart by this window.
     pub frequency_resolution_hz: f64,
-    /// The frequency's standard error from the fit's residual (Cramér-Rao, white noise).
+    /// The frequency's standard error from the fit's residual (Cramér-Rao, white noise): the
+    /// bound a steady beat in white noise allows, far under what a real fish's beat wanders.
     pub frequency_sigma_hz: f64,
+    /// The standard deviation of the beats' own frequencies ([`per_beat`], [`beat_spread_hz`])
+    /// when the window holds three beats or more and they were measured: how much the beat
+    /// wanders, which the standard error above does not see.
+    pub frequency_spread_hz: Option<f64>,
     /// Tail beats in the window.
     pub beats: f64,
     /// BL, metres.
@@ -642,6 +647,7 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
         frequency_hz,
         frequency_resolution_hz: resolution_hz,
         frequency_sigma_hz,
+        frequency_spread_hz: None,
         beats,
         body_length_m,
         speed_m_s,
@@ -658,6 +664,21 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
         head_yaw_amplitude_rad,
         warnings,
     })
+}
+
+/// The standard deviation of the beats' frequencies (Hz), with three beats or more.
+pub fn beat_spread_hz(beats: &[BeatFigures]) -> Option<f64> {
+    if beats.len() < 3 {
+        return None;
+    }
+    let n = beats.len() as f64;
+    let mean = beats.iter().map(|b| b.frequency_hz).sum::<f64>() / n;
+    let var = beats
+        .iter()
+        .map(|b| (b.frequency_hz - mean).powi(2))
+        .sum::<f64>()
+        / (n - 1.0);
+    Some(var.sqrt())
 }
 
 /// One tail beat's figures.

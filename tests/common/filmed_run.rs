@@ -52,10 +52,22 @@ pub fn frequency_at(steps: &[(f64, f64)], t: f64) -> f64 {
 
 /// Swims the run and writes its recording to `rrd`, as a run of `robofish sim` logs it.
 pub fn swim(rrd: &Path, steps: &[(f64, f64)], duration_s: f64) -> Truth {
+    swim_steered(rrd, steps, &[], duration_s, ServoModel::Lag)
+}
+
+/// [`swim`] with the servo model given and the steering stepped too: `steering` is `(from_s,
+/// degrees)`, in order (none: straight).
+pub fn swim_steered(
+    rrd: &Path,
+    steps: &[(f64, f64)],
+    steering: &[(f64, f64)],
+    duration_s: f64,
+    servo: ServoModel,
+) -> Truth {
     let file = FishFile::prototype();
     let fish = file.fish.clone();
     let settings = SwimSettings::defaults(&fish);
-    let model = FishModel::new(fish.clone(), HydroModel::Lighthill, ServoModel::Lag);
+    let model = FishModel::new(fish.clone(), HydroModel::Lighthill, servo);
     let mut sim = Simulation::new(model, settings.shape(), DT_S).unwrap();
     let info = StaticInfo {
         version: "test".into(),
@@ -81,13 +93,19 @@ pub fn swim(rrd: &Path, steps: &[(f64, f64)], duration_s: f64) -> Truth {
     for step in 0..=n {
         let t = step as f64 * DT_S;
         let f = frequency_at(steps, t);
-        let s = sim.step(&StepInputs::gait(f, 0.0));
+        let steer_deg = if steering.is_empty() {
+            0.0
+        } else {
+            frequency_at(steering, t)
+        };
+        let s = sim.step(&StepInputs::gait(f, steer_deg.to_radians()));
         truth.time_s.push(s.time_s);
         truth.outline_m.push(s.chain.outline_world_m());
         truth.centre_m.push(s.centre_of_mass_m);
         if step % TICK_EVERY == 0 {
             let mut applied = settings;
             applied.frequency_hz = f;
+            applied.steering_rad = steer_deg.to_radians();
             handle.log(Record::Tick(TickRecord {
                 tick: (step / TICK_EVERY) as u64,
                 time_s: s.time_s,

@@ -52,6 +52,7 @@ impl Predictor {
             prescribed: Some(PrescribedCommand {
                 angle_rad: angle,
                 rate_rad_s: rate,
+                acceleration_rad_s2: [0.0; 2],
             }),
             ..StepInputs::gait(settings.frequency_hz, 0.0)
         };
