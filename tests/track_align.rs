@@ -164,8 +164,10 @@ fn the_offset_and_the_body_wave_of_a_filmed_run_are_found() {
             (drift - drift_ppm).abs() <= 50.0,
             "drift {drift} ppm found, {drift_ppm} hidden"
         );
+        // The standard error allows for a servo lagging 0.6 to 1.5 times the file's (about
+        // 6 ms at its 20 ms); the fit's own is far under it.
         assert!(
-            sigma > 0.0 && sigma < 0.005,
+            sigma > 0.0 && sigma < 0.008,
             "the offset's standard error {sigma} s"
         );
         let copy = stdout
@@ -420,4 +422,161 @@ fn what_cannot_be_aligned_is_refused_naming_the_file_and_the_flag() {
         .filter(|n| n.starts_with(".robofish-"))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// `robofish play PROFILE --headless --record RUN` (extra flags after), checked to succeed.
+fn played(dir: &Path, profile: &Path, name: &str, extra: &[&str]) -> std::path::PathBuf {
+    let rrd = dir.join(format!("{name}.rrd"));
+    let mut args = vec![
+        "play",
+        profile.to_str().unwrap(),
+        "--headless",
+        "--record",
+        rrd.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = robofish(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    rrd
+}
+
+/// The run's recorded commands as identify reads them (no measurement needed).
+fn commands_of(rrd: &Path) -> robofish::identify::run_data::RunData {
+    let log = robofish::tracks::run_log::RunLog::read(rrd).unwrap();
+    let n = log.time_s.len();
+    robofish::identify::run_data::RunData {
+        name: "run".into(),
+        path: None,
+        fish: log.fish_file.as_ref().unwrap().fish.clone(),
+        fish_file: log.fish_file.clone(),
+        tick_time_s: log.time_s.clone(),
+        joint_command_rad: log.joint_command_rad.clone(),
+        frequency_hz: vec![0.0; n],
+        steering_rad: vec![0.0; n],
+        tail_amplitude_bl: vec![0.1; n],
+        measured: vec![],
+    }
+}
+
+/// A hidden fish's midline, swum on the run's recorded commands (its servo's time constant
+/// `lag_scale` times the file's), filmed at 30 fps with 1 mm of noise on a clock `offset_s`
+/// off the run's (`t_run = offset + t_video`), as a tracker's CSV.
+fn filmed_hidden(
+    commands: &robofish::identify::run_data::RunData,
+    lag_scale: f64,
+    offset_s: f64,
+    csv: &Path,
+    seed: u64,
+) {
+    use robofish::identify::synthetic::{CameraModel, Truth, filmed_with_midline};
+    let mut fish = commands.fish.clone();
+    fish.servo.time_constant_s *= lag_scale;
+    let truth = Truth {
+        fish,
+        trim_rad: [0.0; 2],
+    };
+    let camera = CameraModel {
+        delay_s: 0.0,
+        ..CameraModel::default()
+    };
+    let (_, midlines) = filmed_with_midline(
+        commands,
+        &truth,
+        &camera,
+        (robofish::model::Vec2::zeros(), 0.0),
+        seed,
+    )
+    .unwrap();
+    let mut text = String::from("frame,time_s");
+    for n in ["nose", "joint1", "joint2", "tail_tip"] {
+        text.push_str(&format!(",{n}_x_m,{n}_y_m"));
+    }
+    text.push('\n');
+    for (k, (stamp, outline)) in midlines.iter().enumerate() {
+        text.push_str(&format!("{k},{:.6}", stamp - offset_s));
+        for p in outline {
+            text.push_str(&format!(",{:.6},{:.6}", p.x, p.y));
+        }
+        text.push('\n');
+    }
+    std::fs::write(csv, text).unwrap();
+}
+
+#[test]
+fn the_offset_of_each_shipped_profile_filmed_whole_is_found_whatever_the_servos_lag() {
+    // Each shipped profile (and the identify plan) played as `robofish play` records it, then
+    // swum again by a hidden fish whose servo lags 0.6 to 1.5 times the file's, its midline
+    // filmed whole, from before the run's start to after its end: the offset within 2 ms, its
+    // standard error covering its error. The servo's extra lag shifts the tail angle as a later
+    // clock would; only the run's changes in frequency (and its start from rest) tell them
+    // apart, and a run without them must say so in its standard error.
+    let dir = common::temp_dir("track-offset-profiles");
+    let profiles = Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles");
+    let plan = dir.join("identify-plan.toml");
+    let o = robofish(&["identify", "plan", "--out", plan.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs = [
+        (
+            "sprint",
+            played(&dir, &profiles.join("sprint.toml"), "sprint", &[]),
+        ),
+        (
+            "turn",
+            played(&dir, &profiles.join("turn.toml"), "turn", &[]),
+        ),
+        (
+            "cruise",
+            played(&dir, &profiles.join("cruise.toml"), "cruise", &[]),
+        ),
+        (
+            "figure-eight",
+            played(
+                &dir,
+                &profiles.join("figure-eight.toml"),
+                "figure-eight",
+                &["--loop", "--duration", "60"],
+            ),
+        ),
+        ("identify-plan", played(&dir, &plan, "identify-plan", &[])),
+    ];
+    let mut failures = vec![];
+    for (name, rrd) in &runs {
+        let commands = commands_of(rrd);
+        for (k, lag_scale) in [0.6, 1.0, 1.5].into_iter().enumerate() {
+            let hidden_offset_s = -0.7431 - 0.113 * k as f64;
+            let csv = dir.join(format!("{name}-{k}.csv"));
+            filmed_hidden(&commands, lag_scale, hidden_offset_s, &csv, 3 + k as u64);
+            let out = import_to(&csv, rrd, &[]);
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            if !out.status.success() {
+                failures.push(format!(
+                    "{name}, servo lag x{lag_scale}: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                ));
+                continue;
+            }
+            let (offset, sigma, _, _) = reported_offset(&stdout);
+            let error = offset - hidden_offset_s;
+            let lag_line = stdout
+                .lines()
+                .find(|l| l.contains("a servo lagging"))
+                .unwrap_or("")
+                .trim()
+                .to_string();
+            println!(
+                "{name}, servo lag x{lag_scale}: offset error {:+.2} ms, standard error {:.2} \
+                 ms; {lag_line}",
+                1e3 * error,
+                1e3 * sigma
+            );
+            // The file's own servo: within 2 ms. Any servo: within two standard errors.
+            if (lag_scale == 1.0 && error.abs() > 0.002) || error.abs() > 2.0 * sigma {
+                failures.push(format!(
+                    "{name}, servo lag x{lag_scale}: offset {offset:.4} ± {sigma:.4} s found, \
+                     {hidden_offset_s:.4} s hidden\n{stdout}"
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -201,6 +201,24 @@ fn alignment_report(al: &Alignment) -> String {
         text.push_str(&format!(
             "\n  the next best offset, {s:+.3} s, correlates {r:.3}"
         ));
+        if let Some((best, other)) = al.worst_blocks_misfit {
+            text.push_str(&format!(
+                " (its worst two-second blocks misfit {other:.3}, the best's {best:.3})"
+            ));
+        }
+    }
+    if let (Some((lo, hi)), Some(file)) = (al.servo_lag_shift_s, al.file_servo_lag_s) {
+        let (a, b) = crate::tracks::align::SERVO_LAG_ALLOWED;
+        text.push_str(&format!(
+            "\n  a servo lagging {a} to {b} times the file's {:.0} ms would put it {:+.1} to \
+             {:+.1} ms off, which the tail angle cannot tell from the clock: allowed for in the \
+             standard error (the fit's alone {:.1} ms); identify's camera delay takes up the \
+             rest",
+            1e3 * file,
+            1e3 * lo,
+            1e3 * hi,
+            1e3 * al.fit_sigma_s
+        ));
     }
     match al.steering_correlation {
         Some(r) => text.push_str(&format!(

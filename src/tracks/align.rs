@@ -21,12 +21,14 @@ use super::Track;
 use nalgebra::{Matrix4, Vector4};
 
 /// The run's side: its ticks' times (s), the tail angle the servos were driven to (rad, joint 1
-/// plus joint 2) and the steering command (rad), sampled together.
+/// plus joint 2) and the steering command (rad), sampled together; and the time constant of
+/// the servo that drove them (the run's fish file), when known.
 #[derive(Clone, Debug, Default)]
 pub struct RunSignals {
     pub time_s: Vec<f64>,
     pub tail_angle_rad: Vec<f64>,
     pub steering_rad: Vec<f64>,
+    pub servo_time_constant_s: Option<f64>,
 }
 
 /// How the search is bounded and judged.
@@ -75,6 +77,18 @@ pub struct Alignment {
     /// The correlation of the measured heading rate with the run's steering command at the
     /// offset found (both averaged over a second), when the steering changed during the run.
     pub steering_correlation: Option<f64>,
+    /// How far off the offset found would be (s, found minus true) if the fish's servo lagged
+    /// [`SERVO_LAG_ALLOWED`]`.0` and `.1` times the run's file's: a servo that lags more delays
+    /// the tail angle as a later clock would, and `offset_sigma_s` covers it.
+    pub servo_lag_shift_s: Option<(f64, f64)>,
+    /// The run's own (its fish file's) servo time constant (s).
+    pub file_servo_lag_s: Option<f64>,
+    /// The offset's standard error from the fit alone (s), before the servo's allowance.
+    pub fit_sigma_s: f64,
+    /// Misfit of the worst two-second blocks at the best offset and at the runner-up's
+    /// (`1 - r`, the mean of the worst three): a wrong offset fits the run's changes (its start
+    /// from rest, its steps in TBF) badly, however well it fits its steady beats.
+    pub worst_blocks_misfit: Option<(f64, f64)>,
 }
 
 impl Alignment {
@@ -91,6 +105,10 @@ impl Alignment {
             residual_rms_rad: f64::NAN,
             frames_used: 0,
             steering_correlation: None,
+            servo_lag_shift_s: None,
+            file_servo_lag_s: None,
+            fit_sigma_s: 0.0,
+            worst_blocks_misfit: None,
         }
     }
 
@@ -337,14 +355,14 @@ pub fn align(
         )));
     }
     let lags: Vec<isize> = (lo..=hi).collect();
-    let scores: Vec<f64> = {
+    let (scores, overlaps): (Vec<f64>, Vec<usize>) = {
         use rayon::prelude::*;
         lags.par_iter()
             .map(|&lag| {
                 let (r, n) = correlation_at(&m_grid, &run_tail, lag);
-                if n >= min_overlap { r } else { f64::NAN }
+                (if n >= min_overlap { r } else { f64::NAN }, n)
             })
-            .collect()
+            .unzip()
     };
     let lag_offset_s = |k: usize| run_t0 + lags[k] as f64 * GRID_S - m_t0;
     let best_by = |sign: f64| {
@@ -375,38 +393,232 @@ pub fn align(
             min: options.min_correlation,
         });
     }
-    // The best lag's lobe: the lags around it while the correlation stays positive.
-    let mut lobe = (best, best);
-    while lobe.0 > 0 && scores[lobe.0 - 1] > 0.0 {
-        lobe.0 -= 1;
-    }
-    while lobe.1 + 1 < scores.len() && scores[lobe.1 + 1] > 0.0 {
-        lobe.1 += 1;
-    }
-    let runner_up = scores
+    // The peaks of the lobes (the lags around each peak while the correlation stays
+    // positive), the best first. A run that beats steadily has a peak every beat, all alike;
+    // the run's changes (its start from rest, its steps in TBF, its turns) tell the right one
+    // from the others, but they are a small part of a long run's correlation. So the peaks
+    // that fit about as well overall are told apart by their worst two-second blocks.
+    let peaks = lobe_peaks(&scores);
+    // An offset that leaves much of the track beside the run explains fewer of its frames
+    // than one that covers it, however well it fits those: only the peaks of about the most
+    // overlap compete.
+    let close: Vec<(usize, f64)> = peaks
         .iter()
-        .enumerate()
-        .filter(|(k, r)| !r.is_nan() && (*k < lobe.0 || *k > lobe.1))
-        .max_by(|a, b| a.1.total_cmp(b.1))
-        .map(|(k, r)| (*r, lag_offset_s(k)));
-    if let Some((other_r, other_s)) = runner_up
-        && (1.0 - other_r) < options.min_misfit_ratio * (1.0 - best_r)
-    {
-        return Err(AlignError::Ambiguous {
-            best_s: lag_offset_s(best),
-            best_r,
-            other_s,
-            other_r,
-        });
-    }
-    let fine = refine(&measured, &run_tail, run_t0, lag_offset_s(best))?;
+        .copied()
+        .filter(|&(_, r)| (1.0 - r) < options.min_misfit_ratio * (1.0 - best_r))
+        .collect();
+    let most_overlap = close.iter().map(|&(k, _)| overlaps[k]).max().unwrap_or(0);
+    let close: Vec<(usize, f64)> = close
+        .into_iter()
+        .filter(|&(k, _)| overlaps[k] as f64 >= MIN_OVERLAP_SHARE * most_overlap as f64)
+        .take(MAX_CLOSE_PEAKS)
+        .collect();
+    let (best, best_r, runner_up, worst_blocks_misfit) = if close.len() > 1 {
+        let mut judged: Vec<(usize, f64, f64)> = close
+            .iter()
+            .map(|&(k, r)| (k, r, worst_blocks(&m_grid, &run_tail, lags[k])))
+            .collect();
+        judged.sort_by(|a, b| a.2.total_cmp(&b.2));
+        let (k, r, w) = judged[0];
+        let (ko, ro, wo) = judged[1];
+        // Not clearly worse (a NaN, no block to judge, is not clearly worse either).
+        let clearly_worse = wo >= options.min_misfit_ratio * w.max(MIN_BLOCK_MISFIT);
+        if !clearly_worse {
+            return Err(AlignError::Ambiguous {
+                best_s: lag_offset_s(k),
+                best_r: r,
+                other_s: lag_offset_s(ko),
+                other_r: ro,
+            });
+        }
+        (k, r, Some((ro, lag_offset_s(ko))), Some((w, wo)))
+    } else {
+        let (best, best_r) = close.first().copied().unwrap_or((best, best_r));
+        let runner_up = peaks
+            .iter()
+            .find(|&&(k, _)| k != best)
+            .map(|&(k, r)| (r, lag_offset_s(k)));
+        (best, best_r, runner_up, None)
+    };
+    let fine = refine_allowing_lag(
+        &measured,
+        &run_tail,
+        run_t0,
+        lag_offset_s(best),
+        run.servo_time_constant_s,
+    )?;
     let steering_correlation = steering_check(track, &run_steering, run_t0, &fine);
     Ok(Alignment {
         correlation: best_r,
         runner_up,
         steering_correlation,
+        worst_blocks_misfit,
         ..fine
     })
+}
+
+/// The least overlap, as a share of the most among the peaks of about equal fit, of a peak that
+/// competes with them.
+const MIN_OVERLAP_SHARE: f64 = 0.9;
+/// The most peaks of about equal overall fit judged by their worst blocks.
+const MAX_CLOSE_PEAKS: usize = 12;
+/// A block's length on the grid (2 s), and the fewest known pairs it is judged on.
+const BLOCK_SAMPLES: usize = 100;
+const BLOCK_MIN_KNOWN: usize = 50;
+/// How many of the worst blocks are averaged.
+const WORST_BLOCKS: usize = 3;
+/// The least misfit a block is credited with (noise-free tracks fit to 1e-6 and less).
+const MIN_BLOCK_MISFIT: f64 = 1e-3;
+
+/// Each lobe's peak `(index, r)`, the best first: a lobe is a run of lags whose correlation
+/// stays positive.
+fn lobe_peaks(scores: &[f64]) -> Vec<(usize, f64)> {
+    let mut peaks = vec![];
+    let mut current: Option<(usize, f64)> = None;
+    for (k, &r) in scores.iter().enumerate() {
+        if r > 0.0 {
+            if current.is_none_or(|(_, best)| r > best) {
+                current = Some((k, r));
+            }
+        } else if let Some(p) = current.take() {
+            peaks.push(p);
+        }
+    }
+    peaks.extend(current);
+    peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
+    peaks
+}
+
+/// The mean misfit of the worst [`WORST_BLOCKS`] two-second blocks of `measured[i]` against
+/// `run[i + lag]`: each block's mean squared residual from the line `g run + b` fitted over
+/// the whole overlap, over the measured angle's variance there. Unlike a block's correlation,
+/// it sees amplitude: the measured tail still or starting from rest against the run's full
+/// beat misfits however well the two are in phase.
+fn worst_blocks(measured: &[f64], run: &[f64], lag: isize) -> f64 {
+    let pair = |i: usize| -> Option<(f64, f64)> {
+        let j = i as isize + lag;
+        let b = *run.get(usize::try_from(j).ok()?)?;
+        let a = measured[i];
+        (a.is_finite() && b.is_finite()).then_some((a, b))
+    };
+    let all: Vec<(f64, f64)> = (0..measured.len()).filter_map(pair).collect();
+    if all.len() < BLOCK_MIN_KNOWN {
+        return f64::NAN;
+    }
+    let n = all.len() as f64;
+    let (ma, mb) = (
+        all.iter().map(|p| p.0).sum::<f64>() / n,
+        all.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sab: f64 = all.iter().map(|p| (p.0 - ma) * (p.1 - mb)).sum();
+    let sbb: f64 = all.iter().map(|p| (p.1 - mb).powi(2)).sum();
+    let saa: f64 = all.iter().map(|p| (p.0 - ma).powi(2)).sum();
+    if sbb <= 0.0 || saa <= 0.0 {
+        return f64::NAN;
+    }
+    let g = sab / sbb;
+    let b = ma - g * mb;
+    let variance = saa / n;
+    let mut misfits = vec![];
+    for block in (0..measured.len()).step_by(BLOCK_SAMPLES) {
+        let residuals: Vec<f64> = (block..(block + BLOCK_SAMPLES).min(measured.len()))
+            .filter_map(pair)
+            .map(|(m, r)| m - (g * r + b))
+            .collect();
+        if residuals.len() < BLOCK_MIN_KNOWN {
+            continue;
+        }
+        let mean_square = residuals.iter().map(|e| e * e).sum::<f64>() / residuals.len() as f64;
+        misfits.push((mean_square / variance).max(MIN_BLOCK_MISFIT));
+    }
+    if misfits.is_empty() {
+        return f64::NAN;
+    }
+    misfits.sort_by(|a, b| b.total_cmp(a));
+    let worst = &misfits[..misfits.len().min(WORST_BLOCKS)];
+    worst.iter().sum::<f64>() / worst.len() as f64
+}
+
+/// The run's tail angle as a servo of time constant `tau_s` would have driven it, where the
+/// run's own servo of `tau_file_s` drove it to `x` (on the grid): the command the run's servo
+/// followed, `u = x + tau_file x'` (its lag law, linearised), through a first-order lag of
+/// `tau_s`, solved exactly for `u` linear between samples; `x` itself where `tau_s` is the
+/// file's (the correction is taken relative to the file's own lag, so that the linearisation's
+/// error cancels). Unknown samples stay unknown and restart the lag settled.
+fn relagged(x: &[f64], tau_file_s: f64, tau_s: f64) -> Vec<f64> {
+    let slope = |i: usize| -> f64 {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(x.len() - 1));
+        if b > a {
+            (x[b] - x[a]) / ((b - a) as f64 * GRID_S)
+        } else {
+            0.0
+        }
+    };
+    let u: Vec<f64> = (0..x.len()).map(|i| x[i] + tau_file_s * slope(i)).collect();
+    let lag = |tau: f64| -> Vec<f64> {
+        let decay = (-GRID_S / tau).exp();
+        let mut y = vec![f64::NAN; u.len()];
+        for i in 0..u.len() {
+            if !u[i].is_finite() {
+                continue;
+            }
+            y[i] = match (i.checked_sub(1).map(|p| (u[p], y[p])), u[i]) {
+                (Some((u0, y0)), u1) if u0.is_finite() && y0.is_finite() => {
+                    let s = (u1 - u0) / GRID_S;
+                    u1 - tau * s + decay * (y0 - u0 + tau * s)
+                }
+                // Settled on a ramp at a restart.
+                _ => u[i] - tau * slope(i),
+            };
+        }
+        y
+    };
+    let (ours, theirs) = (lag(tau_s), lag(tau_file_s));
+    (0..x.len()).map(|i| x[i] + ours[i] - theirs[i]).collect()
+}
+
+/// The servo time constants, as multiples of the run's fish file's, that the offset's standard
+/// error allows for: a real servo within them of its file's.
+pub const SERVO_LAG_ALLOWED: (f64, f64) = (0.6, 1.5);
+const SERVO_LAG_SIGMA_SHARE: f64 = 0.6;
+
+/// [`refine`], and how far the offset would move if the fish's servo lagged
+/// [`SERVO_LAG_ALLOWED`] times the run's file's (`tau_file_s`): the tail angle alone cannot
+/// tell a servo that lags more from a clock that runs later (a first-order lag of `tau` delays
+/// a beat by `atan(w tau) / w`, nearly `tau` whatever the TBF), so the offset found holds the
+/// servo's extra lag, and its standard error is widened to cover it: [`SERVO_LAG_SIGMA_SHARE`]
+/// of the larger move, added in quadrature, so that two standard errors cover either end with
+/// a fifth to spare for what the linearised lag misses (the servo's rate limit and torque: a
+/// 1.5x servo moved a turn's offset 10.6 ms where the linear estimate said 9.7).
+fn refine_allowing_lag(
+    measured: &[(f64, f64)],
+    run: &[f64],
+    run_t0: f64,
+    offset0: f64,
+    tau_file_s: Option<f64>,
+) -> Result<Alignment, AlignError> {
+    let mut fit = refine(measured, run, run_t0, offset0)?;
+    let Some(tau) = tau_file_s.filter(|t| t.is_finite() && *t > 1e-4) else {
+        return Ok(fit);
+    };
+    // A fish whose servo lags `scale` times the file's has its tail angle where the run's,
+    // relagged so, would have it: the offset found against the run's own is then off by the
+    // opposite of how far it moves against the relagged.
+    let moved = |scale: f64| -> Option<f64> {
+        let relagged = relagged(run, tau, tau * scale);
+        refine(measured, &relagged, run_t0, fit.offset_s)
+            .ok()
+            .map(|f| fit.offset_s - f.offset_s)
+    };
+    let (lo, hi) = (moved(SERVO_LAG_ALLOWED.0), moved(SERVO_LAG_ALLOWED.1));
+    if let (Some(lo), Some(hi)) = (lo, hi) {
+        let allowance = SERVO_LAG_SIGMA_SHARE * lo.abs().max(hi.abs());
+        fit.fit_sigma_s = fit.offset_sigma_s;
+        fit.offset_sigma_s = fit.offset_sigma_s.hypot(allowance);
+        fit.servo_lag_shift_s = Some((lo, hi));
+        fit.file_servo_lag_s = Some(tau);
+    }
+    Ok(fit)
 }
 
 /// Gauss-Newton on `measured(t) = gain * run(offset + (1 + drift) t) + bias`, from `offset0`.
@@ -491,6 +703,10 @@ fn refine(
         residual_rms_rad: (rss / n.max(1) as f64).sqrt(),
         frames_used: n,
         steering_correlation: None,
+        servo_lag_shift_s: None,
+        file_servo_lag_s: None,
+        fit_sigma_s: offset_var.max(0.0).sqrt(),
+        worst_blocks_misfit: None,
     })
 }
 
@@ -610,6 +826,112 @@ mod tests {
             );
             assert!(found.frames_used > 500, "{found:?}");
         }
+    }
+
+    #[test]
+    fn a_far_offset_that_fits_part_of_the_track_as_well_loses_to_one_that_covers_it() {
+        // 120 s at 1 Hz but for 2 s at 1.5 Hz in the middle (three beats for two: after it the
+        // beat is where it would have been one beat later), filmed from 5 s to 115 s with
+        // noise: the offset one beat off fits everywhere but those 2 s, and its correlation
+        // over the whole run is nearly the best's, which the correlation alone took for
+        // ambiguous; its worst blocks, the burst's, do not fit.
+        let phase = |t: f64| {
+            if t < 60.0 {
+                t
+            } else if t < 62.0 {
+                60.0 + 1.5 * (t - 60.0)
+            } else {
+                t + 1.0
+            }
+        };
+        let angle = |t: f64| 0.4 * (std::f64::consts::TAU * phase(t)).sin();
+        let mut run = RunSignals::default();
+        for k in 1..=6000 {
+            let t = k as f64 * GRID_S;
+            run.time_s.push(t);
+            run.tail_angle_rad.push(angle(t));
+            run.steering_rad.push(0.0);
+        }
+        let mut noise = 0x2545_f491_4f6c_dd1du64;
+        let mut gaussian = || {
+            // Twelve uniforms less six: near enough to a normal draw for a test's noise.
+            (0..12)
+                .map(|_| {
+                    noise ^= noise << 13;
+                    noise ^= noise >> 7;
+                    noise ^= noise << 17;
+                    (noise >> 11) as f64 / (1u64 << 53) as f64
+                })
+                .sum::<f64>()
+                - 6.0
+        };
+        let offset_s = 5.4137;
+        let frames = (0..110 * 30)
+            .map(|i| {
+                let t = i as f64 / 30.0;
+                let a = angle(t + offset_s) + 0.06 * gaussian();
+                TrackFrame {
+                    frame: i,
+                    time_s: t,
+                    points_m: vec![
+                        Some([0.1, 0.0]),
+                        Some([0.0, 0.0]),
+                        Some([-0.3, 0.0]),
+                        Some([-0.3 - 0.2 * a.cos(), -0.2 * a.sin()]),
+                    ],
+                }
+            })
+            .collect();
+        let track = Track {
+            point_names: ["nose", "joint1", "joint2", "tail"]
+                .map(String::from)
+                .to_vec(),
+            frames,
+        };
+        let found = align(&run, &track, &AlignOptions::default()).unwrap();
+        assert!((found.offset_s - offset_s).abs() < 2e-3, "{found:?}");
+        // An offset far off, which leaves a third of the track beside the run, correlates
+        // better over what it overlaps (the correlation alone took it for the best and found
+        // its neighbours as good: ambiguous); it explains fewer of the track's frames.
+        let (other_r, other_s) = found.runner_up.unwrap();
+        assert!(other_r > found.correlation, "{other_r} at {other_s} s");
+        assert!((other_s - offset_s).abs() > 10.0, "{other_s}");
+    }
+
+    #[test]
+    fn offsets_a_beat_apart_are_told_apart_by_the_block_the_change_is_in() {
+        // The same run, filmed from before its start to past its end: every offset overlaps
+        // the run alike, and those a beat either side of the true one fit everywhere but the
+        // burst's blocks.
+        let phase = |t: f64| {
+            if t < 60.0 {
+                t
+            } else if t < 62.0 {
+                60.0 + 1.5 * (t - 60.0)
+            } else {
+                t + 1.0
+            }
+        };
+        let angle = |t: f64| 0.4 * (std::f64::consts::TAU * phase(t)).sin();
+        let run_signal: Vec<f64> = (0..3000).map(|k| angle(30.0 + k as f64 * GRID_S)).collect();
+        let measured: Vec<f64> = (0..3000)
+            .map(|k| angle(30.0 + k as f64 * GRID_S) + 0.01 * ((k * 7919) % 13) as f64 / 13.0)
+            .collect();
+        let right = worst_blocks(&measured, &run_signal, 0);
+        let beat = (1.0 / GRID_S) as isize;
+        for lag in [-beat, beat] {
+            let wrong = worst_blocks(&measured, &run_signal, lag);
+            assert!(
+                wrong > 3.0 * right.max(MIN_BLOCK_MISFIT),
+                "{right} against {wrong}"
+            );
+        }
+        // A steady stretch alone: a beat off fits as well.
+        let steady = worst_blocks(&measured[..1400], &run_signal[..1400 + 50], beat);
+        assert!(
+            steady < 3.0 * right.max(MIN_BLOCK_MISFIT) + 0.01,
+            "{steady}"
+        );
     }
 
     #[test]

@@ -105,6 +105,10 @@ impl RunLog {
     pub fn signals(&self) -> RunSignals {
         let steering = &self.applied[Param::Steering.index()];
         RunSignals {
+            servo_time_constant_s: self
+                .fish_file
+                .as_ref()
+                .map(|f| f.fish.servo.time_constant_s),
             time_s: self.time_s.clone(),
             tail_angle_rad: self.joint_rad.iter().map(|q| q[0] + q[1]).collect(),
             steering_rad: self
