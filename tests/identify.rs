@@ -387,6 +387,19 @@ fn a_fish_with_an_effect_the_model_lacks_is_reported_as_model_error() {
     println!("{:?}", u.model_check);
     assert!(u.model_check.model_error, "{:?}", u.model_check);
     assert!(u.model_check.p_value < 1e-3);
+    // A flagged fit may sit in a local minimum: it was tried again from scattered starts, and
+    // what is reported is the lowest end of all of them, each of which the model check
+    // flagged too (the effect is in the fish, not in the start).
+    println!("{:?}", f.starts);
+    assert_eq!(f.starts.len(), 5, "{:?}", f.starts);
+    assert!(f.starts[0].flagged);
+    let lowest = f
+        .starts
+        .iter()
+        .map(|s| s.rms_m)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(f.starts[f.won].rms_m, lowest);
+    assert!(f.starts.iter().all(|s| s.flagged), "{:?}", f.starts);
 }
 
 #[test]

@@ -97,7 +97,10 @@ impl Coefficient {
             Self::ServoLag => (0.002, 0.5),
             Self::ServoSpeed => (0.5, 50.0),
             Self::ServoTorque => (0.05, 20.0),
-            Self::CameraDelay => (0.0, 0.3),
+            // Below 0: a track aligned to its run by `track import --to` (offset found) holds
+            // the fish's servo lag beyond its file's in the offset, either way (a servo lagging
+            // 0.6 to 1.5 times the prototype's moves it -10 to +9 ms), and the delay takes it up.
+            Self::CameraDelay => (-0.05, 0.3),
         }
     }
 
