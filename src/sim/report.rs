@@ -115,10 +115,9 @@ pub struct EnergyBalance {
 }
 
 /// `x / y` where it means something.
-/// Below these the fish is at rest over the window: its efficiency and cost of transport are
-/// not defined (0 N of thrust over 0 W).
-const MIN_SPEED_M_S: f64 = 1e-3;
-const MIN_POWER_W: f64 = 1e-3;
+/// Below this mean joint power the tail is still over the window (a microwatt: a 1 mN m motor
+/// beating draws milliwatts), and the Froude efficiency, 0 N over 0 W, is not defined.
+const MIN_POWER_W: f64 = 1e-6;
 
 fn ratio(x: f64, y: f64) -> Option<f64> {
     (y.abs() > 1e-12 && x.is_finite()).then(|| x / y)
@@ -129,7 +128,6 @@ impl SwimReport {
         let duration = w.duration_s();
         let displacement = w.end().centre_m - w.start().centre_m;
         let speed = displacement.norm() / duration;
-        let moving = speed > MIN_SPEED_M_S;
         let direction = if displacement.norm() > 0.0 {
             displacement / displacement.norm()
         } else {
@@ -176,11 +174,12 @@ impl SwimReport {
             wave_speed_m_s: c,
             lighthill_efficiency: 0.5 * (1.0 + speed / c),
             lighthill_efficiency_outside_theory: speed > c,
-            // At rest (a run that ends with the tail still) both are 0 over 0: not figures.
-            froude_efficiency: (moving && power > MIN_POWER_W)
+            // At rest (a run that ends with the tail still) the efficiency is 0 N over 0 W: not
+            // a figure. A weak fish that crawls has both, however small.
+            froude_efficiency: (power.abs() > MIN_POWER_W)
                 .then(|| ratio(thrust * speed, power))
                 .flatten(),
-            cost_of_transport_j_m: moving.then(|| ratio(power, speed)).flatten(),
+            cost_of_transport_j_m: ratio(power, speed),
             energy: EnergyBalance {
                 mean_joint_power_w: power,
                 kinetic_energy_rate_w: energy_rate,
