@@ -21,11 +21,20 @@ pub struct GuidanceGains {
     pub fence_bias_rad: f64,
     /// A waypoint is reached within this distance of the head (m; 0.5 BL).
     pub arrival_radius_m: f64,
-    /// The measurement is lost once no pose came for this long (s).
+    /// The measurement is lost once no pose came for this long (s), or for
+    /// [`LOST_AFTER_FRAMES`] of the camera's own frame intervals where it is slower.
     pub lost_after_s: f64,
     /// Lost, the tail's amplitude falls from full to nothing over this long (s).
     pub ramp_down_s: f64,
 }
+
+/// A slow camera (a dry run's on a busy machine, a webcam in poor light) delivers a pose every
+/// few tenths of a second while the fish is in view: the loss waits this many of its median
+/// frame intervals, up to [`LOST_AFTER_MAX_S`], before the fish is called lost.
+pub const LOST_AFTER_FRAMES: f64 = 4.0;
+pub const LOST_AFTER_MAX_S: f64 = 2.0;
+/// The fix intervals the camera's rate is judged on.
+const FIX_INTERVALS_KEPT: usize = 9;
 
 impl GuidanceGains {
     pub const DEFAULT_LOST_AFTER_S: f64 = 0.5;
@@ -123,6 +132,8 @@ pub struct Guidance {
     /// The last fix, and the fixes over the last beat for the speed.
     last_fix: Option<Fix>,
     recent: std::collections::VecDeque<Fix>,
+    /// The last few intervals between fixes (s): the camera's rate as the loop sees it.
+    fix_intervals_s: std::collections::VecDeque<f64>,
     /// When the automatic mode was engaged (s): a loss counts from the later of it and the
     /// last fix. `None` until the first tick after engaging.
     engaged_at_s: Option<f64>,
@@ -148,6 +159,7 @@ impl Guidance {
             filtered_heading_rad: None,
             last_fix: None,
             recent: Default::default(),
+            fix_intervals_s: Default::default(),
             engaged_at_s: None,
             fence_turn: None,
             bias_estimate_rad: 0.0,
@@ -168,6 +180,21 @@ impl Guidance {
     /// The last measured pose.
     pub fn last_fix(&self) -> Option<Fix> {
         self.last_fix
+    }
+
+    /// How long without a pose the measurement is lost (s): the gains' time, or
+    /// [`LOST_AFTER_FRAMES`] of the camera's median frame interval where that is longer (up
+    /// to [`LOST_AFTER_MAX_S`]), so that a slow camera's fish in view is steered, not lost.
+    pub fn lost_after_s(&self) -> f64 {
+        let mut intervals: Vec<f64> = self.fix_intervals_s.iter().copied().collect();
+        if intervals.len() < 3 {
+            return self.gains.lost_after_s;
+        }
+        intervals.sort_by(f64::total_cmp);
+        let median = intervals[intervals.len() / 2];
+        self.gains
+            .lost_after_s
+            .max((LOST_AFTER_FRAMES * median).min(LOST_AFTER_MAX_S))
     }
 
     /// Holds `heading_rad`, or the measured heading now where `None` (refused, and `false`,
@@ -204,7 +231,7 @@ impl Guidance {
         if let Mode::Lost { was, .. } = &self.mode {
             let fresh = self
                 .last_fix
-                .is_some_and(|f| time_s - f.time_s <= self.gains.lost_after_s);
+                .is_some_and(|f| time_s - f.time_s <= self.lost_after_s());
             if !fresh {
                 return false;
             }
@@ -223,7 +250,7 @@ impl Guidance {
             .into_iter()
             .chain(self.engaged_at_s)
             .fold(f64::NEG_INFINITY, f64::max);
-        time_s - latest <= self.gains.lost_after_s
+        time_s - latest <= self.lost_after_s()
     }
 
     /// The speed over the last beat of fixes (m/s).
@@ -268,6 +295,14 @@ impl Guidance {
             fence: None,
         };
         if let Some(f) = fix {
+            if let Some(last) = self.last_fix
+                && f.time_s > last.time_s
+            {
+                self.fix_intervals_s.push_back(f.time_s - last.time_s);
+                if self.fix_intervals_s.len() > FIX_INTERVALS_KEPT {
+                    self.fix_intervals_s.pop_front();
+                }
+            }
             self.last_fix = Some(f);
             self.recent.push_back(f);
             while self.recent.len() > 2 && self.recent[0].time_s < f.time_s - beat_s.max(0.2) {
@@ -436,6 +471,54 @@ impl Guidance {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn holding(camera_period_s: f64, gap_s: f64) -> bool {
+        let gains = GuidanceGains {
+            heading_gain: 1.0,
+            max_bias_rad: 0.35,
+            fence_bias_rad: 0.35,
+            arrival_radius_m: 0.37,
+            lost_after_s: GuidanceGains::DEFAULT_LOST_AFTER_S,
+            ramp_down_s: GuidanceGains::DEFAULT_RAMP_DOWN_S,
+        };
+        let mut g = Guidance::new(gains, None, 0.135);
+        let escapes = EscapeTable {
+            rows: vec![],
+            steering_time_constant_s: 0.5,
+        };
+        let fix = |t: f64| Fix {
+            time_s: t,
+            head_m: Vec2::new(0.3 * t, 0.0),
+            heading_rad: 0.0,
+        };
+        let mut next_fix = 0.0;
+        let mut t = 0.0;
+        // Ticks at 50 Hz; poses every camera period for 5 s, then none for `gap_s`.
+        while t < 5.0 + gap_s {
+            let f = (t >= next_fix && t < 5.0).then(|| {
+                next_fix += camera_period_s;
+                fix(t)
+            });
+            g.update(t, 0.0, f, 1.0, &escapes, 0.0);
+            if t > 0.5 && g.mode() == &Mode::Manual {
+                assert!(g.hold_heading(Some(0.0)));
+            }
+            t += 0.02;
+        }
+        matches!(g.mode(), Mode::HeadingHold { .. })
+    }
+
+    #[test]
+    fn a_slow_cameras_fish_is_steered_and_a_fish_gone_is_lost() {
+        // At 20 fps a pose missing for 0.6 s is a loss; at 3 fps the loop waits four of the
+        // camera's intervals (1.3 s) before it calls the fish lost.
+        assert!(holding(0.05, 0.4));
+        assert!(!holding(0.05, 0.6));
+        assert!(holding(1.0 / 3.0, 0.9));
+        assert!(!holding(1.0 / 3.0, 1.5));
+        // Never longer than two seconds, however slow.
+        assert!(!holding(1.0, 2.1));
+    }
 
     #[test]
     fn whole_degrees_never_shows_minus_zero() {
