@@ -771,6 +771,33 @@ mod tests {
         assert!(interpolate(&values, 0.0, 0.1, 1.85).is_none());
     }
 
+    /// A straight head and a tail link at `angle(t)` (rad) against it, `frames` frames at
+    /// 30 fps from 0.
+    fn track_of_tail_angle(frames: i64, mut angle: impl FnMut(f64) -> f64) -> Track {
+        let frames = (0..frames)
+            .map(|i| {
+                let t = i as f64 / 30.0;
+                let a = angle(t);
+                TrackFrame {
+                    frame: i,
+                    time_s: t,
+                    points_m: vec![
+                        Some([0.1, 0.0]),
+                        Some([0.0, 0.0]),
+                        Some([-0.3, 0.0]),
+                        Some([-0.3 - 0.2 * a.cos(), -0.2 * a.sin()]),
+                    ],
+                }
+            })
+            .collect();
+        Track {
+            point_names: ["nose", "joint1", "joint2", "tail"]
+                .map(String::from)
+                .to_vec(),
+            frames,
+        }
+    }
+
     /// A run whose tail angle steps from 1 to 1.5 Hz at 8 s, ticking at 50 Hz to 20 s with
     /// no ticks inside `gap_s`, and a track of it at 30 fps on the run's own clock from 0 to
     /// 21 s (past the run's last tick, as a video of a whole run is).
@@ -787,28 +814,7 @@ mod tests {
             run.tail_angle_rad.push(angle(t));
             run.steering_rad.push(0.0);
         }
-        let frames = (0..=21 * 30)
-            .map(|i| {
-                let t = i as f64 / 30.0;
-                let a = angle(t.min(20.0));
-                TrackFrame {
-                    frame: i,
-                    time_s: t,
-                    points_m: vec![
-                        Some([0.1, 0.0]),
-                        Some([0.0, 0.0]),
-                        Some([-0.3, 0.0]),
-                        Some([-0.3 - 0.2 * a.cos(), -0.2 * a.sin()]),
-                    ],
-                }
-            })
-            .collect();
-        let track = Track {
-            point_names: ["nose", "joint1", "joint2", "tail"]
-                .map(String::from)
-                .to_vec(),
-            frames,
-        };
+        let track = track_of_tail_angle(21 * 30 + 1, |t| angle(t.min(20.0)));
         (run, track)
     }
 
@@ -866,28 +872,7 @@ mod tests {
                 - 6.0
         };
         let offset_s = 5.4137;
-        let frames = (0..110 * 30)
-            .map(|i| {
-                let t = i as f64 / 30.0;
-                let a = angle(t + offset_s) + 0.06 * gaussian();
-                TrackFrame {
-                    frame: i,
-                    time_s: t,
-                    points_m: vec![
-                        Some([0.1, 0.0]),
-                        Some([0.0, 0.0]),
-                        Some([-0.3, 0.0]),
-                        Some([-0.3 - 0.2 * a.cos(), -0.2 * a.sin()]),
-                    ],
-                }
-            })
-            .collect();
-        let track = Track {
-            point_names: ["nose", "joint1", "joint2", "tail"]
-                .map(String::from)
-                .to_vec(),
-            frames,
-        };
+        let track = track_of_tail_angle(110 * 30, |t| angle(t + offset_s) + 0.06 * gaussian());
         let found = align(&run, &track, &AlignOptions::default()).unwrap();
         assert!((found.offset_s - offset_s).abs() < 2e-3, "{found:?}");
         // An offset far off, which leaves a third of the track beside the run, correlates
