@@ -148,5 +148,61 @@ fn tracking(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, tracking);
+/// The dry run's camera as the live loop runs it: each frame drawn from the simulated fish
+/// (`render_live`) and tracked, on one core, on the dry run's own floor (1080p) and on a walled
+/// 4 x 3 m tank's (3200 x 2400). A real camera gives 30 frames a second; so must this one.
+fn dry_run_camera(_c: &mut Criterion) {
+    use robofish::vision::dry_run::{DryRunFloor, DryRunTank};
+    let one_core = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let file = FishFile::prototype();
+    for (name, place) in [
+        ("1080p dry-run floor", DryRunFloor::WRAPPED),
+        (
+            "4 x 3 m walled floor",
+            DryRunFloor::walled((4.0, 3.0)).unwrap(),
+        ),
+    ] {
+        let tank = DryRunTank::on(&file, place).unwrap();
+        let mut tracker = Tracker::new(
+            tank.floor.clone(),
+            tank.markers,
+            tank.tank.marker_height_m,
+            file.fish.clone(),
+        );
+        let scene = Scene {
+            manoeuvre: Manoeuvre::Turning { steering_rad: 0.2 },
+            warm_up_s: 6.0,
+            duration_s: 2.0,
+            fps: 30.0,
+            centre_m: nalgebra::Vector2::new(place.floor_m.0 / 2.0, place.floor_m.1 / 2.0),
+            heading_rad: 0.0,
+        };
+        let samples = film(&file.fish, &scene).unwrap();
+        let (mut render_s, mut track_s, mut found) = (vec![], vec![], 0);
+        for (i, s) in samples.iter().enumerate() {
+            let t = Instant::now();
+            let frame = one_core.install(|| tank.camera.render_live(&s.truth, s.time_s, i as u64));
+            render_s.push(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            found += usize::from(tracker.track(&frame).pose().is_some());
+            track_s.push(t.elapsed().as_secs_f64());
+        }
+        let (r, k) = (median_s(render_s), median_s(track_s));
+        println!(
+            "dry-run camera, {name} ({}x{}): drawn in {:.2} ms, tracked in {:.2} ms: {:.0} \
+             frames a second on one core, the goal 30 ({found}/{} found)",
+            place.image_px.0,
+            place.image_px.1,
+            r * 1e3,
+            k * 1e3,
+            1.0 / (r + k),
+            samples.len()
+        );
+    }
+}
+
+criterion_group!(benches, dry_run_camera, tracking);
 criterion_main!(benches);

@@ -17,8 +17,8 @@ use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(40);
 
-/// One session at a time: two synthetic cameras rendering 1080p frames on two cores film at
-/// 4 fps, and the loop rightly calls a fish measured that seldom lost (no pose for 0.5 s).
+/// One session at a time: each session's camera and interface want a core of their own, and the
+/// tests run beside others on a machine of two.
 static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
@@ -290,10 +290,23 @@ fn in_a_tank_too_small_to_turn_in_the_fence_stops_the_tail_and_says_why() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// The number in the status bar between `before` and `after` (`cam 30 fps`, `t   12.34 s`).
+fn status_number(screen: &str, before: &str, after: &str) -> Option<f64> {
+    let bar = status(screen);
+    let rest = &bar[bar.find(before)? + before.len()..];
+    rest[..rest.find(after)?].trim().parse().ok()
+}
+
+/// The fewest frames a second the walled dry run's camera must give for its test: the loop
+/// calls a fish lost after half a second without a pose (four frame intervals at 8 fps), and a
+/// fence that sees the fish seldom cannot be judged.
+const WALLED_MIN_FPS: f64 = 12.0;
+
 /// The fence on the simulator with the synthetic camera in the loop: the dry run films a 4 x 3
 /// m tank's floor (from a tank file) with its walls, and the loop's hold is turned away from
-/// them, for half a minute, the fish filmed and tracked all the while. (In a 3 x 2 m tank a
-/// fish swimming along the middle has no turn that fits either way: docs/navigation.md.)
+/// them, for half a minute of the session's clock, the fish filmed and tracked all the while.
+/// (In a 3 x 2 m tank a fish swimming along the middle has no turn that fits either way:
+/// docs/navigation.md.)
 #[test]
 fn a_dry_run_in_a_walled_tank_keeps_the_filmed_fish_inside_the_fence() {
     let _one = one_at_a_time();
@@ -319,26 +332,77 @@ fn a_dry_run_in_a_walled_tank_keeps_the_filmed_fish_inside_the_fence() {
     tmux.wait_until("the measured fish", LIMIT, |s| {
         s.contains("MEASURED (green)") && s.contains("measured   0.")
     });
+    // The rate first: the camera's frames a second over the last second, as the status bar
+    // shows them, at least what the test needs (or it says what this machine gave).
+    let mut best_fps = 0.0f64;
+    tmux.wait_until(
+        &format!("the camera at {WALLED_MIN_FPS} fps or more (best seen so far: see the screen)"),
+        LIMIT,
+        |s| {
+            let fps = status_number(s, "cam ", " fps").unwrap_or(0.0);
+            best_fps = best_fps.max(fps);
+            fps >= WALLED_MIN_FPS
+        },
+    );
+    println!("the dry run's 3200 x 2400 camera reached {best_fps} frames a second before the hold");
     tmux.keys(&["H"]);
-    tmux.wait_until("the fence turning the hold away", LIMIT, |s| {
+    let s = tmux.wait_until("the fence turning the hold away", LIMIT, |s| {
         status(s).contains("LOOP HOLD") && s.contains("geofence: turning")
     });
-    std::thread::sleep(Duration::from_secs(30));
-    let s = tmux.screen();
+    // Half a minute of the session's own clock, watched frame by frame on the screen.
+    let held_from_s = status_number(&s, "| t ", " s").expect("the session's clock");
+    let s = tmux.wait_until("half a minute of the hold", Duration::from_secs(600), |s| {
+        status(s).contains("FENCE STOP")
+            || status_number(s, "| t ", " s").is_some_and(|t| t >= held_from_s + 30.0)
+    });
     assert!(status(&s).contains("LOOP HOLD"), "{s}");
     tmux.keys(&["Space"]);
     tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
     quit(&tmux);
     // The measured head, frame by frame, never left the water inside the walls; the fish was
-    // tracked in most frames; the fence never had to stop the tail.
+    // tracked in most frames, never lost for the loop's half second; the fence never had to
+    // stop the tail.
     let data = RecordingData::read(&rrd).unwrap();
     let x = data.scalars(entities::MEASURED_X_M, "time");
     let y = data.scalars(entities::MEASURED_Y_M, "time");
     let heading = data.scalars(entities::MEASURED_HEADING_DEG, "time");
-    // Tracked all the while: the 3200 x 2400 frames come at about 25 a second here, and
-    // less than 15 would mean the fish was lost for whole seconds.
-    assert!(x.len() > 30 * 15, "{} poses in 30 s", x.len());
+    let found = data.scalars(entities::MEASURED_FOUND, "time");
     assert!(x.len() == y.len() && x.len() == heading.len());
+    // The recording's timeline is in nanoseconds of the session's clock.
+    let in_hold = |t_ns: i64| {
+        let t = t_ns as f64 * 1e-9;
+        t >= held_from_s && t <= held_from_s + 30.0
+    };
+    let held: Vec<f64> = found
+        .iter()
+        .filter(|(t, _)| in_hold(*t))
+        .map(|(_, v)| *v)
+        .collect();
+    let share = held.iter().sum::<f64>() / held.len().max(1) as f64;
+    println!(
+        "{} frames in the 30 s hold, the fish found in {:.1} % of them",
+        held.len(),
+        100.0 * share
+    );
+    assert!(
+        held.len() as f64 >= 30.0 * WALLED_MIN_FPS * 0.5,
+        "{} frames in 30 s",
+        held.len()
+    );
+    assert!(
+        share > 0.9,
+        "the fish found in {:.1} % of frames",
+        100.0 * share
+    );
+    let longest_gap_s = x
+        .windows(2)
+        .filter(|w| in_hold(w[0].0) && in_hold(w[1].0))
+        .map(|w| (w[1].0 - w[0].0) as f64 * 1e-9)
+        .fold(0.0, f64::max);
+    assert!(
+        longest_gap_s < 0.5,
+        "no pose for {longest_gap_s:.2} s during the hold"
+    );
     // The nose: half the head link ahead of its centre.
     let ahead_m = 0.5 * robofish::config::FishFile::prototype().fish.links[0].length_m;
     let inside_m = x

@@ -10,7 +10,7 @@
 
 use super::camera::Camera;
 use super::frame::Frame;
-use super::tags::{TagImage, tag36h11};
+use super::tags::{BORDER_CELLS, TOTAL_CELLS, TagImage, tag36h11};
 use crate::config::FishMarkers;
 use crate::config::tank_file::CornerTag;
 use nalgebra::{Vector2, Vector3};
@@ -131,6 +131,198 @@ impl PlacedTag {
     }
 }
 
+/// The fish's links in the image: each link's four corners, pixels, in order around it.
+struct LinkOutlines {
+    quads: [[Vector2<f64>; 4]; 3],
+}
+
+impl LinkOutlines {
+    /// Whether the point `(x, y)` of the image is inside a link's outline (the straight lines
+    /// between its projected corners: the lens bows a link's edge by under a tenth of a pixel).
+    fn covers(&self, x: f64, y: f64) -> bool {
+        self.quads.iter().any(|q| {
+            let mut sign = 0.0f64;
+            (0..4).all(|k| {
+                let (a, b) = (q[k], q[(k + 1) % 4]);
+                let cross = (b.x - a.x) * (y - a.y) - (b.y - a.y) * (x - a.x);
+                if cross == 0.0 {
+                    return true;
+                }
+                if sign == 0.0 {
+                    sign = cross.signum();
+                }
+                cross.signum() == sign
+            })
+        })
+    }
+}
+
+/// One link seen from above: a bar on the fish's back.
+struct LinkOnFloor {
+    centre_m: Vector2<f64>,
+    fwd: Vector2<f64>,
+    left: Vector2<f64>,
+    half_length_m: f64,
+    half_width_m: f64,
+}
+
+/// The fish of one frame: what each point of its back's plane shows.
+struct FishScene<'a> {
+    tags: [FishTag<'a>; 2],
+    tag_size_m: f64,
+    /// The square of the farthest a printed tag reaches from its centre (its white ring's
+    /// corner), m^2: a point farther is off the tag.
+    tag_reach_m2: f64,
+    links: [LinkOnFloor; 3],
+}
+
+impl FishScene<'_> {
+    /// The grey of the fish at the point `p` of its back's plane, if the fish is there.
+    fn grey_at(&self, p: Vector2<f64>) -> Option<f64> {
+        for (image, c, u, v) in &self.tags {
+            let d = p - c;
+            if d.norm_squared() > self.tag_reach_m2 {
+                continue;
+            }
+            if let Some(white) =
+                image.white_at(d.dot(u) / self.tag_size_m, d.dot(v) / self.tag_size_m)
+            {
+                return Some(if white { TAG_WHITE } else { TAG_BLACK });
+            }
+        }
+        self.links
+            .iter()
+            .any(|l| {
+                let d = p - l.centre_m;
+                d.dot(&l.fwd).abs() <= l.half_length_m && d.dot(&l.left).abs() <= l.half_width_m
+            })
+            .then_some(BODY)
+    }
+}
+
+/// How the fish is drawn.
+#[derive(Clone, Copy)]
+enum Drawing<'a> {
+    /// For a test of accuracy: every sub-pixel along its exact ray (the lens's distortion taken
+    /// out by iteration), every pixel of a tag's box sampled 4 x 4.
+    Exact,
+    /// For a live frame, which cannot afford that at a camera's rate: the rays through a grid
+    /// every few pixels, interpolated (within a thousandth of a pixel for any real lens), and a
+    /// tag's pixel sampled 4 x 4 only where its corners and centre disagree (on an edge between
+    /// cells, which are several pixels wide); elsewhere it is even.
+    Live {
+        rays: &'a PlaneGrid,
+        /// The links' outlines, to fill the body's pixels (away from the tags) without a ray.
+        outlines: Option<&'a LinkOutlines>,
+    },
+}
+
+/// The points of a horizontal plane seen through the pixel corners `(i s, j s)`, for bilinear
+/// interpolation between them.
+struct PlaneGrid {
+    step_px: usize,
+    columns: usize,
+    points: Vec<Vector2<f64>>,
+}
+
+/// The grid's spacing, pixels: the interpolation's error grows with its square (4 px: under
+/// 1e-3 px at a 1080p frame's corners with `k1 = -0.08`).
+const GRID_STEP_PX: usize = 4;
+
+impl PlaneGrid {
+    fn new(camera: &Camera, width: usize, height: usize, z_m: f64) -> Self {
+        let step_px = GRID_STEP_PX;
+        let columns = width / step_px + 2;
+        let rows = height / step_px + 2;
+        let nan = Vector2::repeat(f64::NAN);
+        let points = (0..rows)
+            .into_par_iter()
+            .flat_map_iter(|j| {
+                (0..columns).map(move |i| {
+                    let px = Vector2::new((i * step_px) as f64, (j * step_px) as f64);
+                    camera.on_plane(px, z_m).unwrap_or(nan)
+                })
+            })
+            .collect();
+        Self {
+            step_px,
+            columns,
+            points,
+        }
+    }
+
+    /// The plane's point seen through the sub-pixel `(x, y)`, `None` off the grid.
+    fn at(&self, x: f64, y: f64) -> Option<Vector2<f64>> {
+        let per_px = 1.0 / self.step_px as f64;
+        let (gx, gy) = (x * per_px, y * per_px);
+        if !(gx >= 0.0 && gy >= 0.0) {
+            return None;
+        }
+        let (i, j) = (gx as usize, gy as usize);
+        if i + 1 >= self.columns || (j + 1) * self.columns + i + 1 >= self.points.len() {
+            return None;
+        }
+        let (fx, fy) = (gx - i as f64, gy - j as f64);
+        let at = |i: usize, j: usize| self.points[j * self.columns + i];
+        let top = at(i, j) * (1.0 - fx) + at(i + 1, j) * fx;
+        let bottom = at(i, j + 1) * (1.0 - fx) + at(i + 1, j + 1) * fx;
+        let p = top * (1.0 - fy) + bottom * fy;
+        p.x.is_finite().then_some(p)
+    }
+}
+
+/// Gaussian noise drawn once, read at a fresh place for each row of each frame: a live frame's
+/// noise costs a table look-up a pixel instead of a logarithm and a cosine.
+struct NoiseTable {
+    values: Vec<f32>,
+}
+
+/// Values in the noise table: many more than a row, so that rows of a frame and frames of a run
+/// do not repeat each other's noise.
+const NOISE_TABLE_LEN: usize = 1 << 20;
+
+impl NoiseTable {
+    fn new(seed: u64) -> Self {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0x05EE_D0FA_015E);
+        let values = (0..NOISE_TABLE_LEN)
+            .map(|_| standard_normal(&mut rng) as f32)
+            .collect();
+        Self { values }
+    }
+
+    /// The unit noise of row `y` of frame `index`, from column `x0`, `len` long.
+    fn row(
+        &self,
+        seed: u64,
+        index: u64,
+        y: usize,
+        x0: usize,
+        len: usize,
+    ) -> impl Iterator<Item = f64> + '_ {
+        let row_start = mix(seed ^ mix(index) ^ mix(y as u64 ^ 0xA5A5)) as usize;
+        let start = row_start.wrapping_add(x0) % self.values.len();
+        self.values[start..]
+            .iter()
+            .chain(self.values.iter())
+            .take(len)
+            .map(|&v| f64::from(v))
+    }
+}
+
+/// A standard normal deviate (Box-Muller).
+fn standard_normal(rng: &mut impl Rng) -> f64 {
+    let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// SplitMix64's finaliser: a well-spread 64-bit hash.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
 /// The synthetic camera over a tank.
 pub struct SyntheticCamera {
     pub camera: Camera,
@@ -149,6 +341,9 @@ pub struct SyntheticCamera {
     background: Vec<u8>,
     /// The same with the camera's blur and noise, for live frames.
     finished_background: std::sync::OnceLock<Vec<u8>>,
+    /// The fish's back's plane through every few pixels, and the noise table, for live frames.
+    live_rays: std::sync::OnceLock<PlaneGrid>,
+    live_noise: std::sync::OnceLock<NoiseTable>,
 }
 
 impl SyntheticCamera {
@@ -191,6 +386,8 @@ impl SyntheticCamera {
             tail_tag: tag36h11(markers.tail_tag)?,
             background: vec![],
             finished_background: std::sync::OnceLock::new(),
+            live_rays: std::sync::OnceLock::new(),
+            live_noise: std::sync::OnceLock::new(),
         };
         cam.background = cam.render_background(&tags);
         Some(cam)
@@ -239,26 +436,26 @@ impl SyntheticCamera {
         [(&self.head_tag, hc, hu, hv), (&self.tail_tag, tc, tu, tv)]
     }
 
-    /// What the ray through `(x, y)` sees of the fish (at its back's height), if anything.
-    fn fish_grey(&self, truth: &FishTruth, x: f64, y: f64) -> Option<f64> {
-        let p = self.ray_to(x, y, self.marker_height_m)?;
-        for (image, c, u, v) in self.fish_tags(truth) {
-            let d = p - c;
-            let size = self.markers.tag_size_m;
-            if let Some(white) = image.white_at(d.dot(&u) / size, d.dot(&v) / size) {
-                return Some(if white { TAG_WHITE } else { TAG_BLACK });
-            }
+    /// The fish at `truth`, ready to be sampled: its tags' and links' frames worked out once a
+    /// frame, not once a sample.
+    fn scene<'a>(&'a self, truth: &FishTruth) -> FishScene<'a> {
+        FishScene {
+            tags: self.fish_tags(truth),
+            tag_size_m: self.markers.tag_size_m,
+            tag_reach_m2: 2.0
+                * (self.markers.tag_size_m * TOTAL_CELLS as f64 / BORDER_CELLS as f64 / 2.0)
+                    .powi(2),
+            links: [0, 1, 2].map(|i| {
+                let (fwd, left) = truth.axes(i);
+                LinkOnFloor {
+                    centre_m: truth.centres_m[i],
+                    fwd,
+                    left,
+                    half_length_m: self.link_lengths_m[i] / 2.0,
+                    half_width_m: self.link_widths_m[i] / 2.0,
+                }
+            }),
         }
-        for i in 0..3 {
-            let (fwd, left) = truth.axes(i);
-            let d = p - truth.centres_m[i];
-            if d.dot(&fwd).abs() <= self.link_lengths_m[i] / 2.0
-                && d.dot(&left).abs() <= self.link_widths_m[i] / 2.0
-            {
-                return Some(BODY);
-            }
-        }
-        None
     }
 
     /// The pixel box (`x0, y0, x1, y1`) where the fish may be, and the boxes of its tags.
@@ -319,11 +516,20 @@ impl SyntheticCamera {
         let (w, hgt) = (self.width, self.height);
         let mut grey: Vec<f64> = self.background.iter().map(|&v| f64::from(v)).collect();
         let (body, tags) = self.boxes(truth);
-        self.paint_fish(&mut grey, (0, 0, w, hgt), body, &tags, truth);
+        let scene = self.scene(truth);
+        let spans = self.spans(&self.outlines(truth), (0, 0, w, hgt), body, &tags);
+        self.paint_fish(
+            &mut grey,
+            (0, 0, w, hgt),
+            &spans,
+            &tags,
+            &scene,
+            Drawing::Exact,
+        );
         if let Some(d) = disturbance {
             self.disturb(&mut grey, d);
         }
-        let mut pixels = self.finish(grey, w, hgt, index);
+        let mut pixels = self.finish(grey, (0, 0, w, hgt), index);
         if let Some(q) = self.effects.jpeg_quality {
             pixels = jpeg_round_trip(&pixels, w, hgt, q).unwrap_or(pixels);
         }
@@ -353,17 +559,31 @@ impl SyntheticCamera {
         );
         let (rx0, ry0, rx1, ry1) = region;
         if rx1 > rx0 && ry1 > ry0 {
-            let rw = rx1 - rx0;
             let mut grey: Vec<f64> = (ry0..ry1)
                 .flat_map(|y| self.background[y * w + rx0..y * w + rx1].iter())
                 .map(|&v| f64::from(v))
                 .collect();
-            self.paint_fish(&mut grey, region, body, &tags, truth);
-            let finished = self.finish(grey, rw, ry1 - ry0, index);
-            for (row, line) in finished.chunks(rw).enumerate() {
-                let y = ry0 + row;
-                pixels[y * w + rx0..y * w + rx1].copy_from_slice(line);
-            }
+            let scene = self.scene(truth);
+            let rays = self
+                .live_rays
+                .get_or_init(|| PlaneGrid::new(&self.camera, w, hgt, self.marker_height_m));
+            let noise = self
+                .live_noise
+                .get_or_init(|| NoiseTable::new(self.effects.seed));
+            let outlines = self.outlines(truth);
+            let spans = self.spans(&outlines, region, body, &tags);
+            self.paint_fish(
+                &mut grey,
+                region,
+                &spans,
+                &tags,
+                &scene,
+                Drawing::Live {
+                    rays,
+                    outlines: outlines.as_ref(),
+                },
+            );
+            self.finish_near_fish(&grey, region, &spans, index, noise, &mut pixels);
         }
         Frame {
             width: w,
@@ -374,60 +594,263 @@ impl SyntheticCamera {
         }
     }
 
+    /// A live frame's blur, noise and 8 bits, only where the fish changed the floor: within the
+    /// blur's reach of each row's `spans` in `grey` (the frame's `region`), written into the
+    /// frame's `pixels`. Farther away the frame keeps the finished floor, whose blur and noise
+    /// are the same camera's.
+    fn finish_near_fish(
+        &self,
+        grey: &[f64],
+        region: PixelBox,
+        spans: &[(usize, usize)],
+        index: u64,
+        noise: &NoiseTable,
+        pixels: &mut [u8],
+    ) {
+        let (rx0, ry0, rx1, ry1) = region;
+        let (rw, rh) = (rx1 - rx0, ry1 - ry0);
+        let kernel = gaussian_kernel(self.effects.blur_px);
+        let reach = kernel.len() / 2;
+        // Each row's columns within `by` of a span of the rows within `by` of it, region-relative.
+        let dilated = |by: usize| -> Vec<(usize, usize)> {
+            (0..rh)
+                .map(|r| {
+                    let rows = r.saturating_sub(by)..(r + by + 1).min(rh);
+                    let (lo, hi) = spans[rows]
+                        .iter()
+                        .filter(|(a, b)| b > a)
+                        .fold((usize::MAX, 0), |(lo, hi), &(a, b)| (lo.min(a), hi.max(b)));
+                    if lo >= hi {
+                        (0, 0)
+                    } else {
+                        (
+                            lo.saturating_sub(by).max(rx0) - rx0,
+                            (hi + by).min(rx1) - rx0,
+                        )
+                    }
+                })
+                .collect()
+        };
+        let out = dilated(reach + 1);
+        let across = dilated(2 * reach + 1);
+        let taps = |line: &dyn Fn(isize) -> f64, at: usize, len: usize| -> f64 {
+            kernel
+                .iter()
+                .enumerate()
+                .map(|(k, c)| {
+                    let i = (at as isize + k as isize - reach as isize).clamp(0, len as isize - 1);
+                    c * line(i)
+                })
+                .sum()
+        };
+        let mut rows = grey.to_vec();
+        rows.par_chunks_mut(rw)
+            .zip(grey.par_chunks(rw))
+            .zip(across.par_iter())
+            .for_each(|((blurred, line), &(a, b))| {
+                for x in a..b {
+                    blurred[x] = taps(&|i| line[i as usize], x, rw);
+                }
+            });
+        let sigma = self.effects.noise_sigma;
+        let seed = self.effects.seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let w = self.width;
+        pixels[ry0 * w..ry1 * w]
+            .par_chunks_mut(w)
+            .zip(out.par_iter())
+            .enumerate()
+            .for_each(|(r, (frame_row, &(a, b)))| {
+                if b <= a {
+                    return;
+                }
+                let unit = noise.row(seed, index, ry0 + r, rx0 + a, b - a);
+                for (x, n) in (a..b).zip(unit) {
+                    let g = taps(&|i| rows[i as usize * rw + x], r, rh);
+                    let noisy = if sigma > 0.0 { g + sigma * n } else { g };
+                    frame_row[rx0 + x] = noisy.round().clamp(0.0, 255.0) as u8;
+                }
+            });
+    }
+
     /// The floor with the camera's blur and noise, once.
     fn finished_background(&self) -> &[u8] {
         self.finished_background.get_or_init(|| {
             let grey: Vec<f64> = self.background.iter().map(|&v| f64::from(v)).collect();
-            self.finish(grey, self.width, self.height, u64::MAX)
+            self.finish(grey, (0, 0, self.width, self.height), u64::MAX)
         })
     }
 
-    /// Draws the fish (its `body` box, sub-sampled finer in its `tags`' boxes, all in frame
-    /// pixels) into `grey`, the frame's `region` (`x0, y0, x1, y1`).
+    /// The fish's three links as the image shows them: each link's outline on the fish's back,
+    /// its corners projected into the image (`None` if one is behind the camera).
+    fn outlines(&self, truth: &FishTruth) -> Option<LinkOutlines> {
+        let h = self.marker_height_m;
+        let quads: Option<Vec<[Vector2<f64>; 4]>> = (0..3)
+            .map(|i| {
+                let (fwd, left) = truth.axes(i);
+                let (l, w) = (self.link_lengths_m[i] / 2.0, self.link_widths_m[i] / 2.0);
+                let c = truth.centres_m[i];
+                let corner = |a: f64, b: f64| {
+                    let p = c + fwd * (a * l) + left * (b * w);
+                    self.camera.project(Vector3::new(p.x, p.y, h))
+                };
+                Some([
+                    corner(1.0, 1.0)?,
+                    corner(1.0, -1.0)?,
+                    corner(-1.0, -1.0)?,
+                    corner(-1.0, 1.0)?,
+                ])
+            })
+            .collect();
+        Some(LinkOutlines {
+            quads: quads?.try_into().ok()?,
+        })
+    }
+
+    /// The columns of each row of `region` (`x0, y0, x1, y1`) where the fish may be: each link's
+    /// outline and each tag's box projected into the image, widened by two pixels (the lens bows
+    /// a straight edge by far less), within the fish's `body` box. A fish at an angle covers a
+    /// third of its box.
+    fn spans(
+        &self,
+        outlines: &Option<LinkOutlines>,
+        region: PixelBox,
+        body: PixelBox,
+        tags: &[PixelBox],
+    ) -> Vec<(usize, usize)> {
+        const WIDEN_PX: f64 = 2.0;
+        let (rx0, ry0, rx1, ry1) = region;
+        let (x0, x1) = (body.0.max(rx0), body.2.min(rx1));
+        (ry0..ry1)
+            .map(|y| {
+                if y < body.1 || y >= body.3 || x1 <= x0 {
+                    return (x0, x0);
+                }
+                let Some(outlines) = outlines else {
+                    return (x0, x1);
+                };
+                let (top, bottom) = (y as f64 - WIDEN_PX, y as f64 + 1.0 + WIDEN_PX);
+                let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+                for quad in &outlines.quads {
+                    for k in 0..4 {
+                        let (a, b) = (quad[k], quad[(k + 1) % 4]);
+                        let (ylo, yhi) = (a.y.min(b.y), a.y.max(b.y));
+                        if yhi < top || ylo > bottom {
+                            continue;
+                        }
+                        // Where the edge is within the row's band: at its ends, or where it
+                        // crosses the band's top and bottom.
+                        for at in [top.clamp(ylo, yhi), bottom.clamp(ylo, yhi)] {
+                            let x = if (b.y - a.y).abs() < 1e-12 {
+                                a.x.min(b.x)..=a.x.max(b.x)
+                            } else {
+                                let x = a.x + (b.x - a.x) * (at - a.y) / (b.y - a.y);
+                                x..=x
+                            };
+                            lo = lo.min(*x.start());
+                            hi = hi.max(*x.end());
+                        }
+                    }
+                }
+                for &(tx0, ty0, tx1, ty1) in tags {
+                    if y >= ty0 && y < ty1 {
+                        lo = lo.min(tx0 as f64);
+                        hi = hi.max(tx1 as f64);
+                    }
+                }
+                if lo > hi {
+                    return (x0, x0);
+                }
+                let clip = |v: f64| (v.max(0.0) as usize).clamp(x0, x1);
+                (clip(lo - WIDEN_PX), clip(hi + WIDEN_PX + 1.0))
+            })
+            .collect()
+    }
+
+    /// Draws the fish into `grey`, the frame's `region` (`x0, y0, x1, y1`): in each row, the
+    /// columns of its span, sub-sampled finer in the `tags`' boxes (all in frame pixels).
     fn paint_fish(
         &self,
         grey: &mut [f64],
         region: PixelBox,
-        body: PixelBox,
+        spans: &[(usize, usize)],
         tags: &[PixelBox],
-        truth: &FishTruth,
+        scene: &FishScene,
+        drawing: Drawing,
     ) {
-        let (rx0, ry0, rx1, ry1) = region;
-        let rw = rx1 - rx0;
-        let in_tag = |x: usize, y: usize| {
-            tags.iter()
-                .any(|&(x0, y0, x1, y1)| x >= x0 && x < x1 && y >= y0 && y < y1)
+        let h = self.marker_height_m;
+        let fish_grey = |x: f64, y: f64| {
+            let p = match drawing {
+                Drawing::Exact => self.ray_to(x, y, h),
+                Drawing::Live { rays, .. } => rays.at(x, y),
+            }?;
+            scene.grey_at(p)
         };
-        let x0 = body.0.max(rx0);
-        let x1 = body.2.min(rx1);
-        let y0 = body.1.max(ry0);
-        let y1 = body.3.min(ry1);
-        if x1 <= x0 || y1 <= y0 {
-            return;
-        }
-        grey[(y0 - ry0) * rw..(y1 - ry0) * rw]
-            .par_chunks_mut(rw)
-            .enumerate()
-            .for_each(|(row, line)| {
-                let y = y0 + row;
-                for x in x0..x1 {
-                    let n = if in_tag(x, y) { TAG_SUBSAMPLES } else { 1 };
-                    let mut sum = 0.0;
-                    let mut seen = 0usize;
-                    for sy in 0..n {
-                        for sx in 0..n {
-                            let fx = x as f64 + (sx as f64 + 0.5) / n as f64;
-                            let fy = y as f64 + (sy as f64 + 0.5) / n as f64;
-                            if let Some(g) = self.fish_grey(truth, fx, fy) {
-                                sum += g;
-                                seen += 1;
-                            }
-                        }
+        let sub_sampled = |x: usize, y: usize, n: usize| {
+            let mut sum = 0.0;
+            let mut seen = 0usize;
+            for sy in 0..n {
+                for sx in 0..n {
+                    let fx = x as f64 + (sx as f64 + 0.5) / n as f64;
+                    let fy = y as f64 + (sy as f64 + 0.5) / n as f64;
+                    if let Some(g) = fish_grey(fx, fy) {
+                        sum += g;
+                        seen += 1;
                     }
-                    if seen > 0 {
-                        let covered = seen as f64 / (n * n) as f64;
+                }
+            }
+            (seen as f64 / (n * n) as f64, sum / (n * n) as f64)
+        };
+        let (rx0, ry0, rx1, _) = region;
+        let rw = rx1 - rx0;
+        grey.par_chunks_mut(rw)
+            .zip(spans.par_iter())
+            .enumerate()
+            .for_each(|(row, (line, &(x0, x1)))| {
+                let y = ry0 + row;
+                let in_tag = |x: usize| {
+                    tags.iter()
+                        .any(|&(tx0, ty0, tx1, ty1)| x >= tx0 && x < tx1 && y >= ty0 && y < ty1)
+                };
+                // A live frame's tag pixels: the greys at the pixels' corners, along the row's
+                // top and bottom edges, each shared by two pixels (worked out where needed).
+                let width = x1.saturating_sub(x0) + 1;
+                let mut top: Vec<Option<Option<f64>>> = vec![None; width];
+                let mut bottom: Vec<Option<Option<f64>>> = vec![None; width];
+                let corner = |edge: &mut Vec<Option<Option<f64>>>, x: usize, yc: f64| {
+                    *edge[x - x0].get_or_insert_with(|| fish_grey(x as f64, yc))
+                };
+                for x in x0..x1 {
+                    let (covered, grey_sum) = if !in_tag(x) {
+                        match drawing {
+                            Drawing::Live {
+                                outlines: Some(o), ..
+                            } => {
+                                if o.covers(x as f64 + 0.5, y as f64 + 0.5) {
+                                    (1.0, BODY)
+                                } else {
+                                    (0.0, 0.0)
+                                }
+                            }
+                            _ => sub_sampled(x, y, 1),
+                        }
+                    } else if let Drawing::Live { .. } = drawing {
+                        let centre = fish_grey(x as f64 + 0.5, y as f64 + 0.5);
+                        let (yt, yb) = (y as f64, y as f64 + 1.0);
+                        let even = corner(&mut top, x, yt) == centre
+                            && corner(&mut top, x + 1, yt) == centre
+                            && corner(&mut bottom, x, yb) == centre
+                            && corner(&mut bottom, x + 1, yb) == centre;
+                        match (even, centre) {
+                            (true, Some(g)) => (1.0, g),
+                            (true, None) => (0.0, 0.0),
+                            (false, _) => sub_sampled(x, y, TAG_SUBSAMPLES),
+                        }
+                    } else {
+                        sub_sampled(x, y, TAG_SUBSAMPLES)
+                    };
+                    if covered > 0.0 {
                         let px = &mut line[x - rx0];
-                        *px = *px * (1.0 - covered) + sum / (n * n) as f64;
+                        *px = *px * (1.0 - covered) + grey_sum;
                     }
                 }
             });
@@ -472,28 +895,29 @@ impl SyntheticCamera {
         }
     }
 
-    /// Blur, noise, and the 8 bits of the sensor, over an image `w` x `h`.
-    fn finish(&self, mut grey: Vec<f64>, w: usize, h: usize, index: u64) -> Vec<u8> {
+    /// Blur, noise (drawn afresh for every pixel), and the 8 bits of the sensor, over the
+    /// frame's `region` (`x0, y0, x1, y1`) that `grey` holds.
+    fn finish(&self, mut grey: Vec<f64>, region: PixelBox, index: u64) -> Vec<u8> {
+        let (x0, y0, x1, y1) = region;
+        let (w, h) = (x1 - x0, y1 - y0);
         if self.effects.blur_px > 0.0 {
             grey = gaussian_blur(&grey, w, h, self.effects.blur_px);
         }
         let sigma = self.effects.noise_sigma;
         let seed = self.effects.seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let to_u8 = |g: f64| g.round().clamp(0.0, 255.0) as u8;
         grey.par_chunks(w)
             .enumerate()
-            .flat_map_iter(|(y, row)| {
-                let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ (y as u64) << 20);
-                row.iter()
+            .flat_map_iter(|(row, line)| {
+                let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ ((y0 + row) as u64) << 20);
+                line.iter()
                     .map(move |&g| {
                         let n = if sigma > 0.0 {
-                            // Box-Muller.
-                            let (u1, u2): (f64, f64) =
-                                (rng.random::<f64>().max(1e-12), rng.random());
-                            sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+                            sigma * standard_normal(&mut rng)
                         } else {
                             0.0
                         };
-                        (g + n).round().clamp(0.0, 255.0) as u8
+                        to_u8(g + n)
                     })
                     .collect::<Vec<u8>>()
             })
@@ -506,14 +930,24 @@ fn floor_grey(p: Vector2<f64>) -> f64 {
     FLOOR + 6.0 * (p.x * 7.0).sin() * (p.y * 5.0).cos()
 }
 
-/// A separable Gaussian blur of `sigma_px`.
-pub fn gaussian_blur(grey: &[f64], w: usize, h: usize, sigma_px: f64) -> Vec<f64> {
+/// The taps of a Gaussian of `sigma_px`, out to three sigmas, summing to one (one tap of one
+/// for no blur).
+fn gaussian_kernel(sigma_px: f64) -> Vec<f64> {
+    if sigma_px <= 0.0 {
+        return vec![1.0];
+    }
     let radius = (3.0 * sigma_px).ceil() as isize;
     let kernel: Vec<f64> = (-radius..=radius)
         .map(|i| (-(i * i) as f64 / (2.0 * sigma_px * sigma_px)).exp())
         .collect();
     let total: f64 = kernel.iter().sum();
-    let kernel: Vec<f64> = kernel.iter().map(|k| k / total).collect();
+    kernel.iter().map(|k| k / total).collect()
+}
+
+/// A separable Gaussian blur of `sigma_px`.
+pub fn gaussian_blur(grey: &[f64], w: usize, h: usize, sigma_px: f64) -> Vec<f64> {
+    let kernel = gaussian_kernel(sigma_px);
+    let radius = (kernel.len() / 2) as isize;
     let mut rows = vec![0.0; w * h];
     rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
         let line = &grey[y * w..(y + 1) * w];
@@ -548,4 +982,119 @@ pub fn jpeg_round_trip(pixels: &[u8], w: usize, h: usize, quality: u8) -> Option
         .ok()?;
     let decoded = image::load_from_memory_with_format(&encoded, image::ImageFormat::Jpeg).ok()?;
     Some(decoded.to_luma8().into_raw())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::FishFile;
+    use crate::vision::dry_run::{DryRunFloor, DryRunTank};
+
+    /// The dry run's camera with these effects, and a fish turning in the middle of its view.
+    fn camera_and_fish(effects: Effects) -> (SyntheticCamera, FishTruth) {
+        let file = FishFile::prototype();
+        let tank = DryRunTank::on(&file, DryRunFloor::WRAPPED).unwrap();
+        let corners: Vec<CornerTag> = tank.tank.corner_tags.clone();
+        let c = tank.camera;
+        let camera = SyntheticCamera::new(
+            c.camera,
+            c.width,
+            c.height,
+            &corners,
+            c.marker_height_m,
+            c.markers,
+            c.link_lengths_m,
+            c.link_widths_m,
+            effects,
+        )
+        .unwrap();
+        let truth = FishTruth {
+            centres_m: [
+                Vector2::new(1.40, 0.75),
+                Vector2::new(1.19, 0.68),
+                Vector2::new(1.00, 0.66),
+            ],
+            angles_rad: [0.35, 0.25, 0.05],
+        };
+        (camera, truth)
+    }
+
+    #[test]
+    fn a_live_frame_shows_the_fish_as_the_exact_frame_does() {
+        let effects = Effects {
+            noise_sigma: 0.0,
+            blur_px: 1.0,
+            jpeg_quality: None,
+            seed: 3,
+        };
+        let (camera, truth) = camera_and_fish(effects);
+        let exact = camera.render(&truth, None, 0.0, 1);
+        let live = camera.render_live(&truth, 0.0, 1);
+        let (body, _) = camera.boxes(&truth);
+        let (mut total, mut far_off, mut n) = (0.0, 0usize, 0usize);
+        for y in 0..camera.height {
+            for x in 0..camera.width {
+                let i = y * camera.width + x;
+                let d = (f64::from(exact.pixels[i]) - f64::from(live.pixels[i])).abs();
+                let inside = x >= body.0 && x < body.2 && y >= body.1 && y < body.3;
+                if !inside {
+                    assert!(d <= 1.0, "({x}, {y}) away from the fish: {d} grey levels");
+                    continue;
+                }
+                total += d;
+                n += 1;
+                far_off += usize::from(d > 16.0);
+            }
+        }
+        let mean = total / n as f64;
+        assert!(
+            mean < 0.05,
+            "mean difference {mean} grey levels over {n} pixels"
+        );
+        assert!(
+            far_off * 1000 < n,
+            "{far_off} of {n} pixels differ by over 16 grey levels"
+        );
+    }
+
+    #[test]
+    fn a_live_frames_noise_is_the_cameras_and_new_each_frame() {
+        let quiet = Effects {
+            noise_sigma: 0.0,
+            blur_px: 1.0,
+            jpeg_quality: None,
+            seed: 3,
+        };
+        let (camera, truth) = camera_and_fish(quiet);
+        let (noisy, _) = camera_and_fish(Effects {
+            noise_sigma: 3.0,
+            ..quiet
+        });
+        let clean = camera.render_live(&truth, 0.0, 5);
+        // Where the fish is (the floor away from it keeps the noise it was finished with).
+        let floor = camera.finished_background();
+        let on_fish: Vec<usize> = (0..clean.pixels.len())
+            .filter(|&i| (i32::from(clean.pixels[i]) - i32::from(floor[i])).abs() > 40)
+            .collect();
+        assert!(on_fish.len() > 20_000, "{} pixels of fish", on_fish.len());
+        let noise_of = |frame: &Frame| -> Vec<f64> {
+            on_fish
+                .iter()
+                .map(|&i| f64::from(frame.pixels[i]) - f64::from(clean.pixels[i]))
+                .collect()
+        };
+        let a = noise_of(&noisy.render_live(&truth, 0.0, 5));
+        let b = noise_of(&noisy.render_live(&truth, 0.0, 6));
+        let sd = |v: &[f64]| (v.iter().map(|d| d * d).sum::<f64>() / v.len() as f64).sqrt();
+        // Rounding to whole grey levels adds 1/12 of a level squared.
+        let expected = (9.0f64 + 1.0 / 12.0).sqrt();
+        assert!((sd(&a) - expected).abs() < 0.1, "noise sd {}", sd(&a));
+        let same = a.iter().zip(&b).filter(|(x, y)| x == y).count();
+        let correlation: f64 =
+            a.iter().zip(&b).map(|(x, y)| x * y).sum::<f64>() / (a.len() as f64 * sd(&a) * sd(&b));
+        assert!(
+            correlation.abs() < 0.02,
+            "frames 5 and 6 share their noise: correlation {correlation}, {same} equal"
+        );
+    }
 }

@@ -124,7 +124,12 @@ impl Tmux {
     }
 
     /// Waits until the screen satisfies `done` (`what` names it in the failure).
-    pub fn wait_until(&self, what: &str, limit: Duration, done: impl Fn(&str) -> bool) -> String {
+    pub fn wait_until(
+        &self,
+        what: &str,
+        limit: Duration,
+        mut done: impl FnMut(&str) -> bool,
+    ) -> String {
         let needle = what;
         let start = Instant::now();
         loop {
