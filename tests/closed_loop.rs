@@ -366,3 +366,60 @@ fn the_fish_turns_tighter_with_more_bias_and_glides_further_from_more_speed() {
     assert!(t20.stopping_m(0.3) > t20.stopping_m(0.1));
     assert!(t20.stopping_m(0.01) == 0.0);
 }
+
+#[test]
+fn a_goal_inside_the_fishs_tightest_turn_is_come_at_from_outside_and_reached() {
+    // The prototype's tightest turn is about 0.55 m across its radius: goals 0.6 to 1 m to the
+    // side of the start, or behind it, lie inside it; steered at straight, the fish circles them.
+    for goal in [
+        [0.0, 1.0],
+        [0.0, -1.0],
+        [0.215, -0.992],
+        [-0.5, 0.8],
+        [0.3, 0.6],
+    ] {
+        let o = run(&spec(Task::Route(vec![goal]), 62.0)).unwrap();
+        let said: Vec<&str> = o.events.iter().map(|(_, e)| e.as_str()).collect();
+        println!(
+            "goal {goal:?}: arrived {:?}, gave up {:?}, {said:#?}",
+            o.arrived_s, o.gave_up_s
+        );
+        let arrived = o
+            .arrived_s
+            .unwrap_or_else(|| panic!("goal {goal:?} not reached: {said:#?}"));
+        assert!(
+            arrived < 2.0 + 40.0,
+            "goal {goal:?} reached only after {arrived:.1} s"
+        );
+    }
+}
+
+#[test]
+fn a_goal_the_fish_cannot_reach_is_given_up_after_a_minute_saying_so() {
+    // A goal 0.2 m ahead of a fish whose steering cannot turn it (no bias at all): it swims
+    // past and away, never within half a body length again.
+    let mut s = spec(Task::Route(vec![[-3.0, 0.0]]), 70.0);
+    s.fish.steering.max_bias_rad = 1e-6;
+    s.fish.steering.fence_bias_rad = 1e-6;
+    let o = run(&s).unwrap();
+    let gave_up = o.gave_up_s.expect("given up");
+    assert!(
+        (61.9..62.5).contains(&gave_up),
+        "given up at {gave_up:.2} s"
+    );
+    assert!(o.final_mode.starts_with("GAVE UP"), "{}", o.final_mode);
+    assert!(
+        o.events
+            .iter()
+            .any(|(_, e)| e.starts_with("gave up: waypoint 1 (-3.00, 0.00) m not reached in 60 s")),
+        "{:#?}",
+        o.events
+    );
+    // Given up, the tail stops and the steering is centred.
+    assert!(
+        o.samples
+            .iter()
+            .filter(|x| x.time_s > gave_up + 0.1)
+            .all(|x| x.amplitude_scale == 0.0 && x.bias_command_rad == 0.0)
+    );
+}

@@ -6,6 +6,7 @@
 //! The operator's keys always win: the caller ends the automatic mode ([`Guidance::manual`])
 //! on any steering or parameter key, and Space is E-STOP whatever the mode.
 
+use super::approach::{Approach, ApproachWatch, GIVE_UP_AFTER_S};
 use super::geofence::{EscapeTable, FenceAction, FishNow, Geofence};
 use super::navigation::{PhaseAveragedHeading, wrap_angle};
 use crate::model::Vec2;
@@ -74,6 +75,8 @@ pub enum Mode {
     /// The route's last waypoint was reached: the tail stops, the steering is centred, and the
     /// fence still keeps the gliding fish off the walls, until the operator takes over.
     Arrived,
+    /// A waypoint was not reached in [`GIVE_UP_AFTER_S`]: the fish stops as on arrival.
+    GaveUp { waypoint: [f64; 2] },
 }
 
 /// An angle in whole degrees as an operator reads it: `-0` is `0`.
@@ -93,7 +96,13 @@ impl Mode {
             Mode::Lost { .. } => "TRACKING LOST".into(),
             Mode::Fenced => "FENCE STOP".into(),
             Mode::Arrived => "ARRIVED".into(),
+            Mode::GaveUp { .. } => "GAVE UP".into(),
         }
+    }
+
+    /// Whether the route has ended, reached or given up: the tail stopped, the fence on.
+    pub fn route_ended(&self) -> bool {
+        matches!(self, Mode::Arrived | Mode::GaveUp { .. })
     }
 
     fn automatic(&self) -> bool {
@@ -146,6 +155,10 @@ pub struct Guidance {
     /// response (taken as a second lag of the steering's time constant).
     turning_estimate_rad: f64,
     last_tick_s: Option<f64>,
+    /// The approach to the route's next waypoint (from the first tick that steers to it).
+    approach: Option<ApproachWatch>,
+    /// Swimming straight out of a waypoint's turn (between poses too).
+    swinging_out: bool,
 }
 
 impl Guidance {
@@ -165,6 +178,8 @@ impl Guidance {
             bias_estimate_rad: 0.0,
             turning_estimate_rad: 0.0,
             last_tick_s: None,
+            approach: None,
+            swinging_out: false,
         }
     }
 
@@ -218,6 +233,7 @@ impl Guidance {
             Mode::Route { waypoints, next: 0 }
         };
         self.engaged_at_s = None;
+        self.approach = None;
     }
 
     /// The operator took over (a steering or parameter key, Space): the automatic mode ends.
@@ -237,6 +253,7 @@ impl Guidance {
             }
             self.mode = (**was).clone();
             self.engaged_at_s = Some(time_s);
+            self.approach = None;
             return true;
         }
         false
@@ -347,6 +364,7 @@ impl Guidance {
         let Some(last) = self.last_fix else {
             return out;
         };
+        let mut swing_out = false;
         let set = match &mut self.mode {
             Mode::HeadingHold { heading_rad } => Some(*heading_rad),
             Mode::Route { waypoints, next } => {
@@ -354,6 +372,7 @@ impl Guidance {
                 let mut distance = (Vec2::new(target[0], target[1]) - last.head_m).norm();
                 while distance < self.gains.arrival_radius_m && *next + 1 < waypoints.len() {
                     *next += 1;
+                    self.approach = None;
                     out.events.push(format!(
                         "waypoint {} reached; heading for waypoint {} ({:.2}, {:.2}) m",
                         *next,
@@ -364,6 +383,25 @@ impl Guidance {
                     target = waypoints[*next];
                     distance = (Vec2::new(target[0], target[1]) - last.head_m).norm();
                 }
+                let watch = self
+                    .approach
+                    .get_or_insert_with(|| ApproachWatch::new(time_s));
+                let approach = match fix {
+                    Some(f) => {
+                        let goal = Vec2::new(target[0], target[1]);
+                        let said = watch.observe(f.time_s, f.head_m, f.heading_rad, goal);
+                        out.events.extend(said.event);
+                        said.approach
+                    }
+                    None if watch.elapsed_s(time_s) >= GIVE_UP_AFTER_S => Approach::GiveUp,
+                    None => {
+                        if self.swinging_out {
+                            Approach::SwingOut
+                        } else {
+                            Approach::Steer
+                        }
+                    }
+                };
                 if distance < self.gains.arrival_radius_m {
                     out.events.push(format!(
                         "arrived: the last waypoint ({:.2}, {:.2}) m is {:.2} m from the head",
@@ -379,29 +417,47 @@ impl Guidance {
                         }
                     ));
                     None
+                } else if approach == Approach::GiveUp {
+                    out.events.push(format!(
+                        "gave up: waypoint {} ({:.2}, {:.2}) m not reached in {GIVE_UP_AFTER_S:.0} \
+                         s ({:.2} m from the head); the tail stops and the steering is centred",
+                        *next + 1,
+                        target[0],
+                        target[1],
+                        distance
+                    ));
+                    self.mode = Mode::GaveUp { waypoint: target };
+                    None
                 } else {
+                    swing_out = approach == Approach::SwingOut;
                     let to = Vec2::new(target[0], target[1]) - last.head_m;
                     Some(to.y.atan2(to.x))
                 }
             }
             _ => None,
         };
-        // Arrived: the fish stops where it is, not circling on the last steering it had.
-        if matches!(self.mode, Mode::Arrived) {
+        self.swinging_out = swing_out;
+        // Arrived or given up: the fish stops where it is, not circling on the last steering
+        // it had.
+        if self.mode.route_ended() {
             out.amplitude_scale = 0.0;
             out.bias_command_rad = Some(0.0);
         }
         if let Some(set) = set {
             let error = wrap_angle(set - heading);
             let b = self.gains.max_bias_rad;
-            out.bias_command_rad = Some((self.gains.heading_gain * error).clamp(-b, b));
+            out.bias_command_rad = Some(if swing_out {
+                0.0
+            } else {
+                (self.gains.heading_gain * error).clamp(-b, b)
+            });
             out.set_heading_rad = Some(set);
             out.heading_error_rad = Some(error);
         }
         // The fence, in the automatic modes: in the operator's own the operator steers, and
         // answers for the walls (the operator's keys always win).
         if let Some(fence) = &self.fence
-            && (self.mode.automatic() || matches!(self.mode, Mode::Arrived))
+            && (self.mode.automatic() || self.mode.route_ended())
         {
             // The fish now: the last pose's own heading (the beat's average lags a turn by half
             // a beat), carried on by the speed over the pose's age.

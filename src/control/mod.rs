@@ -1,5 +1,6 @@
 //! Pure control: what the fish is told to do, as a function of time and observations.
 
+pub mod approach;
 pub mod controller;
 pub mod geofence;
 pub mod guidance;

@@ -2,6 +2,7 @@
 //! goal, measured against the heading averaged over the last tail beat so that the beat's own
 //! yaw oscillation does not make the command chatter.
 
+use super::approach::{Approach, ApproachWatch};
 use crate::model::Vec2;
 use std::collections::VecDeque;
 use std::f64::consts::{PI, TAU};
@@ -91,6 +92,8 @@ pub struct Navigator {
     pub goal_m: Vec2,
     pub gains: NavigationGains,
     heading: PhaseAveragedHeading,
+    /// The approach: a goal inside the fish's tightest turn is come at from outside it.
+    pub approach: ApproachWatch,
 }
 
 impl Navigator {
@@ -99,6 +102,7 @@ impl Navigator {
             goal_m,
             gains,
             heading: PhaseAveragedHeading::default(),
+            approach: ApproachWatch::new(0.0),
         }
     }
 
@@ -117,12 +121,21 @@ impl Navigator {
         let error = wrap_angle(bearing - filtered);
         let b_max = self.gains.max_bias_rad;
         let distance = to_goal.norm();
+        let approach = self
+            .approach
+            .observe(time_s, centre_m, heading_rad, self.goal_m)
+            .approach;
+        let bias = if approach == Approach::SwingOut {
+            0.0
+        } else {
+            (self.gains.heading_gain * error).clamp(-b_max, b_max)
+        };
         NavigationCommand {
-            bias_command_rad: (self.gains.heading_gain * error).clamp(-b_max, b_max),
+            bias_command_rad: bias,
             heading_error_rad: error,
             distance_m: distance,
             arrived: distance < self.gains.arrival_radius_m,
-            gave_up: time_s >= self.gains.give_up_after_s,
+            gave_up: time_s >= self.gains.give_up_after_s || approach == Approach::GiveUp,
         }
     }
 }

@@ -85,6 +85,8 @@ pub struct LoopOutcome {
     pub fence_stop_s: Option<f64>,
     /// When the route's last waypoint was reached, if it was.
     pub arrived_s: Option<f64>,
+    /// When a waypoint was given up, if one was.
+    pub gave_up_s: Option<f64>,
     pub final_mode: String,
 }
 
@@ -178,7 +180,7 @@ pub fn run(spec: &ClosedLoopSpec) -> Result<LoopOutcome, GaitError> {
         }
         if let Some(b) = g.bias_command_rad {
             bias = b;
-        } else if matches!(guidance.mode(), Mode::Manual | Mode::Arrived) {
+        } else if matches!(guidance.mode(), Mode::Manual) || guidance.mode().route_ended() {
             bias = spec.settings.steering_rad;
         }
         scale = g.amplitude_scale;
@@ -187,8 +189,10 @@ pub fn run(spec: &ClosedLoopSpec) -> Result<LoopOutcome, GaitError> {
         if label.split(' ').next() != last_mode.split(' ').next() {
             out.events
                 .push((t, format!("mode: {last_mode} -> {label}")));
-            if matches!(guidance.mode(), Mode::Arrived) {
-                out.arrived_s = Some(t);
+            match guidance.mode() {
+                Mode::Arrived => out.arrived_s = Some(t),
+                Mode::GaveUp { .. } => out.gave_up_s = Some(t),
+                _ => {}
             }
             last_mode = label.clone();
         }

@@ -100,7 +100,7 @@ impl RunSpec {
             heading_gain: self.fish.steering.heading_gain,
             max_bias_rad: self.fish.steering.max_bias_rad,
             arrival_radius_m: 0.5 * self.fish.body_length_m(),
-            give_up_after_s: 120.0,
+            give_up_after_s: crate::control::approach::GIVE_UP_AFTER_S,
         }
     }
 }

@@ -253,7 +253,7 @@ impl LiveGuidance {
     pub fn tick(&mut self, snapshot: &Snapshot) -> GuidanceTick {
         let mut out = GuidanceTick::default();
         let fix = self.pending.take();
-        let automatic = !matches!(self.mode(), Mode::Manual | Mode::Arrived);
+        let automatic = !matches!(self.mode(), Mode::Manual) && !self.mode().route_ended();
         // Arrived, the loop still stops the tail, centres the steering and keeps the fence.
         if matches!(self.mode(), Mode::Manual) && self.guidance.fence.is_none() {
             // Nothing to steer and no fence to keep: the poses still go in, for the speed and
@@ -265,7 +265,10 @@ impl LiveGuidance {
         }
         let g = self.feed(snapshot, fix);
         out.notes.extend(g.events.iter().map(|e| {
-            let warning = e.starts_with("tracking lost") || e.starts_with("geofence");
+            let warning = e.starts_with("tracking lost")
+                || e.starts_with("geofence")
+                || e.starts_with("gave up")
+                || e.starts_with("circling");
             (warning, format!("loop: {e}"))
         }));
         // The fence's stop latches: E-STOP is sent once, as the mode changes.
@@ -300,8 +303,8 @@ impl LiveGuidance {
                     });
                 }
             }
-            // Arrived: the tail stops (ramped, as every amplitude change is).
-            Mode::Arrived if snapshot.target.tail_amplitude_bl > 0.0 => {
+            // Arrived or given up: the tail stops (ramped, as every amplitude change is).
+            m if m.route_ended() && snapshot.target.tail_amplitude_bl > 0.0 => {
                 self.amplitude_before_loss_bl = None;
                 out.commands.push(OperatorCommand::Guide {
                     param: Param::Amplitude,

@@ -206,6 +206,7 @@ fn loop_segment(g: &super::guidance_state::LiveGuidance) -> Option<Segment> {
             format!(" LOOP {label}{set} ").black().on_cyan().bold()
         }
         Mode::Arrived => format!(" LOOP {label} ").black().on_cyan(),
+        Mode::GaveUp { .. } => format!(" LOOP {label} ").black().on_yellow(),
         Mode::Lost { .. } | Mode::Fenced => format!(" LOOP {label} ").white().on_red().bold(),
     };
     Some(Segment {
