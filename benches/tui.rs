@@ -4,7 +4,8 @@
 //! carries its command: on the simulator and at the tank (the Rust emulator on a pty), each on
 //! an idle machine and with both cores loaded by a competing process, and each with the
 //! synthetic 1080p camera tracked on its own thread beside it (its frames a second and
-//! frame-to-pose latency printed too). `ROBOFISH_BENCH_SECONDS` shortens the sessions.
+//! frame-to-pose latency printed too); and the time the interface spends engaging the closed
+//! loop in a walled tank. `ROBOFISH_BENCH_SECONDS` shortens the sessions.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ratatui::Terminal;
@@ -229,8 +230,67 @@ fn live_loop_figures(at_tank: bool, loaded: bool, camera: bool, seconds: u64) {
     );
 }
 
+/// Engaging the closed loop in a walled tank (`G` after each of 20 gaits): the time the
+/// interface's thread spends on the key, against swimming the gait's fence escapes on the spot
+/// (as engaging did before they were swum in the background), in the same run.
+fn engage_time() {
+    use robofish::control::geofence::Geofence;
+    use robofish::live::escape_planner::swim_escapes;
+    use robofish::tui::guidance_state::LiveGuidance;
+    let file = FishFile::prototype();
+    let (_, controller, backend) = parts();
+    let mut stepper = Stepper::new(controller, backend);
+    stepper.apply(OperatorCommand::Arm);
+    let fence = Geofence::of_floor((6.0, 4.0), 0.15);
+    let mut guidance = LiveGuidance::new(&file.fish, Some(fence), vec![[5.0, 2.0]]).unwrap();
+    let (mut engage_s, mut swim_s) = (vec![], vec![]);
+    for k in 0..20 {
+        let mut s = stepper.step(0.02).unwrap();
+        s.target.frequency_hz = 0.8 + 0.05 * k as f64;
+        let head = [1.0, 2.0];
+        guidance.on_pose(&robofish::vision::MeasuredPose {
+            time_s: s.time_s,
+            head_m: head,
+            heading_rad: 0.0,
+            tail_m: None,
+            tail_heading_rad: None,
+            bend_rad: None,
+            head_tag: robofish::vision::pose::FloorTag {
+                centre_m: head,
+                angle_rad: 0.0,
+                side_m: 0.05,
+                decision_margin: 100.0,
+            },
+            tail_tag: None,
+        });
+        guidance.tick(&s);
+        let t = Instant::now();
+        guidance.go(Some(&s)).unwrap();
+        engage_s.push(t.elapsed().as_secs_f64());
+        guidance.manual();
+        let t = Instant::now();
+        swim_escapes(&file.fish, &s.target, s.hydro).unwrap();
+        swim_s.push(t.elapsed().as_secs_f64());
+        guidance.finish_escapes();
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (v[v.len() / 2], v[v.len() - 1])
+    };
+    let ((e50, emax), (s50, smax)) = (median(engage_s), median(swim_s));
+    println!(
+        "engaging the loop in a walled tank, 20 gaits: the key takes {:.3} ms median, {:.3} ms \
+         at most; swimming the gait's escapes on the spot took {:.1} ms median, {:.1} ms at most",
+        e50 * 1e3,
+        emax * 1e3,
+        s50 * 1e3,
+        smax * 1e3
+    );
+}
+
 fn bench(c: &mut Criterion) {
     draw_time(c);
+    engage_time();
     let seconds = std::env::var("ROBOFISH_BENCH_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())

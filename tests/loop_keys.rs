@@ -194,3 +194,32 @@ fn an_operator_key_during_a_cued_hold_ends_the_hold_and_the_profile() {
     assert!(h.app.latest.as_ref().unwrap().playback.is_none());
     assert!(logged(&h, "operator took over from profile 'held'"));
 }
+
+#[test]
+fn engaging_the_loop_in_a_walled_tank_never_waits_for_the_gaits_escapes() {
+    // A 6 x 4 m tank, the fish 1 m in from its wall heading along it.
+    let mut h = Harness::new();
+    let fish = FishFile::prototype().fish;
+    let fence = robofish::control::geofence::Geofence::of_floor((6.0, 4.0), 0.15);
+    h.app.guidance = Some(LiveGuidance::new(&fish, Some(fence), vec![[5.0, 2.0]]).unwrap());
+    h.poses_to_the_loop = true;
+    h.pose_offset_m = [1.0, 2.0];
+    arm(&mut h);
+    // A new gait (TBF up a step): its escapes are swum in the background from the next tick.
+    h.key(KeyCode::Up, KeyModifiers::NONE);
+    h.run(2);
+    // The loop engages on the key, whether or not they have come.
+    h.press('G');
+    assert!(
+        matches!(loop_mode(&h), LoopMode::Route { .. }),
+        "{:?}",
+        loop_mode(&h)
+    );
+    // Once they have come (waited for as an event, not a time), the fence judges with them.
+    h.app.guidance.as_mut().unwrap().finish_escapes();
+    h.run(1);
+    let latest = h.app.latest.clone().unwrap();
+    assert!(latest.target.frequency_hz > fish.default_gait.frequency_hz);
+    assert!(h.app.guidance.as_ref().unwrap().escapes_current(&latest));
+    assert!(matches!(loop_mode(&h), LoopMode::Route { .. }));
+}

@@ -3,6 +3,7 @@
 
 pub mod camera;
 pub mod control_loop;
+pub mod escape_planner;
 pub use crate::platform::priority;
 pub mod stepper;
 pub mod timing;

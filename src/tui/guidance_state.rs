@@ -8,19 +8,26 @@ use crate::control::ProfileCue;
 use crate::control::geofence::{EscapeTable, Geofence};
 use crate::control::guidance::{Fix, Guidance, GuidanceGains, Mode};
 use crate::control::{OperatorCommand, Param};
+use crate::live::escape_planner::{EscapePlanner, GaitKey, swim_escapes};
 use crate::live::stepper::Snapshot;
-use crate::model::{Fish, HydroModel, ServoModel, SwimSettings};
-use crate::sim::manoeuvre::ManoeuvreTable;
+use crate::model::{Fish, HydroModel, SwimSettings};
 use crate::vision::MeasuredPose;
 
 /// The guidance of a live session, and what it needs besides the poses and the ticks.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct LiveGuidance {
     guidance: Guidance,
     /// The route `G` swims: the command line's goal (tank metres), if one was given.
     pub route: Vec<[f64; 2]>,
-    /// The escapes of the gait the loop was engaged at (the fence reads them).
+    /// The escapes the fence judges with: the gait's being swum, once they are swum (until
+    /// then, the last gait's).
     escapes: EscapeTable,
+    /// The gait `escapes` are of.
+    escapes_of: Option<GaitKey>,
+    /// The escapes of the operator's gaits, swum off the interface's thread.
+    planner: EscapePlanner,
+    /// A gait whose escapes could not be swum, and why: the loop is not engaged on it.
+    refused: Option<(GaitKey, String)>,
     fish: Fish,
     /// The newest pose not yet handed to the guidance.
     pending: Option<Fix>,
@@ -48,7 +55,8 @@ pub struct GuidanceTick {
 impl LiveGuidance {
     /// The loop for `fish`, with the tank's `fence` (none where the floor has no walls to
     /// keep to) and `route` the goal given on the command line. With a fence, its escapes are
-    /// swum for the fish file's default gait (again at each engaging, for the gait then).
+    /// swum for the fish file's default gait here, before the session starts, and for each
+    /// gait the operator swims after, in the background ([`EscapePlanner`]).
     pub fn new(fish: &Fish, fence: Option<Geofence>, route: Vec<[f64; 2]>) -> Result<Self, String> {
         let gains = GuidanceGains {
             heading_gain: fish.steering.heading_gain,
@@ -59,17 +67,27 @@ impl LiveGuidance {
             ramp_down_s: GuidanceGains::DEFAULT_RAMP_DOWN_S,
         };
         let nose_ahead_m = 0.5 * fish.links[0].length_m;
-        let escapes = match fence {
-            Some(_) => swim_escapes(fish, &SwimSettings::defaults(fish), HydroModel::Lighthill)?,
-            None => EscapeTable {
-                rows: Vec::new(),
-                steering_time_constant_s: fish.steering.time_constant_s,
-            },
+        let defaults = GaitKey::new(&SwimSettings::defaults(fish), HydroModel::Lighthill);
+        let (escapes, escapes_of) = match fence {
+            Some(_) => (
+                swim_escapes(fish, &defaults.settings, defaults.hydro)?,
+                Some(defaults),
+            ),
+            None => (
+                EscapeTable {
+                    rows: Vec::new(),
+                    steering_time_constant_s: fish.steering.time_constant_s,
+                },
+                None,
+            ),
         };
         Ok(Self {
             guidance: Guidance::new(gains, fence, nose_ahead_m),
             route,
             escapes,
+            escapes_of,
+            planner: EscapePlanner::new(fish),
+            refused: None,
             fish: fish.clone(),
             pending: None,
             amplitude_before_loss_bl: None,
@@ -216,8 +234,9 @@ impl LiveGuidance {
         }
     }
 
-    /// Swims the fence's escapes for the gait now (a fraction of a second), so that the fence
-    /// judges the fish as it swims.
+    /// The fence's escapes for the gait now: the table if it is swum, else asked for (the
+    /// fence judges with the last gait's until it comes, a tick or a few later). Never waits.
+    /// Refused for a gait whose escapes could not be swum.
     fn prepare(&mut self, snapshot: Option<&Snapshot>) -> Result<(), String> {
         if self.guidance.fence.is_none() {
             return Ok(());
@@ -225,8 +244,39 @@ impl LiveGuidance {
         let settings: SwimSettings =
             snapshot.map_or_else(|| SwimSettings::defaults(&self.fish), |s| s.target);
         let hydro = snapshot.map_or(HydroModel::Lighthill, |s| s.hydro);
-        self.escapes = swim_escapes(&self.fish, &settings, hydro)?;
+        let key = GaitKey::new(&settings, hydro);
+        if let Some((gait, why)) = &self.refused
+            && *gait == key
+        {
+            return Err(why.clone());
+        }
+        self.take_escapes(key);
         Ok(())
+    }
+
+    /// Asks for `key`'s escapes, and judges with them if they are swum.
+    fn take_escapes(&mut self, key: GaitKey) {
+        if self.escapes_of == Some(key) {
+            return;
+        }
+        self.planner.want(key);
+        if let Some(table) = self.planner.table(&key) {
+            self.escapes = table.clone();
+            self.escapes_of = Some(key);
+        }
+    }
+
+    /// Whether the fence judges with the escapes of the gait being swum.
+    pub fn escapes_current(&self, snapshot: &Snapshot) -> bool {
+        self.guidance.fence.is_none()
+            || self.escapes_of == Some(GaitKey::new(&snapshot.target, snapshot.hydro))
+    }
+
+    /// Waits for the escapes being swum (a test's).
+    pub fn finish_escapes(&mut self) {
+        if let Some(failed) = self.planner.finish() {
+            self.refused = Some(failed);
+        }
     }
 
     /// The operator took over: a steering or parameter key, a preset, a profile, Space.
@@ -252,6 +302,20 @@ impl LiveGuidance {
     /// One control tick.
     pub fn tick(&mut self, snapshot: &Snapshot) -> GuidanceTick {
         let mut out = GuidanceTick::default();
+        if self.guidance.fence.is_some() {
+            let key = GaitKey::new(&snapshot.target, snapshot.hydro);
+            if let Some((gait, why)) = self.planner.poll() {
+                if gait == key
+                    && let Some(note) = self.manual_because(&why)
+                {
+                    out.notes.push((true, note));
+                }
+                self.refused = Some((gait, why));
+            }
+            if self.refused.as_ref().is_none_or(|(gait, _)| *gait != key) {
+                self.take_escapes(key);
+            }
+        }
         let fix = self.pending.take();
         let automatic = !matches!(self.mode(), Mode::Manual) && !self.mode().route_ended();
         // Arrived, the loop still stops the tail, centres the steering and keeps the fence.
@@ -371,22 +435,4 @@ impl LiveGuidance {
             settings.steering_rad,
         )
     }
-}
-
-/// The fence's escapes for `settings` (the turn at the fence's bias, on the torque-limited
-/// servo the tank has).
-fn swim_escapes(
-    fish: &Fish,
-    settings: &SwimSettings,
-    hydro: HydroModel,
-) -> Result<EscapeTable, String> {
-    ManoeuvreTable::swim(
-        fish,
-        settings,
-        hydro,
-        ServoModel::Torque,
-        fish.steering.fence_bias_rad,
-    )
-    .map(|t| t.escapes)
-    .map_err(|e| format!("the geofence cannot swim this gait's turns: {e}"))
 }

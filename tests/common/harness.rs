@@ -24,6 +24,9 @@ pub struct Harness {
     /// Each tick, the simulated fish's own head pose goes to the closed loop, as a camera
     /// that measures it exactly and at once would give it.
     pub poses_to_the_loop: bool,
+    /// Where the simulated fish's world origin is on the tank's floor, for the poses fed to
+    /// the loop (m).
+    pub pose_offset_m: [f64; 2],
 }
 
 impl Harness {
@@ -44,6 +47,7 @@ impl Harness {
             stepper: Stepper::new(controller, backend),
             pending: vec![],
             poses_to_the_loop: false,
+            pose_offset_m: [0.0, 0.0],
         };
         h.run(1);
         h
@@ -78,7 +82,10 @@ impl Harness {
             if self.poses_to_the_loop
                 && let (Some(g), Some(p)) = (&mut self.app.guidance, &s.telemetry.physics)
             {
-                g.on_pose(&exact_pose(p));
+                let mut pose = exact_pose(p);
+                pose.head_m[0] += self.pose_offset_m[0];
+                pose.head_m[1] += self.pose_offset_m[1];
+                g.on_pose(&pose);
             }
             let effects = self.app.on_snapshot(s);
             self.route(&effects);
