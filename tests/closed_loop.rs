@@ -423,3 +423,52 @@ fn a_goal_the_fish_cannot_reach_is_given_up_after_a_minute_saying_so() {
             .all(|x| x.amplitude_scale == 0.0 && x.bias_command_rad == 0.0)
     );
 }
+
+#[test]
+fn headless_navigation_in_a_tank_keeps_the_nose_off_the_walls_from_forty_random_starts() {
+    use robofish::control::geofence::Geofence;
+    use robofish::sim::run::{InTank, RunSpec, run as run_headless};
+    // A 4 x 3 m tank, a fence 0.15 m inside its walls; random starts (heading along X) and
+    // goals inside the margin, on the batch step `sim --headless` runs at.
+    let mut rng = rand::rngs::StdRng::seed_from_u64(40);
+    let (mut reached, mut fenced_runs) = (0, 0);
+    for k in 0..40 {
+        let start = Vec2::new(rng.random_range(0.9..3.4), rng.random_range(0.5..2.5));
+        let goal = Vec2::new(rng.random_range(0.3..3.7), rng.random_range(0.3..2.7));
+        let mut spec = RunSpec::new(Fish::prototype()).at_batch_step();
+        spec.servo = ServoModel::Torque;
+        spec.goal_m = Some(goal);
+        spec.in_tank = Some(InTank {
+            start_m: start,
+            fence: Geofence::of_floor((4.0, 3.0), 0.15),
+        });
+        let o = run_headless(&spec, &mut |_| {}).unwrap();
+        let nav = o.navigation.expect("a navigation run reports");
+        let fence = nav.fence.as_ref().expect("in a tank, the fence reports");
+        assert!(
+            fence.closest_to_wall_m > 0.0,
+            "run {k} from {start:?} to {goal:?}: the nose reached a wall ({:.3} m); {:#?}",
+            fence.closest_to_wall_m,
+            fence.events
+        );
+        // Past the margin only where the fence acted.
+        if fence.closest_to_wall_m < 0.15 {
+            assert!(
+                !fence.events.is_empty(),
+                "run {k}: {:.3} m from a wall and the fence said nothing",
+                fence.closest_to_wall_m
+            );
+        }
+        assert!(
+            o.duration_run_s <= 61.0,
+            "run {k}: neither reached nor given up in {:.1} s",
+            o.duration_run_s
+        );
+        reached += usize::from(nav.arrived);
+        fenced_runs += usize::from(!fence.events.is_empty());
+    }
+    println!(
+        "40 headless runs in a 4 x 3 m tank: {reached} reached, the fence acted in {fenced_runs}"
+    );
+    assert!(reached >= 30, "only {reached} of 40 goals reached");
+}

@@ -108,6 +108,15 @@ fn the_live_loop_s_flags_are_refused_naming_the_flag_and_what_is_allowed() {
             &["tank", "--port", "/dev/null", "--goal", "1,1"],
             "--camera",
         ),
+        (
+            &["sim", "--tank", "tank.toml"],
+            "--tank tank.toml: goes with --camera (the tank the camera is calibrated in), or with \
+             `sim --headless --goal X,Y`",
+        ),
+        (
+            &["sim", "--headless", "--tank", "tank.toml"],
+            "--tank tank.toml: headless, the tank is for navigation (--goal X,Y in its metres)",
+        ),
     ];
     for (args, message) in cases {
         refused(&robofish(args), &format!("{args:?}"), message);
@@ -448,5 +457,49 @@ fn a_closed_pipe_ends_the_output_quietly() {
         assert!(!e.contains("panicked"), "{args:?}: {e}");
         assert!(out.status.success(), "{args:?}: {:?} {e}", out.status);
     }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn headless_navigation_in_a_tank_file_keeps_its_fence_and_refuses_a_goal_off_its_floor() {
+    let dir = common::temp_dir("headless-tank");
+    let tank = dir.join("tank.toml");
+    let walled = common::camera_rig::tank_text(true)
+        .replace("length_m = 1.54", "length_m = 4.0")
+        .replace("width_m = 0.86", "width_m = 3.0");
+    std::fs::write(&tank, walled).unwrap();
+    let t = tank.to_str().unwrap();
+    // The fish starts 40 % along the floor, in the middle across (1.6, 1.5), heading along X:
+    // a goal near the far wall, behind and to the side, takes it round inside the fence.
+    let o = robofish(&[
+        "sim",
+        "--headless",
+        "--no-record",
+        "--goal",
+        "0.6,2.4",
+        "--tank",
+        t,
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}{out}", stderr(&o));
+    assert!(
+        out.contains("navigation to (0.60, 2.40) m: arrived after"),
+        "{out}"
+    );
+    assert!(out.contains("the nose came"), "{out}");
+    let o = robofish(&[
+        "sim",
+        "--headless",
+        "--no-record",
+        "--goal",
+        "4.5,1",
+        "--tank",
+        t,
+    ]);
+    refused(
+        &o,
+        "a goal off the tank's floor",
+        &format!("--goal 4.5,1: the tank's floor ({t}) is 0 to 4 m along X and 0 to 3 m along Y"),
+    );
     let _ = std::fs::remove_dir_all(dir);
 }

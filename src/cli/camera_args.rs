@@ -20,8 +20,9 @@ pub struct CameraArgs {
     #[arg(long, value_name = "SOURCE")]
     pub camera: Option<String>,
     /// The tank file the camera is calibrated in (`robofish camera calibrate`); with
-    /// `synthetic`, the dry run films this tank's floor, with its walls and the loop's fence
-    #[arg(long, value_name = "FILE", requires = "camera")]
+    /// `synthetic`, the dry run films this tank's floor, with its walls and the loop's fence;
+    /// with `sim --headless --goal`, the tank navigated in, its fence kept
+    #[arg(long, value_name = "FILE")]
     pub tank: Option<PathBuf>,
     /// The frame rate of a folder of images
     #[arg(
@@ -48,7 +49,6 @@ pub struct CameraArgs {
         long,
         value_name = "METRES",
         default_value_t = 0.15,
-        requires = "camera",
         allow_negative_numbers = true
     )]
     pub fence_margin: f64,
@@ -108,6 +108,56 @@ impl SessionCamera {
     }
 }
 
+impl CameraArgs {
+    /// `--fence-margin`, checked.
+    pub fn checked_fence_margin(&self) -> Result<f64, UsageError> {
+        let margin_m = self.fence_margin;
+        if !(margin_m.is_finite() && (0.0..=1.0).contains(&margin_m)) {
+            return Err(UsageError(format!(
+                "--fence-margin {margin_m}: must be from 0 to 1 m"
+            )));
+        }
+        Ok(margin_m)
+    }
+
+    /// The tank of a headless navigation run (`sim --headless --goal X,Y --tank FILE`): where
+    /// the fish starts on its floor (40 % along it, in the middle across, heading along it, as
+    /// in a dry run of it) and its fence. `None` without `--tank`.
+    pub fn headless_tank(
+        &self,
+        goal: Option<crate::model::Vec2>,
+    ) -> Result<Option<crate::sim::run::InTank>, UsageError> {
+        let Some(path) = &self.tank else {
+            return Ok(None);
+        };
+        if goal.is_none() {
+            return Err(UsageError(format!(
+                "--tank {}: headless, the tank is for navigation (--goal X,Y in its metres); a \
+                 straight run has no walls to keep to",
+                path.display()
+            )));
+        }
+        let margin_m = self.checked_fence_margin()?;
+        let tank = load_tank(path)?;
+        let (length, width) = tank.floor_m;
+        if let Some(g) = goal
+            && !(g.x >= 0.0 && g.x <= length && g.y >= 0.0 && g.y <= width)
+        {
+            return Err(UsageError(format!(
+                "--goal {},{}: the tank's floor ({}) is 0 to {length} m along X and 0 to {width} \
+                 m along Y",
+                g.x,
+                g.y,
+                path.display()
+            )));
+        }
+        Ok(Some(crate::sim::run::InTank {
+            start_m: crate::model::Vec2::new(0.4 * length, 0.5 * width),
+            fence: Geofence::of_floor(tank.floor_m, margin_m),
+        }))
+    }
+}
+
 /// The highest video bit rate taken, Mbit/s (a 1080p30 camera's raw grey frames are 500).
 pub const MAX_VIDEO_MBIT_S: f64 = 100.0;
 
@@ -116,6 +166,13 @@ impl CameraArgs {
     /// camera thread opens it), or none.
     pub fn session_camera(&self, file: &FishFile) -> Result<Option<SessionCamera>, UsageError> {
         let Some(text) = &self.camera else {
+            if let Some(tank) = &self.tank {
+                return Err(UsageError(format!(
+                    "--tank {}: goes with --camera (the tank the camera is calibrated in), or \
+                     with `sim --headless --goal X,Y` (the tank navigated in)",
+                    tank.display()
+                )));
+            }
             return Ok(None);
         };
         if let Some(fps) = self.camera_fps
@@ -125,12 +182,7 @@ impl CameraArgs {
                 "--camera-fps {fps}: must be more than 0 and at most 1000 frames a second"
             )));
         }
-        let margin_m = self.fence_margin;
-        if !(margin_m.is_finite() && (0.0..=1.0).contains(&margin_m)) {
-            return Err(UsageError(format!(
-                "--fence-margin {margin_m}: must be from 0 to 1 m"
-            )));
-        }
+        let margin_m = self.checked_fence_margin()?;
         let mbit_s = self.camera_video_mbps;
         if !(mbit_s.is_finite() && (0.0..=MAX_VIDEO_MBIT_S).contains(&mbit_s)) {
             return Err(UsageError(format!(

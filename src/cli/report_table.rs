@@ -168,9 +168,16 @@ pub fn render(r: &SimReport, recording: Option<&str>) -> String {
             "  navigation to ({:.2}, {:.2}) m: {}",
             n.goal_m[0],
             n.goal_m[1],
-            match n.time_to_arrive_s {
-                Some(t) => format!("arrived after {t:.2} s"),
-                None => format!("gave up, {:.2} m short", n.final_distance_m),
+            match (
+                n.time_to_arrive_s,
+                n.fence.as_ref().and_then(|f| f.stopped_s)
+            ) {
+                (Some(t), _) => format!("arrived after {t:.2} s"),
+                (None, Some(t)) => format!(
+                    "stopped by the fence at {t:.2} s, {:.2} m short",
+                    n.final_distance_m
+                ),
+                (None, None) => format!("gave up, {:.2} m short", n.final_distance_m),
             }
         );
         let _ = writeln!(
@@ -178,6 +185,31 @@ pub fn render(r: &SimReport, recording: Option<&str>) -> String {
             "  {:<24}{:.3} m (net {:.3} m)",
             "path length", n.path_length_m, n.net_displacement_m
         );
+        if let Some(f) = &n.fence {
+            let _ = writeln!(
+                out,
+                "  {:<24}{:.3} m from a wall at the closest (margin line x {:.2} to {:.2}, y \
+                 {:.2} to {:.2} m)",
+                "the nose came",
+                f.closest_to_wall_m,
+                f.inner_m[0],
+                f.inner_m[1],
+                f.inner_m[2],
+                f.inner_m[3]
+            );
+            // The fence's first doings, and how many more (`--json` has them all).
+            const SHOWN: usize = 12;
+            for (t, e) in f.events.iter().take(SHOWN) {
+                let _ = writeln!(out, "  {t:>8.2} s  {e}");
+            }
+            if f.events.len() > SHOWN {
+                let _ = writeln!(
+                    out,
+                    "  ... and {} more of the fence's (--json lists them all)",
+                    f.events.len() - SHOWN
+                );
+            }
+        }
     }
     if let Some(p) = recording {
         let _ = writeln!(out);

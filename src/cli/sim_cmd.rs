@@ -61,6 +61,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         )
         .into());
     }
+    let in_tank = args.camera.headless_tank(args.goal)?;
     let file = args.gait.fish_file()?;
     args.record
         .refuse_inputs(super::session::session_reads(&file, &args.camera))?;
@@ -90,6 +91,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         dt_s,
         duration_s: args.duration,
         goal_m: args.goal,
+        in_tank,
         cancel: Some(signals.flag()),
     };
     let recording = RecordingSession::start(

@@ -7,7 +7,8 @@
 //! on any steering or parameter key, and Space is E-STOP whatever the mode.
 
 use super::approach::{Approach, ApproachWatch, GIVE_UP_AFTER_S};
-use super::geofence::{EscapeTable, FenceAction, FishNow, Geofence};
+use super::fence_keeper::{FenceKeeper, FishSeen};
+use super::geofence::{EscapeTable, FenceAction, Geofence};
 use super::navigation::{PhaseAveragedHeading, wrap_angle};
 use crate::model::Vec2;
 
@@ -146,15 +147,8 @@ pub struct Guidance {
     /// When the automatic mode was engaged (s): a loss counts from the later of it and the
     /// last fix. `None` until the first tick after engaging.
     engaged_at_s: Option<f64>,
-    /// The side the fence's turn in progress circles to (+1 left, -1 right), kept until the
-    /// fence is clear, so that the turn does not flip between two walls.
-    fence_turn: Option<f64>,
-    /// The bias the fish has (rad): the biases commanded, through the steering's lag.
-    bias_estimate_rad: f64,
-    /// The bias the fish's turn has caught up with: the bias estimate through the body's yaw
-    /// response (taken as a second lag of the steering's time constant).
-    turning_estimate_rad: f64,
-    last_tick_s: Option<f64>,
+    /// The fence's state from tick to tick.
+    keeper: FenceKeeper,
     /// The approach to the route's next waypoint (from the first tick that steers to it).
     approach: Option<ApproachWatch>,
     /// Swimming straight out of a waypoint's turn (between poses too).
@@ -174,10 +168,7 @@ impl Guidance {
             recent: Default::default(),
             fix_intervals_s: Default::default(),
             engaged_at_s: None,
-            fence_turn: None,
-            bias_estimate_rad: 0.0,
-            turning_estimate_rad: 0.0,
-            last_tick_s: None,
+            keeper: FenceKeeper::default(),
             approach: None,
             swinging_out: false,
         }
@@ -293,15 +284,8 @@ impl Guidance {
         escapes: &EscapeTable,
         bias_in_effect_rad: f64,
     ) -> GuidanceOutput {
-        if let Some(t0) = self.last_tick_s {
-            let dt = (time_s - t0).max(0.0);
-            let keep = (-dt / escapes.steering_time_constant_s.max(1e-3)).exp();
-            self.bias_estimate_rad =
-                bias_in_effect_rad + (self.bias_estimate_rad - bias_in_effect_rad) * keep;
-            self.turning_estimate_rad = self.bias_estimate_rad
-                + (self.turning_estimate_rad - self.bias_estimate_rad) * keep;
-        }
-        self.last_tick_s = Some(time_s);
+        self.keeper
+            .follow_bias(time_s, bias_in_effect_rad, escapes.steering_time_constant_s);
         let mut out = GuidanceOutput {
             bias_command_rad: None,
             amplitude_scale: 1.0,
@@ -464,57 +448,25 @@ impl Guidance {
             let dir = Vec2::new(last.heading_rad.cos(), last.heading_rad.sin());
             let speed = self.speed_m_s();
             let age_s = (time_s - last.time_s).max(0.0);
-            let fish = FishNow {
+            let fish = FishSeen {
                 head_m: last.head_m + dir * (speed * age_s),
                 heading_rad: last.heading_rad,
                 speed_m_s: speed,
-                bias_rad: self.bias_estimate_rad,
-                turning_rad: self.turning_estimate_rad,
                 nose_ahead_m: self.nose_ahead_m,
             };
             let mode_bias = out.bias_command_rad.unwrap_or(bias_in_effect_rad);
-            let verdict = fence.judge(
-                &fish,
-                mode_bias,
-                escapes,
-                self.gains.fence_bias_rad,
-                self.fence_turn,
-            );
+            let (verdict, events) =
+                self.keeper
+                    .judge(fence, &fish, mode_bias, escapes, self.gains.fence_bias_rad);
+            out.events.extend(events);
             match verdict {
-                FenceAction::Clear => {
-                    if self.fence_turn.take().is_some() {
-                        out.events
-                            .push("geofence: clear again; the mode steers".to_string());
-                    }
-                }
-                FenceAction::TurnAway {
-                    bias_rad,
-                    plan,
-                    wall,
-                    ..
-                } => {
-                    if self.fence_turn.is_none() {
-                        out.events.push(format!(
-                            "geofence: turning {} away from the {} at {:.2} m/s",
-                            if bias_rad > 0.0 { "left" } else { "right" },
-                            wall.name(),
-                            speed
-                        ));
-                    }
-                    self.fence_turn = Some(plan.side);
+                FenceAction::Clear => {}
+                FenceAction::TurnAway { bias_rad, .. } => {
                     out.bias_command_rad = Some(bias_rad);
                     out.fence = Some(verdict);
                 }
-                FenceAction::Stop { wall, clearance_m } => {
-                    out.events.push(format!(
-                        "geofence: {:.2} m from the {}'s margin at {:.2} m/s, no turn keeps \
-                         the nose off the wall: tail stopped, E-STOP",
-                        clearance_m,
-                        wall.name(),
-                        speed
-                    ));
+                FenceAction::Stop { .. } => {
                     self.mode = Mode::Fenced;
-                    self.fence_turn = None;
                     out.estop = true;
                     out.fence = Some(verdict);
                 }

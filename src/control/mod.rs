@@ -2,6 +2,7 @@
 
 pub mod approach;
 pub mod controller;
+pub mod fence_keeper;
 pub mod geofence;
 pub mod guidance;
 pub mod navigation;

@@ -5,10 +5,14 @@
 use super::report::SwimReport;
 use super::simulation::{Simulation, StepSample};
 use super::window::{WindowSample, WindowTracker};
+use crate::control::fence_keeper::{FenceKeeper, FishSeen};
+use crate::control::geofence::{EscapeTable, FenceAction, Geofence};
 use crate::control::navigation::{NavigationGains, Navigator};
 pub use crate::model::SwimSettings;
 use crate::model::gait::GaitError;
-use crate::model::{Fish, FishModel, GaitKind, HydroModel, ServoModel, StepInputs, Vec2};
+use crate::model::{
+    Fish, FishModel, GaitKind, HydroModel, PrescribedCommand, ServoModel, StepInputs, Vec2,
+};
 use serde::Serialize;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -65,6 +69,9 @@ pub struct RunSpec {
     /// Navigate toward this point instead of swimming straight: the run ends on arrival or when
     /// navigation gives up.
     pub goal_m: Option<Vec2>,
+    /// Navigate in a tank: the goal is in its metres, the fish starts where it says, and the
+    /// fence keeps it off the walls.
+    pub in_tank: Option<InTank>,
     /// Set from outside (Ctrl-C) to end the run early; what was run is still reported.
     pub cancel: Option<Arc<AtomicBool>>,
 }
@@ -79,6 +86,7 @@ impl RunSpec {
             dt_s: 1e-3,
             duration_s: 40.0,
             goal_m: None,
+            in_tank: None,
             cancel: None,
         }
     }
@@ -105,6 +113,27 @@ impl RunSpec {
     }
 }
 
+/// A navigation run's tank: where the fish's world origin (its head at rest, heading along
+/// `+X`) is on the floor, and the fence inside its walls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InTank {
+    pub start_m: Vec2,
+    pub fence: Geofence,
+}
+
+/// What the fence did in a navigation run in a tank.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct FenceReport {
+    /// The floor less the margin: `[x_min, x_max, y_min, y_max]` (m).
+    pub inner_m: [f64; 4],
+    /// `(time (s), what the fence did)`.
+    pub events: Vec<(f64, String)>,
+    /// When it stopped the tail, if it did: no turn kept the nose off the wall.
+    pub stopped_s: Option<f64>,
+    /// The least distance from the nose to a wall over the run (m).
+    pub closest_to_wall_m: f64,
+}
+
 /// How a navigation run ended.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct NavigationReport {
@@ -117,6 +146,8 @@ pub struct NavigationReport {
     pub path_length_m: f64,
     /// Straight-line distance from the start to the end of that path.
     pub net_displacement_m: f64,
+    /// In a tank: the fence's doings.
+    pub fence: Option<FenceReport>,
 }
 
 /// What one run produced.
@@ -150,9 +181,19 @@ pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunO
     let model = FishModel::new(spec.fish.clone(), spec.hydro, spec.servo);
     let mut sim = Simulation::new(model, spec.settings.shape(), spec.dt_s)?;
     let mut tracker = WindowTracker::default();
+    // In a tank the simulator's world is the floor less the start: the goal is moved into it,
+    // and the fence judges the fish moved back onto the floor.
+    let start_m = spec.in_tank.map_or(Vec2::zeros(), |t| t.start_m);
     let mut navigator = spec
         .goal_m
-        .map(|g| Navigator::new(g, spec.navigation_gains()));
+        .map(|g| Navigator::new(g - start_m, spec.navigation_gains()));
+    let mut keeping = match (&spec.in_tank, &spec.goal_m) {
+        (Some(t), Some(_)) => Some(HeadlessFence::new(spec, t.fence)?),
+        _ => None,
+    };
+    let ticks_every = (crate::sim::closed_loop::CONTROL_TICK_S / spec.dt_s)
+        .round()
+        .max(1.0) as u64;
     let mut inputs = StepInputs::gait(spec.settings.frequency_hz, spec.settings.steering_rad);
     let mut previous: Option<StepSample> = None;
     let mut start_centre = None;
@@ -166,15 +207,36 @@ pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunO
             let centre = previous.map(|p| p.centre_of_mass_m).unwrap_or_default();
             let c = nav.update(sim.time_s(), state.phase_rad, state.heading_rad, centre);
             inputs.bias_command_rad = c.bias_command_rad;
-            if c.arrived || c.gave_up {
+            let mut fence_stopped = false;
+            if let Some(k) = keeping.as_mut() {
+                if sim.steps().is_multiple_of(ticks_every) {
+                    k.tick(sim.time_s(), &state, previous.as_ref(), start_m, &spec.fish);
+                }
+                k.watch(&state, start_m, &spec.fish);
+                if let Some(b) = k.bias_rad {
+                    inputs.bias_command_rad = b;
+                }
+                if k.report.stopped_s.is_some() {
+                    // The tail stopped: the fish glides on, the joints held straight, until it
+                    // is still.
+                    inputs = StepInputs {
+                        prescribed: Some(PrescribedCommand::held([0.0; 2])),
+                        ..StepInputs::gait(spec.settings.frequency_hz, 0.0)
+                    };
+                    let speed = previous.map_or(0.0, |p| p.head_velocity_m_s.norm());
+                    fence_stopped = speed < STILL_M_S;
+                }
+            }
+            if c.arrived || c.gave_up || fence_stopped {
                 finished = true;
                 navigation = Some(NavigationReport {
-                    goal_m: [nav.goal_m.x, nav.goal_m.y],
-                    arrived: c.arrived,
-                    time_to_arrive_s: c.arrived.then(|| sim.time_s()),
+                    goal_m: [nav.goal_m.x + start_m.x, nav.goal_m.y + start_m.y],
+                    arrived: c.arrived && !fence_stopped,
+                    time_to_arrive_s: (c.arrived && !fence_stopped).then(|| sim.time_s()),
                     final_distance_m: c.distance_m,
                     path_length_m: path_length,
                     net_displacement_m: (centre - start_centre.unwrap_or(centre)).norm(),
+                    fence: keeping.as_ref().map(|k| k.report.clone()),
                 });
             }
         } else {
@@ -225,6 +287,101 @@ pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunO
         displacement_30s_m: displacement_30s,
         navigation,
     })
+}
+
+/// A fish gliding slower than this is still (m/s): a run the fence stopped ends there.
+const STILL_M_S: f64 = 0.01;
+
+/// The fence of a headless navigation run: judged each control tick on the simulated fish's
+/// own pose, as the live loop judges the camera's ([`FenceKeeper`]).
+struct HeadlessFence {
+    fence: Geofence,
+    escapes: EscapeTable,
+    keeper: FenceKeeper,
+    fence_bias_rad: f64,
+    /// The fence's bias while it turns the fish away (rad).
+    bias_rad: Option<f64>,
+    report: FenceReport,
+}
+
+impl HeadlessFence {
+    fn new(spec: &RunSpec, fence: Geofence) -> Result<Self, RunError> {
+        let fence_bias_rad = spec.fish.steering.fence_bias_rad;
+        let table = crate::sim::manoeuvre::ManoeuvreTable::swim(
+            &spec.fish,
+            &spec.settings,
+            spec.hydro,
+            spec.servo,
+            fence_bias_rad,
+        )?;
+        Ok(Self {
+            fence,
+            escapes: table.escapes,
+            keeper: FenceKeeper::default(),
+            fence_bias_rad,
+            bias_rad: None,
+            report: FenceReport {
+                inner_m: fence.inner_m(),
+                events: Vec::new(),
+                stopped_s: None,
+                closest_to_wall_m: f64::INFINITY,
+            },
+        })
+    }
+
+    /// A control tick: the fence's verdict on the fish now, steered as the navigator asks.
+    fn tick(
+        &mut self,
+        time_s: f64,
+        state: &crate::model::State,
+        previous: Option<&StepSample>,
+        start_m: Vec2,
+        fish: &Fish,
+    ) {
+        if self.report.stopped_s.is_some() {
+            return;
+        }
+        let mode_bias = self.bias_rad.unwrap_or(0.0);
+        self.keeper
+            .follow_bias(time_s, mode_bias, self.escapes.steering_time_constant_s);
+        let seen = FishSeen {
+            head_m: state.head_m + start_m,
+            heading_rad: state.heading_rad,
+            speed_m_s: previous.map_or(0.0, |p| p.head_velocity_m_s.norm()),
+            nose_ahead_m: 0.5 * fish.links[0].length_m,
+        };
+        let (verdict, events) = self.keeper.judge(
+            &self.fence,
+            &seen,
+            mode_bias,
+            &self.escapes,
+            self.fence_bias_rad,
+        );
+        self.report
+            .events
+            .extend(events.into_iter().map(|e| (time_s, e)));
+        self.bias_rad = match verdict {
+            FenceAction::Clear => None,
+            FenceAction::TurnAway { bias_rad, .. } => Some(bias_rad),
+            FenceAction::Stop { .. } => {
+                self.report.stopped_s = Some(time_s);
+                Some(0.0)
+            }
+        };
+    }
+
+    /// Every step: how near the nose came to a wall.
+    fn watch(&mut self, state: &crate::model::State, start_m: Vec2, fish: &Fish) {
+        let dir = Vec2::new(state.heading_rad.cos(), state.heading_rad.sin());
+        let nose = state.head_m + start_m + dir * (0.5 * fish.links[0].length_m);
+        let [x0, x1, y0, y1] = self.report.inner_m;
+        let m = self.fence.margin_m;
+        let to_wall = (nose.x - (x0 - m))
+            .min((x1 + m) - nose.x)
+            .min(nose.y - (y0 - m))
+            .min((y1 + m) - nose.y);
+        self.report.closest_to_wall_m = self.report.closest_to_wall_m.min(to_wall);
+    }
 }
 
 /// The Lighthill gait against the sinusoid (the paper's eq. 7, docs/model.md section 6).

@@ -585,7 +585,11 @@ pub fn run_studies(
         + gaits.as_ref().map_or(0.0, |g| {
             [&g.lighthill, &g.sinusoid]
                 .iter()
-                .map(|r| r.time_to_arrive_s.unwrap_or(120.0) + 35.0)
+                .map(|r| {
+                    r.time_to_arrive_s
+                        .unwrap_or(crate::control::approach::GIVE_UP_AFTER_S)
+                        + 35.0
+                })
                 .sum()
         });
     StudyResults {
