@@ -111,6 +111,44 @@ impl Mode {
     }
 }
 
+/// What a loop's event is about: the operator is warned of some.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LoopEventKind {
+    /// A waypoint reached, the route's end.
+    Route,
+    /// A waypoint inside the fish's turn: the fish swims out of it and back.
+    Approach,
+    /// A waypoint not reached in time.
+    GaveUp,
+    /// The measurement lost.
+    Lost,
+    /// The geofence turned the fish, let it go, or stopped the tail.
+    Fence,
+}
+
+impl LoopEventKind {
+    /// Whether the operator is warned (the event log's colour, the recording's level).
+    pub fn warns(self) -> bool {
+        !matches!(self, LoopEventKind::Route)
+    }
+}
+
+/// One thing the loop did, for the operator and the recording.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopEvent {
+    pub kind: LoopEventKind,
+    pub text: String,
+}
+
+impl LoopEvent {
+    pub fn new(kind: LoopEventKind, text: impl Into<String>) -> Self {
+        Self {
+            kind,
+            text: text.into(),
+        }
+    }
+}
+
 /// What the loop says for one tick.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GuidanceOutput {
@@ -121,7 +159,7 @@ pub struct GuidanceOutput {
     /// Stop the tail and latch E-STOP.
     pub estop: bool,
     /// What changed this tick, for the operator and the recording.
-    pub events: Vec<String>,
+    pub events: Vec<LoopEvent>,
     /// The heading the loop steers to, and its error (rad), while it steers.
     pub set_heading_rad: Option<f64>,
     pub heading_error_rad: Option<f64>,
@@ -316,13 +354,13 @@ impl Guidance {
         }
         // Lost: no pose for too long, in an automatic mode.
         if self.mode.automatic() && !self.measuring(time_s) {
-            out.events.push(format!(
+            out.events.push(LoopEvent::new(LoopEventKind::Lost, format!(
                 "tracking lost (no pose for {:.1} s): steering centred, amplitude ramping down; \
                  the loop resumes only when asked",
                 self.last_fix
                     .map_or(f64::INFINITY, |f| time_s - f.time_s)
                     .min(99.0)
-            ));
+            )));
             self.mode = Mode::Lost {
                 since_s: time_s,
                 was: Box::new(self.mode.clone()),
@@ -349,77 +387,87 @@ impl Guidance {
             return out;
         };
         let mut swing_out = false;
-        let set = match &mut self.mode {
-            Mode::HeadingHold { heading_rad } => Some(*heading_rad),
-            Mode::Route { waypoints, next } => {
-                let mut target = waypoints[*next];
-                let mut distance = (Vec2::new(target[0], target[1]) - last.head_m).norm();
-                while distance < self.gains.arrival_radius_m && *next + 1 < waypoints.len() {
-                    *next += 1;
-                    self.approach = None;
-                    out.events.push(format!(
-                        "waypoint {} reached; heading for waypoint {} ({:.2}, {:.2}) m",
-                        *next,
-                        *next + 1,
-                        waypoints[*next][0],
-                        waypoints[*next][1]
-                    ));
-                    target = waypoints[*next];
-                    distance = (Vec2::new(target[0], target[1]) - last.head_m).norm();
-                }
-                let watch = self
-                    .approach
-                    .get_or_insert_with(|| ApproachWatch::new(time_s));
-                let approach = match fix {
-                    Some(f) => {
-                        let goal = Vec2::new(target[0], target[1]);
-                        let said = watch.observe(f.time_s, f.head_m, f.heading_rad, goal);
-                        out.events.extend(said.event);
-                        said.approach
+        let set =
+            match &mut self.mode {
+                Mode::HeadingHold { heading_rad } => Some(*heading_rad),
+                Mode::Route { waypoints, next } => {
+                    let mut target = waypoints[*next];
+                    let mut distance = (Vec2::new(target[0], target[1]) - last.head_m).norm();
+                    while distance < self.gains.arrival_radius_m && *next + 1 < waypoints.len() {
+                        *next += 1;
+                        self.approach = None;
+                        out.events.push(LoopEvent::new(
+                            LoopEventKind::Route,
+                            format!(
+                                "waypoint {} reached; heading for waypoint {} ({:.2}, {:.2}) m",
+                                *next,
+                                *next + 1,
+                                waypoints[*next][0],
+                                waypoints[*next][1]
+                            ),
+                        ));
+                        target = waypoints[*next];
+                        distance = (Vec2::new(target[0], target[1]) - last.head_m).norm();
                     }
-                    None if watch.elapsed_s(time_s) >= GIVE_UP_AFTER_S => Approach::GiveUp,
-                    None => {
-                        if self.swinging_out {
-                            Approach::SwingOut
-                        } else {
-                            Approach::Steer
+                    let watch = self
+                        .approach
+                        .get_or_insert_with(|| ApproachWatch::new(time_s));
+                    let approach = match fix {
+                        Some(f) => {
+                            let goal = Vec2::new(target[0], target[1]);
+                            let said = watch.observe(f.time_s, f.head_m, f.heading_rad, goal);
+                            out.events.extend(
+                                said.event
+                                    .map(|e| LoopEvent::new(LoopEventKind::Approach, e)),
+                            );
+                            said.approach
                         }
-                    }
-                };
-                if distance < self.gains.arrival_radius_m {
-                    out.events.push(format!(
+                        None if watch.elapsed_s(time_s) >= GIVE_UP_AFTER_S => Approach::GiveUp,
+                        None => {
+                            if self.swinging_out {
+                                Approach::SwingOut
+                            } else {
+                                Approach::Steer
+                            }
+                        }
+                    };
+                    if distance < self.gains.arrival_radius_m {
+                        out.events.push(LoopEvent::new(LoopEventKind::Route, format!(
                         "arrived: the last waypoint ({:.2}, {:.2}) m is {:.2} m from the head",
                         target[0], target[1], distance
-                    ));
-                    self.mode = Mode::Arrived;
-                    out.events.push(format!(
-                        "arrived: the tail stops and the steering is centred{}",
-                        if self.fence.is_some() {
-                            "; the fence keeps the gliding fish off the walls"
-                        } else {
-                            ""
-                        }
-                    ));
-                    None
-                } else if approach == Approach::GiveUp {
-                    out.events.push(format!(
+                    )));
+                        self.mode = Mode::Arrived;
+                        out.events.push(LoopEvent::new(
+                            LoopEventKind::Route,
+                            format!(
+                                "arrived: the tail stops and the steering is centred{}",
+                                if self.fence.is_some() {
+                                    "; the fence keeps the gliding fish off the walls"
+                                } else {
+                                    ""
+                                }
+                            ),
+                        ));
+                        None
+                    } else if approach == Approach::GiveUp {
+                        out.events.push(LoopEvent::new(LoopEventKind::GaveUp, format!(
                         "gave up: waypoint {} ({:.2}, {:.2}) m not reached in {GIVE_UP_AFTER_S:.0} \
                          s ({:.2} m from the head); the tail stops and the steering is centred",
                         *next + 1,
                         target[0],
                         target[1],
                         distance
-                    ));
-                    self.mode = Mode::GaveUp { waypoint: target };
-                    None
-                } else {
-                    swing_out = approach == Approach::SwingOut;
-                    let to = Vec2::new(target[0], target[1]) - last.head_m;
-                    Some(to.y.atan2(to.x))
+                    )));
+                        self.mode = Mode::GaveUp { waypoint: target };
+                        None
+                    } else {
+                        swing_out = approach == Approach::SwingOut;
+                        let to = Vec2::new(target[0], target[1]) - last.head_m;
+                        Some(to.y.atan2(to.x))
+                    }
                 }
-            }
-            _ => None,
-        };
+                _ => None,
+            };
         self.swinging_out = swing_out;
         // Arrived or given up: the fish stops where it is, not circling on the last steering
         // it had.
@@ -458,7 +506,11 @@ impl Guidance {
             let (verdict, events) =
                 self.keeper
                     .judge(fence, &fish, mode_bias, escapes, self.gains.fence_bias_rad);
-            out.events.extend(events);
+            out.events.extend(
+                events
+                    .into_iter()
+                    .map(|e| LoopEvent::new(LoopEventKind::Fence, e)),
+            );
             match verdict {
                 FenceAction::Clear => {}
                 FenceAction::TurnAway { bias_rad, .. } => {

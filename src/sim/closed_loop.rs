@@ -118,6 +118,7 @@ pub fn run(spec: &ClosedLoopSpec) -> Result<LoopOutcome, GaitError> {
     let mut scale = 1.0;
     let mut stopped = false;
     let mut last_mode = guidance.mode().label();
+    let mut last_kind = std::mem::discriminant(guidance.mode());
     let steps_per_tick = (tick_s / dt).round().max(1.0) as usize;
     while sim.time_s() < spec.duration_s {
         let t = sim.time_s();
@@ -172,7 +173,7 @@ pub fn run(spec: &ClosedLoopSpec) -> Result<LoopOutcome, GaitError> {
         let speed = guidance.speed_m_s();
         let g = guidance.update(t, state.phase_rad, fix, beat_s, &table.escapes, bias);
         for e in g.events {
-            out.events.push((t, e));
+            out.events.push((t, e.text));
         }
         if g.estop && !stopped {
             stopped = true;
@@ -186,7 +187,8 @@ pub fn run(spec: &ClosedLoopSpec) -> Result<LoopOutcome, GaitError> {
         scale = g.amplitude_scale;
         let label = guidance.mode().label();
         // A change of mode (not of the held heading within one).
-        if label.split(' ').next() != last_mode.split(' ').next() {
+        if std::mem::discriminant(guidance.mode()) != last_kind {
+            last_kind = std::mem::discriminant(guidance.mode());
             out.events
                 .push((t, format!("mode: {last_mode} -> {label}")));
             match guidance.mode() {

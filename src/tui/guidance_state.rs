@@ -37,6 +37,8 @@ pub struct LiveGuidance {
     /// The steering last sent (deg), so that a steady command is not sent every tick.
     last_sent_deg: Option<f64>,
     last_label: String,
+    /// Which mode that was (a mode's kind, not its heading or waypoint).
+    last_kind: std::mem::Discriminant<Mode>,
     /// The profile's cue last acted on, and the last one that could not be (told once).
     acted_cue: Option<ProfileCue>,
     warned_cue: Option<ProfileCue>,
@@ -93,6 +95,7 @@ impl LiveGuidance {
             amplitude_before_loss_bl: None,
             last_sent_deg: None,
             last_label: Mode::Manual.label(),
+            last_kind: std::mem::discriminant(&Mode::Manual),
             acted_cue: None,
             warned_cue: None,
         })
@@ -296,6 +299,7 @@ impl LiveGuidance {
         // A loss's lowered amplitude stays the operator's to raise.
         self.amplitude_before_loss_bl = None;
         self.last_label = self.mode().label();
+        self.last_kind = std::mem::discriminant(self.mode());
         Some(format!("loop: {was} -> MANUAL ({reason})"))
     }
 
@@ -328,15 +332,13 @@ impl LiveGuidance {
             return out;
         }
         let g = self.feed(snapshot, fix);
-        out.notes.extend(g.events.iter().map(|e| {
-            let warning = e.starts_with("tracking lost")
-                || e.starts_with("geofence")
-                || e.starts_with("gave up")
-                || e.starts_with("circling");
-            (warning, format!("loop: {e}"))
-        }));
+        out.notes.extend(
+            g.events
+                .iter()
+                .map(|e| (e.kind.warns(), format!("loop: {}", e.text))),
+        );
         // The fence's stop latches: E-STOP is sent once, as the mode changes.
-        if g.estop && self.last_label != Mode::Fenced.label() {
+        if g.estop && self.last_kind != std::mem::discriminant(&Mode::Fenced) {
             out.commands.push(OperatorCommand::EStop);
         }
         if let Some(b) = g.bias_command_rad {
@@ -386,12 +388,13 @@ impl LiveGuidance {
             _ => {}
         }
         let label = self.mode().label();
-        let changed = label.split(' ').next() != self.last_label.split(' ').next();
+        let changed = std::mem::discriminant(self.mode()) != self.last_kind;
         if changed {
             out.notes
                 .push((false, format!("loop: {} -> {label}", self.last_label)));
         }
         self.last_label = label;
+        self.last_kind = std::mem::discriminant(self.mode());
         if changed || automatic {
             out.record = Some(self.record(snapshot));
         }
