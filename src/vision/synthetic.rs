@@ -1019,15 +1019,17 @@ mod tests {
         (camera, truth)
     }
 
+    /// The dry run's blur, without noise.
+    const QUIET: Effects = Effects {
+        noise_sigma: 0.0,
+        blur_px: 1.0,
+        jpeg_quality: None,
+        seed: 3,
+    };
+
     #[test]
     fn a_live_frame_shows_the_fish_as_the_exact_frame_does() {
-        let effects = Effects {
-            noise_sigma: 0.0,
-            blur_px: 1.0,
-            jpeg_quality: None,
-            seed: 3,
-        };
-        let (camera, truth) = camera_and_fish(effects);
+        let (camera, truth) = camera_and_fish(QUIET);
         let exact = camera.render(&truth, None, 0.0, 1);
         let live = camera.render_live(&truth, 0.0, 1);
         let (body, _) = camera.boxes(&truth);
@@ -1059,16 +1061,10 @@ mod tests {
 
     #[test]
     fn a_live_frames_noise_is_the_cameras_and_new_each_frame() {
-        let quiet = Effects {
-            noise_sigma: 0.0,
-            blur_px: 1.0,
-            jpeg_quality: None,
-            seed: 3,
-        };
-        let (camera, truth) = camera_and_fish(quiet);
+        let (camera, truth) = camera_and_fish(QUIET);
         let (noisy, _) = camera_and_fish(Effects {
             noise_sigma: 3.0,
-            ..quiet
+            ..QUIET
         });
         let clean = camera.render_live(&truth, 0.0, 5);
         // Where the fish is (the floor away from it keeps the noise it was finished with).
