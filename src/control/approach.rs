@@ -53,7 +53,6 @@ pub struct ApproachWatch {
     swing: Option<Swing>,
     /// The turn's radius the last circling measured (m).
     pub measured_radius_m: Option<f64>,
-    pub swings: usize,
 }
 
 /// What the watch saw this pose, for the operator.
@@ -75,13 +74,23 @@ impl ApproachWatch {
             last: None,
             swing: None,
             measured_radius_m: None,
-            swings: 0,
         }
     }
 
     /// How long the approach has lasted at `time_s` (s).
     pub fn elapsed_s(&self, time_s: f64) -> f64 {
         time_s - self.started_s
+    }
+
+    /// What to do at `time_s` between poses: what the last pose said, or give up.
+    pub fn between_poses(&self, time_s: f64) -> Approach {
+        if self.elapsed_s(time_s) >= GIVE_UP_AFTER_S {
+            Approach::GiveUp
+        } else if self.swing.is_some() {
+            Approach::SwingOut
+        } else {
+            Approach::Steer
+        }
     }
 
     /// A pose at `time_s`: the head at `head_m` heading `heading_rad`, the waypoint at
@@ -137,7 +146,6 @@ impl ApproachWatch {
                 _ => self.path_m / self.turned_rad.abs(),
             };
             self.measured_radius_m = Some(radius_m);
-            self.swings += 1;
             self.swing = Some(Swing {
                 left_m: SWING_OUT_RADII * radius_m,
             });

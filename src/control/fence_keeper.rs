@@ -32,6 +32,12 @@ pub struct FishSeen {
     pub nose_ahead_m: f64,
 }
 
+impl FishSeen {
+    pub fn nose_m(&self) -> Vec2 {
+        self.head_m + Vec2::new(self.heading_rad.cos(), self.heading_rad.sin()) * self.nose_ahead_m
+    }
+}
+
 impl FenceKeeper {
     /// A tick at `time_s`: the fish was commanded `bias_in_effect_rad` since the last one.
     pub fn follow_bias(

@@ -189,8 +189,6 @@ pub struct Guidance {
     keeper: FenceKeeper,
     /// The approach to the route's next waypoint (from the first tick that steers to it).
     approach: Option<ApproachWatch>,
-    /// Swimming straight out of a waypoint's turn (between poses too).
-    swinging_out: bool,
 }
 
 impl Guidance {
@@ -208,7 +206,6 @@ impl Guidance {
             engaged_at_s: None,
             keeper: FenceKeeper::default(),
             approach: None,
-            swinging_out: false,
         }
     }
 
@@ -422,14 +419,7 @@ impl Guidance {
                             );
                             said.approach
                         }
-                        None if watch.elapsed_s(time_s) >= GIVE_UP_AFTER_S => Approach::GiveUp,
-                        None => {
-                            if self.swinging_out {
-                                Approach::SwingOut
-                            } else {
-                                Approach::Steer
-                            }
-                        }
+                        None => watch.between_poses(time_s),
                     };
                     if distance < self.gains.arrival_radius_m {
                         out.events.push(LoopEvent::new(LoopEventKind::Route, format!(
@@ -468,7 +458,6 @@ impl Guidance {
                 }
                 _ => None,
             };
-        self.swinging_out = swing_out;
         // Arrived or given up: the fish stops where it is, not circling on the last steering
         // it had.
         if self.mode.route_ended() {

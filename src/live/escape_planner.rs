@@ -31,6 +31,9 @@ impl GaitKey {
     }
 }
 
+/// Why a table never came.
+const THREAD_GONE: &str = "the escapes' thread ended without them";
+
 /// Gaits whose tables are kept.
 const KEPT: usize = 16;
 
@@ -93,14 +96,28 @@ impl EscapePlanner {
 
     /// Takes a table that has come. Returns the gait and why, if its escapes cannot be swum.
     pub fn poll(&mut self) -> Option<(GaitKey, String)> {
-        let (key, rx) = self.swimming.as_ref()?;
-        let key = *key;
-        let result = match rx.try_recv() {
+        let result = match self.swimming.as_ref()?.1.try_recv() {
             Ok(result) => result,
             Err(TryRecvError::Empty) => return None,
-            Err(TryRecvError::Disconnected) => Err("the escapes' thread ended without them".into()),
+            Err(TryRecvError::Disconnected) => Err(THREAD_GONE.into()),
         };
-        self.swimming = None;
+        self.settle(result)
+    }
+
+    /// Waits for the tables being swum and queued (a test's, a benchmark's): what
+    /// [`EscapePlanner::poll`] would give once they came, the first refusal if any.
+    pub fn finish(&mut self) -> Option<(GaitKey, String)> {
+        let mut refused = None;
+        while let Some((_, rx)) = &self.swimming {
+            let result = rx.recv().unwrap_or_else(|_| Err(THREAD_GONE.into()));
+            refused = refused.or(self.settle(result));
+        }
+        refused
+    }
+
+    /// The table being swum has come (or failed): kept, and the queued gait started.
+    fn settle(&mut self, result: Result<EscapeTable, String>) -> Option<(GaitKey, String)> {
+        let (key, _) = self.swimming.take()?;
         let failed = match result {
             Ok(table) => {
                 self.keep(key, table);
@@ -112,33 +129,6 @@ impl EscapePlanner {
             self.want(next);
         }
         failed
-    }
-
-    /// Waits for the table being swum (a test's, or a headless run's, which has no screen to
-    /// keep): what [`EscapePlanner::poll`] would give once it came.
-    pub fn finish(&mut self) -> Option<(GaitKey, String)> {
-        while self.swimming.is_some() {
-            let (key, rx) = self.swimming.as_ref()?;
-            let key = *key;
-            match rx.recv() {
-                Ok(Ok(table)) => {
-                    self.swimming = None;
-                    self.keep(key, table);
-                }
-                Ok(Err(why)) => {
-                    self.swimming = None;
-                    return Some((key, why));
-                }
-                Err(_) => {
-                    self.swimming = None;
-                    return Some((key, "the escapes' thread ended without them".into()));
-                }
-            }
-            if let Some(next) = self.queued.take() {
-                self.want(next);
-            }
-        }
-        None
     }
 
     /// `key`'s table, if it has been swum.

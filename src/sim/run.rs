@@ -210,9 +210,11 @@ pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunO
             let mut fence_stopped = false;
             if let Some(k) = keeping.as_mut() {
                 if sim.steps().is_multiple_of(ticks_every) {
-                    k.tick(sim.time_s(), &state, previous.as_ref(), start_m, &spec.fish);
+                    let seen = k.seen(&state, previous.as_ref(), start_m, &spec.fish);
+                    let in_effect = previous.map_or(0.0, |p| p.bias_command_rad);
+                    k.tick(sim.time_s(), &seen, c.bias_command_rad, in_effect);
                 }
-                k.watch(&state, start_m, &spec.fish);
+                k.watch(&k.seen(&state, previous.as_ref(), start_m, &spec.fish));
                 if let Some(b) = k.bias_rad {
                     inputs.bias_command_rad = b;
                 }
@@ -329,31 +331,43 @@ impl HeadlessFence {
         })
     }
 
-    /// A control tick: the fence's verdict on the fish now, steered as the navigator asks.
-    fn tick(
-        &mut self,
-        time_s: f64,
+    /// The simulated fish as the fence sees it: its head moved onto the tank's floor.
+    fn seen(
+        &self,
         state: &crate::model::State,
         previous: Option<&StepSample>,
         start_m: Vec2,
         fish: &Fish,
-    ) {
-        if self.report.stopped_s.is_some() {
-            return;
-        }
-        let mode_bias = self.bias_rad.unwrap_or(0.0);
-        self.keeper
-            .follow_bias(time_s, mode_bias, self.escapes.steering_time_constant_s);
-        let seen = FishSeen {
+    ) -> FishSeen {
+        FishSeen {
             head_m: state.head_m + start_m,
             heading_rad: state.heading_rad,
             speed_m_s: previous.map_or(0.0, |p| p.head_velocity_m_s.norm()),
             nose_ahead_m: 0.5 * fish.links[0].length_m,
-        };
+        }
+    }
+
+    /// A control tick at `time_s`: the fence's verdict on the fish `seen`, steered as the
+    /// navigator asks (`navigator_bias_rad`), commanded `bias_in_effect_rad` since the last.
+    fn tick(
+        &mut self,
+        time_s: f64,
+        seen: &FishSeen,
+        navigator_bias_rad: f64,
+        bias_in_effect_rad: f64,
+    ) {
+        if self.report.stopped_s.is_some() {
+            return;
+        }
+        self.keeper.follow_bias(
+            time_s,
+            bias_in_effect_rad,
+            self.escapes.steering_time_constant_s,
+        );
         let (verdict, events) = self.keeper.judge(
             &self.fence,
-            &seen,
-            mode_bias,
+            seen,
+            navigator_bias_rad,
             &self.escapes,
             self.fence_bias_rad,
         );
@@ -371,15 +385,8 @@ impl HeadlessFence {
     }
 
     /// Every step: how near the nose came to a wall.
-    fn watch(&mut self, state: &crate::model::State, start_m: Vec2, fish: &Fish) {
-        let dir = Vec2::new(state.heading_rad.cos(), state.heading_rad.sin());
-        let nose = state.head_m + start_m + dir * (0.5 * fish.links[0].length_m);
-        let [x0, x1, y0, y1] = self.report.inner_m;
-        let m = self.fence.margin_m;
-        let to_wall = (nose.x - (x0 - m))
-            .min((x1 + m) - nose.x)
-            .min(nose.y - (y0 - m))
-            .min((y1 + m) - nose.y);
+    fn watch(&mut self, seen: &FishSeen) {
+        let to_wall = self.fence.nearest_wall(seen.nose_m()).1 + self.fence.margin_m;
         self.report.closest_to_wall_m = self.report.closest_to_wall_m.min(to_wall);
     }
 }
