@@ -1,10 +1,14 @@
 //! `robofish identify` on runs of hidden "true" fish: the coefficients recovered within their
-//! intervals, the held-out runs predicted, a missing effect reported as such; the command end
-//! to end on a filmed run imported into its recording; and everything a user can get wrong.
+//! intervals and the held-out runs predicted, the hidden fish swum by an independent
+//! implementation of docs/model.md (benches/reference/fish_swim.c) and reaching the fit through
+//! a tracker's file imported with the offset found, as at the tank; a missing effect reported
+//! as such; the command end to end on a filmed run imported into its recording; and everything
+//! a user can get wrong.
 
 mod common;
 
 use common::filmed_run::{import_into, measured_run, swim};
+use common::independent_fish;
 use rand::{Rng, SeedableRng};
 use robofish::config::FishFile;
 use robofish::identify::held_out::{self, HeldOut};
@@ -45,103 +49,113 @@ fn runs_of(truth: &Truth, segments: &[Segment], camera: &CameraModel, seed: u64)
         .collect()
 }
 
-/// The same runs as the tank gives them to identify: each segment's commands recorded as
-/// robofish records a run (the fish file's text, a tick every 20 ms), the true fish's midline
-/// written as a tracker's CSV (the nose, the two joints and the tail's tip, 1 mm of noise on
-/// each, stamped the camera's delay after the fish was there), imported into the run with
-/// `robofish track import --to --offset 0`, and read back from the copy.
-fn imported_runs(
+/// The plan's run as the tank gives it to identify, for a hidden fish: robofish's recording of
+/// the plan played on its own fish file (`identify plan`, `play --headless`: the commands, the
+/// parameters applied, the joints as the file's servo drives them), the hidden fish swum on the
+/// same applied gait by the independent implementation of docs/model.md from `start`, its
+/// midline filmed at 30 fps on the video's own clock with 1 mm of noise on every point,
+/// written as a tracker's CSV and imported with `robofish track import --to`, the offset found
+/// from the data. Returns the run read back from the copy and the offset's error (found minus
+/// true, s): the timing the fit's `camera-delay` must then hold.
+fn independent_run(
     dir: &Path,
-    truth: &Truth,
-    segments: &[Segment],
-    camera: &CameraModel,
+    recorded: &Path,
+    fish: &Fish,
+    start: (Vec2, f64),
+    name: &str,
     seed: u64,
-) -> Vec<RunData> {
-    use robofish::recording::records::SAFETY_ARMED;
-    use robofish::recording::writer::Recorder;
-    use robofish::recording::{Record, RecordingTarget, StaticInfo, TickRecord};
-    let file = FishFile::prototype();
-    let file_fish = file.fish.clone();
+) -> (RunData, f64) {
+    let rrd = dir.join(format!("{name}.rrd"));
+    std::fs::copy(recorded, &rrd).unwrap();
+    let log = robofish::tracks::run_log::RunLog::read(&rrd).unwrap();
+    let swum = independent_fish::swim(fish, &log, start);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let lead_frames = rng.random_range(15..90);
+    let csv = dir.join(format!("{name}.csv"));
+    let true_offset_s = independent_fish::film(&swum, &csv, lead_frames, 1e-3, seed);
+    let o = common::robofish_in(
+        dir,
+        &[
+            "track",
+            "import",
+            csv.to_str().unwrap(),
+            "--to",
+            rrd.to_str().unwrap(),
+        ],
+    );
+    let said = common::output_text(&o);
+    assert!(o.status.success(), "{said}");
+    // "offset +1.3719 s ± 0.0002 s (...), drift +97 ± 9 ppm"
+    let number_after = |word: &str| -> f64 {
+        said.split_whitespace()
+            .skip_while(|w| *w != word)
+            .nth(1)
+            .and_then(|w| w.parse().ok())
+            .unwrap_or_else(|| panic!("no {word} in: {said}"))
+    };
+    let (found_s, drift) = (number_after("offset"), 1e-6 * number_after("drift"));
+    let measured = rrd.with_file_name(format!("{name}.measured.rrd"));
+    let mut run = RunData::read(&measured).unwrap_or_else(|e| panic!("{e}"));
+    run.name = name.to_string();
+    // Where the found clock puts the frames against where the fish was, over the run.
+    let video_s = |run_s: f64| run_s - true_offset_s;
+    let mean_video_s =
+        0.5 * (video_s(run.tick_time_s[0]) + video_s(*run.tick_time_s.last().unwrap()));
+    (run, found_s + drift * mean_video_s - true_offset_s)
+}
+
+/// `robofish identify plan` (its segments whole: open water) played on the file's own fish with
+/// `robofish play --headless`: the recording every hidden fish's run is made from, with the
+/// independent model's commands checked against it on the way.
+fn recorded_plan(dir: &Path) -> std::path::PathBuf {
     std::fs::create_dir_all(dir).unwrap();
-    segments
+    let plan = dir.join("plan.toml");
+    let rrd = dir.join("plan.rrd");
+    for args in [
+        vec![
+            "identify",
+            "plan",
+            "--run-m",
+            "50",
+            "--out",
+            plan.to_str().unwrap(),
+            "--force",
+        ],
+        vec![
+            "play",
+            plan.to_str().unwrap(),
+            "--headless",
+            "--record",
+            rrd.to_str().unwrap(),
+            "--force",
+        ],
+    ] {
+        let o = common::robofish_in(dir, &args);
+        assert!(o.status.success(), "{}", common::output_text(&o));
+    }
+    // The independent model's gait against robofish's, tick by tick: the same commands.
+    let log = robofish::tracks::run_log::RunLog::read(&rrd).unwrap();
+    let swum = independent_fish::swim(&Fish::prototype(), &log, (Vec2::zeros(), 0.0));
+    let worst = swum
+        .commands
         .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let profile = plan::profile(&file_fish, std::slice::from_ref(s), None);
-            let commands = synthetic::commands(&file_fish, &profile).unwrap();
-            let heading = rng.random_range(-3.0..3.0);
-            let (_, midlines) = synthetic::filmed_with_midline(
-                &commands,
-                truth,
-                camera,
-                (Vec2::zeros(), heading),
-                seed * 100 + i as u64,
-            )
-            .unwrap();
-            let rrd = dir.join(format!("seed{seed}-run{i}.rrd"));
-            let info = StaticInfo {
-                version: "test".into(),
-                backend: "tank".into(),
-                command_line: "tests/identify.rs".into(),
-                fish_file_text: file.text.clone(),
-                fish_file_path: file.path.display().to_string(),
-                body_length_m: file_fish.body_length_m(),
-                link_lengths_m: file_fish.links.map(|l| l.length_m),
-                joint_limit_rad: file_fish.joint_limit_rad,
-                tick_rate_hz: 1.0 / synthetic::TICK_S,
-                floor_m: None,
-                camera_video: false,
-            };
-            let recorder = Recorder::start_lossless(&RecordingTarget::file(&rrd), info).unwrap();
-            let handle = recorder.handle();
-            for (k, t) in commands.tick_time_s.iter().enumerate() {
-                let mut applied = robofish::model::SwimSettings::defaults(&file_fish);
-                applied.frequency_hz = commands.frequency_hz[k];
-                applied.steering_rad = commands.steering_rad[k];
-                applied.tail_amplitude_bl = commands.tail_amplitude_bl[k];
-                handle.log(Record::Tick(TickRecord {
-                    tick: k as u64,
-                    time_s: *t,
-                    unix_time_s: None,
-                    target: applied,
-                    applied,
-                    safety_code: SAFETY_ARMED,
-                    joint_command_rad: commands.joint_command_rad[k],
-                    joint_rad: commands.joint_command_rad[k],
-                    pulse_us: [1500.0; 2],
-                    physics: None,
-                    link: None,
-                }));
-            }
-            recorder.finish();
-            let mut csv = String::from(
-                "frame,time_s,nose_x_m,nose_y_m,joint1_x_m,joint1_y_m,joint2_x_m,joint2_y_m,\
-                 tail_tip_x_m,tail_tip_y_m\n",
-            );
-            for (k, (stamp, points)) in midlines.iter().enumerate() {
-                csv += &format!("{k},{stamp:.6}");
-                for p in points {
-                    csv += &format!(",{:.6},{:.6}", p.x, p.y);
-                }
-                csv.push('\n');
-            }
-            let track = dir.join(format!("seed{seed}-run{i}.csv"));
-            std::fs::write(&track, csv).unwrap();
-            let mut run =
-                RunData::read(&import_into(dir, &track, &rrd)).unwrap_or_else(|e| panic!("{e}"));
-            run.name = format!(
-                "{} {:.1} Hz {:+.0} deg",
-                s.what, s.frequency_hz, s.steering_deg
-            );
-            run
-        })
-        .collect()
+        .zip(&log.joint_command_rad)
+        .map(|((_, c), r)| (c[0] - r[0]).abs().max((c[1] - r[1]).abs()))
+        .fold(0.0, f64::max);
+    println!(
+        "the plan: {} ticks; the independent gait's commands within {:.2e} rad of robofish's",
+        log.time_s.len(),
+        worst
+    );
+    assert_eq!(swum.commands.len(), log.time_s.len());
+    assert!(worst < 1e-6, "the commands differ by {worst} rad");
+    rrd
 }
 
 /// A fish whose water coefficients differ from the file's by 20 to 50 % either way, with a
-/// weaker, slower servo, and a camera delay of up to 100 ms.
-fn hidden_fish(seed: u64) -> (Fish, f64) {
+/// weaker, slower servo, and a camera delay of up to 100 ms (for the tests that film with a
+/// delay; through a track imported with the offset found, the delay is the offset's).
+fn hidden_fish_near_the_file(seed: u64) -> (Fish, f64) {
     let mut rng = rand::rngs::StdRng::seed_from_u64(1000 + seed);
     let mut off = || {
         let size = rng.random_range(0.2..0.5);
@@ -161,6 +175,23 @@ fn hidden_fish(seed: u64) -> (Fish, f64) {
     f.servo.max_rate_rad_s *= rng.random_range(0.7..0.9);
     f.servo.time_constant_s *= rng.random_range(1.2..1.5);
     (f, rng.random_range(0.0..0.1))
+}
+
+/// A fish unlike the file's: each water coefficient 0.4 to 2.5 times the file's and each of the
+/// servo's 0.6 to 1.5 times (stronger as well as weaker), each factor drawn uniformly in its
+/// logarithm.
+fn hidden_fish(seed: u64) -> Fish {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3000 + seed);
+    let mut factor = |lo: f64, hi: f64| rng.random_range(f64::ln(lo)..f64::ln(hi)).exp();
+    let mut f = Fish::prototype();
+    f.fluid.normal_drag *= factor(0.4, 2.5);
+    f.fluid.tangential_drag *= factor(0.4, 2.5);
+    f.fluid.added_mass_scale *= factor(0.4, 2.5);
+    f.fluid.lighthill_scale *= factor(0.4, 2.5);
+    f.servo.stall_torque_n_m *= factor(0.6, 1.5);
+    f.servo.max_rate_rad_s *= factor(0.6, 1.5);
+    f.servo.time_constant_s *= factor(0.6, 1.5);
+    f
 }
 
 fn nominal() -> Candidate {
@@ -203,50 +234,67 @@ fn held_out_holds(h: &HeldOut) -> Result<(), String> {
 
 #[test]
 fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() {
-    // The issue's twenty seeds (a fit of the plan's ten runs for all eight coefficients takes
-    // about 11 s on two cores); IDENTIFY_SEEDS=N for another number.
+    recovers_hidden_fish(&|seed| hidden_fish_near_the_file(seed).0);
+}
+
+#[test]
+#[ignore = "not yet met: over 20 fish this far from the file, 16 to 20 of 20 inside per \
+            coefficient and 2 flagged (docs/identify.md)"]
+fn hidden_fish_unlike_the_file_are_recovered_within_their_intervals() {
+    recovers_hidden_fish(&hidden_fish);
+}
+
+/// Twenty hidden fish drawn by `draw`, each swum by the independent model on the plan robofish
+/// recorded, filmed, imported with the offset found and fitted for all eight coefficients:
+/// each coefficient's 95 % interval holds its true value in at least 18 of 20, the model check
+/// flags at most one, and every fourth fish's fit predicts a held-out run of it.
+fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
+    // IDENTIFY_SEEDS=N for another number than twenty, IDENTIFY_SEED_LIST=3,6 for just those
+    // (and IDENTIFY_PROGRESS=1 prints each fit's iterations and each coefficient's error in
+    // standard deviations): for looking into one fit.
     let seeds: u64 = std::env::var("IDENTIFY_SEEDS")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(20);
-    // At least 90 % of the seeds, a miss allowed in fewer than ten.
-    let fitted = Coefficient::ALL.to_vec();
-    let mut inside = vec![0usize; fitted.len()];
-    let mut worst_speed = 0f64;
-    let mut worst_radius = 0f64;
-    let mut worst_five_s = 0f64;
-    let mut model_errors = 0;
-    let mut held_out_misses: Vec<String> = Vec::new();
-    let started = std::time::Instant::now();
-    // IDENTIFY_SEED_LIST=3,6 fits just those seeds (and IDENTIFY_PROGRESS=1 prints each
-    // fit's iterations): for looking into one fit.
     let seed_list: Vec<u64> = match std::env::var("IDENTIFY_SEED_LIST") {
         Ok(v) => v.split(',').filter_map(|s| s.trim().parse().ok()).collect(),
         Err(_) => (0..seeds).collect(),
     };
     let seeds = seed_list.len() as u64;
+    // At least 90 % of the seeds: a miss allowed in fewer than ten.
     let allowed_misses = (seeds / 10).max(1);
     let progress = std::env::var_os("IDENTIFY_PROGRESS").is_some();
-    // The runs go to the fit as the tank gives them: recorded, their midlines imported from a
-    // tracker's file (IDENTIFY_POSES=1 hands the camera's poses straight to the fit instead,
-    // the same noise without the files).
-    let through_import = std::env::var_os("IDENTIFY_POSES").is_none();
+    let fitted = Coefficient::ALL.to_vec();
+    let mut inside = vec![0usize; fitted.len()];
+    let mut worst_speed = 0f64;
+    let mut worst_radius = 0f64;
+    let mut worst_five_s = 0f64;
+    let mut worst_offset_s = 0f64;
+    let mut model_errors = 0;
+    let mut held_out_misses: Vec<String> = Vec::new();
+    let started = std::time::Instant::now();
     let scratch = tempfile_dir("identify-recovery");
+    let recorded = recorded_plan(&scratch);
     for seed in seed_list {
-        let (fish, delay) = hidden_fish(seed);
-        let truth = Truth {
-            fish: fish.clone(),
-            trim_rad: [0.0; 2],
-        };
-        let camera = CameraModel {
-            delay_s: delay,
-            ..CameraModel::default()
-        };
-        let runs = if through_import {
-            imported_runs(&scratch, &truth, &plan::segments(), &camera, seed)
-        } else {
-            runs_of(&truth, &plan::segments(), &camera, seed)
-        };
+        let fish = draw(seed);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(4000 + seed);
+        let start = (
+            Vec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)),
+            rng.random_range(-3.0..3.0),
+        );
+        let (run, offset_error_s) = independent_run(
+            &scratch,
+            &recorded,
+            &fish,
+            start,
+            &format!("seed{seed}"),
+            seed,
+        );
+        worst_offset_s = worst_offset_s.max(offset_error_s.abs());
+        // The frames sit on the run's timeline `offset_error_s` after the fish was there: that
+        // is the camera delay the runs hold (the servo's dead time is the file's).
+        let delay = offset_error_s;
+        let runs = vec![run];
         let windows = shooting::windows(&runs, 2.0);
         let f = fit(
             &nominal(),
@@ -271,8 +319,9 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
                     (e.value, t)
                 };
                 println!(
-                    "  seed {seed}: {:12} z {:+.2} sd covariance {:.4} left out {:.4}",
+                    "  seed {seed}: {:12} true {t:.5} fitted {:.5} z {:+.2} sd covariance {:.4} left out {:.4}",
                     c.name(),
+                    e.value,
                     (x - xt) / e.sd,
                     e.sd_covariance,
                     e.sd_left_out.unwrap_or(f64::NAN)
@@ -285,31 +334,39 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
                 u.model_check
             );
         }
-        let mut line = format!("seed {seed:2}:");
+        let mut line = format!("seed {seed:2}: offset {:+.1} ms;", 1e3 * offset_error_s);
         for (k, (c, e)) in fitted.iter().zip(&u.estimates).enumerate() {
             let truth_value = c.get(&fish, delay);
             let ok = truth_value >= e.interval_95.0 && truth_value <= e.interval_95.1;
             inside[k] += usize::from(ok);
             line += &format!(
-                " {}{}{:+.1}%",
+                " {}{}{}",
                 if ok { "" } else { "!" },
                 c.name(),
-                if truth_value != 0.0 {
-                    100.0 * (e.value / truth_value - 1.0)
+                if *c == Coefficient::CameraDelay {
+                    format!("{:+.1}ms", 1e3 * (e.value - truth_value))
                 } else {
-                    1e3 * e.value
+                    format!("{:+.1}%", 100.0 * (e.value / truth_value - 1.0))
                 }
             );
         }
         model_errors += usize::from(u.model_check.model_error);
         line += &format!(" model check p {:.1e}", u.model_check.p_value);
         if seed % 4 == 0 {
-            let held = if through_import {
-                imported_runs(&scratch, &truth, &plan::segments(), &camera, 500 + seed)
-            } else {
-                runs_of(&truth, &plan::segments(), &camera, 500 + seed)
-            };
-            let h = held_out::evaluate(&f.best, &nominal(), &held);
+            // The same plan again, from another start, filmed with other noise.
+            let start = (
+                Vec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)),
+                rng.random_range(-3.0..3.0),
+            );
+            let (held, _) = independent_run(
+                &scratch,
+                &recorded,
+                &fish,
+                start,
+                &format!("seed{seed}-held-out"),
+                500 + seed,
+            );
+            let h = held_out::evaluate(&f.best, &nominal(), &[held]);
             if let Err(e) = held_out_holds(&h) {
                 held_out_misses.push(format!("seed {seed}: {e}"));
             }
@@ -335,8 +392,10 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
             .join(", ")
     );
     println!(
-        "held out (every fourth seed): steady speed within {:.2} %, turning radius within {:.2} %, \
-         position after 5 s {:.1} mm RMS at worst; model error flagged in {model_errors} of {seeds}",
+        "the offset found within {:.1} ms of the clocks' at worst; held out (every fourth seed): \
+         steady speed within {:.2} %, turning radius within {:.2} %, position after 5 s {:.1} mm \
+         RMS at worst; model error flagged in {model_errors} of {seeds}",
+        1e3 * worst_offset_s,
         100.0 * worst_speed,
         100.0 * worst_radius,
         1e3 * worst_five_s
@@ -363,7 +422,7 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
 fn a_fish_with_an_effect_the_model_lacks_is_reported_as_model_error() {
     // A servo horn 3 degrees off on the first joint: the fish curves where the log says it
     // swims straight, which no coefficient of the model can give.
-    let (fish, delay) = hidden_fish(3);
+    let (fish, delay) = hidden_fish_near_the_file(3);
     let truth = Truth {
         fish,
         trim_rad: [3f64.to_radians(), 0.0],
@@ -716,6 +775,64 @@ fn a_run_of_the_files_own_fish_filmed_without_noise_fits_the_files_values() {
         assert!(
             within(got, want, 0.002),
             "{name}: {got} fitted, the file's {want}"
+        );
+    }
+}
+
+#[test]
+fn the_files_own_fish_swum_by_the_independent_model_fits_the_files_values() {
+    // The plan played by robofish on the file's fish, and the file's fish swum on the same
+    // applied gait by the independent implementation of docs/model.md (fish_swim.c), filmed
+    // without noise and imported with the offset found: identify, which swims the recorded
+    // commands, must come back to the file's values within 0.2 % (as on the simulator's own
+    // run), so that what it fits is the model's fish and not its own way of swimming a log.
+    let dir = tempfile_dir("identify-own-fish-independent");
+    let recorded = recorded_plan(&dir);
+    let rrd = dir.join("own.rrd");
+    std::fs::copy(&recorded, &rrd).unwrap();
+    let log = robofish::tracks::run_log::RunLog::read(&rrd).unwrap();
+    let swum = independent_fish::swim(&Fish::prototype(), &log, (Vec2::new(0.3, -0.2), 1.0));
+    let csv = dir.join("own.csv");
+    independent_fish::film(&swum, &csv, 40, 0.0, 1);
+    let o = common::robofish_in(
+        &dir,
+        &[
+            "track",
+            "import",
+            csv.to_str().unwrap(),
+            "--to",
+            rrd.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", common::output_text(&o));
+    let out = dir.join("fit");
+    let o = robofish(&[
+        "identify",
+        dir.join("own.measured.rrd").to_str().unwrap(),
+        "--fit",
+        "cn,ct,added-mass,lighthill,camera-delay",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    println!("{t}");
+    assert!(o.status.success(), "{t}");
+    let fitted = FishFile::load(&out.join("fish-identified.toml"))
+        .unwrap()
+        .fish;
+    let file = FishFile::prototype().fish;
+    for c in [
+        Coefficient::NormalDrag,
+        Coefficient::TangentialDrag,
+        Coefficient::AddedMass,
+        Coefficient::LighthillForce,
+    ] {
+        let (got, want) = (c.get(&fitted, 0.0), c.get(&file, 0.0));
+        println!("{}: {got:.5} against the file's {want:.5}", c.name());
+        assert!(
+            within(got, want, 0.002),
+            "{}: {got} fitted, the file's {want}",
+            c.name()
         );
     }
 }

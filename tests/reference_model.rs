@@ -88,3 +88,82 @@ fn the_torque_limited_servo_written_again_from_the_page_swims_at_the_same_speed(
         "robofish {u_ours} m/s, NumPy {u_numpy} m/s"
     );
 }
+
+#[test]
+fn the_c_implementation_swims_a_fish_unlike_the_files_at_robofishs_speed() {
+    // benches/reference/fish_swim.c, the NumPy model carried to C and extended from the page
+    // with the water's scales C_a and C_L and a gait set tick by tick (identify's recovery test
+    // swims its hidden fish with it): a fish with another water and servo, at 2 Hz where the
+    // torque binds, against `robofish sim --headless` with the same fish file.
+    use robofish::config::FishFile;
+    use robofish::model::{Param, Vec2};
+    use robofish::tracks::run_log::RunLog;
+    let dir = std::env::temp_dir().join(format!("robofish-c-reference-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = FishFile::prototype()
+        .text
+        .replace(
+            "normal_drag_coefficient = 1.5",
+            "normal_drag_coefficient = 2.2",
+        )
+        .replace("added_mass_scale = 1.0", "added_mass_scale = 1.7")
+        .replace("lighthill_force_scale = 1.0", "lighthill_force_scale = 0.6");
+    let fish_path = dir.join("unlike.toml");
+    std::fs::write(&fish_path, &text).unwrap();
+    let fish = FishFile::load(&fish_path).unwrap().fish;
+    assert_eq!(fish.fluid.added_mass_scale, 1.7, "the file's text changed");
+    assert_eq!(fish.fluid.lighthill_scale, 0.6, "the file's text changed");
+    let rrd = dir.join("run.rrd");
+    let o = common::robofish_in(
+        &dir,
+        &[
+            "sim",
+            "--headless",
+            "--fish",
+            fish_path.to_str().unwrap(),
+            "--duration",
+            "32.5",
+            "--tbf",
+            "2",
+            "--json",
+            "--record",
+            rrd.to_str().unwrap(),
+            "--force",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::output_text(&o));
+    let ours: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let u_ours = ours["swim"]["speed_m_s"].as_f64().unwrap();
+    let window = [
+        ours["swim"]["window_start_s"].as_f64().unwrap(),
+        ours["swim"]["window_end_s"].as_f64().unwrap(),
+    ];
+    let log = RunLog::read(&rrd).unwrap();
+    let f = robofish::tracks::run_log::value_at(&log.applied[Param::Frequency.index()], 1.0);
+    assert_eq!(f, Some(2.0));
+    let swum = common::independent_fish::swim(&fish, &log, (Vec2::zeros(), 0.0));
+    // The centre of mass from the midline (each link's centre halfway along it).
+    let masses = fish.links.map(|l| l.mass_kg);
+    let centre_at = |t: f64| {
+        let (_, p) = swum
+            .frames
+            .iter()
+            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+            .unwrap();
+        let centres = [
+            (p[0] + p[1]) / 2.0,
+            (p[1] + p[2]) / 2.0,
+            (p[2] + p[3]) / 2.0,
+        ];
+        (0..3).map(|i| centres[i] * masses[i]).sum::<Vec2>() / masses.iter().sum::<f64>()
+    };
+    let u_c = (centre_at(window[1]) - centre_at(window[0])).norm() / (window[1] - window[0]);
+    let relative = (u_ours - u_c).abs() / u_c;
+    eprintln!(
+        "C_n 2.2, C_a 1.7, C_L 0.6 at 2 Hz: U robofish {u_ours:.7} m/s (its batch step), C \
+         {u_c:.7} m/s (1/150 s), relative {relative:.1e}"
+    );
+    // Different steps (the batch step's 10 ms and 6.7 ms here): RK4's error in U is under 1e-4.
+    assert!(relative < 2e-4, "robofish {u_ours} m/s, C {u_c} m/s");
+    let _ = std::fs::remove_dir_all(&dir);
+}

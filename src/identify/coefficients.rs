@@ -98,9 +98,12 @@ impl Coefficient {
             Self::ServoSpeed => (0.5, 50.0),
             Self::ServoTorque => (0.05, 20.0),
             // Below 0: a track aligned to its run by `track import --to` (offset found) holds
-            // the fish's servo lag beyond its file's in the offset, either way (a servo lagging
-            // 0.6 to 1.5 times the prototype's moves it -10 to +9 ms), and the delay takes it up.
-            Self::CameraDelay => (-0.05, 0.3),
+            // in the offset how much later the fish's tail beat than its file's fish would
+            // have, either way, and the delay takes it up. The servo's lag alone moves it -10
+            // to +9 ms (0.6 to 1.5 times the prototype's), but where the torque runs out the
+            // water decides: a weak servo in heavy water (the recovery test's fish, each
+            // coefficient 0.4 to 2.5 times the file's) beats up to 160 ms later.
+            Self::CameraDelay => (-0.3, 0.3),
         }
     }
 

@@ -422,6 +422,15 @@ pub fn fit(
             best = Some((next, d));
         }
         next += 1;
+        // The restarts end at the first that leaves the best a fit the model check passes:
+        // the others would cost as much again to find the same minimum.
+        if restarted
+            && best
+                .as_ref()
+                .is_some_and(|(won, _)| !tried[*won].flagged && !tried[*won].cost_rose)
+        {
+            break;
+        }
         // A fit the model check flags, or whose cost rose on the way, may have stopped in a
         // local minimum: once, it is tried again from starts scattered about the best so far.
         if next == starts.len() && !restarted && !fitted.is_empty() {

@@ -6,6 +6,7 @@ pub mod boards;
 pub mod camera_rig;
 pub mod filmed_run;
 pub mod harness;
+pub mod independent_fish;
 pub mod rig_video;
 pub mod tmux;
 
