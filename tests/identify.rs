@@ -737,12 +737,17 @@ fn a_run_of_the_files_own_fish_filmed_without_noise_fits_the_files_values() {
     let csv = dir.join("own.csv");
     film(&truth, &csv, 30.0, 0.0, 0.0, (0.0, 30.0), 0.0, 1, false);
     let measured = import_into(&dir, &csv, &rrd);
-    let out = dir.join("fit");
+    fits_the_files_water(&measured, &dir.join("fit"), "cn,ct,added-mass,lighthill");
+}
+
+/// `robofish identify MEASURED --fit FIT` must bring the water's four coefficients back within
+/// 0.2 % of the fish file's values.
+fn fits_the_files_water(measured: &Path, out: &Path, fit: &str) {
     let o = robofish(&[
         "identify",
         measured.to_str().unwrap(),
         "--fit",
-        "cn,ct,added-mass,lighthill",
+        fit,
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -753,28 +758,18 @@ fn a_run_of_the_files_own_fish_filmed_without_noise_fits_the_files_values() {
         .unwrap()
         .fish;
     let file = FishFile::prototype().fish;
-    for (name, got, want) in [
-        ("cn", fitted.fluid.normal_drag, file.fluid.normal_drag),
-        (
-            "ct",
-            fitted.fluid.tangential_drag,
-            file.fluid.tangential_drag,
-        ),
-        (
-            "added-mass",
-            fitted.fluid.added_mass_scale,
-            file.fluid.added_mass_scale,
-        ),
-        (
-            "lighthill",
-            fitted.fluid.lighthill_scale,
-            file.fluid.lighthill_scale,
-        ),
+    for c in [
+        Coefficient::NormalDrag,
+        Coefficient::TangentialDrag,
+        Coefficient::AddedMass,
+        Coefficient::LighthillForce,
     ] {
-        println!("{name}: {got:.5} against the file's {want:.5}");
+        let (got, want) = (c.get(&fitted, 0.0), c.get(&file, 0.0));
+        println!("{}: {got:.5} against the file's {want:.5}", c.name());
         assert!(
             within(got, want, 0.002),
-            "{name}: {got} fitted, the file's {want}"
+            "{}: {got} fitted, the file's {want}",
+            c.name()
         );
     }
 }
@@ -805,34 +800,9 @@ fn the_files_own_fish_swum_by_the_independent_model_fits_the_files_values() {
         ],
     );
     assert!(o.status.success(), "{}", common::output_text(&o));
-    let out = dir.join("fit");
-    let o = robofish(&[
-        "identify",
-        dir.join("own.measured.rrd").to_str().unwrap(),
-        "--fit",
+    fits_the_files_water(
+        &dir.join("own.measured.rrd"),
+        &dir.join("fit"),
         "cn,ct,added-mass,lighthill,camera-delay",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let t = text(&o);
-    println!("{t}");
-    assert!(o.status.success(), "{t}");
-    let fitted = FishFile::load(&out.join("fish-identified.toml"))
-        .unwrap()
-        .fish;
-    let file = FishFile::prototype().fish;
-    for c in [
-        Coefficient::NormalDrag,
-        Coefficient::TangentialDrag,
-        Coefficient::AddedMass,
-        Coefficient::LighthillForce,
-    ] {
-        let (got, want) = (c.get(&fitted, 0.0), c.get(&file, 0.0));
-        println!("{}: {got:.5} against the file's {want:.5}", c.name());
-        assert!(
-            within(got, want, 0.002),
-            "{}: {got} fitted, the file's {want}",
-            c.name()
-        );
-    }
+    );
 }

@@ -125,8 +125,18 @@ pub fn swim_steered(
     truth
 }
 
+/// robofish's track CSV's header line: the frame, its time and the midline's four points.
+pub fn track_csv_header() -> String {
+    let mut text = String::from("frame,time_s");
+    for n in ["nose", "joint1", "joint2", "tail_tip"] {
+        text.push_str(&format!(",{n}_x_m,{n}_y_m"));
+    }
+    text.push('\n');
+    text
+}
+
 /// A standard normal draw (Box-Muller).
-fn normal(rng: &mut rand::rngs::StdRng) -> f64 {
+pub fn normal(rng: &mut rand::rngs::StdRng) -> f64 {
     let u1: f64 = rng.random::<f64>().max(1e-300);
     let u2: f64 = rng.random();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
@@ -148,12 +158,7 @@ pub fn film(
     mirror: bool,
 ) {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let names = ["nose", "joint1", "joint2", "tail_tip"];
-    let mut text = String::from("frame,time_s");
-    for n in names {
-        text.push_str(&format!(",{n}_x_m,{n}_y_m"));
-    }
-    text.push('\n');
+    let mut text = track_csv_header();
     let rate = 1.0 + drift_ppm * 1e-6;
     let first = ((run_span_s.0 - offset_s) / rate * fps).ceil() as i64;
     let last = ((run_span_s.1 - offset_s) / rate * fps).floor() as i64;

@@ -7,6 +7,7 @@
 //! parameters applied, the joints as its own fish file's servo drove them). The fish that
 //! "really" swam is the independent one, with coefficients robofish is not told.
 
+use super::filmed_run::{normal, track_csv_header};
 use rand::SeedableRng;
 use robofish::model::{Fish, Param, Vec2};
 use robofish::tracks::run_log::{RunLog, value_at};
@@ -148,14 +149,6 @@ pub fn swim(fish: &Fish, run: &RunLog, start: (Vec2, f64)) -> IndependentSwim {
     out
 }
 
-/// A standard normal draw (Box-Muller).
-fn normal(rng: &mut rand::rngs::StdRng) -> f64 {
-    use rand::Rng;
-    let u1: f64 = rng.random::<f64>().max(1e-300);
-    let u2: f64 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
 /// The swim filmed at [`FPS`] on the video's own clock, started `lead_frames` frames before
 /// the run (the fish still at its start), each point with `noise_m` of noise, written as
 /// robofish's track CSV to `csv`. Returns the true offset of the clocks (`t_run = offset +
@@ -169,12 +162,7 @@ pub fn film(
     seed: u64,
 ) -> f64 {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let names = ["nose", "joint1", "joint2", "tail_tip"];
-    let mut text = String::from("frame,time_s");
-    for n in names {
-        text.push_str(&format!(",{n}_x_m,{n}_y_m"));
-    }
-    text.push('\n');
+    let mut text = track_csv_header();
     let first = swim.frames[0];
     let frames = std::iter::repeat_n(first, lead_frames).chain(swim.frames.iter().copied());
     // Frame k of the video is at k / FPS on its clock and shows the fish of run time
