@@ -6,26 +6,13 @@
 mod common;
 
 use common::camera_rig::{self as rig, rendered, scene};
+use common::ffmpeg;
 use robofish::config::FishFile;
 use robofish::vision::Frame;
 use robofish::vision::film::{Manoeuvre, film};
 use robofish::vision::source::v4l2::{grey_from_jpeg, grey_from_yuyv};
 use robofish::vision::tracker::Tracker;
 use std::path::Path;
-use std::process::Command;
-
-fn ffmpeg(args: &[&str]) {
-    let o = Command::new("ffmpeg")
-        .args(["-hide_banner", "-loglevel", "error", "-y"])
-        .args(args)
-        .output()
-        .expect("ffmpeg runs (.ci/test-deps installs it)");
-    assert!(
-        o.status.success(),
-        "ffmpeg {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
 
 /// A frame of the rig, and its grey written raw.
 fn a_frame(dir: &Path) -> Frame {

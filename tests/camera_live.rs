@@ -12,8 +12,8 @@ mod common;
 use common::board_process::BoardProcess;
 use common::camera_rig as rig;
 use common::rig_video::VideoTankSession;
-use common::temp_dir;
 use common::tmux::Tmux;
+use common::{ffmpeg, temp_dir};
 use robofish::recording::entities;
 use robofish::recording::reader::RecordingData;
 use std::path::{Path, PathBuf};
@@ -312,19 +312,6 @@ fn camera_env(
     .into_iter()
     .map(|(k, v)| (k.to_string(), v))
     .collect()
-}
-
-fn ffmpeg(args: &[&str]) {
-    let o = Command::new("ffmpeg")
-        .args(["-hide_banner", "-loglevel", "error", "-y"])
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "ffmpeg {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
 }
 
 #[test]

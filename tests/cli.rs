@@ -1,17 +1,7 @@
 //! The `robofish` binary as a user runs it.
 
-use std::process::Command;
-
-fn robofish(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_robofish"))
-        .args(args)
-        .output()
-        .expect("run robofish")
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{robofish, stderr};
 
 #[test]
 fn headless_json_report_is_a_plausible_swimmer() {

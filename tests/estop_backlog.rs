@@ -4,16 +4,10 @@
 
 mod common;
 
+use common::temp_dir;
 use common::tmux::Tmux;
 use robofish::recording::reader::RecordingData;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("robofish-estop-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn arm(tmux: &Tmux) {
     tmux.wait_for("DISARMED");

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{
-    finish_within, output_text, robofish_in, signal, spawn_robofish, temp_dir, wait_until,
+    finish_within, output_text, refused, robofish_in, signal, spawn_robofish, temp_dir, wait_until,
 };
 use robofish::recording::reader::RecordingData;
 use std::path::{Path, PathBuf};
@@ -16,14 +16,6 @@ const NO_HANG: Duration = Duration::from_secs(60);
 
 fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Refused with exit code 2, saying `message`, never a panic.
-fn refused(o: &std::process::Output, what: &str, message: &str) {
-    let e = output_text(o);
-    assert_eq!(o.status.code(), Some(2), "{what}: exit {:?}: {e}", o.status);
-    assert!(e.contains(message), "{what}: no '{message}' in: {e}");
-    assert!(!e.contains("panicked"), "{what}: {e}");
 }
 
 fn path_str(p: &Path) -> &str {

@@ -5,11 +5,7 @@ use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 
 mod common;
-use common::{robofish_in, temp_dir, toml_with};
-
-fn robofish(args: &[&str]) -> Output {
-    robofish_in(&std::env::temp_dir(), args)
-}
+use common::{refused, robofish, robofish_in, stderr, temp_dir, toml_with};
 
 /// `robofish sim --headless --no-record --fish PATH`.
 fn sim_with_fish(path: &std::path::Path) -> Output {
@@ -20,18 +16,6 @@ fn sim_with_fish(path: &std::path::Path) -> Output {
         "--fish",
         path.to_str().unwrap(),
     ])
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// The message is said, with exit code 2 and no panic.
-fn refused(o: &Output, what: &str, message: &str) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "{what}: exit {:?}: {e}", o.status);
-    assert!(e.contains(message), "{what}: no '{message}' in: {e}");
-    assert!(!e.contains("panicked"), "{what}: {e}");
 }
 
 const PROTOTYPE: &str = include_str!("../profiles/fish-74cm.toml");

@@ -7,25 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
-use common::{output_text, robofish_in, temp_dir};
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Refused with exit 2, the message said, and nothing crashed.
-fn refused(o: &Output, what: &str, message: &str) {
-    let e = stderr(o);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{what}: exit {:?}: {}",
-        o.status,
-        output_text(o)
-    );
-    assert!(e.contains(message), "{what}: no '{message}' in: {e}");
-    assert!(!e.contains("panicked"), "{what}: {e}");
-}
+use common::{output_text, refused, robofish_in, stderr, temp_dir};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()

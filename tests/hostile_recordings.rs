@@ -6,11 +6,7 @@ use robofish::recording::reader::RecordingData;
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{output_text as text, robofish_in, temp_dir};
-
-fn robofish(args: &[&str]) -> std::process::Output {
-    robofish_in(&std::env::temp_dir(), args)
-}
+use common::{output_text as text, robofish, temp_dir};
 
 /// `robofish play PROFILE --headless --record RRD`, read back.
 fn play_recorded(profile: &str, rrd: &Path) -> RecordingData {

@@ -9,6 +9,7 @@ mod common;
 
 use common::filmed_run::{import_into, measured_run, swim};
 use common::independent_fish;
+use common::{output_text as text, robofish};
 use rand::{Rng, SeedableRng};
 use robofish::config::FishFile;
 use robofish::identify::held_out::{self, HeldOut};
@@ -18,7 +19,6 @@ use robofish::identify::synthetic::{self, CameraModel, Truth};
 use robofish::identify::{Candidate, Coefficient, FitSettings, fit, shooting, uncertainty};
 use robofish::model::{Fish, Vec2};
 use std::path::Path;
-use std::process::Command;
 
 /// The plan's segments, one run each, swum by `truth` and filmed by `camera`, each from its own
 /// heading; the noise from `seed`.
@@ -273,7 +273,7 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
     let mut model_errors = 0;
     let mut held_out_misses: Vec<String> = Vec::new();
     let started = std::time::Instant::now();
-    let scratch = tempfile_dir("identify-recovery");
+    let scratch = common::temp_dir("identify-recovery");
     let recorded = recorded_plan(&scratch);
     for seed in seed_list {
         let fish = draw(seed);
@@ -479,24 +479,9 @@ fn runs_of_different_fish_files_are_refused_naming_both() {
     assert!(e.contains("different fish files"), "{e}");
 }
 
-fn robofish(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_robofish"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(o: &std::process::Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
 #[test]
 fn identify_fits_a_filmed_run_and_writes_a_fish_file_robofish_reads() {
-    let dir = tempfile_dir("identify-e2e");
+    let dir = common::temp_dir("identify-e2e");
     let run = measured_run(&dir, "run", (1.0, 16.0));
     let before = std::fs::read(&run).unwrap();
     let out = dir.join("fit");
@@ -590,7 +575,7 @@ fn identify_fits_a_filmed_run_and_writes_a_fish_file_robofish_reads() {
 
 #[test]
 fn what_identify_cannot_use_is_refused_naming_the_file_and_the_flag() {
-    let dir = tempfile_dir("identify-bad");
+    let dir = common::temp_dir("identify-bad");
     // A run with no measured fish.
     let plain = dir.join("plain.rrd");
     swim(&plain, &[(0.0, 1.0)], 3.0);
@@ -678,7 +663,7 @@ fn what_identify_cannot_use_is_refused_naming_the_file_and_the_flag() {
 
 #[test]
 fn the_plan_is_a_profile_robofish_plays_and_fits_the_tank() {
-    let dir = tempfile_dir("identify-plan");
+    let dir = common::temp_dir("identify-plan");
     let out = dir.join("plan.toml");
     let o = robofish(&[
         "identify",
@@ -709,13 +694,6 @@ fn the_plan_is_a_profile_robofish_plays_and_fits_the_tank() {
     assert!(!o.status.success(), "{}", text(&o));
 }
 
-fn tempfile_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("robofish-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 #[test]
 fn a_run_of_the_files_own_fish_filmed_without_noise_fits_the_files_values() {
     // The simulator swims the file's own fish (its torque-limited servo and dead time, the
@@ -725,7 +703,7 @@ fn a_run_of_the_files_own_fish_filmed_without_noise_fits_the_files_values() {
     // the file's value (a swim that went back along the commands' rate by the dead time read
     // `added-mass` and `lighthill` 1.8 % high).
     use common::filmed_run::{film, swim_steered};
-    let dir = tempfile_dir("identify-own-fish");
+    let dir = common::temp_dir("identify-own-fish");
     let rrd = dir.join("own.rrd");
     let truth = swim_steered(
         &rrd,
@@ -781,7 +759,7 @@ fn the_files_own_fish_swum_by_the_independent_model_fits_the_files_values() {
     // without noise and imported with the offset found: identify, which swims the recorded
     // commands, must come back to the file's values within 0.2 % (as on the simulator's own
     // run), so that what it fits is the model's fish and not its own way of swimming a log.
-    let dir = tempfile_dir("identify-own-fish-independent");
+    let dir = common::temp_dir("identify-own-fish-independent");
     let recorded = recorded_plan(&dir);
     let rrd = dir.join("own.rrd");
     std::fs::copy(&recorded, &rrd).unwrap();

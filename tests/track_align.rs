@@ -15,6 +15,7 @@
 mod common;
 
 use common::filmed_run::{Truth, film, swim};
+use common::robofish;
 use robofish::config::FishFile;
 use robofish::tracks::kinematics::{KinematicsOptions, analyse};
 use robofish::tracks::{Track, TrackFrame};
@@ -32,13 +33,6 @@ fn import_to(csv: &Path, run: &Path, extra: &[&str]) -> std::process::Output {
     ];
     args.extend_from_slice(extra);
     robofish(&args)
-}
-
-fn robofish(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_robofish"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 /// `+1.2345 s ± 0.0012 s` and `drift +100 ± 3 ppm` from the import's report: the offset, its

@@ -79,6 +79,46 @@ pub fn robofish_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output
         .expect("run robofish")
 }
 
+/// The `robofish` binary with no input, run in the system's temporary directory (so that a
+/// default output never lands in the repository).
+pub fn robofish(args: &[&str]) -> std::process::Output {
+    robofish_in(&std::env::temp_dir(), args)
+}
+
+/// Standard error alone.
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A refusal as the command line gives one: exit status 2, `message` on standard error, and no
+/// panic. `what` names the case in the failure.
+pub fn refused(o: &std::process::Output, what: &str, message: &str) {
+    let e = stderr(o);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{what}: exit {:?}: {}",
+        o.status,
+        output_text(o)
+    );
+    assert!(e.contains(message), "{what}: no '{message}' in: {e}");
+    assert!(!e.contains("panicked"), "{what}: {e}");
+}
+
+/// `ffmpeg` with `args` (quiet, overwriting its output), checked to succeed.
+pub fn ffmpeg(args: &[&str]) {
+    let o = std::process::Command::new("ffmpeg")
+        .args(["-hide_banner", "-loglevel", "error", "-y"])
+        .args(args)
+        .output()
+        .expect("ffmpeg runs (.ci/test-deps installs it)");
+    assert!(
+        o.status.success(),
+        "ffmpeg {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 /// Standard output and error together.
 pub fn output_text(o: &std::process::Output) -> String {
     format!(
