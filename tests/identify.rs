@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::filmed_run::{import_into, measured_run, swim};
+use common::filmed_run::{import_into, measured_run, reported_offset, swim};
 use common::independent_fish;
 use common::{output_text as text, robofish};
 use rand::{Rng, SeedableRng};
@@ -18,6 +18,7 @@ use robofish::identify::run_data::{RunData, one_fish};
 use robofish::identify::synthetic::{self, CameraModel, Truth};
 use robofish::identify::{Candidate, Coefficient, FitSettings, fit, shooting, uncertainty};
 use robofish::model::{Fish, Vec2};
+use robofish::tracks::run_log::RunLog;
 use std::path::Path;
 
 /// The plan's segments, one run each, swum by `truth` and filmed by `camera`, each from its own
@@ -59,16 +60,15 @@ fn runs_of(truth: &Truth, segments: &[Segment], camera: &CameraModel, seed: u64)
 /// true, s): the timing the fit's `camera-delay` must then hold.
 fn independent_run(
     dir: &Path,
-    recorded: &Path,
+    recorded: &RunLog,
     fish: &Fish,
     start: (Vec2, f64),
     name: &str,
     seed: u64,
 ) -> (RunData, f64) {
     let rrd = dir.join(format!("{name}.rrd"));
-    std::fs::copy(recorded, &rrd).unwrap();
-    let log = robofish::tracks::run_log::RunLog::read(&rrd).unwrap();
-    let swum = independent_fish::swim(fish, &log, start);
+    std::fs::copy(&recorded.path, &rrd).unwrap();
+    let swum = independent_fish::swim(fish, recorded, start);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let lead_frames = rng.random_range(15..90);
     let csv = dir.join(format!("{name}.csv"));
@@ -83,17 +83,9 @@ fn independent_run(
             rrd.to_str().unwrap(),
         ],
     );
-    let said = common::output_text(&o);
-    assert!(o.status.success(), "{said}");
-    // "offset +1.3719 s ± 0.0002 s (...), drift +97 ± 9 ppm"
-    let number_after = |word: &str| -> f64 {
-        said.split_whitespace()
-            .skip_while(|w| *w != word)
-            .nth(1)
-            .and_then(|w| w.parse().ok())
-            .unwrap_or_else(|| panic!("no {word} in: {said}"))
-    };
-    let (found_s, drift) = (number_after("offset"), 1e-6 * number_after("drift"));
+    assert!(o.status.success(), "{}", common::output_text(&o));
+    let (found_s, _, drift_ppm, _) = reported_offset(&String::from_utf8_lossy(&o.stdout));
+    let drift = 1e-6 * drift_ppm;
     let measured = rrd.with_file_name(format!("{name}.measured.rrd"));
     let mut run = RunData::read(&measured).unwrap_or_else(|e| panic!("{e}"));
     run.name = name.to_string();
@@ -107,7 +99,7 @@ fn independent_run(
 /// `robofish identify plan` (its segments whole: open water) played on the file's own fish with
 /// `robofish play --headless`: the recording every hidden fish's run is made from, with the
 /// independent model's commands checked against it on the way.
-fn recorded_plan(dir: &Path) -> std::path::PathBuf {
+fn recorded_plan(dir: &Path) -> RunLog {
     std::fs::create_dir_all(dir).unwrap();
     let plan = dir.join("plan.toml");
     let rrd = dir.join("plan.rrd");
@@ -134,7 +126,7 @@ fn recorded_plan(dir: &Path) -> std::path::PathBuf {
         assert!(o.status.success(), "{}", common::output_text(&o));
     }
     // The independent model's gait against robofish's, tick by tick: the same commands.
-    let log = robofish::tracks::run_log::RunLog::read(&rrd).unwrap();
+    let log = RunLog::read(&rrd).unwrap();
     let swum = independent_fish::swim(&Fish::prototype(), &log, (Vec2::zeros(), 0.0));
     let worst = swum
         .commands
@@ -149,7 +141,15 @@ fn recorded_plan(dir: &Path) -> std::path::PathBuf {
     );
     assert_eq!(swum.commands.len(), log.time_s.len());
     assert!(worst < 1e-6, "the commands differ by {worst} rad");
-    rrd
+    log
+}
+
+/// A start for a hidden fish's run: somewhere in the 2 m square about the origin, any heading.
+fn random_start(rng: &mut rand::rngs::StdRng) -> (Vec2, f64) {
+    (
+        Vec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)),
+        rng.random_range(-3.0..3.0),
+    )
 }
 
 /// A fish whose water coefficients differ from the file's by 20 to 50 % either way, with a
@@ -278,10 +278,7 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
     for seed in seed_list {
         let fish = draw(seed);
         let mut rng = rand::rngs::StdRng::seed_from_u64(4000 + seed);
-        let start = (
-            Vec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)),
-            rng.random_range(-3.0..3.0),
-        );
+        let start = random_start(&mut rng);
         let (run, offset_error_s) = independent_run(
             &scratch,
             &recorded,
@@ -354,10 +351,7 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
         line += &format!(" model check p {:.1e}", u.model_check.p_value);
         if seed % 4 == 0 {
             // The same plan again, from another start, filmed with other noise.
-            let start = (
-                Vec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)),
-                rng.random_range(-3.0..3.0),
-            );
+            let start = random_start(&mut rng);
             let (held, _) = independent_run(
                 &scratch,
                 &recorded,
@@ -762,9 +756,8 @@ fn the_files_own_fish_swum_by_the_independent_model_fits_the_files_values() {
     let dir = common::temp_dir("identify-own-fish-independent");
     let recorded = recorded_plan(&dir);
     let rrd = dir.join("own.rrd");
-    std::fs::copy(&recorded, &rrd).unwrap();
-    let log = robofish::tracks::run_log::RunLog::read(&rrd).unwrap();
-    let swum = independent_fish::swim(&Fish::prototype(), &log, (Vec2::new(0.3, -0.2), 1.0));
+    std::fs::copy(&recorded.path, &rrd).unwrap();
+    let swum = independent_fish::swim(&Fish::prototype(), &recorded, (Vec2::new(0.3, -0.2), 1.0));
     let csv = dir.join("own.csv");
     independent_fish::film(&swum, &csv, 40, 0.0, 1);
     let o = common::robofish_in(

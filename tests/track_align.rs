@@ -14,6 +14,7 @@
 
 mod common;
 
+use common::filmed_run::reported_offset;
 use common::filmed_run::{Truth, film, swim};
 use common::robofish;
 use robofish::config::FishFile;
@@ -33,22 +34,6 @@ fn import_to(csv: &Path, run: &Path, extra: &[&str]) -> std::process::Output {
     ];
     args.extend_from_slice(extra);
     robofish(&args)
-}
-
-/// `+1.2345 s ± 0.0012 s` and `drift +100 ± 3 ppm` from the import's report: the offset, its
-/// standard error, the drift and its standard error.
-fn reported_offset(stdout: &str) -> (f64, f64, f64, f64) {
-    let line = stdout
-        .lines()
-        .find(|l| l.starts_with("offset "))
-        .unwrap_or_else(|| panic!("no offset reported:\n{stdout}"));
-    let words: Vec<&str> = line.split_whitespace().collect();
-    let offset: f64 = words[1].parse().unwrap();
-    let sigma: f64 = words[4].parse().unwrap();
-    let drift_at = words.iter().position(|w| *w == "drift").unwrap();
-    let drift: f64 = words[drift_at + 1].parse().unwrap();
-    let drift_sigma: f64 = words[drift_at + 3].parse().unwrap();
-    (offset, sigma, drift, drift_sigma)
 }
 
 /// The kinematics CSV's `figure -> (measured, commanded, simulator)`.

@@ -239,15 +239,21 @@ static void momenta(const Chain *ch, Momenta *m) {
     }
 }
 
+/* The chain, its momenta and its loads at joint accelerations qdd and head accelerations u3. */
+static void evaluate(const double *state, const double q[2], const double qd[2],
+                     const double qdd[2], const double u3[3], Chain *ch, Momenta *m, Loads *ld) {
+    chain(state, q, qd, qdd, u3, ch);
+    momenta(ch, m);
+    loads(ch, ld);
+}
+
 /* The momentum and angular momentum equations at head accelerations u3. */
 static void residual(const double *state, const double q[2], const double qd[2],
                      const double qdd[2], const double u3[3], double r[3]) {
     Chain ch;
     Momenta m;
     Loads ld;
-    chain(state, q, qd, qdd, u3, &ch);
-    momenta(&ch, &m);
-    loads(&ch, &ld);
+    evaluate(state, q, qd, qdd, u3, &ch, &m, &ld);
     r[0] = m.Pd[0][0] + m.Pd[1][0] + m.Pd[2][0] - ld.force[0];
     r[1] = m.Pd[0][1] + m.Pd[1][1] + m.Pd[2][1] - ld.force[1];
     double moment = 0.0;
@@ -303,9 +309,7 @@ static void joint_torques(const double *state, const double q[2], const double q
     Chain ch;
     Momenta m;
     Loads ld;
-    chain(state, q, qd, qdd, u3, &ch);
-    momenta(&ch, &m);
-    loads(&ch, &ld);
+    evaluate(state, q, qd, qdd, u3, &ch, &m, &ld);
     for (int j = 0; j < 2; j++) {
         const double *about = ch.joint[j];
         double inertial = 0.0, external = 0.0;

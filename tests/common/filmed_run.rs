@@ -180,6 +180,22 @@ pub fn film(
     std::fs::write(csv, text).unwrap();
 }
 
+/// `+1.2345 s ± 0.0012 s` and `drift +100 ± 3 ppm` from the import's report: the offset, its
+/// standard error, the drift and its standard error.
+pub fn reported_offset(stdout: &str) -> (f64, f64, f64, f64) {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("offset "))
+        .unwrap_or_else(|| panic!("no offset reported:\n{stdout}"));
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let offset: f64 = words[1].parse().unwrap();
+    let sigma: f64 = words[4].parse().unwrap();
+    let drift_at = words.iter().position(|w| *w == "drift").unwrap();
+    let drift: f64 = words[drift_at + 1].parse().unwrap();
+    let drift_sigma: f64 = words[drift_at + 3].parse().unwrap();
+    (offset, sigma, drift, drift_sigma)
+}
+
 /// A run as `identify` takes one: 1 Hz for 8 s then 0.7 Hz, 16 s in all (below the TBF where
 /// the servo runs out of torque, so that the recording's lag servo and the fit's
 /// torque-limited one swim alike), its midline filmed at 30 fps with 1 mm of noise over
