@@ -72,7 +72,12 @@ fn independent_run(
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let lead_frames = rng.random_range(15..90);
     let csv = dir.join(format!("{name}.csv"));
-    let true_offset_s = independent_fish::film(&swum, &csv, lead_frames, 1e-3, seed);
+    // IDENTIFY_NOISE_M films with another noise (0: none), for looking into a fit.
+    let noise_m = std::env::var("IDENTIFY_NOISE_M")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1e-3);
+    let true_offset_s = independent_fish::film(&swum, &csv, lead_frames, noise_m, seed);
     let o = common::robofish_in(
         dir,
         &[
@@ -251,7 +256,8 @@ fn hidden_fish_unlike_the_file_are_recovered_within_their_intervals() {
 fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
     // IDENTIFY_SEEDS=N for another number than twenty, IDENTIFY_SEED_LIST=3,6 for just those
     // (and IDENTIFY_PROGRESS=1 prints each fit's iterations and each coefficient's error in
-    // standard deviations): for looking into one fit.
+    // standard deviations, IDENTIFY_FROM_TRUTH=1 starts each fit at its hidden fish): for
+    // looking into one fit.
     let seeds: u64 = std::env::var("IDENTIFY_SEEDS")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -293,8 +299,18 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
         let delay = offset_error_s;
         let runs = vec![run];
         let windows = shooting::windows(&runs, 2.0);
+        // IDENTIFY_FROM_TRUTH=1 starts the fit at the hidden fish itself: a fit that then
+        // ends flagged, or away from the truth, is the model's or the data's, not the search's.
+        let start_from = if std::env::var_os("IDENTIFY_FROM_TRUTH").is_some() {
+            Candidate {
+                fish: fish.clone(),
+                camera_delay_s: delay,
+            }
+        } else {
+            nominal()
+        };
         let f = fit(
-            &nominal(),
+            &start_from,
             &fitted,
             &runs,
             &windows,
@@ -316,11 +332,12 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
                     (e.value, t)
                 };
                 println!(
-                    "  seed {seed}: {:12} true {t:.5} fitted {:.5} z {:+.2} sd covariance {:.4} left out {:.4}",
+                    "  seed {seed}: {:12} true {t:.5} fitted {:.5} z {:+.2} sd covariance {:.4} by window {:.4} left out {:.4}",
                     c.name(),
                     e.value,
                     (x - xt) / e.sd,
                     e.sd_covariance,
+                    e.sd_by_window,
                     e.sd_left_out.unwrap_or(f64::NAN)
                 );
             }

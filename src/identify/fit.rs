@@ -57,6 +57,11 @@ pub struct Fit {
     /// residuals' variance.
     pub x: Vec<f64>,
     pub covariance: DMatrix<f64>,
+    /// The same covariance robust to residuals that are correlated within a window (each
+    /// window's gradient its own draw: a shooting window's errors grow along it, and a model
+    /// that is off by a little is off alike at neighbouring frames), which `covariance`, from
+    /// white residuals, understates.
+    pub covariance_by_window: DMatrix<f64>,
     /// The internal coordinates with each run (or block) left out in turn, one Gauss-Newton
     /// step from the optimum.
     pub left_out: Vec<(String, Vec<f64>)>,
@@ -485,6 +490,7 @@ pub fn fit(
         .pseudo_inverse(1e-12)
         .unwrap_or_else(|_| DMatrix::from_element(p, p, f64::INFINITY))
         * variance;
+    let covariance_by_window = by_window(windows, &jacobian, &r, &information);
     let left_out = left_out_steps(runs, windows, &jacobian, &r, &x, &bounds);
     Ok(Fit {
         fitted: fitted.to_vec(),
@@ -492,6 +498,7 @@ pub fn fit(
         best: nominal.with_internal(fitted, &x),
         x,
         covariance,
+        covariance_by_window,
         left_out,
         start_rms_m,
         rms_m: rms(&r),
@@ -502,6 +509,46 @@ pub fn fit(
         starts: tried,
         won,
     })
+}
+
+/// Each window's rows in the stacked residuals: `offsets[w]..offsets[w + 1]`.
+fn window_rows(windows: &[Window]) -> Vec<usize> {
+    let mut offsets = Vec::with_capacity(windows.len() + 1);
+    let mut at = 0;
+    for w in windows {
+        offsets.push(at);
+        at += 3 * (w.last - w.first);
+    }
+    offsets.push(at);
+    offsets
+}
+
+/// The cluster-robust ("sandwich") covariance with each window a cluster:
+/// `I^-1 (sum_w g_w g_w') I^-1 G / (G - 1)`, `g_w = J_w' r_w` the window's gradient and
+/// `I = J'J`. It needs no assumption on how a window's residuals are correlated, only that
+/// windows are drawn independently.
+fn by_window(
+    windows: &[Window],
+    jacobian: &DMatrix<f64>,
+    r: &DVector<f64>,
+    information: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let p = jacobian.ncols();
+    let offsets = window_rows(windows);
+    let g = windows.len();
+    if g < 2 || offsets[g] != r.len() {
+        return DMatrix::from_element(p, p, f64::INFINITY);
+    }
+    let mut meat = DMatrix::<f64>::zeros(p, p);
+    for w in 0..g {
+        let (lo, hi) = (offsets[w], offsets[w + 1]);
+        let gradient = jacobian.rows(lo, hi - lo).transpose() * r.rows(lo, hi - lo);
+        meat += &gradient * gradient.transpose();
+    }
+    let Ok(bread) = information.clone().pseudo_inverse(1e-12) else {
+        return DMatrix::from_element(p, p, f64::INFINITY);
+    };
+    &bread * meat * &bread * (g as f64 / (g as f64 - 1.0))
 }
 
 /// The groups a leave-one-out spread leaves out: each run, or from fewer than three runs,
@@ -542,14 +589,7 @@ fn left_out_steps(
     x: &[f64],
     bounds: &[(f64, f64)],
 ) -> Vec<(String, Vec<f64>)> {
-    // Each window's rows in the stacked residuals.
-    let mut offsets = Vec::with_capacity(windows.len() + 1);
-    let mut at = 0;
-    for w in windows {
-        offsets.push(at);
-        at += 3 * (w.last - w.first);
-    }
-    offsets.push(at);
+    let offsets = window_rows(windows);
     let p = x.len();
     groups(runs, windows)
         .into_iter()

@@ -101,8 +101,8 @@ impl Report {
         );
         let _ = writeln!(
             o,
-            "\n  {:<13} {:>10} {:>10} {:>23}  {:>8} {:>8}",
-            "coefficient", "file", "fitted", "95 % interval", "sd cov", "sd l-o-o"
+            "\n  {:<13} {:>10} {:>10} {:>23}  {:>8} {:>8} {:>8}",
+            "coefficient", "file", "fitted", "95 % interval", "sd cov", "sd win", "sd l-o-o"
         );
         for e in &self.uncertainty.estimates {
             let unit = if e.unit.is_empty() {
@@ -112,13 +112,14 @@ impl Report {
             };
             let _ = writeln!(
                 o,
-                "  {:<13} {:>10.4} {:>10.4} [{:>9.4}, {:>9.4}]{unit}  {:>8.3} {:>8}{}",
+                "  {:<13} {:>10.4} {:>10.4} [{:>9.4}, {:>9.4}]{unit}  {:>8.3} {:>8.3} {:>8}{}",
                 e.name,
                 e.nominal,
                 e.value,
                 e.interval_95.0,
                 e.interval_95.1,
                 e.sd_covariance,
+                e.sd_by_window,
                 e.sd_left_out.map_or("-".into(), |s| format!("{s:.3}")),
                 if e.at_bound {
                     "  AT A BOUND"
@@ -131,8 +132,9 @@ impl Report {
         }
         let _ = writeln!(
             o,
-            "  (sd in the fit's coordinates: the logarithm of each scale, the delay in s; the \
-             interval uses the larger of the covariance's and the leave-one-out spread)"
+            "  (sd in the fit's coordinates: the logarithm of each scale, the delay in s: from \
+             the covariance, the covariance robust to residuals correlated within a window, \
+             and the leave-one-out spread; the interval uses the largest)"
         );
         for e in &self.uncertainty.estimates {
             if let Some(pin) = e.pin_with {

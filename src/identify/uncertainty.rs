@@ -22,8 +22,11 @@ pub struct Estimate {
     pub nominal: f64,
     pub value: f64,
     /// Standard deviations in internal coordinates: from the covariance (white residuals), from
-    /// the leave-one-out spread, and the larger, which the interval uses.
+    /// the covariance robust to residuals correlated within a window, from the leave-one-out
+    /// spread, and the largest, which the interval uses.
     pub sd_covariance: f64,
+    /// From the covariance robust to residuals correlated within a window.
+    pub sd_by_window: f64,
     pub sd_left_out: Option<f64>,
     pub sd: f64,
     /// The 95 % interval in the coefficient's own unit.
@@ -78,6 +81,7 @@ pub fn assess(fit: &Fit, runs: &[RunData], windows: &[Window]) -> Uncertainty {
     let mut estimates = Vec::with_capacity(p);
     for (k, &c) in fit.fitted.iter().enumerate() {
         let sd_covariance = fit.covariance[(k, k)].max(0.0).sqrt();
+        let sd_by_window = fit.covariance_by_window[(k, k)].max(0.0).sqrt();
         let sd_left_out = (fit.left_out.len() >= 3).then(|| {
             let n = fit.left_out.len() as f64;
             let mean = fit.left_out.iter().map(|(_, x)| x[k]).sum::<f64>() / n;
@@ -88,7 +92,9 @@ pub fn assess(fit: &Fit, runs: &[RunData], windows: &[Window]) -> Uncertainty {
                 .sum();
             ((n - 1.0) / n * ss).sqrt()
         });
-        let sd = sd_covariance.max(sd_left_out.unwrap_or(0.0));
+        let sd = sd_covariance
+            .max(sd_by_window)
+            .max(sd_left_out.unwrap_or(0.0));
         let x = fit.x[k];
         let (lo, hi) = super::coefficients::internal_bounds(&[c])[0];
         let at_bound = (x - lo).abs() < 1e-6 || (hi - x).abs() < 1e-6;
@@ -99,6 +105,7 @@ pub fn assess(fit: &Fit, runs: &[RunData], windows: &[Window]) -> Uncertainty {
             nominal: c.get(&fit.nominal.fish, fit.nominal.camera_delay_s),
             value: c.get(&fit.best.fish, fit.best.camera_delay_s),
             sd_covariance,
+            sd_by_window,
             sd_left_out,
             sd,
             interval_95: (to_value(c, x - 1.96 * sd), to_value(c, x + 1.96 * sd)),
