@@ -472,3 +472,149 @@ fn headless_navigation_in_a_tank_keeps_the_nose_off_the_walls_from_forty_random_
     );
     assert!(reached >= 30, "only {reached} of 40 goals reached");
 }
+
+/// One random start and goal in a 4 x 3 m tank for [`never_meets_the_wall`]:
+/// the start inside the margin with room for the body, any heading, and a way out from rest.
+fn tank_start_and_goal(
+    rng: &mut rand::rngs::StdRng,
+    fence: &Geofence,
+    base: &ClosedLoopSpec,
+    table: &robofish::control::geofence::EscapeTable,
+) -> (Vec2, f64, [f64; 2]) {
+    let [x0, x1, y0, y1] = fence.inner_m();
+    let bl = body_length_m();
+    let nose_ahead_m = 0.5 * base.fish.links[0].length_m;
+    loop {
+        let head = Vec2::new(
+            rng.random_range(x0 + 0.5 * bl..x1 - 0.5 * bl),
+            rng.random_range(y0 + 0.5 * bl..y1 - 0.5 * bl),
+        );
+        let heading = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        let goal = [rng.random_range(x0..x1), rng.random_range(y0..y1)];
+        let at_rest = FishNow {
+            head_m: head,
+            heading_rad: heading,
+            speed_m_s: 0.0,
+            bias_rad: 0.0,
+            turning_rad: 0.0,
+            nose_ahead_m,
+        };
+        if fence.way_out_m(&at_rest, table, base.fish.steering.fence_bias_rad) >= 0.0 {
+            return (head, heading, goal);
+        }
+    }
+}
+
+#[test]
+fn through_the_tank_camera_the_nose_never_meets_the_wall_from_a_hundred_random_goals() {
+    never_meets_the_wall(30.0);
+}
+
+#[test]
+#[ignore = "not yet met: at 10 fps 2 of 100 runs touch the wall, by up to 2 mm"]
+fn through_a_slow_camera_the_nose_never_meets_the_wall_from_a_hundred_random_goals() {
+    never_meets_the_wall(10.0);
+}
+
+/// A 4 x 3 m tank, the margin 0.15 m; a hundred random starts and goals inside the margin,
+/// swum through the pose camera at `fps` (its two frames of latency 0.2 s at 10 fps). The nose
+/// never reaches a wall; it crosses the margin only after the fence has said it turns or
+/// stops; and every goal is reached, or given up saying so, within 60 s of the loop taking
+/// over. Arrived, the fish circles there, the fence on.
+fn never_meets_the_wall(fps: f64) {
+    let fence = Geofence::of_floor((4.0, 3.0), 0.15);
+    let base = spec(Task::HoldHeading(None), 63.0);
+    let table = ManoeuvreTable::swim(
+        &base.fish,
+        &base.settings,
+        base.hydro,
+        base.servo,
+        base.fish.steering.fence_bias_rad,
+    )
+    .unwrap()
+    .escapes;
+    let mut failures = Vec::new();
+    {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(fps as u64);
+        let (mut reached, mut gave_up, mut fenced, mut stops) = (0, 0, 0, 0);
+        let mut closest_wall = f64::INFINITY;
+        for k in 0..100 {
+            let (head, heading, goal) = tank_start_and_goal(&mut rng, &fence, &base, &table);
+            let mut s = spec(Task::Route(vec![goal]), 63.0);
+            s.start_head_m = head;
+            s.start_heading_rad = heading;
+            s.fence = Some(fence);
+            s.camera.fps = fps;
+            s.camera.seed = 1000 + k;
+            let o = run(&s).unwrap();
+            let what = format!(
+                "{fps} fps, run {k} from ({:.2}, {:.2}) heading {:.0} deg to ({:.2}, {:.2})",
+                head.x,
+                head.y,
+                heading.to_degrees(),
+                goal[0],
+                goal[1]
+            );
+            // TANK_RUN=FPS,K prints that run's events and path.
+            if std::env::var("TANK_RUN").ok() == Some(format!("{fps},{k}")) {
+                for e in &o.events {
+                    println!("  {:.2} s: {}", e.0, e.1);
+                }
+                for x in o.samples.iter().step_by(5) {
+                    println!(
+                        "  {:.2} nose ({:.3}, {:.3}) hdg {:.0} bias {:.0} amp {:.2} v {:.3} {}",
+                        x.time_s,
+                        x.nose_m.x,
+                        x.nose_m.y,
+                        x.heading_rad.to_degrees(),
+                        x.bias_command_rad.to_degrees(),
+                        x.amplitude_scale,
+                        x.speed_m_s,
+                        x.mode
+                    );
+                }
+            }
+            let first_fence_word = o
+                .events
+                .iter()
+                .find(|(_, e)| e.starts_with("geofence:"))
+                .map(|(t, _)| *t);
+            for x in &o.samples {
+                let wall = fence.nearest_wall(x.nose_m).1 + fence.margin_m;
+                closest_wall = closest_wall.min(wall);
+                if wall <= 0.0 {
+                    failures.push(format!("{what}: the nose at the wall at {:.2} s", x.time_s));
+                    break;
+                }
+                if !fence.inside(x.nose_m) && first_fence_word.is_none_or(|t| t > x.time_s) {
+                    failures.push(format!(
+                        "{what}: past the margin at {:.2} s, the fence silent",
+                        x.time_s
+                    ));
+                    break;
+                }
+            }
+            let ended = o.arrived_s.or(o.gave_up_s).or(o.fence_stop_s);
+            // A waypoint is given up 60 s after the loop first steers to it.
+            if ended.is_none_or(|t| t > s.engage_s + 60.5) {
+                failures.push(format!(
+                    "{what}: neither reached nor given up in 60 s ({})",
+                    o.final_mode
+                ));
+            }
+            if o.gave_up_s.is_some() && !o.events.iter().any(|(_, e)| e.starts_with("gave up:")) {
+                failures.push(format!("{what}: given up without a word"));
+            }
+            reached += usize::from(o.arrived_s.is_some());
+            gave_up += usize::from(o.gave_up_s.is_some());
+            stops += usize::from(o.fence_stop_s.is_some());
+            fenced += usize::from(first_fence_word.is_some());
+        }
+        println!(
+            "{fps} fps: {reached} of 100 goals reached, {gave_up} given up, {stops} fence stops; \
+             the fence acted in {fenced}; the nose came within {:.0} mm of a wall",
+            1e3 * closest_wall
+        );
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}

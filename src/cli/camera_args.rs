@@ -52,6 +52,11 @@ pub struct CameraArgs {
         allow_negative_numbers = true
     )]
     pub fence_margin: f64,
+    /// What the fish does once the loop's route ends (arrived, or given up): `circle` holds
+    /// station where it arrived, the tail beating, `stop` stops the tail (the fish then
+    /// glides about 4 m) [default: circle where a tank file gives walls, stop where not]
+    #[arg(long, value_enum, value_name = "WHAT", requires = "camera")]
+    pub on_arrival: Option<crate::control::guidance::OnArrival>,
 }
 
 /// The camera of a session, the floor it measures on (m), and whether its video is recorded.
@@ -62,6 +67,8 @@ pub struct SessionCamera {
     /// The closed loop's geofence: the tank's walls less the margin (none on the dry run's
     /// floor, which wraps around).
     pub fence: Option<crate::control::geofence::Geofence>,
+    /// `--on-arrival`, if given.
+    pub on_arrival: Option<crate::control::guidance::OnArrival>,
 }
 
 impl SessionCamera {
@@ -103,8 +110,12 @@ impl SessionCamera {
                 )));
             }
         }
-        crate::tui::guidance_state::LiveGuidance::new(&file.fish, self.fence, route)
-            .map_err(UsageError)
+        let mut live = crate::tui::guidance_state::LiveGuidance::new(&file.fish, self.fence, route)
+            .map_err(UsageError)?;
+        if let Some(on_arrival) = self.on_arrival {
+            live.set_on_arrival(on_arrival);
+        }
+        Ok(live)
     }
 }
 
@@ -219,6 +230,7 @@ impl CameraArgs {
                 floor_m,
                 video,
                 fence,
+                on_arrival: self.on_arrival,
             }));
         }
         let tank_path = self.tank.as_deref().ok_or_else(|| {
@@ -250,6 +262,7 @@ impl CameraArgs {
             floor_m: tank.floor_m,
             video,
             fence: Some(Geofence::of_floor(tank.floor_m, margin_m)),
+            on_arrival: self.on_arrival,
         }))
     }
 }

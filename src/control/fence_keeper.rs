@@ -30,6 +30,8 @@ pub struct FishSeen {
     pub speed_m_s: f64,
     /// From the head's centre to the nose (m).
     pub nose_ahead_m: f64,
+    /// How old the pose this was carried on from is (s; 0 where the fish is known now).
+    pub late_s: f64,
 }
 
 impl FishSeen {
@@ -75,7 +77,14 @@ impl FenceKeeper {
             turning_rad: self.turning_estimate_rad,
             nose_ahead_m: fish.nose_ahead_m,
         };
-        let verdict = fence.judge(&now, mode_bias_rad, escapes, fence_bias_rad, self.turn_side);
+        let verdict = fence.judge(
+            &now,
+            mode_bias_rad,
+            escapes,
+            fence_bias_rad,
+            self.turn_side,
+            fish.late_s,
+        );
         let mut events = Vec::new();
         match verdict {
             FenceAction::Clear => {

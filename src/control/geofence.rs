@@ -85,6 +85,9 @@ pub struct EscapeTable {
     pub rows: Vec<EscapeRow>,
     /// The steering's time constant (s): how the bias the fish has follows its command.
     pub steering_time_constant_s: f64,
+    /// The glide with the tail stopped: `(speed (m/s), distance to a stop (m))`, speed
+    /// falling (none: unknown, taken as endless).
+    pub glide: Vec<(f64, f64)>,
 }
 
 /// The escapes from the swims at one bias.
@@ -115,7 +118,33 @@ impl EscapeRow {
     }
 }
 
+/// A glide ends below this speed (m/s): a fish drifting slower is stopped for the fence.
+pub const GLIDE_STOPPED_M_S: f64 = 0.02;
+
 impl EscapeTable {
+    /// The glide's distance from `speed_m_s` (m): read off the swum glide, and beyond its
+    /// start (a fish faster than the gait's cruise) grown in proportion to the speed; endless
+    /// where no glide was swum.
+    pub fn stopping_m(&self, speed_m_s: f64) -> f64 {
+        if speed_m_s <= GLIDE_STOPPED_M_S {
+            return 0.0;
+        }
+        let Some(&(top, top_d)) = self.glide.first() else {
+            return f64::INFINITY;
+        };
+        if speed_m_s >= top {
+            return top_d * speed_m_s / top.max(1e-9);
+        }
+        // The glide's speeds fall: find the pair about the speed.
+        let i = self.glide.partition_point(|(s, _)| *s > speed_m_s);
+        let (s0, d0) = self.glide[i.saturating_sub(1)];
+        let (s1, d1) = self.glide[i.min(self.glide.len() - 1)];
+        if (s0 - s1).abs() < 1e-12 {
+            return d0;
+        }
+        d1 + (d0 - d1) * (speed_m_s - s1) / (s0 - s1)
+    }
+
     /// The escape turn toward a side from a fish at `speed_m_s` whose bias is
     /// `bias_toward_rad` (positive toward that side): in each of the two rows about the bias,
     /// read at the speed, and between the rows in the bias.
@@ -166,6 +195,15 @@ const MEASUREMENT_ALLOWANCE_M: f64 = 0.03;
 
 /// What a turn in progress needs on top of [`Geofence::factor`] to end.
 const RELEASE_EXTRA: f64 = 0.1;
+
+/// A turn whose reach passes the wall by less than this (m) grazes it: better than a stop
+/// whose glide goes straight into it. Deeper than this (a tank too small for the fish's
+/// circle), the tail is stopped and the operator told.
+pub const GRAZE_M: f64 = 0.3;
+
+/// The most a pose's age widens the look-ahead by (s): beyond it the measurement is about to
+/// be called lost.
+pub const MAX_LATE_S: f64 = 1.0;
 
 /// The fence: the floor `[x_min, x_max] x [y_min, y_max]` (m) less `margin_m` all round.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -309,6 +347,14 @@ impl Geofence {
             .1
     }
 
+    /// Whether `fish`, its tail stopped now, glides to rest (straight on, [`EscapeTable::
+    /// stopping_m`]) with its nose inside the tank's wall.
+    pub fn glide_fits(&self, fish: &FishNow, table: &EscapeTable) -> bool {
+        let dir = Vec2::new(fish.heading_rad.cos(), fish.heading_rad.sin());
+        let rest = fish.nose_m() + dir * table.stopping_m(fish.speed_m_s);
+        rest.x.is_finite() && self.nearest_wall(rest).1 + self.margin_m > 0.0
+    }
+
     /// The plan with the most room from `fish` (among those circling to `side` only, if
     /// given), and its room.
     fn best_plan(
@@ -351,6 +397,10 @@ impl Geofence {
     /// the most room now (on the held side while a plan there has room): the first turn's bias,
     /// or the circle's; and where even the best plan would meet the tank's wall (not only
     /// the margin), it stops.
+    ///
+    /// `late_s` is how old the pose `fish` was carried on from (0 for a fish known now): the
+    /// look-ahead grows by it, so that a slow or late camera, whose fish may be further on
+    /// than its last pose says, is turned as much earlier.
     pub fn judge(
         &self,
         fish: &FishNow,
@@ -358,12 +408,14 @@ impl Geofence {
         table: &EscapeTable,
         turn_bias_rad: f64,
         held_side: Option<f64>,
+        late_s: f64,
     ) -> FenceAction {
         let (wall, clearance_m) = self.nearest_wall(fish.nose_m());
-        let lag = (-self.look_ahead_s / table.steering_time_constant_s.max(1e-3)).exp();
+        let look_ahead_s = self.look_ahead_s + late_s.clamp(0.0, MAX_LATE_S);
+        let lag = (-look_ahead_s / table.steering_time_constant_s.max(1e-3)).exp();
         let dir = Vec2::new(fish.heading_rad.cos(), fish.heading_rad.sin());
         let later = FishNow {
-            head_m: fish.head_m + dir * (fish.speed_m_s * self.look_ahead_s),
+            head_m: fish.head_m + dir * (fish.speed_m_s * look_ahead_s),
             bias_rad: mode_bias_rad + (fish.bias_rad - mode_bias_rad) * lag,
             ..*fish
         };
@@ -387,10 +439,15 @@ impl Geofence {
         };
         // The margin is the fence's own; the wall is the tank's. A turn that crosses the
         // margin but not the wall is still the best there is (this fish glides metres with
-        // its tail stopped, straight on); only where the turn too would meet the wall is the
-        // tail stopped.
+        // its tail stopped, straight on). Where the turn too would meet the wall, the tail is
+        // stopped, unless the turn would only graze it (its reach past the wall under
+        // [`GRAZE_M`]) while the glide would carry the fish straight into it: then the turn,
+        // the best there is, goes on.
         if room + self.margin_m < 0.0 {
-            return FenceAction::Stop { wall, clearance_m };
+            let grazes = room + self.margin_m + GRAZE_M >= 0.0;
+            if !grazes || self.glide_fits(fish, table) {
+                return FenceAction::Stop { wall, clearance_m };
+            }
         }
         let bias_rad = if plan.first_turn_rad > 0.0 {
             -plan.side * turn_bias_rad
@@ -457,7 +514,18 @@ mod tests {
             })
             .to_vec(),
             steering_time_constant_s: 0.5,
+            // The prototype's: 4.1 m from its cruise, 1.6 m from 0.1 m/s.
+            glide: vec![(0.41, 4.1), (0.1, 1.6), (0.02, 0.0)],
         }
+    }
+
+    /// [`table`] for a fish that brakes hard: its glide is a twentieth as long.
+    fn short_glide_table() -> EscapeTable {
+        let mut t = table();
+        for g in &mut t.glide {
+            g.1 *= 0.05;
+        }
+        t
     }
 
     fn fish(x: f64, y: f64, heading_rad: f64, speed_m_s: f64) -> FishNow {
@@ -492,7 +560,7 @@ mod tests {
         for k in 0..16 {
             let h = k as f64 * std::f64::consts::TAU / 16.0;
             assert_eq!(
-                fence().judge(&fish(2.0, 1.5, h, 0.4), 0.0, &table(), 0.6, None),
+                fence().judge(&fish(2.0, 1.5, h, 0.4), 0.0, &table(), 0.6, None, 0.0),
                 FenceAction::Clear,
                 "heading {h}"
             );
@@ -503,12 +571,12 @@ mod tests {
     fn a_wall_ahead_turns_the_fish_toward_the_room() {
         // Heading at the x-max wall below the floor's middle: the left circle (toward +y) has
         // room, the right one not; above the middle the other way round.
-        let a = fence().judge(&fish(3.1, 1.2, 0.0, 0.4), 0.0, &table(), 0.6, None);
+        let a = fence().judge(&fish(3.1, 1.2, 0.0, 0.4), 0.0, &table(), 0.6, None, 0.0);
         assert!(
             matches!(a, FenceAction::TurnAway { plan, wall: Wall::Right, .. } if plan.side > 0.0),
             "{a:?}"
         );
-        let b = fence().judge(&fish(3.1, 1.8, 0.0, 0.4), 0.0, &table(), 0.6, None);
+        let b = fence().judge(&fish(3.1, 1.8, 0.0, 0.4), 0.0, &table(), 0.6, None, 0.0);
         assert!(
             matches!(b, FenceAction::TurnAway { plan, .. } if plan.side < 0.0),
             "{b:?}"
@@ -521,7 +589,7 @@ mod tests {
         // one is kept.
         let f = fish(3.1, 1.5, 0.0, 0.4);
         for held in [1.0, -1.0] {
-            let a = fence().judge(&f, 0.0, &table(), 0.6, Some(held));
+            let a = fence().judge(&f, 0.0, &table(), 0.6, Some(held), 0.0);
             assert!(
                 matches!(a, FenceAction::TurnAway { plan, .. } if plan.side == held),
                 "{a:?}"
@@ -534,7 +602,7 @@ mod tests {
         // A 3 x 2 m floor, heading along its middle at cruise: neither circle fits across
         // 1.7 m with the factor's room; the plan turns the other way first.
         let narrow = Geofence::of_floor((3.0, 2.0), 0.15);
-        let a = narrow.judge(&fish(1.5, 1.0, 0.0, 0.4), 0.0, &table(), 0.6, None);
+        let a = narrow.judge(&fish(1.5, 1.0, 0.0, 0.4), 0.0, &table(), 0.6, None, 0.0);
         assert!(
             matches!(a, FenceAction::TurnAway { bias_rad, plan, .. }
                 if plan.first_turn_rad > 0.0 && bias_rad == -plan.side * 0.6),
@@ -543,10 +611,17 @@ mod tests {
     }
 
     #[test]
-    fn where_even_the_best_turn_meets_the_wall_the_tail_is_stopped() {
+    fn where_even_the_best_turn_meets_the_wall_the_tail_is_stopped_if_the_glide_ends_short_of_it() {
         // Head on at the x-max wall 0.35 m from its margin: every plan's circle reaches the
-        // wall itself.
-        let a = fence().judge(&fish(3.5, 1.5, 0.0, 0.4), 0.0, &table(), 0.6, None);
+        // wall itself. A fish whose glide stops it short of the wall is stopped.
+        let a = fence().judge(
+            &fish(3.5, 1.5, 0.0, 0.4),
+            0.0,
+            &short_glide_table(),
+            0.6,
+            None,
+            0.0,
+        );
         assert!(
             matches!(
                 a,
@@ -558,8 +633,26 @@ mod tests {
             "{a:?}"
         );
         // A turn that crosses only the margin is still taken.
-        let b = fence().judge(&fish(3.25, 1.5, 0.0, 0.4), 0.0, &table(), 0.6, None);
+        let b = fence().judge(&fish(3.25, 1.5, 0.0, 0.4), 0.0, &table(), 0.6, None, 0.0);
         assert!(matches!(b, FenceAction::TurnAway { .. }), "{b:?}");
+        // This fish glides 4 m: a stop would carry it straight into the wall, and the best
+        // turn only grazes it, so the turn goes on.
+        let c = fence().judge(&fish(3.5, 1.5, 0.0, 0.4), 0.0, &table(), 0.6, None, 0.0);
+        assert!(matches!(c, FenceAction::TurnAway { .. }), "{c:?}");
+        // Slow and far enough, its glide too ends inside.
+        assert!(fence().glide_fits(&fish(2.0, 1.5, 0.0, 0.1), &table()));
+        assert!(!fence().glide_fits(&fish(3.5, 1.5, 0.0, 0.1), &table()));
+    }
+
+    #[test]
+    fn a_late_pose_turns_the_fish_earlier() {
+        // Heading at the x-max wall at 0.4 m/s, a little before the fence would act on a pose
+        // known now: a pose 0.3 s old (a slow camera) has the fence turn it already.
+        let fish = fish(2.94, 1.5, 0.0, 0.4);
+        let now = fence().judge(&fish, 0.0, &table(), 0.6, None, 0.0);
+        let late = fence().judge(&fish, 0.0, &table(), 0.6, None, 0.3);
+        assert_eq!(now, FenceAction::Clear);
+        assert!(matches!(late, FenceAction::TurnAway { .. }), "{late:?}");
     }
 
     #[test]
@@ -568,12 +661,12 @@ mod tests {
         // rest the standing start's tighter turn does.
         let f = fish(3.5, 1.5, 0.0, 0.4);
         assert!(matches!(
-            fence().judge(&f, 0.0, &table(), 0.6, None),
+            fence().judge(&f, 0.0, &short_glide_table(), 0.6, None, 0.0),
             FenceAction::Stop { .. }
         ));
         let rest = fish(3.5, 1.5, 0.0, 0.0);
         assert!(matches!(
-            fence().judge(&rest, 0.0, &table(), 0.6, None),
+            fence().judge(&rest, 0.0, &table(), 0.6, None, 0.0),
             FenceAction::Clear | FenceAction::TurnAway { .. }
         ));
     }

@@ -8,7 +8,7 @@
 
 use super::approach::{Approach, ApproachWatch, GIVE_UP_AFTER_S};
 use super::fence_keeper::{FenceKeeper, FishSeen};
-use super::geofence::{EscapeTable, FenceAction, Geofence};
+use super::geofence::{EscapeTable, FenceAction, Geofence, MAX_LATE_S};
 use super::navigation::{PhaseAveragedHeading, wrap_angle};
 use crate::model::Vec2;
 
@@ -52,6 +52,36 @@ pub struct Fix {
     pub heading_rad: f64,
 }
 
+/// What the fish does once its route has ended (arrived, or given up).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum OnArrival {
+    /// The tail stops and the steering is centred: the fish glides on straight until it is
+    /// still (about 4 m from this fish's cruise), for open water.
+    Stop,
+    /// The fish holds station: the tail beats on and the steering is held at the operator's
+    /// limit, so that it circles where it arrived, the fence turning it off the walls. A tank's
+    /// default: a stopped tail would glide it into a wall, which no steering then avoids.
+    Circle,
+}
+
+impl OnArrival {
+    /// The default: circling where there are walls to keep off, stopping where not.
+    pub fn default_for(fenced: bool) -> Self {
+        if fenced { Self::Circle } else { Self::Stop }
+    }
+
+    /// What the fish does, for the operator.
+    pub fn says(self) -> &'static str {
+        match self {
+            Self::Stop => "the tail stops and the steering is centred",
+            Self::Circle => {
+                "the fish circles here, the tail beating at the operator's steering limit"
+            }
+        }
+    }
+}
+
 /// What the loop is doing.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub enum Mode {
@@ -73,10 +103,10 @@ pub enum Mode {
     },
     /// The geofence stopped the tail (E-STOP).
     Fenced,
-    /// The route's last waypoint was reached: the tail stops, the steering is centred, and the
-    /// fence still keeps the gliding fish off the walls, until the operator takes over.
+    /// The route's last waypoint was reached: the fish stops or circles ([`OnArrival`]), the
+    /// fence still on, until the operator takes over.
     Arrived,
-    /// A waypoint was not reached in [`GIVE_UP_AFTER_S`]: the fish stops as on arrival.
+    /// A waypoint was not reached in [`GIVE_UP_AFTER_S`]: the fish does as on arrival.
     GaveUp { waypoint: [f64; 2] },
 }
 
@@ -101,7 +131,8 @@ impl Mode {
         }
     }
 
-    /// Whether the route has ended, reached or given up: the tail stopped, the fence on.
+    /// Whether the route has ended, reached or given up: the fish stopped or circling, the
+    /// fence on.
     pub fn route_ended(&self) -> bool {
         matches!(self, Mode::Arrived | Mode::GaveUp { .. })
     }
@@ -189,10 +220,13 @@ pub struct Guidance {
     keeper: FenceKeeper,
     /// The approach to the route's next waypoint (from the first tick that steers to it).
     approach: Option<ApproachWatch>,
+    /// What the fish does once its route has ended.
+    pub on_arrival: OnArrival,
 }
 
 impl Guidance {
     pub fn new(gains: GuidanceGains, fence: Option<Geofence>, nose_ahead_m: f64) -> Self {
+        let on_arrival = OnArrival::default_for(fence.is_some());
         Self {
             gains,
             fence,
@@ -206,6 +240,7 @@ impl Guidance {
             engaged_at_s: None,
             keeper: FenceKeeper::default(),
             approach: None,
+            on_arrival,
         }
     }
 
@@ -227,15 +262,19 @@ impl Guidance {
     /// [`LOST_AFTER_FRAMES`] of the camera's median frame interval where that is longer (up
     /// to [`LOST_AFTER_MAX_S`]), so that a slow camera's fish in view is steered, not lost.
     pub fn lost_after_s(&self) -> f64 {
-        let mut intervals: Vec<f64> = self.fix_intervals_s.iter().copied().collect();
-        if intervals.len() < 3 {
-            return self.gains.lost_after_s;
-        }
-        intervals.sort_by(f64::total_cmp);
-        let median = intervals[intervals.len() / 2];
         self.gains
             .lost_after_s
-            .max((LOST_AFTER_FRAMES * median).min(LOST_AFTER_MAX_S))
+            .max((LOST_AFTER_FRAMES * self.frame_interval_s()).min(LOST_AFTER_MAX_S))
+    }
+
+    /// The camera's median interval between poses (s; 0 before a few have come).
+    pub fn frame_interval_s(&self) -> f64 {
+        let mut intervals: Vec<f64> = self.fix_intervals_s.iter().copied().collect();
+        if intervals.len() < 3 {
+            return 0.0;
+        }
+        intervals.sort_by(f64::total_cmp);
+        intervals[intervals.len() / 2]
     }
 
     /// Holds `heading_rad`, or the measured heading now where `None` (refused, and `false`,
@@ -301,6 +340,18 @@ impl Guidance {
         match (self.recent.front(), self.recent.back()) {
             (Some(a), Some(b)) if b.time_s > a.time_s + 1e-6 => {
                 (b.head_m - a.head_m).norm() / (b.time_s - a.time_s)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The turn rate over the last beat of fixes (rad/s, positive to the left): the heading's
+    /// change from the first to the last, a beat apart, so that the head's swing about its
+    /// course cancels.
+    pub fn turn_rate_rad_s(&self) -> f64 {
+        match (self.recent.front(), self.recent.back()) {
+            (Some(a), Some(b)) if b.time_s > a.time_s + 1e-6 => {
+                wrap_angle(b.heading_rad - a.heading_rad) / (b.time_s - a.time_s)
             }
             _ => 0.0,
         }
@@ -430,9 +481,10 @@ impl Guidance {
                         out.events.push(LoopEvent::new(
                             LoopEventKind::Route,
                             format!(
-                                "arrived: the tail stops and the steering is centred{}",
+                                "arrived: {}{}",
+                                self.on_arrival.says(),
                                 if self.fence.is_some() {
-                                    "; the fence keeps the gliding fish off the walls"
+                                    "; the fence keeps the fish off the walls"
                                 } else {
                                     ""
                                 }
@@ -442,11 +494,12 @@ impl Guidance {
                     } else if approach == Approach::GiveUp {
                         out.events.push(LoopEvent::new(LoopEventKind::GaveUp, format!(
                         "gave up: waypoint {} ({:.2}, {:.2}) m not reached in {GIVE_UP_AFTER_S:.0} \
-                         s ({:.2} m from the head); the tail stops and the steering is centred",
+                         s ({:.2} m from the head); {}",
                         *next + 1,
                         target[0],
                         target[1],
-                        distance
+                        distance,
+                        self.on_arrival.says()
                     )));
                         self.mode = Mode::GaveUp { waypoint: target };
                         None
@@ -458,11 +511,16 @@ impl Guidance {
                 }
                 _ => None,
             };
-        // Arrived or given up: the fish stops where it is, not circling on the last steering
-        // it had.
+        // Arrived or given up: the fish stops where it is, or circles there at the operator's
+        // limit, never on the last steering the route had.
         if self.mode.route_ended() {
-            out.amplitude_scale = 0.0;
-            out.bias_command_rad = Some(0.0);
+            match self.on_arrival {
+                OnArrival::Stop => {
+                    out.amplitude_scale = 0.0;
+                    out.bias_command_rad = Some(0.0);
+                }
+                OnArrival::Circle => out.bias_command_rad = Some(self.gains.max_bias_rad),
+            }
         }
         if let Some(set) = set {
             let error = wrap_angle(set - heading);
@@ -481,15 +539,19 @@ impl Guidance {
             && (self.mode.automatic() || self.mode.route_ended())
         {
             // The fish now: the last pose's own heading (the beat's average lags a turn by half
-            // a beat), carried on by the speed over the pose's age.
-            let dir = Vec2::new(last.heading_rad.cos(), last.heading_rad.sin());
+            // a beat), carried on over the pose's age (its own time, not the tick's) by the
+            // turn rate and the speed of the last beat, along the arc.
             let speed = self.speed_m_s();
-            let age_s = (time_s - last.time_s).max(0.0);
+            let age_s = (time_s - last.time_s).clamp(0.0, MAX_LATE_S);
+            let turned_rad = self.turn_rate_rad_s() * age_s;
+            let mid = last.heading_rad + 0.5 * turned_rad;
             let fish = FishSeen {
-                head_m: last.head_m + dir * (speed * age_s),
-                heading_rad: last.heading_rad,
+                head_m: last.head_m + Vec2::new(mid.cos(), mid.sin()) * (speed * age_s),
+                heading_rad: last.heading_rad + turned_rad,
                 speed_m_s: speed,
                 nose_ahead_m: self.nose_ahead_m,
+                // Carried on from a pose this old, and so until the next comes, a frame on.
+                late_s: age_s + self.frame_interval_s(),
             };
             let mode_bias = out.bias_command_rad.unwrap_or(bias_in_effect_rad);
             let (verdict, events) =
@@ -505,6 +567,12 @@ impl Guidance {
                 FenceAction::TurnAway { bias_rad, .. } => {
                     out.bias_command_rad = Some(bias_rad);
                     out.fence = Some(verdict);
+                    // Arrived or given up, the tail was stopped; a gliding fish cannot turn
+                    // (this one glides 4 m from its cruise), so the fence beats the tail again
+                    // for its turn and lets it stop once clear.
+                    if self.mode.route_ended() {
+                        out.amplitude_scale = 1.0;
+                    }
                 }
                 FenceAction::Stop { .. } => {
                     self.mode = Mode::Fenced;
@@ -534,6 +602,7 @@ mod tests {
         let escapes = EscapeTable {
             rows: vec![],
             steering_time_constant_s: 0.5,
+            glide: Vec::new(),
         };
         let fix = |t: f64| Fix {
             time_s: t,

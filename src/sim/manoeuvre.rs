@@ -12,8 +12,7 @@ use crate::model::{
 };
 use crate::sim::simulation::Simulation;
 
-/// The glide ends below this speed (m/s): a fish drifting slower is stopped for the fence.
-pub const GLIDE_STOPPED_M_S: f64 = 0.02;
+use crate::control::geofence::GLIDE_STOPPED_M_S;
 /// The biases the escapes are swum from, as shares of the fence's bias (positive toward the
 /// escape's side).
 const ESCAPE_START_BIASES: [f64; 5] = [-1.0, -0.5, 0.0, 0.5, 1.0];
@@ -27,13 +26,11 @@ const GLIDE_MAX_S: f64 = 40.0;
 /// The glide's distance against the speed it starts from, and the tightest turn.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ManoeuvreTable {
-    /// `(speed (m/s), distance to a stop (m))`, speed falling.
-    glide: Vec<(f64, f64)>,
     /// The steady speed the gait swims at (m/s).
     pub cruise_m_s: f64,
     /// The steady turn's radius at the largest bias (m).
     pub turn_radius_m: f64,
-    /// The escape turns at the fence's bias, for the geofence.
+    /// The escape turns at the fence's bias and the glide, for the geofence.
     pub escapes: EscapeTable,
 }
 
@@ -134,36 +131,19 @@ impl ManoeuvreTable {
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
-            glide,
             cruise_m_s: cruise,
             turn_radius_m,
             escapes: EscapeTable {
                 rows,
                 steering_time_constant_s: fish.steering.time_constant_s,
+                glide,
             },
         })
     }
 
-    /// The glide's distance from `speed_m_s` (m): read off the swum glide, and beyond its
-    /// start (a fish faster than the gait's cruise) grown in proportion to the speed.
+    /// The glide's distance from `speed_m_s` (m): see [`EscapeTable::stopping_m`].
     pub fn stopping_m(&self, speed_m_s: f64) -> f64 {
-        let Some(&(top, top_d)) = self.glide.first() else {
-            return 0.0;
-        };
-        if speed_m_s <= GLIDE_STOPPED_M_S {
-            return 0.0;
-        }
-        if speed_m_s >= top {
-            return top_d * speed_m_s / top.max(1e-9);
-        }
-        // The glide's speeds fall: find the pair about the speed.
-        let i = self.glide.partition_point(|(s, _)| *s > speed_m_s);
-        let (s0, d0) = self.glide[i.saturating_sub(1)];
-        let (s1, d1) = self.glide[i.min(self.glide.len() - 1)];
-        if (s0 - s1).abs() < 1e-12 {
-            return d0;
-        }
-        d1 + (d0 - d1) * (speed_m_s - s1) / (s0 - s1)
+        self.escapes.stopping_m(speed_m_s)
     }
 }
 

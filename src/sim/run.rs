@@ -344,6 +344,7 @@ impl HeadlessFence {
             heading_rad: state.heading_rad,
             speed_m_s: previous.map_or(0.0, |p| p.head_velocity_m_s.norm()),
             nose_ahead_m: 0.5 * fish.links[0].length_m,
+            late_s: 0.0,
         }
     }
 

@@ -32,7 +32,8 @@ pub struct LiveGuidance {
     /// The newest pose not yet handed to the guidance.
     pending: Option<Fix>,
     /// The operator's amplitude when the loop found the measurement lost (BL): given back
-    /// when the loop resumes.
+    /// when the loop resumes. Also the amplitude the route ended at, which the fence's turns
+    /// swim at once the tail has stopped.
     amplitude_before_loss_bl: Option<f64>,
     /// The steering last sent (deg), so that a steady command is not sent every tick.
     last_sent_deg: Option<f64>,
@@ -79,6 +80,7 @@ impl LiveGuidance {
                 EscapeTable {
                     rows: Vec::new(),
                     steering_time_constant_s: fish.steering.time_constant_s,
+                    glide: Vec::new(),
                 },
                 None,
             ),
@@ -196,6 +198,11 @@ impl LiveGuidance {
         if !route_m.is_empty() {
             self.route = route_m.to_vec();
         }
+    }
+
+    /// What the fish does once the route ends (`--on-arrival`).
+    pub fn set_on_arrival(&mut self, on_arrival: crate::control::guidance::OnArrival) {
+        self.guidance.on_arrival = on_arrival;
     }
 
     /// A profile's word on who steers, acted on once per cue: the loop holds, swims the
@@ -369,13 +376,19 @@ impl LiveGuidance {
                     });
                 }
             }
-            // Arrived or given up: the tail stops (ramped, as every amplitude change is).
-            m if m.route_ended() && snapshot.target.tail_amplitude_bl > 0.0 => {
-                self.amplitude_before_loss_bl = None;
-                out.commands.push(OperatorCommand::Guide {
-                    param: Param::Amplitude,
-                    value: 0.0,
-                });
+            // Arrived or given up: the tail stops (ramped, as every amplitude change is),
+            // and beats again while the fence turns the gliding fish off a wall.
+            m if m.route_ended() => {
+                let base = *self
+                    .amplitude_before_loss_bl
+                    .get_or_insert(snapshot.target.tail_amplitude_bl);
+                let want = base * g.amplitude_scale;
+                if (snapshot.target.tail_amplitude_bl - want).abs() > 1e-4 {
+                    out.commands.push(OperatorCommand::Guide {
+                        param: Param::Amplitude,
+                        value: want,
+                    });
+                }
             }
             Mode::HeadingHold { .. } | Mode::Route { .. } => {
                 if let Some(base) = self.amplitude_before_loss_bl.take() {
