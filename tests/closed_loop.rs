@@ -29,6 +29,39 @@ fn spec(task: Task, duration_s: f64) -> ClosedLoopSpec {
     }
 }
 
+/// The fence's escape table for `base`'s fish and gait.
+fn escapes_of(base: &ClosedLoopSpec) -> robofish::control::geofence::EscapeTable {
+    ManoeuvreTable::swim(
+        &base.fish,
+        &base.settings,
+        base.hydro,
+        base.servo,
+        base.fish.steering.fence_bias_rad,
+    )
+    .unwrap()
+    .escapes
+}
+
+/// A run's events and every `every`th sample of its path, for looking into one run.
+fn print_run(o: &LoopOutcome, every: usize) {
+    for e in &o.events {
+        println!("  {:.2} s: {}", e.0, e.1);
+    }
+    for x in o.samples.iter().step_by(every) {
+        println!(
+            "  {:.2} nose ({:.3}, {:.3}) hdg {:.0} bias {:.0} amp {:.2} v {:.3} {}",
+            x.time_s,
+            x.nose_m.x,
+            x.nose_m.y,
+            x.heading_rad.to_degrees(),
+            x.bias_command_rad.to_degrees(),
+            x.amplitude_scale,
+            x.speed_m_s,
+            x.mode
+        );
+    }
+}
+
 fn body_length_m() -> f64 {
     Fish::prototype().body_length_m()
 }
@@ -163,15 +196,7 @@ fn from_a_hundred_random_starts_the_fish_never_crosses_the_fence_margin() {
     let (w, l, margin) = (3.0, 2.0, 0.15);
     let fence = Geofence::of_floor((w, l), margin);
     let base = spec(Task::HoldHeading(None), 40.0);
-    let table = ManoeuvreTable::swim(
-        &base.fish,
-        &base.settings,
-        base.hydro,
-        base.servo,
-        base.fish.steering.fence_bias_rad,
-    )
-    .unwrap()
-    .escapes;
+    let table = escapes_of(&base);
     // FENCE_SEED draws another hundred.
     let seed = std::env::var("FENCE_SEED")
         .ok()
@@ -222,21 +247,7 @@ fn from_a_hundred_random_starts_the_fish_never_crosses_the_fence_margin() {
                 head.y,
                 heading.to_degrees()
             );
-            for e in &o.events {
-                println!("  {:.2} s: {}", e.0, e.1);
-            }
-            for x in o.samples.iter().step_by(10) {
-                println!(
-                    "  {:.2} nose ({:.3}, {:.3}) hdg {:.0} bias {:.0} v {:.3} {}",
-                    x.time_s,
-                    x.nose_m.x,
-                    x.nose_m.y,
-                    x.heading_rad.to_degrees(),
-                    x.bias_command_rad.to_degrees(),
-                    x.speed_m_s,
-                    x.mode
-                );
-            }
+            print_run(&o, 10);
         }
         stops += usize::from(o.fence_stop_s.is_some());
         for x in &o.samples {
@@ -524,15 +535,7 @@ fn through_a_slow_camera_the_nose_never_meets_the_wall_from_a_hundred_random_goa
 fn never_meets_the_wall(fps: f64) {
     let fence = Geofence::of_floor((4.0, 3.0), 0.15);
     let base = spec(Task::HoldHeading(None), 63.0);
-    let table = ManoeuvreTable::swim(
-        &base.fish,
-        &base.settings,
-        base.hydro,
-        base.servo,
-        base.fish.steering.fence_bias_rad,
-    )
-    .unwrap()
-    .escapes;
+    let table = escapes_of(&base);
     let mut failures = Vec::new();
     {
         let mut rng = rand::rngs::StdRng::seed_from_u64(fps as u64);
@@ -557,22 +560,7 @@ fn never_meets_the_wall(fps: f64) {
             );
             // TANK_RUN=FPS,K prints that run's events and path.
             if std::env::var("TANK_RUN").ok() == Some(format!("{fps},{k}")) {
-                for e in &o.events {
-                    println!("  {:.2} s: {}", e.0, e.1);
-                }
-                for x in o.samples.iter().step_by(5) {
-                    println!(
-                        "  {:.2} nose ({:.3}, {:.3}) hdg {:.0} bias {:.0} amp {:.2} v {:.3} {}",
-                        x.time_s,
-                        x.nose_m.x,
-                        x.nose_m.y,
-                        x.heading_rad.to_degrees(),
-                        x.bias_command_rad.to_degrees(),
-                        x.amplitude_scale,
-                        x.speed_m_s,
-                        x.mode
-                    );
-                }
+                print_run(&o, 5);
             }
             let first_fence_word = o
                 .events

@@ -78,22 +78,29 @@ fn independent_run(
         .and_then(|v| v.parse().ok())
         .unwrap_or(1e-3);
     let true_offset_s = independent_fish::film(&swum, &csv, lead_frames, noise_m, seed);
-    let o = common::robofish_in(
-        dir,
-        &[
-            "track",
-            "import",
-            csv.to_str().unwrap(),
-            "--to",
-            rrd.to_str().unwrap(),
-        ],
-    );
+    // IDENTIFY_TRUE_OFFSET=1 imports with the true offset given, for looking into a fit.
+    let true_clock = std::env::var_os("IDENTIFY_TRUE_OFFSET").is_some();
+    let given = format!("--offset={true_offset_s}");
+    let mut args = vec![
+        "track",
+        "import",
+        csv.to_str().unwrap(),
+        "--to",
+        rrd.to_str().unwrap(),
+    ];
+    if true_clock {
+        args.push(given.as_str());
+    }
+    let o = common::robofish_in(dir, &args);
     assert!(o.status.success(), "{}", common::output_text(&o));
-    let (found_s, _, drift_ppm, _) = reported_offset(&String::from_utf8_lossy(&o.stdout));
-    let drift = 1e-6 * drift_ppm;
     let measured = rrd.with_file_name(format!("{name}.measured.rrd"));
     let mut run = RunData::read(&measured).unwrap_or_else(|e| panic!("{e}"));
     run.name = name.to_string();
+    if true_clock {
+        return (run, 0.0);
+    }
+    let (found_s, _, drift_ppm, _) = reported_offset(&String::from_utf8_lossy(&o.stdout));
+    let drift = 1e-6 * drift_ppm;
     // Where the found clock puts the frames against where the fish was, over the run.
     let video_s = |run_s: f64| run_s - true_offset_s;
     let mean_video_s =
@@ -256,8 +263,9 @@ fn hidden_fish_unlike_the_file_are_recovered_within_their_intervals() {
 fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
     // IDENTIFY_SEEDS=N for another number than twenty, IDENTIFY_SEED_LIST=3,6 for just those
     // (and IDENTIFY_PROGRESS=1 prints each fit's iterations and each coefficient's error in
-    // standard deviations, IDENTIFY_FROM_TRUTH=1 starts each fit at its hidden fish): for
-    // looking into one fit.
+    // standard deviations, IDENTIFY_FROM_TRUTH=1 starts each fit at its hidden fish,
+    // IDENTIFY_NOISE_M=0 films without noise, IDENTIFY_TRUE_OFFSET=1 imports with the true
+    // offset given): for looking into one fit.
     let seeds: u64 = std::env::var("IDENTIFY_SEEDS")
         .ok()
         .and_then(|v| v.parse().ok())

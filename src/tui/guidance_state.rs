@@ -363,22 +363,11 @@ impl LiveGuidance {
             }
         }
         // Lost: the amplitude ramps down from the operator's; it is given back on resuming.
+        // Arrived or given up: the tail stops (ramped, as every amplitude change is) or beats
+        // on as the arrival says, and beats again while the fence turns a stopped fish off a
+        // wall.
         match self.mode() {
-            Mode::Lost { .. } => {
-                let base = *self
-                    .amplitude_before_loss_bl
-                    .get_or_insert(snapshot.target.tail_amplitude_bl);
-                let want = base * g.amplitude_scale;
-                if (snapshot.target.tail_amplitude_bl - want).abs() > 1e-4 {
-                    out.commands.push(OperatorCommand::Guide {
-                        param: Param::Amplitude,
-                        value: want,
-                    });
-                }
-            }
-            // Arrived or given up: the tail stops (ramped, as every amplitude change is),
-            // and beats again while the fence turns the gliding fish off a wall.
-            m if m.route_ended() => {
+            m if matches!(m, Mode::Lost { .. }) || m.route_ended() => {
                 let base = *self
                     .amplitude_before_loss_bl
                     .get_or_insert(snapshot.target.tail_amplitude_bl);
