@@ -29,6 +29,25 @@ fn spec(task: Task, duration_s: f64) -> ClosedLoopSpec {
     }
 }
 
+/// Whether the fence finds a way out for `base`'s fish at rest at `head`, heading `heading`.
+fn way_out_at_rest(
+    fence: &Geofence,
+    base: &ClosedLoopSpec,
+    table: &robofish::control::geofence::EscapeTable,
+    head: Vec2,
+    heading: f64,
+) -> bool {
+    let at_rest = FishNow {
+        head_m: head,
+        heading_rad: heading,
+        speed_m_s: 0.0,
+        bias_rad: 0.0,
+        turning_rad: 0.0,
+        nose_ahead_m: 0.5 * base.fish.links[0].length_m,
+    };
+    fence.way_out_m(&at_rest, table, base.fish.steering.fence_bias_rad) >= 0.0
+}
+
 /// The fence's escape table for `base`'s fish and gait.
 fn escapes_of(base: &ClosedLoopSpec) -> robofish::control::geofence::EscapeTable {
     ManoeuvreTable::swim(
@@ -208,7 +227,6 @@ fn from_a_hundred_random_starts_the_fish_never_crosses_the_fence_margin() {
     let mut redrawn = 0;
     let mut closest = f64::INFINITY;
     let bl = body_length_m();
-    let nose_ahead_m = 0.5 * base.fish.links[0].length_m;
     for k in 0..100 {
         let (head, heading) = loop {
             let head = Vec2::new(
@@ -216,15 +234,7 @@ fn from_a_hundred_random_starts_the_fish_never_crosses_the_fence_margin() {
                 rng.random_range(margin + 0.5 * bl..l - margin - 0.5 * bl),
             );
             let heading = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-            let at_rest = FishNow {
-                head_m: head,
-                heading_rad: heading,
-                speed_m_s: 0.0,
-                bias_rad: 0.0,
-                turning_rad: 0.0,
-                nose_ahead_m,
-            };
-            if fence.way_out_m(&at_rest, &table, base.fish.steering.fence_bias_rad) >= 0.0 {
+            if way_out_at_rest(&fence, &base, &table, head, heading) {
                 break (head, heading);
             }
             redrawn += 1;
@@ -494,7 +504,6 @@ fn tank_start_and_goal(
 ) -> (Vec2, f64, [f64; 2]) {
     let [x0, x1, y0, y1] = fence.inner_m();
     let bl = body_length_m();
-    let nose_ahead_m = 0.5 * base.fish.links[0].length_m;
     loop {
         let head = Vec2::new(
             rng.random_range(x0 + 0.5 * bl..x1 - 0.5 * bl),
@@ -502,15 +511,7 @@ fn tank_start_and_goal(
         );
         let heading = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
         let goal = [rng.random_range(x0..x1), rng.random_range(y0..y1)];
-        let at_rest = FishNow {
-            head_m: head,
-            heading_rad: heading,
-            speed_m_s: 0.0,
-            bias_rad: 0.0,
-            turning_rad: 0.0,
-            nose_ahead_m,
-        };
-        if fence.way_out_m(&at_rest, table, base.fish.steering.fence_bias_rad) >= 0.0 {
+        if way_out_at_rest(fence, base, table, head, heading) {
             return (head, heading, goal);
         }
     }
