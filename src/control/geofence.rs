@@ -350,9 +350,10 @@ impl Geofence {
     /// Whether `fish`, its tail stopped now, glides to rest (straight on, [`EscapeTable::
     /// stopping_m`]) with its nose inside the tank's wall.
     pub fn glide_fits(&self, fish: &FishNow, table: &EscapeTable) -> bool {
+        let glide_m = table.stopping_m(fish.speed_m_s);
         let dir = Vec2::new(fish.heading_rad.cos(), fish.heading_rad.sin());
-        let rest = fish.nose_m() + dir * table.stopping_m(fish.speed_m_s);
-        rest.x.is_finite() && self.nearest_wall(rest).1 + self.margin_m > 0.0
+        glide_m.is_finite()
+            && self.nearest_wall(fish.nose_m() + dir * glide_m).1 + self.margin_m > 0.0
     }
 
     /// The plan with the most room from `fish` (among those circling to `side` only, if

@@ -335,26 +335,26 @@ impl Guidance {
         time_s - latest <= self.lost_after_s()
     }
 
+    /// The first and last fixes of the last beat, and the time between them (s), if they are
+    /// apart.
+    fn last_beat(&self) -> Option<(&Fix, &Fix, f64)> {
+        let (a, b) = (self.recent.front()?, self.recent.back()?);
+        (b.time_s > a.time_s + 1e-6).then_some((a, b, b.time_s - a.time_s))
+    }
+
     /// The speed over the last beat of fixes (m/s).
     pub fn speed_m_s(&self) -> f64 {
-        match (self.recent.front(), self.recent.back()) {
-            (Some(a), Some(b)) if b.time_s > a.time_s + 1e-6 => {
-                (b.head_m - a.head_m).norm() / (b.time_s - a.time_s)
-            }
-            _ => 0.0,
-        }
+        self.last_beat()
+            .map_or(0.0, |(a, b, dt)| (b.head_m - a.head_m).norm() / dt)
     }
 
     /// The turn rate over the last beat of fixes (rad/s, positive to the left): the heading's
     /// change from the first to the last, a beat apart, so that the head's swing about its
     /// course cancels.
     pub fn turn_rate_rad_s(&self) -> f64 {
-        match (self.recent.front(), self.recent.back()) {
-            (Some(a), Some(b)) if b.time_s > a.time_s + 1e-6 => {
-                wrap_angle(b.heading_rad - a.heading_rad) / (b.time_s - a.time_s)
-            }
-            _ => 0.0,
-        }
+        self.last_beat().map_or(0.0, |(a, b, dt)| {
+            wrap_angle(b.heading_rad - a.heading_rad) / dt
+        })
     }
 
     /// One tick at `time_s` and gait phase `phase_rad`, with `fix` the pose measured since

@@ -484,13 +484,12 @@ pub fn fit(
     let p = x.len();
     let dof = n.saturating_sub(p + projection.dimensions()).max(1);
     let variance = r.norm_squared() / dof as f64;
-    let information = jacobian.transpose() * &jacobian;
-    let covariance = information
-        .clone()
+    // `(J'J)^-1`, the white covariance's and the sandwich's bread alike.
+    let unscaled = (jacobian.transpose() * &jacobian)
         .pseudo_inverse(1e-12)
-        .unwrap_or_else(|_| DMatrix::from_element(p, p, f64::INFINITY))
-        * variance;
-    let covariance_by_window = by_window(windows, &jacobian, &r, &information);
+        .unwrap_or_else(|_| DMatrix::from_element(p, p, f64::INFINITY));
+    let covariance = &unscaled * variance;
+    let covariance_by_window = by_window(windows, &jacobian, &r, &unscaled);
     let left_out = left_out_steps(runs, windows, &jacobian, &r, &x, &bounds);
     Ok(Fit {
         fitted: fitted.to_vec(),
@@ -525,13 +524,13 @@ fn window_rows(windows: &[Window]) -> Vec<usize> {
 
 /// The cluster-robust ("sandwich") covariance with each window a cluster:
 /// `I^-1 (sum_w g_w g_w') I^-1 G / (G - 1)`, `g_w = J_w' r_w` the window's gradient and
-/// `I = J'J`. It needs no assumption on how a window's residuals are correlated, only that
-/// windows are drawn independently.
+/// `I = J'J`, whose inverse `bread` is. It needs no assumption on how a window's residuals are
+/// correlated, only that windows are drawn independently.
 fn by_window(
     windows: &[Window],
     jacobian: &DMatrix<f64>,
     r: &DVector<f64>,
-    information: &DMatrix<f64>,
+    bread: &DMatrix<f64>,
 ) -> DMatrix<f64> {
     let p = jacobian.ncols();
     let offsets = window_rows(windows);
@@ -545,10 +544,7 @@ fn by_window(
         let gradient = jacobian.rows(lo, hi - lo).transpose() * r.rows(lo, hi - lo);
         meat += &gradient * gradient.transpose();
     }
-    let Ok(bread) = information.clone().pseudo_inverse(1e-12) else {
-        return DMatrix::from_element(p, p, f64::INFINITY);
-    };
-    &bread * meat * &bread * (g as f64 / (g as f64 - 1.0))
+    bread * meat * bread * (g as f64 / (g as f64 - 1.0))
 }
 
 /// The groups a leave-one-out spread leaves out: each run, or from fewer than three runs,
