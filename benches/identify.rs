@@ -60,10 +60,7 @@ fn main() {
         .collect();
     let measured_s: f64 = runs.iter().map(|r| r.measured_span_s()).sum();
     let windows = shooting::windows(&runs, 2.0);
-    let nominal = Candidate {
-        fish: file_fish,
-        camera_delay_s: 0.0,
-    };
+    let nominal = Candidate::of(file_fish);
     let fitted = Coefficient::ALL.to_vec();
     let mut times = Vec::new();
     let mut last = None;
@@ -102,9 +99,13 @@ fn main() {
         f.iterations,
         times[1] / (measured_s / 60.0)
     );
+    let truth = Candidate {
+        camera_delay_s: camera.delay_s,
+        ..Candidate::of(fish.clone())
+    };
     for c in &fitted {
-        let want = c.get(&fish, camera.delay_s);
-        let got = c.get(&f.best.fish, f.best.camera_delay_s);
+        let want = c.get(&truth);
+        let got = c.get(&f.best);
         println!(
             "  {:<13} true {want:.4}  fitted {got:.4}  ({:+.1} %)",
             c.name(),

@@ -54,29 +54,12 @@ fn draw_time(c: &mut Criterion) {
     });
 }
 
+#[path = "../tests/common/cpu_load.rs"]
+mod cpu_load;
+
 /// Two busy processes, one a core, until dropped.
-struct Load(std::process::Child);
-
-impl Load {
-    fn start() -> Self {
-        use std::os::unix::process::CommandExt;
-        Load(
-            std::process::Command::new("sh")
-                .args(["-c", "yes > /dev/null & yes > /dev/null & wait"])
-                .process_group(0)
-                .spawn()
-                .expect("sh"),
-        )
-    }
-}
-
-impl Drop for Load {
-    fn drop(&mut self) {
-        // The whole group: the shell and both of its `yes`.
-        // SAFETY: a signal to the process group this struct started.
-        unsafe { libc::kill(-(self.0.id() as i32), libc::SIGTERM) };
-        let _ = self.0.wait();
-    }
+fn load() -> cpu_load::CpuLoad {
+    cpu_load::CpuLoad::start(2)
 }
 
 /// A session of the real loop at 50 Hz with recording on, the interface drawing at 30 fps and a
@@ -105,7 +88,7 @@ fn live_loop_figures(at_tank: bool, loaded: bool, camera: bool, seconds: u64) {
     } else {
         Box::new(sim_backend)
     };
-    let _load = loaded.then(Load::start);
+    let _load = loaded.then(load);
     let rrd = std::env::temp_dir().join(format!("robofish-bench-{}.rrd", std::process::id()));
     let recorder = Recorder::start(
         &RecordingTarget::file(rrd.clone()),
@@ -232,8 +215,10 @@ fn live_loop_figures(at_tank: bool, loaded: bool, camera: bool, seconds: u64) {
 
 /// Engaging the closed loop in a walled tank (`G` after each of 20 gaits): the time the
 /// interface's thread spends on the key, against swimming the gait's fence escapes on the spot
-/// (as engaging did before they were swum in the background), in the same run.
-fn engage_time() {
+/// (as engaging did before they were swum in the background), in the same run; on an idle
+/// machine and with both cores loaded.
+fn engage_time(loaded: bool) {
+    let _load = loaded.then(load);
     use robofish::control::geofence::Geofence;
     use robofish::live::escape_planner::swim_escapes;
     use robofish::tui::guidance_state::LiveGuidance;
@@ -279,8 +264,10 @@ fn engage_time() {
     };
     let ((e50, emax), (s50, smax)) = (median(engage_s), median(swim_s));
     println!(
-        "engaging the loop in a walled tank, 20 gaits: the key takes {:.3} ms median, {:.3} ms \
-         at most; swimming the gait's escapes on the spot took {:.1} ms median, {:.1} ms at most",
+        "engaging the loop in a walled tank, 20 gaits, {}: the key takes {:.3} ms median, {:.3} \
+         ms at most; swimming the gait's escapes on the spot took {:.1} ms median, {:.1} ms at \
+         most",
+        if loaded { "both cores loaded" } else { "idle" },
         e50 * 1e3,
         emax * 1e3,
         s50 * 1e3,
@@ -290,7 +277,8 @@ fn engage_time() {
 
 fn bench(c: &mut Criterion) {
     draw_time(c);
-    engage_time();
+    engage_time(false);
+    engage_time(true);
     let seconds = std::env::var("ROBOFISH_BENCH_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())

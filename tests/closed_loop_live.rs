@@ -456,3 +456,108 @@ fn at_the_tank_on_the_emulator_the_loop_holds_swims_to_the_goal_and_e_stops() {
 fn at_the_tank_on_the_firmware_in_simavr_the_loop_holds_swims_to_the_goal_and_e_stops() {
     tank("loop-tank-firmware", Some(&common::boards::firmware_elf()));
 }
+
+/// Engaging the loop beside other work: in a walled 4 x 3 m tank on the simulator, with both
+/// cores kept busy by other processes (as a second build would), H and G are pressed twenty
+/// times in turn, each engagement given back by a steering key after a second of the session's
+/// clock. The fence's escapes are swum off the interface's thread, so no engagement leaves the
+/// camera without frames: the loop never calls the fish lost while its poses keep coming.
+#[test]
+fn engaging_the_loop_twenty_times_on_a_busy_machine_never_loses_the_fish() {
+    let _one = one_at_a_time();
+    let dir = temp_dir("loop-live-engage");
+    let walled = common::camera_rig::tank_text(true)
+        .replace("length_m = 1.54", "length_m = 4.0")
+        .replace("width_m = 0.86", "width_m = 3.0");
+    let tank = dir.join("tank.toml");
+    std::fs::write(&tank, walled).unwrap();
+    let rrd = dir.join("engage.rrd");
+    let _load = common::cpu_load::CpuLoad::start(2);
+    let tmux = Tmux::start_sized(
+        "loop-engage",
+        &format!(
+            "{BIN} sim --camera synthetic --tank {} --goal 2.0,1.5 --camera-video-mbps 0 \
+             --record {}",
+            tank.display(),
+            rrd.display()
+        ),
+        160,
+        45,
+    );
+    tmux.wait_for("geofence 0.15 m inside the 4.00 x 3.00 m floor");
+    tmux.arm();
+    tmux.wait_until("the measured fish", LIMIT, |s| {
+        s.contains("MEASURED (green)") && s.contains("measured   0.")
+    });
+    // The rate first, on this busy machine.
+    let mut best_fps = 0.0f64;
+    tmux.wait_until(
+        &format!("the camera at {WALLED_MIN_FPS} fps or more beside the load"),
+        LIMIT,
+        |s| {
+            let fps = status_number(s, "cam ", " fps").unwrap_or(0.0);
+            best_fps = best_fps.max(fps);
+            fps >= WALLED_MIN_FPS
+        },
+    );
+    println!("the busy machine's dry-run camera reached {best_fps} frames a second");
+    for k in 0..20 {
+        let (key, mode) = if k % 2 == 0 {
+            ("H", "LOOP HOLD")
+        } else {
+            ("G", "LOOP ")
+        };
+        tmux.keys(&[key]);
+        let s = tmux.wait_until(&format!("engagement {} ({key})", k + 1), LIMIT, |s| {
+            status(s).contains(mode)
+        });
+        let from_s = status_number(&s, "| t ", " s").expect("the session's clock");
+        tmux.wait_until("a second of the loop", LIMIT, |s| {
+            status_number(s, "| t ", " s").is_some_and(|t| t >= from_s + 1.0)
+        });
+        tmux.keys(&["Left"]);
+        tmux.wait_until("the operator taking over", LIMIT, |s| {
+            !status(s).contains("LOOP")
+        });
+    }
+    tmux.keys(&["Space"]);
+    tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
+    quit(&tmux);
+    let data = RecordingData::read(&rrd).unwrap();
+    let events = events_of(&data);
+    let engaged = events
+        .iter()
+        .filter(|e| e.contains("loop: MANUAL -> "))
+        .count();
+    assert!(engaged >= 20, "{engaged} engagements in {events:#?}");
+    // A loss is right only where the poses had stopped for the loop's half second: each one
+    // declared is checked against the measured frames before it (the recording's timeline is
+    // in nanoseconds of the session's clock).
+    let frames_ns: Vec<i64> = data
+        .scalars(entities::MEASURED_X_M, "time")
+        .iter()
+        .map(|(t, _)| *t)
+        .collect();
+    let gap_before_s = |t_ns: i64| {
+        let last = frames_ns.partition_point(|f| *f <= t_ns);
+        last.checked_sub(1)
+            .map_or(f64::INFINITY, |k| (t_ns - frames_ns[k]) as f64 * 1e-9)
+    };
+    let log = data.text_log(&format!("/{}", entities::EVENTS), "time");
+    let lost: Vec<(f64, f64)> = log
+        .iter()
+        .filter(|(_, e)| e.contains("tracking lost"))
+        .map(|(t, _)| (*t as f64 * 1e-9, gap_before_s(*t)))
+        .collect();
+    println!(
+        "{engaged} engagements, {} frames; tracking lost {} times (at, s; no pose for, s): \
+         {lost:?}",
+        frames_ns.len(),
+        lost.len()
+    );
+    assert!(
+        lost.iter().all(|(_, gap_s)| *gap_s >= 0.45),
+        "tracking lost while poses were arriving (at, s; no pose for, s): {lost:?}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

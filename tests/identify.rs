@@ -56,8 +56,9 @@ fn runs_of(truth: &Truth, segments: &[Segment], camera: &CameraModel, seed: u64)
 /// same applied gait by the independent implementation of docs/model.md from `start`, its
 /// midline filmed at 30 fps on the video's own clock with 1 mm of noise on every point,
 /// written as a tracker's CSV and imported with `robofish track import --to`, the offset found
-/// from the data. Returns the run read back from the copy and the offset's error (found minus
-/// true, s): the timing the fit's `camera-delay` must then hold.
+/// from the data. Returns the run read back from the copy and the clock's error: how late the
+/// found clock stamps the frames at their middle (s) and its drift (ppm), which the fit's
+/// `camera-delay` and `camera-drift` must then hold.
 fn independent_run(
     dir: &Path,
     recorded: &RunLog,
@@ -65,7 +66,7 @@ fn independent_run(
     start: (Vec2, f64),
     name: &str,
     seed: u64,
-) -> (RunData, f64) {
+) -> (RunData, (f64, f64)) {
     let rrd = dir.join(format!("{name}.rrd"));
     std::fs::copy(&recorded.path, &rrd).unwrap();
     let swum = independent_fish::swim(fish, recorded, start);
@@ -77,7 +78,13 @@ fn independent_run(
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(1e-3);
-    let true_offset_s = independent_fish::film(&swum, &csv, lead_frames, noise_m, seed);
+    // IDENTIFY_NOISE_DRAW=k films with the k-th other draw of the noise, for its spread.
+    let draw: u64 = std::env::var("IDENTIFY_NOISE_DRAW")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let true_offset_s =
+        independent_fish::film(&swum, &csv, lead_frames, noise_m, seed + 7919 * draw);
     // IDENTIFY_TRUE_OFFSET=1 imports with the true offset given, for looking into a fit.
     let true_clock = std::env::var_os("IDENTIFY_TRUE_OFFSET").is_some();
     let given = format!("--offset={true_offset_s}");
@@ -97,15 +104,15 @@ fn independent_run(
     let mut run = RunData::read(&measured).unwrap_or_else(|e| panic!("{e}"));
     run.name = name.to_string();
     if true_clock {
-        return (run, 0.0);
+        return (run, (0.0, 0.0));
     }
     let (found_s, _, drift_ppm, _) = reported_offset(&String::from_utf8_lossy(&o.stdout));
-    let drift = 1e-6 * drift_ppm;
-    // Where the found clock puts the frames against where the fish was, over the run.
-    let video_s = |run_s: f64| run_s - true_offset_s;
-    let mean_video_s =
-        0.5 * (video_s(run.tick_time_s[0]) + video_s(*run.tick_time_s.last().unwrap()));
-    (run, found_s + drift * mean_video_s - true_offset_s)
+    // The found clock stamps a frame of video time `v` at `found + (1 + drift) v`, where the
+    // fish was at `true + v`: late by `found - true + drift v`, which at the frames' middle
+    // (identify's reference) is the delay, and grows by the drift.
+    let reference_video_s = (run.clock_reference_s() - found_s) / (1.0 + 1e-6 * drift_ppm);
+    let delay_s = found_s - true_offset_s + 1e-6 * drift_ppm * reference_video_s;
+    (run, (delay_s, drift_ppm))
 }
 
 /// `robofish identify plan` (its segments whole: open water) played on the file's own fish with
@@ -207,10 +214,7 @@ fn hidden_fish(seed: u64) -> Fish {
 }
 
 fn nominal() -> Candidate {
-    Candidate {
-        fish: Fish::prototype(),
-        camera_delay_s: 0.0,
-    }
+    Candidate::of(Fish::prototype())
 }
 
 fn within(got: f64, want: f64, fraction: f64) -> bool {
@@ -251,21 +255,21 @@ fn hidden_fish_are_recovered_within_their_intervals_and_predict_held_out_runs() 
 
 #[test]
 #[ignore = "not yet met: over 20 fish this far from the file, 16 to 20 of 20 inside per \
-            coefficient and 2 flagged (docs/identify.md)"]
+            coefficient, a bias of about 1 % on some fish (docs/identify.md)"]
 fn hidden_fish_unlike_the_file_are_recovered_within_their_intervals() {
     recovers_hidden_fish(&hidden_fish);
 }
 
 /// Twenty hidden fish drawn by `draw`, each swum by the independent model on the plan robofish
-/// recorded, filmed, imported with the offset found and fitted for all eight coefficients:
+/// recorded, filmed, imported with the offset found and fitted for all nine coefficients:
 /// each coefficient's 95 % interval holds its true value in at least 18 of 20, the model check
 /// flags at most one, and every fourth fish's fit predicts a held-out run of it.
 fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
     // IDENTIFY_SEEDS=N for another number than twenty, IDENTIFY_SEED_LIST=3,6 for just those
     // (and IDENTIFY_PROGRESS=1 prints each fit's iterations and each coefficient's error in
     // standard deviations, IDENTIFY_FROM_TRUTH=1 starts each fit at its hidden fish,
-    // IDENTIFY_NOISE_M=0 films without noise, IDENTIFY_TRUE_OFFSET=1 imports with the true
-    // offset given): for looking into one fit.
+    // IDENTIFY_NOISE_M=0 films without noise, IDENTIFY_NOISE_DRAW=k with another draw of it,
+    // IDENTIFY_TRUE_OFFSET=1 imports with the true offset given): for looking into one fit.
     let seeds: u64 = std::env::var("IDENTIFY_SEEDS")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -293,7 +297,7 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
         let fish = draw(seed);
         let mut rng = rand::rngs::StdRng::seed_from_u64(4000 + seed);
         let start = random_start(&mut rng);
-        let (run, offset_error_s) = independent_run(
+        let (run, (delay_s, drift_ppm)) = independent_run(
             &scratch,
             &recorded,
             &fish,
@@ -301,19 +305,21 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
             &format!("seed{seed}"),
             seed,
         );
-        worst_offset_s = worst_offset_s.max(offset_error_s.abs());
-        // The frames sit on the run's timeline `offset_error_s` after the fish was there: that
-        // is the camera delay the runs hold (the servo's dead time is the file's).
-        let delay = offset_error_s;
+        worst_offset_s = worst_offset_s.max(delay_s.abs());
+        // The frames sit on the run's timeline `delay_s` after the fish was there at their
+        // middle, and more or less by the drift elsewhere: that is the camera clock the runs
+        // hold (the servo's dead time is the file's).
+        let truth = Candidate {
+            fish: fish.clone(),
+            camera_delay_s: delay_s,
+            camera_drift_ppm: drift_ppm,
+        };
         let runs = vec![run];
         let windows = shooting::windows(&runs, 2.0);
         // IDENTIFY_FROM_TRUTH=1 starts the fit at the hidden fish itself: a fit that then
         // ends flagged, or away from the truth, is the model's or the data's, not the search's.
         let start_from = if std::env::var_os("IDENTIFY_FROM_TRUTH").is_some() {
-            Candidate {
-                fish: fish.clone(),
-                camera_delay_s: delay,
-            }
+            truth.clone()
         } else {
             nominal()
         };
@@ -333,12 +339,8 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
         let u = uncertainty::assess(&f, &runs, &windows);
         if progress {
             for (c, e) in fitted.iter().zip(&u.estimates) {
-                let t = c.get(&fish, delay);
-                let (x, xt) = if c.is_logarithmic() {
-                    (e.value.ln(), t.ln())
-                } else {
-                    (e.value, t)
-                };
+                let t = c.get(&truth);
+                let (x, xt) = (c.to_internal(e.value), c.to_internal(t));
                 println!(
                     "  seed {seed}: {:12} true {t:.5} fitted {:.5} z {:+.2} sd covariance {:.4} by window {:.4} left out {:.4}",
                     c.name(),
@@ -356,9 +358,13 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
                 u.model_check
             );
         }
-        let mut line = format!("seed {seed:2}: offset {:+.1} ms;", 1e3 * offset_error_s);
+        let mut line = format!(
+            "seed {seed:2}: clock {:+.1} ms {:+.0} ppm;",
+            1e3 * delay_s,
+            drift_ppm
+        );
         for (k, (c, e)) in fitted.iter().zip(&u.estimates).enumerate() {
-            let truth_value = c.get(&fish, delay);
+            let truth_value = c.get(&truth);
             let ok = truth_value >= e.interval_95.0 && truth_value <= e.interval_95.1;
             inside[k] += usize::from(ok);
             line += &format!(
@@ -367,6 +373,8 @@ fn recovers_hidden_fish(draw: &dyn Fn(u64) -> Fish) {
                 c.name(),
                 if *c == Coefficient::CameraDelay {
                     format!("{:+.1}ms", 1e3 * (e.value - truth_value))
+                } else if *c == Coefficient::CameraDrift {
+                    format!("{:+.0}ppm", e.value - truth_value)
                 } else {
                     format!("{:+.1}%", 100.0 * (e.value / truth_value - 1.0))
                 }
@@ -761,7 +769,10 @@ fn fits_the_files_water(measured: &Path, out: &Path, fit: &str) {
         Coefficient::AddedMass,
         Coefficient::LighthillForce,
     ] {
-        let (got, want) = (c.get(&fitted, 0.0), c.get(&file, 0.0));
+        let (got, want) = (
+            c.get(&Candidate::of(fitted.clone())),
+            c.get(&Candidate::of(file.clone())),
+        );
         println!("{}: {got:.5} against the file's {want:.5}", c.name());
         assert!(
             within(got, want, 0.002),
@@ -800,5 +811,75 @@ fn the_files_own_fish_swum_by_the_independent_model_fits_the_files_values() {
         &dir.join("own.measured.rrd"),
         &dir.join("fit"),
         "cn,ct,added-mass,lighthill,camera-delay",
+    );
+}
+
+/// A camera whose clock runs 400 ppm fast against the run's (38 ms over the plan's first four
+/// segments, 96 s: a frame either way at their ends): identify fits the drift beside the delay,
+/// inside its interval and within 40 ppm, and a delay alone leaves what the drift explains in
+/// the residuals (3 % more RMS over some 8 000 residuals: far past the noise).
+#[test]
+fn a_camera_clock_that_runs_fast_is_fitted_as_its_drift() {
+    let fish = Fish::prototype();
+    let truth = Truth {
+        fish: fish.clone(),
+        trim_rad: [0.0; 2],
+    };
+    let camera = CameraModel {
+        delay_s: 0.03,
+        drift_ppm: 400.0,
+        ..CameraModel::default()
+    };
+    let profile = plan::profile(&fish, &plan::segments()[..4], None);
+    let commands = synthetic::commands(&fish, &profile).unwrap();
+    let run = synthetic::filmed(&commands, &truth, &camera, (Vec2::zeros(), 0.5), 7).unwrap();
+    let reference_s = run.clock_reference_s();
+    let span_s = run.measured_span_s();
+    let runs = vec![run];
+    let windows = shooting::windows(&runs, 2.0);
+    let clock = [Coefficient::CameraDelay, Coefficient::CameraDrift];
+    let fit_of = |fitted: &[Coefficient]| {
+        fit(
+            &nominal(),
+            fitted,
+            &runs,
+            &windows,
+            &FitSettings::default(),
+            &|_| {},
+        )
+        .unwrap()
+    };
+    let with_drift = fit_of(&clock);
+    let u = uncertainty::assess(&with_drift, &runs, &windows);
+    let drift = &u.estimates[1];
+    println!(
+        "{span_s:.0} s filmed: drift {:.1} ppm [{:.1}, {:.1}], delay {:.2} ms (true {:.2}), RMS \
+         {:.3} mm",
+        drift.value,
+        drift.interval_95.0,
+        drift.interval_95.1,
+        1e3 * u.estimates[0].value,
+        1e3 * (camera.delay_s + 1e-6 * camera.drift_ppm * reference_s),
+        1e3 * with_drift.rms_m
+    );
+    assert!(span_s > 60.0, "{span_s} s");
+    assert!((drift.value - 400.0).abs() < 40.0, "{drift:?}");
+    assert!(
+        drift.interval_95.0 <= 400.0 && 400.0 <= drift.interval_95.1,
+        "{drift:?}"
+    );
+    let true_delay_s = camera.delay_s + 1e-6 * camera.drift_ppm * reference_s;
+    assert!(
+        (u.estimates[0].value - true_delay_s).abs() < 1e-3,
+        "{:?}",
+        u.estimates[0]
+    );
+    let delay_only = fit_of(&clock[..1]);
+    println!("a delay alone: RMS {:.3} mm", 1e3 * delay_only.rms_m);
+    assert!(
+        delay_only.rms_m > 1.02 * with_drift.rms_m,
+        "{} against {}",
+        delay_only.rms_m,
+        with_drift.rms_m
     );
 }

@@ -163,10 +163,7 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
         }
     }
     super::output_dir::prepare("--out", &out_dir, &RESULT_FILES, args.force)?;
-    let nominal = Candidate {
-        fish: first.fish.clone(),
-        camera_delay_s: 0.0,
-    };
+    let nominal = Candidate::of(first.fish.clone());
     let windows = shooting::windows(&runs, args.window);
     let settings = FitSettings {
         global_evaluations: args.global_evaluations,

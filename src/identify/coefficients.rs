@@ -1,6 +1,7 @@
 //! The coefficients `robofish identify` can fit: the water's (drag, added mass, Lighthill's
-//! force), the servo's (lag, speed, torque) and the camera's delay. What is measured on the
-//! bench (masses, lengths, depths) stays as the fish file gives it.
+//! force), the servo's (lag, speed, torque) and the camera's clock (its delay and its rate
+//! against the run's). What is measured on the bench (masses, lengths, depths) stays as the
+//! fish file gives it.
 
 use crate::model::Fish;
 
@@ -22,22 +23,30 @@ pub enum Coefficient {
     /// `tau_stall`, the servo's stall torque.
     ServoTorque,
     /// The camera's delay: how long after the fish was where a frame shows it the frame is
-    /// stamped.
+    /// stamped, at the middle of the run's frames.
     CameraDelay,
+    /// The camera clock's rate against the run's (ppm): how much the delay grows per second of
+    /// the run. `track import --to` finds the video's clock (offset and drift) against the
+    /// commands as the file's fish would have swum them; a fish whose servo lags otherwise,
+    /// or whose torque runs out in heavier water, beats later at some frequencies than at
+    /// others, and over a run whose TBF steps up that is taken for a drift (300 ppm and more
+    /// on the wide recovery test's fish). Fitted with the fish, it is given back.
+    CameraDrift,
 }
 
 /// What `--fit` fits when it is not given: the water's four coefficients and the camera's
-/// delay, which every run pins; the servo's only bind where the torque does.
-pub const DEFAULT_FIT: [Coefficient; 5] = [
+/// clock, which every run pins; the servo's only bind where the torque does.
+pub const DEFAULT_FIT: [Coefficient; 6] = [
     Coefficient::NormalDrag,
     Coefficient::TangentialDrag,
     Coefficient::AddedMass,
     Coefficient::LighthillForce,
     Coefficient::CameraDelay,
+    Coefficient::CameraDrift,
 ];
 
 impl Coefficient {
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::NormalDrag,
         Self::TangentialDrag,
         Self::AddedMass,
@@ -46,6 +55,7 @@ impl Coefficient {
         Self::ServoSpeed,
         Self::ServoTorque,
         Self::CameraDelay,
+        Self::CameraDrift,
     ];
 
     /// Its name for `--fit` and in the report.
@@ -59,10 +69,11 @@ impl Coefficient {
             Self::ServoSpeed => "servo-speed",
             Self::ServoTorque => "servo-torque",
             Self::CameraDelay => "camera-delay",
+            Self::CameraDrift => "camera-drift",
         }
     }
 
-    /// Where it lives in the fish file (`table.key`); the camera's delay is not the fish's and
+    /// Where it lives in the fish file (`table.key`); the camera's clock is not the fish's and
     /// lives in the report only.
     pub fn fish_file_key(self) -> Option<(&'static str, &'static str)> {
         match self {
@@ -73,7 +84,7 @@ impl Coefficient {
             Self::ServoLag => Some(("servo", "time_constant_s")),
             Self::ServoSpeed => Some(("servo", "max_rate_rad_s")),
             Self::ServoTorque => Some(("servo", "stall_torque_n_m")),
-            Self::CameraDelay => None,
+            Self::CameraDelay | Self::CameraDrift => None,
         }
     }
 
@@ -83,6 +94,7 @@ impl Coefficient {
             Self::ServoLag | Self::CameraDelay => "s",
             Self::ServoSpeed => "rad/s",
             Self::ServoTorque => "N m",
+            Self::CameraDrift => "ppm",
         }
     }
 
@@ -104,16 +116,56 @@ impl Coefficient {
             // water decides: a weak servo in heavy water (the recovery test's fish, each
             // coefficient 0.4 to 2.5 times the file's) beats up to 160 ms later.
             Self::CameraDelay => (-0.3, 0.3),
+            // A camera's crystal is good to 100 ppm; the rest is the lag taken for a drift.
+            Self::CameraDrift => (-1000.0, 1000.0),
         }
     }
 
-    /// Fitted as its logarithm (a scale, positive, known to a factor) or, the delay, as is.
+    /// Fitted as its logarithm (a scale, positive, known to a factor) or, the clock, as is.
     pub fn is_logarithmic(self) -> bool {
-        self != Self::CameraDelay
+        !matches!(self, Self::CameraDelay | Self::CameraDrift)
     }
 
-    /// Its value in `fish` (the camera's delay is `camera_delay_s`).
-    pub fn get(self, fish: &Fish, camera_delay_s: f64) -> f64 {
+    /// How much of it one unit of the fit's internal coordinate is: the drift is fitted in
+    /// thousands of ppm (ms per s), so that every coordinate moves the path by a like amount
+    /// per unit, as the swarm's and the restarts' spreads assume.
+    fn internal_unit(self) -> f64 {
+        if self == Self::CameraDrift { 1e3 } else { 1.0 }
+    }
+
+    /// The finite-difference step in internal coordinates: 1 % of a scale, 2 ms of delay, 30
+    /// ppm of drift (2 ms at either end of a two-minute run). Large against the integrator's
+    /// own roughness (a step that takes its substeps where the servo is held, or not, changes
+    /// the path by far less than these do), small against the intervals.
+    pub fn finite_difference_step(self) -> f64 {
+        match self {
+            Self::CameraDelay => 2e-3,
+            Self::CameraDrift => 30.0 / self.internal_unit(),
+            _ => 1e-2,
+        }
+    }
+
+    /// `value` in the fit's internal coordinates (a logarithm where logarithmic).
+    pub fn to_internal(self, value: f64) -> f64 {
+        if self.is_logarithmic() {
+            value.ln()
+        } else {
+            value / self.internal_unit()
+        }
+    }
+
+    /// The value at internal coordinate `x`, unclamped.
+    pub fn from_internal(self, x: f64) -> f64 {
+        if self.is_logarithmic() {
+            x.exp()
+        } else {
+            x * self.internal_unit()
+        }
+    }
+
+    /// Its value in `candidate`.
+    pub fn get(self, candidate: &Candidate) -> f64 {
+        let fish = &candidate.fish;
         match self {
             Self::NormalDrag => fish.fluid.normal_drag,
             Self::TangentialDrag => fish.fluid.tangential_drag,
@@ -122,12 +174,14 @@ impl Coefficient {
             Self::ServoLag => fish.servo.time_constant_s,
             Self::ServoSpeed => fish.servo.max_rate_rad_s,
             Self::ServoTorque => fish.servo.stall_torque_n_m,
-            Self::CameraDelay => camera_delay_s,
+            Self::CameraDelay => candidate.camera_delay_s,
+            Self::CameraDrift => candidate.camera_drift_ppm,
         }
     }
 
-    /// Sets it in `fish` (or the delay).
-    pub fn set(self, fish: &mut Fish, camera_delay_s: &mut f64, value: f64) {
+    /// Sets it in `candidate`.
+    pub fn set(self, candidate: &mut Candidate, value: f64) {
+        let fish = &mut candidate.fish;
         match self {
             Self::NormalDrag => fish.fluid.normal_drag = value,
             Self::TangentialDrag => fish.fluid.tangential_drag = value,
@@ -136,7 +190,8 @@ impl Coefficient {
             Self::ServoLag => fish.servo.time_constant_s = value,
             Self::ServoSpeed => fish.servo.max_rate_rad_s = value,
             Self::ServoTorque => fish.servo.stall_torque_n_m = value,
-            Self::CameraDelay => *camera_delay_s = value,
+            Self::CameraDelay => candidate.camera_delay_s = value,
+            Self::CameraDrift => candidate.camera_drift_ppm = value,
         }
     }
 
@@ -168,6 +223,10 @@ impl Coefficient {
                 "any run with tail beats; it is the delay from the fish's motion to the frame's \
                  stamp less the servo's dead time, which pose data cannot tell apart"
             }
+            Self::CameraDrift => {
+                "a run long enough for its frames' clock to move: tail beats at its start and \
+                 at its end, at the same TBF"
+            }
         }
     }
 
@@ -195,32 +254,43 @@ impl Coefficient {
     }
 }
 
-/// A fish and a camera delay: the values a fit works on.
+/// A fish and a camera clock: the values a fit works on.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Candidate {
     pub fish: Fish,
+    /// The frames' stamps less the times the fish was where they show it, at the middle of a
+    /// run's frames (`reference_s`)...
     pub camera_delay_s: f64,
+    /// ... and how that grows over the run (ppm, 1e-6 s per s).
+    pub camera_drift_ppm: f64,
 }
 
 impl Candidate {
+    /// The file's fish on a clock taken as it is: no delay, no drift.
+    pub fn of(fish: Fish) -> Self {
+        Self {
+            fish,
+            camera_delay_s: 0.0,
+            camera_drift_ppm: 0.0,
+        }
+    }
+
+    /// The delay of a frame stamped `stamp_s` in a run whose frames' middle is `reference_s`.
+    pub fn delay_at(&self, stamp_s: f64, reference_s: f64) -> f64 {
+        self.camera_delay_s + 1e-6 * self.camera_drift_ppm * (stamp_s - reference_s)
+    }
+
     /// The values of `fitted` as the fit's internal coordinates (logarithms where logarithmic).
     pub fn to_internal(&self, fitted: &[Coefficient]) -> Vec<f64> {
-        fitted
-            .iter()
-            .map(|c| {
-                let v = c.get(&self.fish, self.camera_delay_s);
-                if c.is_logarithmic() { v.ln() } else { v }
-            })
-            .collect()
+        fitted.iter().map(|c| c.to_internal(c.get(self))).collect()
     }
 
     /// A copy with `fitted` set from internal coordinates, each kept within its bounds.
     pub fn with_internal(&self, fitted: &[Coefficient], x: &[f64]) -> Self {
         let mut out = self.clone();
         for (c, &xi) in fitted.iter().zip(x) {
-            let v = if c.is_logarithmic() { xi.exp() } else { xi };
             let (lo, hi) = c.bounds();
-            c.set(&mut out.fish, &mut out.camera_delay_s, v.clamp(lo, hi));
+            c.set(&mut out, c.from_internal(xi).clamp(lo, hi));
         }
         out
     }
@@ -232,11 +302,7 @@ pub fn internal_bounds(fitted: &[Coefficient]) -> Vec<(f64, f64)> {
         .iter()
         .map(|c| {
             let (lo, hi) = c.bounds();
-            if c.is_logarithmic() {
-                (lo.ln(), hi.ln())
-            } else {
-                (lo, hi)
-            }
+            (c.to_internal(lo), c.to_internal(hi))
         })
         .collect()
 }
@@ -265,21 +331,19 @@ mod tests {
         let c = Candidate {
             fish: Fish::prototype(),
             camera_delay_s: 0.05,
+            camera_drift_ppm: -120.0,
         };
         let all = Coefficient::ALL.to_vec();
         let x = c.to_internal(&all);
         let back = c.with_internal(&all, &x);
         for k in &all {
-            let (a, b) = (
-                k.get(&back.fish, back.camera_delay_s),
-                k.get(&c.fish, c.camera_delay_s),
-            );
+            let (a, b) = (k.get(&back), k.get(&c));
             assert!((a - b).abs() <= 1e-12 * b.abs(), "{k:?}: {a} against {b}");
         }
         let far: Vec<f64> = x.iter().map(|v| v + 100.0).collect();
         let clamped = c.with_internal(&all, &far);
         for k in all {
-            assert_eq!(k.get(&clamped.fish, clamped.camera_delay_s), k.bounds().1);
+            assert_eq!(k.get(&clamped), k.bounds().1);
         }
     }
 }

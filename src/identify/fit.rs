@@ -38,13 +38,6 @@ impl Default for FitSettings {
     }
 }
 
-/// The finite-difference step in internal coordinates: 1 % of a scale, 2 ms of delay. Large
-/// against the integrator's own roughness (a step that takes its substeps where the servo is
-/// held, or not, changes the path by far less than these do), small against the intervals.
-fn jacobian_step(c: Coefficient) -> f64 {
-    if c.is_logarithmic() { 1e-2 } else { 2e-3 }
-}
-
 /// What a fit found.
 #[derive(Clone, Debug)]
 pub struct Fit {
@@ -175,7 +168,7 @@ impl Problem<'_> {
         let columns: Vec<DVector<f64>> = (0..x.len())
             .into_par_iter()
             .map(|k| {
-                let step = jacobian_step(self.fitted[k]);
+                let step = self.fitted[k].finite_difference_step();
                 let at = |h: f64| {
                     let mut xk = x.to_vec();
                     xk[k] += h;

@@ -248,7 +248,7 @@ pub fn fitted_fish_file(file: &FishFile, fit: &Fit, out: &Path) -> Result<String
         let Some((table, key)) = c.fish_file_key() else {
             continue;
         };
-        let value = c.get(&fit.best.fish, fit.best.camera_delay_s);
+        let value = c.get(&fit.best);
         let Some(t) = doc.get_mut(table).and_then(toml_edit::Item::as_table_mut) else {
             return Err(invalid(format!("it has no [{table}] table")));
         };

@@ -244,6 +244,15 @@ impl RunData {
             _ => 0.0,
         }
     }
+
+    /// The stamp the camera's delay is given at: the middle of the measured frames, where the
+    /// delay and the drift that grows it either way are least tied to one another.
+    pub fn clock_reference_s(&self) -> f64 {
+        match (self.measured.first(), self.measured.last()) {
+            (Some(a), Some(b)) => 0.5 * (a.time_s + b.time_s),
+            _ => 0.0,
+        }
+    }
 }
 
 /// Unwraps `heading` in place so that no step between samples exceeds half a turn.

@@ -271,7 +271,10 @@ impl Swimmer {
     ) -> Option<(Vec<(Vec2, f64)>, Joints)> {
         let m = &run.measured;
         let (first, last) = (window.first, window.last);
-        let delay = candidate.camera_delay_s;
+        // Each frame's stamp less its delay is when the fish was there (the camera's clock
+        // may run at another rate than the run's: the delay grows with the stamp).
+        let reference_s = run.clock_reference_s();
+        let when = |stamp_s: f64| stamp_s - candidate.delay_at(stamp_s, reference_s);
         let fish = &candidate.fish;
         // The servos act on the commands of their dead time ago: the recorded stream is looked
         // up there (as the simulator's gait is delayed by its phase, and as the board acted on
@@ -286,7 +289,7 @@ impl Swimmer {
         // torque then set them as they set the fish's. The body is then put where it was
         // measured.
         let dt = self.dt_for(fish);
-        let t0 = m[first].time_s - delay;
+        let t0 = when(m[first].time_s);
         let burn_in_steps = if joints.is_some() {
             0
         } else {
@@ -337,7 +340,7 @@ impl Swimmer {
             rate_rad_s: state.joint_rate_rad_s,
         };
         for p in &m[first + 1..=last] {
-            let target = p.time_s - delay;
+            let target = when(p.time_s);
             while t < target {
                 previous = state;
                 state = step(&state, t);

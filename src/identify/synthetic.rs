@@ -23,8 +23,11 @@ pub struct CameraModel {
     /// Standard deviation of each coordinate of the head (m) and of the heading (rad).
     pub position_noise_m: f64,
     pub heading_noise_rad: f64,
-    /// How long after the fish was there a frame is stamped (s).
+    /// How long after the fish was there a frame is stamped (s), at the run's time 0...
     pub delay_s: f64,
+    /// ... and how much longer per second of the run after it (ppm): a camera clock that runs
+    /// fast against the run's.
+    pub drift_ppm: f64,
 }
 
 impl Default for CameraModel {
@@ -34,6 +37,7 @@ impl Default for CameraModel {
             position_noise_m: 1e-3,
             heading_noise_rad: 0.3f64.to_radians(),
             delay_s: 0.05,
+            drift_ppm: 0.0,
         }
     }
 }
@@ -165,7 +169,7 @@ pub fn filmed_with_midline(
         let (next, e) = model.step(&shape, &state, &inputs, dt);
         // A frame whose true time falls in this step, at the state nearest it.
         while next_frame_s <= t + 0.5 * dt {
-            let stamp = next_frame_s + camera.delay_s;
+            let stamp = next_frame_s + camera.delay_s + 1e-6 * camera.drift_ppm * next_frame_s;
             measured.push(PoseSample {
                 time_s: stamp,
                 head_m: state.head_m

@@ -71,8 +71,7 @@ pub const MODEL_CHECK_P: f64 = 1e-3;
 
 fn to_value(c: Coefficient, x: f64) -> f64 {
     let (lo, hi) = c.bounds();
-    let v = if c.is_logarithmic() { x.exp() } else { x };
-    v.clamp(lo, hi)
+    c.from_internal(x).clamp(lo, hi)
 }
 
 /// The uncertainty of `fit` on `runs` through `windows`.
@@ -102,8 +101,8 @@ pub fn assess(fit: &Fit, runs: &[RunData], windows: &[Window]) -> Uncertainty {
         estimates.push(Estimate {
             name: c.name(),
             unit: c.unit(),
-            nominal: c.get(&fit.nominal.fish, fit.nominal.camera_delay_s),
-            value: c.get(&fit.best.fish, fit.best.camera_delay_s),
+            nominal: c.get(&fit.nominal),
+            value: c.get(&fit.best),
             sd_covariance,
             sd_by_window,
             sd_left_out,

@@ -4,6 +4,7 @@
 pub mod board_process;
 pub mod boards;
 pub mod camera_rig;
+pub mod cpu_load;
 pub mod filmed_run;
 pub mod harness;
 pub mod independent_fish;
