@@ -523,7 +523,6 @@ fn through_the_tank_camera_the_nose_never_meets_the_wall_from_a_hundred_random_g
 }
 
 #[test]
-#[ignore = "not yet met: at 10 fps 2 of 100 runs touch the wall, by up to 2 mm"]
 fn through_a_slow_camera_the_nose_never_meets_the_wall_from_a_hundred_random_goals() {
     never_meets_the_wall(10.0);
 }
@@ -544,6 +543,11 @@ fn never_meets_the_wall(fps: f64) {
         let mut closest_wall = f64::INFINITY;
         for k in 0..100 {
             let (head, heading, goal) = tank_start_and_goal(&mut rng, &fence, &base, &table);
+            // TANK_RUN=FPS,K swims that run alone and prints its events and path.
+            let printed = std::env::var("TANK_RUN").ok();
+            if printed.as_ref().is_some_and(|r| *r != format!("{fps},{k}")) {
+                continue;
+            }
             let mut s = spec(Task::Route(vec![goal]), 63.0);
             s.start_head_m = head;
             s.start_heading_rad = heading;
@@ -559,8 +563,7 @@ fn never_meets_the_wall(fps: f64) {
                 goal[0],
                 goal[1]
             );
-            // TANK_RUN=FPS,K prints that run's events and path.
-            if std::env::var("TANK_RUN").ok() == Some(format!("{fps},{k}")) {
+            if printed.is_some() {
                 print_run(&o, 5);
             }
             let first_fence_word = o

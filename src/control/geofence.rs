@@ -205,6 +205,13 @@ pub const GRAZE_M: f64 = 0.3;
 /// be called lost.
 pub const MAX_LATE_S: f64 = 1.0;
 
+/// How much more room (m) the other side's plan must have before a turn in progress that has
+/// no room on its own side changes side. Heading straight at a wall, the two circles have
+/// nearly the same room, and a fish turned to the better one frame by frame has its bias
+/// reversed each time before it has built up: it swims straight on into the wall. A reversal
+/// costs two of the steering's time constants, more than this is worth below it.
+const SIDE_SWITCH_GAIN_M: f64 = 0.1;
+
 /// The fence: the floor `[x_min, x_max] x [y_min, y_max]` (m) less `margin_m` all round.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Geofence {
@@ -430,13 +437,15 @@ impl Geofence {
             return FenceAction::Clear;
         }
         // A turn in progress keeps the side it circles to while a plan there has room, so
-        // that it does not flip between two walls.
+        // that it does not flip between two walls, and where no plan has room, until the
+        // other side's is clearly better ([`SIDE_SWITCH_GAIN_M`]).
+        let best = self.best_plan(fish, table, turn_bias_rad, 1.0, None);
         let (plan, room) = match held_side {
             Some(s) => match self.best_plan(fish, table, turn_bias_rad, 1.0, Some(s)) {
-                kept if kept.1 >= 0.0 => kept,
-                _ => self.best_plan(fish, table, turn_bias_rad, 1.0, None),
+                kept if kept.1 >= 0.0 || best.1 < kept.1 + SIDE_SWITCH_GAIN_M => kept,
+                _ => best,
             },
-            None => self.best_plan(fish, table, turn_bias_rad, 1.0, None),
+            None => best,
         };
         // The margin is the fence's own; the wall is the tank's. A turn that crosses the
         // margin but not the wall is still the best there is (this fish glides metres with
@@ -595,6 +604,41 @@ mod tests {
                 matches!(a, FenceAction::TurnAway { plan, .. } if plan.side == held),
                 "{a:?}"
             );
+        }
+    }
+
+    #[test]
+    fn a_turn_with_no_room_either_side_keeps_its_side_until_the_other_is_clearly_better() {
+        // Head on at the x-max wall, close enough that neither side's plans keep the margin;
+        // off the floor's middle line the circle toward the nearer side wall has less room.
+        let judged = |y: f64, held: Option<f64>| match fence().judge(
+            &fish(3.3, y, 0.0, 0.4),
+            0.0,
+            &table(),
+            0.6,
+            held,
+            0.0,
+        ) {
+            FenceAction::TurnAway { plan, .. } => plan.side,
+            other => panic!("{other:?}"),
+        };
+        let room = |y: f64, side: f64| {
+            let f = fish(3.3, y, 0.0, 0.4);
+            fence().best_plan(&f, &table(), 0.6, 1.0, Some(side)).1
+        };
+        for (y, better) in [(1.8, -1.0), (1.2, 1.0)] {
+            let (kept, other) = (room(y, -better), room(y, better));
+            assert!(kept < 0.0 && other > kept, "{kept} {other}");
+            assert!(other - kept < SIDE_SWITCH_GAIN_M, "{kept} {other}");
+            // Free, the better side is taken; held to the other, that is kept, so that its
+            // bias builds up instead of reversing frame by frame while the fish swims on.
+            assert_eq!(judged(y, None), better);
+            assert_eq!(judged(y, Some(-better)), -better);
+        }
+        // Further off the middle the other side is clearly better, and taken.
+        for (y, better) in [(2.0, -1.0), (1.0, 1.0)] {
+            assert!(room(y, better) - room(y, -better) > SIDE_SWITCH_GAIN_M);
+            assert_eq!(judged(y, Some(-better)), better);
         }
     }
 

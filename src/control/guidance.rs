@@ -222,6 +222,11 @@ pub struct Guidance {
     approach: Option<ApproachWatch>,
     /// What the fish does once its route has ended.
     pub on_arrival: OnArrival,
+    /// The side the fish circles to once arrived (+1 left, -1 right): the last side the fence
+    /// turned it to, so that the circle goes on the way the fence turned it, where a circle
+    /// to the other side would carry it back to the wall and the two would trade the steering
+    /// along it.
+    circle_side: f64,
 }
 
 impl Guidance {
@@ -241,6 +246,7 @@ impl Guidance {
             keeper: FenceKeeper::default(),
             approach: None,
             on_arrival,
+            circle_side: 1.0,
         }
     }
 
@@ -519,7 +525,9 @@ impl Guidance {
                     out.amplitude_scale = 0.0;
                     out.bias_command_rad = Some(0.0);
                 }
-                OnArrival::Circle => out.bias_command_rad = Some(self.gains.max_bias_rad),
+                OnArrival::Circle => {
+                    out.bias_command_rad = Some(self.circle_side * self.gains.max_bias_rad)
+                }
             }
         }
         if let Some(set) = set {
@@ -564,14 +572,16 @@ impl Guidance {
             );
             match verdict {
                 FenceAction::Clear => {}
-                FenceAction::TurnAway { bias_rad, .. } => {
+                FenceAction::TurnAway { bias_rad, plan, .. } => {
                     out.bias_command_rad = Some(bias_rad);
                     out.fence = Some(verdict);
                     // Arrived or given up, the tail was stopped; a gliding fish cannot turn
                     // (this one glides 4 m from its cruise), so the fence beats the tail again
-                    // for its turn and lets it stop once clear.
+                    // for its turn and lets it stop once clear. A circling fish circles on
+                    // the way the fence turned it.
                     if self.mode.route_ended() {
                         out.amplitude_scale = 1.0;
+                        self.circle_side = plan.side;
                     }
                 }
                 FenceAction::Stop { .. } => {
