@@ -449,21 +449,34 @@ fn a_goal_the_fish_cannot_reach_is_given_up_after_a_minute_saying_so() {
 fn headless_navigation_in_a_tank_keeps_the_nose_off_the_walls_from_forty_random_starts() {
     use robofish::control::geofence::Geofence;
     use robofish::sim::run::{InTank, RunSpec, run as run_headless};
-    // A 4 x 3 m tank, a fence 0.15 m inside its walls; random starts (heading along X) and
-    // goals inside the margin, on the batch step `sim --headless` runs at.
+    // A 4 x 3 m tank, a fence 0.15 m inside its walls; random starts, each with its heading
+    // (`--start X,Y,DEG`), and goals inside the margin, on the batch step `sim --headless`
+    // runs at.
     let mut rng = rand::rngs::StdRng::seed_from_u64(40);
     let (mut reached, mut fenced_runs) = (0, 0);
     for k in 0..40 {
-        let start = Vec2::new(rng.random_range(0.9..3.4), rng.random_range(0.5..2.5));
+        let start = Vec2::new(rng.random_range(0.9..3.1), rng.random_range(0.9..2.1));
+        let start_heading_rad = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
         let goal = Vec2::new(rng.random_range(0.3..3.7), rng.random_range(0.3..2.7));
         let mut spec = RunSpec::new(Fish::prototype()).at_batch_step();
         spec.servo = ServoModel::Torque;
         spec.goal_m = Some(goal);
         spec.in_tank = Some(InTank {
             start_m: start,
+            start_heading_rad,
             fence: Geofence::of_floor((4.0, 3.0), 0.15),
         });
-        let o = run_headless(&spec, &mut |_| {}).unwrap();
+        let mut first_heading_rad = None;
+        let o = run_headless(&spec, &mut |x| {
+            first_heading_rad.get_or_insert(x.heading_rad);
+        })
+        .unwrap();
+        // The fish starts heading as asked.
+        let first = first_heading_rad.expect("a sample");
+        assert!(
+            (first - start_heading_rad).abs() < 0.02,
+            "run {k}: started at {first} rad, asked {start_heading_rad}"
+        );
         let nav = o.navigation.expect("a navigation run reports");
         let fence = nav.fence.as_ref().expect("in a tank, the fence reports");
         assert!(

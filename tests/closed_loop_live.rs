@@ -463,6 +463,10 @@ fn at_the_tank_on_the_firmware_in_simavr_the_loop_holds_swims_to_the_goal_and_e_
 /// clock. The fence's escapes are swum off the interface's thread, so no engagement leaves the
 /// camera without frames: the loop never calls the fish lost while its poses keep coming.
 #[test]
+#[cfg_attr(
+    not(feature = "firmware-sim"),
+    ignore = "minutes of live sessions: run with the README's test command (--features firmware-sim)"
+)]
 fn engaging_the_loop_twenty_times_on_a_busy_machine_never_loses_the_fish() {
     let _one = one_at_a_time();
     let dir = temp_dir("loop-live-engage");
@@ -558,6 +562,126 @@ fn engaging_the_loop_twenty_times_on_a_busy_machine_never_loses_the_fish() {
     assert!(
         lost.iter().all(|(_, gap_s)| *gap_s >= 0.45),
         "tracking lost while poses were arriving (at, s; no pose for, s): {lost:?}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Ten random starts and goals in a walled 4 x 3 m tank, live: the dry run's fish placed at
+/// each start (`--start X,Y,DEG`, any heading), `G` pressed once the camera keeps its rate,
+/// and the route watched to its end on the screen. Every goal is reached or given up with its
+/// message within the loop's minute; the measured nose never crosses a wall, and the margin
+/// only where the fence has said so.
+#[test]
+#[cfg_attr(
+    not(feature = "firmware-sim"),
+    ignore = "minutes of live sessions: run with the README's test command (--features firmware-sim)"
+)]
+fn ten_random_starts_and_goals_live_in_a_walled_tank_keep_the_nose_off_the_walls() {
+    use rand::{Rng, SeedableRng};
+    let _one = one_at_a_time();
+    let dir = temp_dir("loop-live-random");
+    let walled = common::camera_rig::tank_text(true)
+        .replace("length_m = 1.54", "length_m = 4.0")
+        .replace("width_m = 0.86", "width_m = 3.0");
+    let tank = dir.join("tank.toml");
+    std::fs::write(&tank, walled).unwrap();
+    let ahead_m = 0.5 * robofish::config::FishFile::prototype().fish.links[0].length_m;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(10);
+    let (mut reached, mut closest_m) = (0, f64::INFINITY);
+    for k in 0..10 {
+        let start = (rng.random_range(0.9..3.1), rng.random_range(0.9..2.1));
+        let heading_deg: f64 = rng.random_range(-180.0..180.0);
+        let goal = (rng.random_range(0.3..3.7), rng.random_range(0.3..2.7));
+        let rrd = dir.join(format!("run{k}.rrd"));
+        let what = format!(
+            "run {k} from ({:.2}, {:.2}) heading {heading_deg:.0} deg to ({:.2}, {:.2})",
+            start.0, start.1, goal.0, goal.1
+        );
+        let tmux = Tmux::start_sized(
+            &format!("loop-random-{k}"),
+            &format!(
+                "{BIN} sim --camera synthetic --tank {} --start {:.3},{:.3},{heading_deg:.1} \
+                 --goal {:.3},{:.3} --camera-video-mbps 0 --record {}",
+                tank.display(),
+                start.0,
+                start.1,
+                goal.0,
+                goal.1,
+                rrd.display()
+            ),
+            160,
+            45,
+        );
+        tmux.wait_for("geofence 0.15 m inside the 4.00 x 3.00 m floor");
+        tmux.arm();
+        tmux.wait_until("the measured fish", LIMIT, |s| {
+            s.contains("MEASURED (green)") && s.contains("measured   0.")
+        });
+        tmux.wait_until(&format!("the camera at {WALLED_MIN_FPS} fps"), LIMIT, |s| {
+            status_number(s, "cam ", " fps").is_some_and(|fps| fps >= WALLED_MIN_FPS)
+        });
+        tmux.keys(&["G"]);
+        let s = tmux.wait_until("the route on screen", LIMIT, |s| {
+            status(s).contains("LOOP ")
+        });
+        let engaged_s = status_number(&s, "| t ", " s").expect("the session's clock");
+        // The route's end, within the loop's minute of the session's clock.
+        let s = tmux.wait_until(
+            &format!("{what}: the route's end"),
+            Duration::from_secs(600),
+            |s| {
+                ["ARRIVED", "GAVE UP", "FENCE STOP"]
+                    .iter()
+                    .any(|m| status(s).contains(m))
+                    || status_number(s, "| t ", " s").is_some_and(|t| t > engaged_s + 62.0)
+            },
+        );
+        let ended = status(&s).to_string();
+        tmux.keys(&["Space"]);
+        tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
+        quit(&tmux);
+        assert!(
+            ended.contains("ARRIVED") || ended.contains("GAVE UP"),
+            "{what}: the route ended {ended}"
+        );
+        let data = RecordingData::read(&rrd).unwrap();
+        let events = events_of(&data);
+        if ended.contains("GAVE UP") {
+            assert_said(&events, &["gave up:"]);
+        } else {
+            reached += 1;
+        }
+        let x = data.scalars(entities::MEASURED_X_M, "time");
+        let y = data.scalars(entities::MEASURED_Y_M, "time");
+        let heading = data.scalars(entities::MEASURED_HEADING_DEG, "time");
+        // The fish was measured where it was asked to start.
+        let (x0, y0, h0) = (x[0].1, y[0].1, heading[0].1);
+        assert!(
+            (x0 - start.0).hypot(y0 - start.1) < 0.05
+                && robofish::control::navigation::wrap_angle((h0 - heading_deg).to_radians()).abs()
+                    < 5f64.to_radians(),
+            "{what}: first measured at ({x0:.3}, {y0:.3}) heading {h0:.1}"
+        );
+        let fence_said = events.iter().any(|e| e.starts_with("geofence:"));
+        for (((_, x), (_, y)), (_, h)) in x.iter().zip(&y).zip(&heading) {
+            let (s, c) = h.to_radians().sin_cos();
+            let (nx, ny) = (x + ahead_m * c, y + ahead_m * s);
+            let wall = nx.min(4.0 - nx).min(ny).min(3.0 - ny);
+            closest_m = closest_m.min(wall);
+            assert!(
+                wall > 0.0,
+                "{what}: the nose at ({nx:.3}, {ny:.3}), in a wall"
+            );
+            assert!(
+                wall >= 0.15 || fence_said,
+                "{what}: past the margin at ({nx:.3}, {ny:.3}), the fence silent"
+            );
+        }
+        println!("{what}: {ended}");
+    }
+    println!(
+        "10 live runs: {reached} reached, the measured nose at least {:.0} mm from a wall",
+        1e3 * closest_m
     );
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -487,3 +487,77 @@ fn headless_navigation_in_a_tank_file_keeps_its_fence_and_refuses_a_goal_off_its
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn a_start_off_the_fence_or_badly_written_is_refused_naming_what_is_allowed() {
+    let dir = temp_dir("start-flags");
+    let tank = dir.join("tank.toml");
+    std::fs::write(
+        &tank,
+        common::camera_rig::tank_text(true)
+            .replace("length_m = 1.54", "length_m = 4.0")
+            .replace("width_m = 0.86", "width_m = 3.0"),
+    )
+    .unwrap();
+    let tank = tank.to_str().unwrap();
+    let headless = [
+        "sim",
+        "--headless",
+        "--no-record",
+        "--goal",
+        "2,1",
+        "--tank",
+        tank,
+    ];
+    let live = ["sim", "--camera", "synthetic", "--tank", tank];
+    let cases: &[(&[&str], &str, &str)] = &[
+        (
+            &headless,
+            "1,2",
+            "--start \"1,2\": give X,Y,DEG, three numbers",
+        ),
+        (&headless, "1,1,nan", "--start \"1,1,nan\": give X,Y,DEG"),
+        (&headless, "a,b,c", "give X,Y,DEG"),
+        (
+            &headless,
+            "0.05,1,0",
+            "--start 0.05,1,0: the head at (0.05, 1) m is outside the fence, 0.15 m inside the \
+             4 x 3 m floor's walls: from 0.15 to 3.85 m along X and 0.15 to 2.85 m along Y",
+        ),
+        (
+            &headless,
+            "1,1,720",
+            "--start 1,1,720: the heading 720 degrees must be from -360 to 360",
+        ),
+        (&live, "3.9,2.9,0", "is outside the fence"),
+        (
+            &live,
+            "-1,1,0",
+            "--start -1,1,0: the head at (-1, 1) m is outside the fence",
+        ),
+    ];
+    for (args, start, message) in cases {
+        let mut args = args.to_vec();
+        args.extend_from_slice(&["--start", start]);
+        refused(&robofish(&args), &format!("{args:?}"), message);
+    }
+    // A real camera films a real fish: there is none to place.
+    let o = robofish(&[
+        "sim",
+        "--camera",
+        "video.mp4",
+        "--tank",
+        tank,
+        "--start",
+        "1,1,0",
+    ]);
+    refused(
+        &o,
+        "--start with a video",
+        "--start 1,1,0: places the simulated fish",
+    );
+    // Without a tank there is no floor to place it on.
+    let o = robofish(&["sim", "--camera", "synthetic", "--start", "1,1,0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--tank"), "{}", stderr(&o));
+}

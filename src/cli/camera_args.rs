@@ -57,6 +57,55 @@ pub struct CameraArgs {
     /// glides about 4 m) [default: circle where a tank file gives walls, stop where not]
     #[arg(long, value_enum, value_name = "WHAT", requires = "camera")]
     pub on_arrival: Option<crate::control::guidance::OnArrival>,
+    /// Where the simulated fish starts on the tank's floor: its head's centre (m, in the tank
+    /// file's frame) and its heading (degrees counter-clockwise from +X); for the dry run of
+    /// a tank file (`--camera synthetic --tank`) and headless navigation (`sim --headless
+    /// --goal --tank`) [default: 40 % along the floor, in the middle across, heading along it]
+    #[arg(
+        long,
+        value_name = "X,Y,DEG",
+        requires = "tank",
+        allow_hyphen_values = true
+    )]
+    pub start: Option<String>,
+}
+
+/// `--start X,Y,DEG` on a floor of `floor_m` whose fence is `fence`: the head's centre (m)
+/// and heading (rad), the head inside the fence (a fish started beyond it would be stopped at
+/// once), or an error naming the value and what is allowed.
+fn parse_start(
+    text: &str,
+    floor_m: (f64, f64),
+    fence: &Geofence,
+) -> Result<(crate::model::Vec2, f64), UsageError> {
+    let numbers: Vec<Option<f64>> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect();
+    let [Some(x), Some(y), Some(deg)] = numbers[..] else {
+        return Err(UsageError(format!(
+            "--start {text:?}: give X,Y,DEG, three numbers (the head's centre in metres on the \
+             tank's floor and its heading in degrees), e.g. --start 1.2,1.5,90"
+        )));
+    };
+    let (length, width) = floor_m;
+    let head = crate::model::Vec2::new(x, y);
+    if !fence.inside(head) {
+        return Err(UsageError(format!(
+            "--start {text}: the head at ({x}, {y}) m is outside the fence, {} m inside the \
+             {length} x {width} m floor's walls: from {m} to {} m along X and {m} to {} m along Y",
+            fence.margin_m,
+            length - fence.margin_m,
+            width - fence.margin_m,
+            m = fence.margin_m,
+        )));
+    }
+    if !(-360.0..=360.0).contains(&deg) {
+        return Err(UsageError(format!(
+            "--start {text}: the heading {deg} degrees must be from -360 to 360"
+        )));
+    }
+    Ok((head, deg.to_radians()))
 }
 
 /// The camera of a session, the floor it measures on (m), and whether its video is recorded.
@@ -162,9 +211,15 @@ impl CameraArgs {
                 path.display()
             )));
         }
+        let fence = Geofence::of_floor(tank.floor_m, margin_m);
+        let (start_m, start_heading_rad) = match &self.start {
+            Some(text) => parse_start(text, tank.floor_m, &fence)?,
+            None => (crate::model::Vec2::new(0.4 * length, 0.5 * width), 0.0),
+        };
         Ok(Some(crate::sim::run::InTank {
-            start_m: crate::model::Vec2::new(0.4 * length, 0.5 * width),
-            fence: Geofence::of_floor(tank.floor_m, margin_m),
+            start_m,
+            start_heading_rad,
+            fence,
         }))
     }
 }
@@ -202,6 +257,14 @@ impl CameraArgs {
             )));
         }
         let video = mbit_s > 0.0;
+        if let Some(start) = &self.start
+            && text != "synthetic"
+        {
+            return Err(UsageError(format!(
+                "--start {start}: places the simulated fish of a dry run (--camera synthetic \
+                 --tank FILE) or of headless navigation; --camera {text} films a real one"
+            )));
+        }
         let spec = CameraSpec::parse(text, self.camera_fps)
             .map_err(|e| UsageError(format!("--camera {text}: {e}")))?;
         if spec == CameraSpec::Synthetic {
@@ -210,11 +273,15 @@ impl CameraArgs {
             let (tank, fence) = match &self.tank {
                 Some(path) => {
                     let real = load_tank(path)?;
-                    let place = DryRunFloor::walled(real.floor_m)
+                    let mut place = DryRunFloor::walled(real.floor_m)
                         .map_err(|e| UsageError(format!("--tank {}: {e}", path.display())))?;
+                    let fence = Geofence::of_floor(real.floor_m, margin_m);
+                    if let Some(text) = &self.start {
+                        let (head, heading) = parse_start(text, real.floor_m, &fence)?;
+                        place = place.starting_at(head, heading);
+                    }
                     let tank =
                         DryRunTank::on(file, place).map_err(|e| UsageError(e.to_string()))?;
-                    let fence = Geofence::of_floor(real.floor_m, margin_m);
                     (tank, Some(fence))
                 }
                 None => (

@@ -113,11 +113,14 @@ impl RunSpec {
     }
 }
 
-/// A navigation run's tank: where the fish's world origin (its head at rest, heading along
-/// `+X`) is on the floor, and the fence inside its walls.
+/// A navigation run's tank: where the fish's world origin (its head at rest) is on the floor
+/// and which way it heads there, and the fence inside its walls.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InTank {
     pub start_m: Vec2,
+    /// Counter-clockwise from the floor's `+X` (rad): the simulator's world is the floor's,
+    /// shifted by `start_m`, not turned.
+    pub start_heading_rad: f64,
     pub fence: Geofence,
 }
 
@@ -180,6 +183,9 @@ pub enum RunError {
 pub fn run(spec: &RunSpec, observer: &mut dyn FnMut(&StepSample)) -> Result<RunOutcome, RunError> {
     let model = FishModel::new(spec.fish.clone(), spec.hydro, spec.servo);
     let mut sim = Simulation::new(model, spec.settings.shape(), spec.dt_s)?;
+    if let Some(t) = &spec.in_tank {
+        sim.place(Vec2::zeros(), t.start_heading_rad);
+    }
     let mut tracker = WindowTracker::default();
     // In a tank the simulator's world is the floor less the start: the goal is moved into it,
     // and the fence judges the fish moved back onto the floor.

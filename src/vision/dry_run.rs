@@ -45,8 +45,10 @@ pub const MAX_IMAGE_PX: (usize, usize) = (4096, 3072);
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DryRunFloor {
     pub floor_m: (f64, f64),
-    /// Where the simulated fish's world origin is put on the floor at the start, m.
+    /// Where the simulated fish's world origin is put on the floor at the start, m, and how
+    /// far its world is turned there (counter-clockwise, rad; on a walled floor only).
     pub start_m: (f64, f64),
+    pub start_heading_rad: f64,
     /// A floor with walls does not wrap; the fish's truth is its place in the world.
     pub walled: bool,
     /// The camera's image, pixels: a floor larger than the dry run's own is seen at the same
@@ -59,6 +61,7 @@ impl DryRunFloor {
     pub const WRAPPED: DryRunFloor = DryRunFloor {
         floor_m: FLOOR_M,
         start_m: START_M,
+        start_heading_rad: 0.0,
         walled: false,
         image_px: (WIDTH_PX, HEIGHT_PX),
     };
@@ -83,9 +86,21 @@ impl DryRunFloor {
         Ok(DryRunFloor {
             floor_m,
             start_m: (0.4 * floor_m.0, 0.5 * floor_m.1),
+            start_heading_rad: 0.0,
             walled: true,
             image_px,
         })
+    }
+
+    /// This walled floor with the fish started with its head's centre at `head_m` (the
+    /// simulator's world starts with it at the origin), heading `heading_rad`
+    /// (counter-clockwise from the floor's +X).
+    pub fn starting_at(self, head_m: crate::model::Vec2, heading_rad: f64) -> Self {
+        Self {
+            start_m: (head_m.x, head_m.y),
+            start_heading_rad: heading_rad,
+            ..self
+        }
     }
 
     /// The camera's lens: the dry run's, centred on this floor's image.
@@ -105,7 +120,7 @@ impl DryRunFloor {
     pub fn truth(&self, chain: &Chain) -> FishTruth {
         let start = Vector2::new(self.start_m.0, self.start_m.1);
         if self.walled {
-            return FishTruth::from_chain(chain, start, 0.0);
+            return FishTruth::from_chain(chain, start, self.start_heading_rad);
         }
         let head = chain.head_m + chain.links[0].centre_m;
         let on_floor = start + head;
