@@ -64,3 +64,55 @@ fn a_still_fish_is_measured_where_it_is() {
         }
     }
 }
+
+/// Markers mounted wrong make no fish: the head's tag turned by 180 degrees (so OpenCV's
+/// tag36h11 images are against the AprilTag project's), the tail's turned, or the head and
+/// tail ids swapped in the fish file. Each frame is lost with the reason, where before it was
+/// found with the heading 180 degrees off and the tail ahead of the head.
+#[test]
+fn markers_mounted_turned_or_swapped_are_lost_with_the_reason() {
+    use robofish::vision::pose::{Lost, Measurement};
+    use std::f64::consts::PI;
+    let cam = rig::synthetic_through(rig::camera_of(rig::lens()), Effects::none());
+    let tank = rig::tank(true);
+    let file = FishFile::prototype();
+    let markers = file.markers.unwrap();
+    let swapped = robofish::config::FishMarkers {
+        head_tag: markers.tail_tag,
+        tail_tag: markers.head_tag,
+        ..markers
+    };
+    for heading in [0.0, 0.7, -2.5] {
+        let straight = straight_truth(0.8, 0.45, heading);
+        let turned = |link: usize| {
+            let mut t = straight;
+            t.angles_rad[link] += PI;
+            t
+        };
+        for (what, truth, markers, want) in [
+            ("the head's tag turned", turned(0), markers, Lost::TailAhead),
+            (
+                "the tail's tag turned",
+                turned(2),
+                markers,
+                Lost::BendBeyondJoints,
+            ),
+            ("the ids swapped", straight, swapped, Lost::TailAhead),
+        ] {
+            let frame = cam.render(&truth, None, 0.0, 0);
+            let floor = rig::floor_map(&tank, &frame);
+            let mut tracker = Tracker::new(floor, markers, tank.marker_height_m, file.fish.clone());
+            let m = tracker.track(&frame);
+            assert!(
+                matches!(m, Measurement::Lost { why, .. } if why == want),
+                "{what} at {heading} rad: {m:?}"
+            );
+            assert!(want.likely_cause().is_some());
+        }
+        // Mounted right, the same frames make the fish.
+        let frame = cam.render(&straight, None, 0.0, 0);
+        let floor = rig::floor_map(&tank, &frame);
+        let mut tracker = Tracker::new(floor, markers, tank.marker_height_m, file.fish.clone());
+        assert!(tracker.track(&frame).pose().is_some());
+    }
+}

@@ -143,3 +143,71 @@ fn frames_rendered_by_opencv_are_tracked_within_a_millimetre_as_images_and_as_vi
         );
     }
 }
+
+/// The fish's two tags printed from OpenCV's own tag36h11 images, unturned (they are the
+/// AprilTag project's turned by 180 degrees): every frame would make a fish heading backwards
+/// with its tail ahead of its head. `camera track` loses each with the reason and says the
+/// likely cause, instead of reporting them found; a frame whose tail is not seen is lost too
+/// once a few in a row were (its head alone cannot show the tag turned). The video's first 15
+/// frames show no tail (as they do with the tags mounted right): those cannot be judged.
+#[test]
+fn fish_tags_printed_from_opencv_unturned_are_lost_and_the_likely_cause_said() {
+    let dir = temp_dir("camera-opencv-unturned");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/camera/render_with_opencv.py");
+    let o = Command::new("python3")
+        .arg(&script)
+        .arg(&dir)
+        .arg("--fish-tags-as-opencv")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = robofish_in(
+        &dir,
+        &[
+            "camera",
+            "calibrate",
+            "--tank",
+            "tank.toml",
+            "--from",
+            "frames/frame_0000.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", output_text(&o));
+    let o = robofish_in(
+        &dir,
+        &[
+            "camera",
+            "track",
+            "frames",
+            "--fps",
+            "30",
+            "--tank",
+            "tank.toml",
+            "--out",
+            "track.csv",
+        ],
+    );
+    let text = output_text(&o);
+    println!("{text}");
+    assert!(text.contains("the fish found in 15 (12.5 %)"), "{text}");
+    assert!(
+        text.contains(
+            "lost in 105 frames: the tail's tag ahead of the head, where the joints cannot put it"
+        ),
+        "{text}"
+    );
+    assert!(
+        text.contains("the head's tag is likely mounted turned (by 180 degrees"),
+        "{text}"
+    );
+    // Each frame's row from the first with a tail on says why, those before it seen with the
+    // head alone.
+    let track = std::fs::read_to_string(dir.join("track.csv")).unwrap();
+    for (k, row) in track.lines().skip(1).enumerate() {
+        if k < 15 {
+            assert!(row.split(',').nth(6) == Some(""), "frame {k}: {row}");
+        } else {
+            assert!(row.ends_with(",TailAhead"), "frame {k}: {row}");
+        }
+    }
+}

@@ -254,6 +254,9 @@ fn calibrate_cmd(
 }
 
 /// The CSV's columns.
+/// Frames lost where the joints cannot put the tail before the markers are doubted aloud.
+const MARKER_DOUBT_FRAMES: u64 = 3;
+
 const TRACK_HEADER: &str = "frame,time_s,found,head_x_m,head_y_m,heading_rad,tail_x_m,tail_y_m,\
                             tail_heading_rad,bend_rad,head_tag_margin,tail_tag_margin,lost";
 
@@ -401,6 +404,8 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let mut rows = vec![TRACK_HEADER.to_string()];
     let (mut frames_n, mut found) = (0u64, 0u64);
+    let mut lost_by_why: std::collections::BTreeMap<&'static str, (u64, Option<&'static str>)> =
+        Default::default();
     loop {
         let frame = match frames.next_frame() {
             Ok(Some(f)) => f,
@@ -423,6 +428,12 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
         };
         let m = tracker.track(&frame);
         found += u64::from(m.pose().is_some());
+        if let crate::vision::pose::Measurement::Lost { why, .. } = &m {
+            lost_by_why
+                .entry(why.describe())
+                .or_insert((0, why.likely_cause()))
+                .0 += 1;
+        }
         rows.push(track_row(frame.index, &m));
         frames_n += 1;
         if let Some((r, embedded)) = &recording {
@@ -469,6 +480,13 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
         frames_n as f64 / elapsed.max(1e-9),
         out.display()
     );
+    for (why, (n, cause)) in &lost_by_why {
+        outln!("lost in {n} frames: {why}");
+        // A few frames so lost say more of the markers than of the frames.
+        if let Some(cause) = cause.filter(|_| *n >= MARKER_DOUBT_FRAMES) {
+            outln!("  {cause}");
+        }
+    }
     if let Some(Some(path)) = recorded {
         outln!("recording: {}", path.display());
     }

@@ -1,7 +1,9 @@
 //! From tag sightings to the fish's pose on the floor: where the head is, where it points, where
 //! the tail is and how far the body is bent between them, each with how sure the sighting was.
 //! A frame whose sightings do not make a fish (the head's tag missing, a tag of the wrong size
-//! on the floor, the tail farther from the head than the fish is long) is lost, never a guess.
+//! on the floor, the tail farther from the head than the fish is long, or where the joints
+//! cannot put it: ahead of the head, or its tag turned further than they bend) is lost, never
+//! a guess.
 
 use super::detect::TagSighting;
 use super::floor::FloorMap;
@@ -55,6 +57,44 @@ pub enum Lost {
     NoHeadTag,
     /// The head's tag was seen at a size on the floor it does not have.
     HeadTagSize,
+    /// The tail's tag was seen ahead of the head, or beside it further round than the joints
+    /// can bend the body: the head's heading is wrong (its tag mounted turned, or the head and
+    /// tail ids swapped), since a fish's tail is behind its head.
+    TailAhead,
+    /// The two tags disagree on the heading by more than the joints can bend: one tag is
+    /// mounted turned (OpenCV's tag36h11 images are the AprilTag project's turned by 180
+    /// degrees).
+    BendBeyondJoints,
+}
+
+impl Lost {
+    /// What it means, for the operator.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Lost::NoHeadTag => "the head's tag not seen",
+            Lost::HeadTagSize => "the head's tag seen at a size it does not have",
+            Lost::TailAhead => "the tail's tag ahead of the head, where the joints cannot put it",
+            Lost::BendBeyondJoints => {
+                "the two tags' headings further apart than the joints can bend the body"
+            }
+        }
+    }
+
+    /// The likely cause, where frames lost so say more of the markers than of the frame.
+    pub fn likely_cause(self) -> Option<&'static str> {
+        match self {
+            Lost::TailAhead => Some(
+                "the head's tag is likely mounted turned (by 180 degrees: OpenCV's tag36h11 \
+                 images are the AprilTag project's turned so), or the head and tail ids are \
+                 swapped in the fish file's [markers]",
+            ),
+            Lost::BendBeyondJoints => Some(
+                "one of the tags is likely mounted turned (by 180 degrees: OpenCV's tag36h11 \
+                 images are the AprilTag project's turned so)",
+            ),
+            Lost::NoHeadTag | Lost::HeadTagSize => None,
+        }
+    }
 }
 
 /// What one frame says of the fish.
@@ -120,6 +160,31 @@ fn tag_distance_range_m(fish: &Fish, m: &FishMarkers) -> (f64, f64) {
     (folded.min(straight) * 0.9, straight * 1.03)
 }
 
+/// How far round from straight behind the head the tail's tag can be seen from the head's
+/// (rad), and how far the two tags' headings can differ: both joints at any angle within
+/// their limit, with a tenth and 3 degrees more for the sightings' own error.
+fn tail_bearing_and_bend_limits_rad(fish: &Fish, m: &FishMarkers) -> (f64, f64) {
+    let [l0, l1, l2] = fish.links.map(|l| l.length_m);
+    let q = fish.joint_limit_rad;
+    let head_tag = Vector2::new(m.head_tag_offset_m, 0.0);
+    let back = |angle: f64| -Vector2::new(angle.cos(), angle.sin());
+    let mut bearing = 0f64;
+    let steps = 10;
+    for i in 0..=steps {
+        for k in 0..=steps {
+            let q1 = q * (2.0 * i as f64 / steps as f64 - 1.0);
+            let q2 = q * (2.0 * k as f64 / steps as f64 - 1.0);
+            let j1 = back(0.0) * (l0 / 2.0);
+            let j2 = j1 + back(q1) * l1;
+            let tail_tag = j2 + back(q1 + q2) * (l2 / 2.0 - m.tail_tag_offset_m);
+            let d = tail_tag - head_tag;
+            bearing = bearing.max(d.y.atan2(-d.x).abs());
+        }
+    }
+    let allowance = |a: f64| 1.1 * a + 3f64.to_radians();
+    (allowance(bearing), allowance(2.0 * q))
+}
+
 /// The pose from one frame's sightings.
 pub fn pose_from(
     sightings: &[TagSighting],
@@ -160,6 +225,26 @@ pub fn pose_from(
             let d = (Vector2::from(t.centre_m) - Vector2::from(head_tag.centre_m)).norm();
             size_ok(t) && d >= near && d <= far
         });
+    // A tail seen where no bend of the joints puts it: the markers are wrong, not the frame.
+    if let Some(t) = &tail_tag {
+        let (bearing_limit, bend_limit) = tail_bearing_and_bend_limits_rad(fish, markers);
+        let d = Vector2::from(t.centre_m) - Vector2::from(head_tag.centre_m);
+        let (s, c) = heading.sin_cos();
+        let along = c * d.x + s * d.y;
+        let across = -s * d.x + c * d.y;
+        if across.atan2(-along).abs() > bearing_limit {
+            return Measurement::Lost {
+                time_s,
+                why: Lost::TailAhead,
+            };
+        }
+        if wrap(t.angle_rad - heading).abs() > bend_limit {
+            return Measurement::Lost {
+                time_s,
+                why: Lost::BendBeyondJoints,
+            };
+        }
+    }
     let tail = tail_tag.map(|t| {
         let centre = Vector2::from(t.centre_m) - forward(t.angle_rad) * markers.tail_tag_offset_m;
         let bend = wrap(t.angle_rad - heading);

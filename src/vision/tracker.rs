@@ -6,7 +6,7 @@
 use super::detect::{TagDetector, TagSighting};
 use super::floor::FloorMap;
 use super::frame::Frame;
-use super::pose::{Measurement, pose_from};
+use super::pose::{Lost, Measurement, pose_from};
 use crate::config::FishMarkers;
 use crate::model::Fish;
 use nalgebra::Vector2;
@@ -74,6 +74,45 @@ pub struct Tracker {
     without_tail: u32,
     /// The markers' side in the image's middle, pixels.
     expected_side_px: f64,
+    /// Whether the markers are in doubt.
+    doubt: MarkerDoubt,
+}
+
+/// Frames in a row lost for the markers before the head alone is doubted too.
+pub const DOUBT_AFTER_FRAMES: u32 = 3;
+
+/// Frames in a row whose tail was seen where the joints cannot put it, and why: from
+/// [`DOUBT_AFTER_FRAMES`] on, a frame without the tail is lost for the same reason until a
+/// tail fits again, since its head alone cannot show that its tag is mounted turned.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MarkerDoubt {
+    frames: u32,
+    why: Option<Lost>,
+}
+
+impl MarkerDoubt {
+    /// `m`, lost too where the markers are in doubt and it has no tail to clear them.
+    pub fn judge(&mut self, m: Measurement) -> Measurement {
+        match &m {
+            Measurement::Lost { why, .. } if why.likely_cause().is_some() => {
+                self.frames += 1;
+                self.why = Some(*why);
+                m
+            }
+            Measurement::Found(p) if p.tail_m.is_some() => {
+                *self = Self::default();
+                m
+            }
+            Measurement::Found(p) => match self.why {
+                Some(why) if self.frames >= DOUBT_AFTER_FRAMES => Measurement::Lost {
+                    time_s: p.time_s,
+                    why,
+                },
+                _ => m,
+            },
+            Measurement::Lost { .. } => m,
+        }
+    }
 }
 
 impl Tracker {
@@ -97,6 +136,7 @@ impl Tracker {
             fish,
             last: vec![],
             without_tail: 0,
+            doubt: MarkerDoubt::default(),
         }
     }
 
@@ -128,7 +168,7 @@ impl Tracker {
             frame.time_s,
         );
         self.remember(&sightings, &m);
-        m
+        self.doubt.judge(m)
     }
 
     fn whole_frame(&mut self, frame: &Frame) -> Vec<TagSighting> {
@@ -217,5 +257,56 @@ impl Tracker {
     /// The map from the image to the floor it tracks through.
     pub fn floor(&self) -> &FloorMap {
         &self.floor
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vision::pose::{FloorTag, MeasuredPose};
+
+    fn found(time_s: f64, with_tail: bool) -> Measurement {
+        let tag = FloorTag {
+            centre_m: [1.0, 1.0],
+            angle_rad: 0.0,
+            side_m: 0.04,
+            decision_margin: 100.0,
+        };
+        Measurement::Found(MeasuredPose {
+            time_s,
+            head_m: [1.0, 1.0],
+            heading_rad: 0.0,
+            tail_m: with_tail.then_some([0.5, 1.0]),
+            tail_heading_rad: with_tail.then_some(0.0),
+            bend_rad: with_tail.then_some(0.0),
+            head_tag: tag,
+            tail_tag: with_tail.then_some(tag),
+        })
+    }
+
+    fn lost(time_s: f64, why: Lost) -> Measurement {
+        Measurement::Lost { time_s, why }
+    }
+
+    #[test]
+    fn after_a_few_frames_with_the_tail_where_it_cannot_be_the_head_alone_is_doubted_too() {
+        let mut d = MarkerDoubt::default();
+        // Two such frames: a head alone is still taken.
+        for t in 0..2 {
+            d.judge(lost(f64::from(t), Lost::TailAhead));
+        }
+        assert!(d.judge(found(2.0, false)).pose().is_some());
+        // A third: from now on a head alone is lost for the same reason...
+        d.judge(lost(3.0, Lost::TailAhead));
+        assert_eq!(d.judge(found(4.0, false)), lost(4.0, Lost::TailAhead));
+        // ... and a missing head tag is not the markers' fault: it leaves the doubt as it is.
+        assert_eq!(
+            d.judge(lost(5.0, Lost::NoHeadTag)),
+            lost(5.0, Lost::NoHeadTag)
+        );
+        assert_eq!(d.judge(found(6.0, false)), lost(6.0, Lost::TailAhead));
+        // A tail where it can be clears it.
+        assert!(d.judge(found(7.0, true)).pose().is_some());
+        assert!(d.judge(found(8.0, false)).pose().is_some());
     }
 }

@@ -20,6 +20,9 @@ import cv2
 import numpy as np
 
 out = Path(sys.argv[1])
+# `--fish-tags-as-opencv`: the fish's two tags printed from OpenCV's own images, unturned (a
+# mistake an operator can make), for the test that the tracker refuses them and says why.
+FISH_TAGS_AS_OPENCV = "--fish-tags-as-opencv" in sys.argv[2:]
 frames = out / "frames"
 frames.mkdir(parents=True, exist_ok=True)
 
@@ -53,15 +56,16 @@ def project(points):
     return p.reshape(-1, 2)
 
 
-def tag_image(tag_id):
-    """The AprilTag project's image of the tag (OpenCV's turned by 180 degrees), its white
-    border added: 10 cells across, the black square 8 of them."""
+def tag_image(tag_id, as_opencv=False):
+    """The AprilTag project's image of the tag (OpenCV's turned by 180 degrees; OpenCV's own
+    where `as_opencv`), its white border added: 10 cells across, the black square 8 of them."""
     black = cv2.aruco.generateImageMarker(DICT, tag_id, 8 * CELL_PX)
-    black = np.rot90(black, 2)
+    if not as_opencv:
+        black = np.rot90(black, 2)
     return cv2.copyMakeBorder(black, CELL_PX, CELL_PX, CELL_PX, CELL_PX, cv2.BORDER_CONSTANT, value=255)
 
 
-TAGS = {i: tag_image(i) for i in [0, 1] + [t[0] for t in FLOOR_TAGS]}
+TAGS = {i: tag_image(i, as_opencv=FISH_TAGS_AS_OPENCV and i in (0, 1)) for i in [0, 1] + [t[0] for t in FLOOR_TAGS]}
 
 
 def paint_tag(canvas, tag_id, centre, u, size_m, z):
