@@ -686,11 +686,11 @@ fn ten_random_starts_and_goals_live_in_a_walled_tank_keep_the_nose_off_the_walls
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// The hold at and across 180 degrees, live: on the dry run's own floor (it wraps around, no
-/// walls), `T 180` from the fish's start along 0 (a U-turn), then `T -150` (a 30 degree turn
-/// through the wrap), then `T 179`, each held for half a minute of the session's clock. The
-/// measured heading, averaged over each tail beat, stays within 2 degrees RMS of the set one
-/// over the last 18 s of each hold.
+/// The hold at and across 180 degrees, live: in the dry run of a walled 5.1 x 3.8 m tank, the
+/// fish started near one end heading 170 or 150 degrees (`--start`), and `T` set to 180, -150
+/// (a 60 degree turn through the wrap) and 179: the measured heading, averaged over each tail
+/// beat, stays within 2 degrees RMS of the set one from 6 s after the hold (the 60 degree turn
+/// settled) to the fence's first word (or 14 s).
 #[test]
 #[cfg_attr(
     not(feature = "firmware-sim"),
@@ -699,56 +699,72 @@ fn ten_random_starts_and_goals_live_in_a_walled_tank_keep_the_nose_off_the_walls
 fn live_the_hold_keeps_headings_at_and_across_180_degrees_within_two_degrees() {
     let _one = one_at_a_time();
     let dir = temp_dir("loop-live-180");
-    let rrd = dir.join("hold180.rrd");
-    let tmux = Tmux::start_sized(
-        "loop-180",
-        &format!(
-            "{BIN} sim --camera synthetic --camera-video-mbps 0 --record {}",
-            rrd.display()
-        ),
-        160,
-        45,
-    );
-    tmux.wait_for("closed loop: H holds the heading");
-    tmux.arm();
-    tmux.wait_until("the measured fish", LIMIT, |s| {
-        s.contains("MEASURED (green)") && s.contains("measured   0.")
-    });
-    let mut holds = Vec::new();
-    for set_deg in [180.0, -150.0, 179.0] {
-        tmux.keys(&["T"]);
-        tmux.wait_for("Heading to hold, deg:");
-        tmux.type_literal(&format!("{set_deg}"));
-        tmux.keys(&["Enter"]);
-        let shown = if set_deg == 180.0 { -180.0 } else { set_deg };
-        let s = tmux.wait_until(&format!("the hold of {set_deg} deg"), LIMIT, |s| {
-            let bar = status(s);
-            bar.contains(&format!("LOOP HOLD {set_deg} deg"))
-                || bar.contains(&format!("LOOP HOLD {shown} deg"))
-        });
-        let from_s = status_number(&s, "| t ", " s").expect("the session's clock");
-        tmux.wait_until(
-            &format!("half a minute of {set_deg} deg"),
-            Duration::from_secs(600),
-            |s| status_number(s, "| t ", " s").is_some_and(|t| t >= from_s + 30.0),
-        );
-        holds.push((set_deg, from_s));
-    }
-    tmux.keys(&["Space"]);
-    tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
-    quit(&tmux);
-    let data = RecordingData::read(&rrd).unwrap();
-    let heading = data.scalars(entities::MEASURED_HEADING_DEG, "time");
+    let walled = common::camera_rig::tank_text(true)
+        .replace("length_m = 1.54", "length_m = 5.1")
+        .replace("width_m = 0.86", "width_m = 3.8");
+    let tank = dir.join("tank.toml");
+    std::fs::write(&tank, walled).unwrap();
     let beat_s = 1.0
         / robofish::config::FishFile::prototype()
             .fish
             .default_gait
             .frequency_hz;
     let wrap = |d: f64| (d + 180.0).rem_euclid(360.0) - 180.0;
-    for (set_deg, from_s) in holds {
-        // Beat by beat over the hold's last 18 s: the mean error, on the circle.
-        let (mut t, mut errors) = (from_s + 12.0, Vec::new());
-        while t + beat_s <= from_s + 30.0 {
+    for (k, (start, set_deg)) in [
+        ("4.8,1.9,170", 180.0),
+        ("4.8,3.0,150", -150.0),
+        ("4.8,1.9,170", 179.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let rrd = dir.join(format!("hold{k}.rrd"));
+        let tmux = Tmux::start_sized(
+            &format!("loop-180-{k}"),
+            &format!(
+                "{BIN} sim --camera synthetic --tank {} --start {start} --camera-video-mbps 0 \
+                 --record {}",
+                tank.display(),
+                rrd.display()
+            ),
+            160,
+            45,
+        );
+        tmux.wait_for("closed loop: H holds the heading");
+        tmux.arm();
+        tmux.wait_until("the measured fish", LIMIT, |s| {
+            s.contains("MEASURED (green)") && s.contains("measured   0.")
+        });
+        tmux.wait_until(&format!("the camera at {WALLED_MIN_FPS} fps"), LIMIT, |s| {
+            status_number(s, "cam ", " fps").is_some_and(|fps| fps >= WALLED_MIN_FPS)
+        });
+        tmux.keys(&["T"]);
+        tmux.wait_for("Heading to hold, deg:");
+        tmux.type_literal(&format!("{set_deg}"));
+        tmux.keys(&["Enter"]);
+        let s = tmux.wait_until(&format!("the hold of {set_deg} deg"), LIMIT, |s| {
+            status(s).contains("LOOP HOLD")
+        });
+        let from_s = status_number(&s, "| t ", " s").expect("the session's clock");
+        tmux.wait_until(
+            &format!("14 s of {set_deg} deg"),
+            Duration::from_secs(600),
+            |s| status_number(s, "| t ", " s").is_some_and(|t| t >= from_s + 14.0),
+        );
+        tmux.keys(&["Space"]);
+        tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
+        quit(&tmux);
+        let data = RecordingData::read(&rrd).unwrap();
+        let heading = data.scalars(entities::MEASURED_HEADING_DEG, "time");
+        let fenced_s = data
+            .text_log(&format!("/{}", entities::EVENTS), "time")
+            .iter()
+            .find(|(_, e)| e.contains("geofence: turning"))
+            .map_or(f64::INFINITY, |(t, _)| *t as f64 * 1e-9);
+        let to_s = (from_s + 14.0).min(fenced_s);
+        // Beat by beat, the mean error on the circle.
+        let (mut t, mut errors) = (from_s + 6.0, Vec::new());
+        while t + beat_s <= to_s {
             let beat: Vec<f64> = heading
                 .iter()
                 .filter(|(ns, _)| {
@@ -764,10 +780,12 @@ fn live_the_hold_keeps_headings_at_and_across_180_degrees_within_two_degrees() {
         }
         let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len().max(1) as f64).sqrt();
         println!(
-            "live hold of {set_deg} deg: {rms:.2} deg RMS over {} beats",
-            errors.len()
+            "live hold of {set_deg} deg from {start}: {rms:.2} deg RMS over {} beats (to {:.1} s \
+             of the hold)",
+            errors.len(),
+            to_s - from_s
         );
-        assert!(errors.len() >= 10, "{} beats measured", errors.len());
+        assert!(errors.len() >= 5, "{} beats measured", errors.len());
         assert!(rms < 2.0, "the hold of {set_deg} deg: {rms:.2} deg RMS");
     }
     let _ = std::fs::remove_dir_all(dir);

@@ -52,7 +52,8 @@ impl Tmux {
     pub fn type_literal(&self, text: &str) {
         let chars: Vec<char> = text.chars().collect();
         for piece in chars.chunks(8000) {
-            self.send(&["-l", &piece.iter().collect::<String>()]);
+            // `--`: a text that starts with a hyphen is the text, not an option.
+            self.send(&["-l", "--", &piece.iter().collect::<String>()]);
         }
     }
 
