@@ -302,6 +302,48 @@ fn status_number(screen: &str, before: &str, after: &str) -> Option<f64> {
 /// fence that sees the fish seldom cannot be judged.
 const WALLED_MIN_FPS: f64 = 12.0;
 
+/// A tank file of `length_m` x `width_m` with walls, in `dir`, for a dry run of it.
+fn walled_tank(dir: &Path, length_m: f64, width_m: f64) -> std::path::PathBuf {
+    let text = common::camera_rig::tank_text(true)
+        .replace("length_m = 1.54", &format!("length_m = {length_m}"))
+        .replace("width_m = 0.86", &format!("width_m = {width_m}"));
+    let tank = dir.join("tank.toml");
+    std::fs::write(&tank, text).unwrap();
+    tank
+}
+
+/// `sim --camera synthetic --tank TANK FLAGS --record RRD` in tmux (160 x 45), armed, the fish
+/// measured, and the camera's rate proven first: at least [`WALLED_MIN_FPS`] over the last
+/// second, as the status bar shows it. Returns the session and the best rate seen.
+fn walled_dry_run(name: &str, tank: &Path, flags: &str, rrd: &Path) -> (Tmux, f64) {
+    let tmux = Tmux::start_sized(
+        name,
+        &format!(
+            "{BIN} sim --camera synthetic --tank {} {flags} --camera-video-mbps 0 --record {}",
+            tank.display(),
+            rrd.display()
+        ),
+        160,
+        45,
+    );
+    tmux.wait_for("closed loop: H holds the heading");
+    tmux.arm();
+    tmux.wait_until("the measured fish", LIMIT, |s| {
+        s.contains("MEASURED (green)") && s.contains("measured   0.")
+    });
+    let mut best_fps = 0.0f64;
+    tmux.wait_until(
+        &format!("the camera at {WALLED_MIN_FPS} fps or more"),
+        LIMIT,
+        |s| {
+            let fps = status_number(s, "cam ", " fps").unwrap_or(0.0);
+            best_fps = best_fps.max(fps);
+            fps >= WALLED_MIN_FPS
+        },
+    );
+    (tmux, best_fps)
+}
+
 /// The fence on the simulator with the synthetic camera in the loop: the dry run films a 4 x 3
 /// m tank's floor (from a tank file) with its walls, and the loop's hold is turned away from
 /// them, for half a minute of the session's clock, the fish filmed and tracked all the while.
@@ -311,38 +353,12 @@ const WALLED_MIN_FPS: f64 = 12.0;
 fn a_dry_run_in_a_walled_tank_keeps_the_filmed_fish_inside_the_fence() {
     let _one = one_at_a_time();
     let dir = temp_dir("loop-live-walls");
-    let walled = common::camera_rig::tank_text(true)
-        .replace("length_m = 1.54", "length_m = 4.0")
-        .replace("width_m = 0.86", "width_m = 3.0");
-    let tank = dir.join("tank.toml");
-    std::fs::write(&tank, walled).unwrap();
+    let tank = walled_tank(&dir, 4.0, 3.0);
     let rrd = dir.join("walls.rrd");
-    let tmux = Tmux::start_sized(
-        "loop-walls",
-        &format!(
-            "{BIN} sim --camera synthetic --tank {} --camera-video-mbps 0 --record {}",
-            tank.display(),
-            rrd.display()
-        ),
-        160,
-        45,
-    );
-    tmux.wait_for("geofence 0.15 m inside the 4.00 x 3.00 m floor");
-    tmux.arm();
-    tmux.wait_until("the measured fish", LIMIT, |s| {
-        s.contains("MEASURED (green)") && s.contains("measured   0.")
-    });
-    // The rate first: the camera's frames a second over the last second, as the status bar
-    // shows them, at least what the test needs (or it says what this machine gave).
-    let mut best_fps = 0.0f64;
-    tmux.wait_until(
-        &format!("the camera at {WALLED_MIN_FPS} fps or more (best seen so far: see the screen)"),
-        LIMIT,
-        |s| {
-            let fps = status_number(s, "cam ", " fps").unwrap_or(0.0);
-            best_fps = best_fps.max(fps);
-            fps >= WALLED_MIN_FPS
-        },
+    let (tmux, best_fps) = walled_dry_run("loop-walls", &tank, "", &rrd);
+    assert!(
+        tmux.screen()
+            .contains("geofence 0.15 m inside the 4.00 x 3.00 m floor")
     );
     println!("the dry run's 3200 x 2400 camera reached {best_fps} frames a second before the hold");
     tmux.keys(&["H"]);
@@ -470,40 +486,11 @@ fn at_the_tank_on_the_firmware_in_simavr_the_loop_holds_swims_to_the_goal_and_e_
 fn engaging_the_loop_twenty_times_on_a_busy_machine_never_loses_the_fish() {
     let _one = one_at_a_time();
     let dir = temp_dir("loop-live-engage");
-    let walled = common::camera_rig::tank_text(true)
-        .replace("length_m = 1.54", "length_m = 4.0")
-        .replace("width_m = 0.86", "width_m = 3.0");
-    let tank = dir.join("tank.toml");
-    std::fs::write(&tank, walled).unwrap();
+    let tank = walled_tank(&dir, 4.0, 3.0);
     let rrd = dir.join("engage.rrd");
     let _load = common::cpu_load::CpuLoad::start(2);
-    let tmux = Tmux::start_sized(
-        "loop-engage",
-        &format!(
-            "{BIN} sim --camera synthetic --tank {} --goal 2.0,1.5 --camera-video-mbps 0 \
-             --record {}",
-            tank.display(),
-            rrd.display()
-        ),
-        160,
-        45,
-    );
-    tmux.wait_for("geofence 0.15 m inside the 4.00 x 3.00 m floor");
-    tmux.arm();
-    tmux.wait_until("the measured fish", LIMIT, |s| {
-        s.contains("MEASURED (green)") && s.contains("measured   0.")
-    });
     // The rate first, on this busy machine.
-    let mut best_fps = 0.0f64;
-    tmux.wait_until(
-        &format!("the camera at {WALLED_MIN_FPS} fps or more beside the load"),
-        LIMIT,
-        |s| {
-            let fps = status_number(s, "cam ", " fps").unwrap_or(0.0);
-            best_fps = best_fps.max(fps);
-            fps >= WALLED_MIN_FPS
-        },
-    );
+    let (tmux, best_fps) = walled_dry_run("loop-engage", &tank, "--goal 2.0,1.5", &rrd);
     println!("the busy machine's dry-run camera reached {best_fps} frames a second");
     for k in 0..20 {
         let (key, mode) = if k % 2 == 0 {
@@ -580,11 +567,7 @@ fn ten_random_starts_and_goals_live_in_a_walled_tank_keep_the_nose_off_the_walls
     use rand::{Rng, SeedableRng};
     let _one = one_at_a_time();
     let dir = temp_dir("loop-live-random");
-    let walled = common::camera_rig::tank_text(true)
-        .replace("length_m = 1.54", "length_m = 4.0")
-        .replace("width_m = 0.86", "width_m = 3.0");
-    let tank = dir.join("tank.toml");
-    std::fs::write(&tank, walled).unwrap();
+    let tank = walled_tank(&dir, 4.0, 3.0);
     let ahead_m = 0.5 * robofish::config::FishFile::prototype().fish.links[0].length_m;
     let mut rng = rand::rngs::StdRng::seed_from_u64(10);
     let (mut reached, mut closest_m) = (0, f64::INFINITY);
@@ -597,29 +580,11 @@ fn ten_random_starts_and_goals_live_in_a_walled_tank_keep_the_nose_off_the_walls
             "run {k} from ({:.2}, {:.2}) heading {heading_deg:.0} deg to ({:.2}, {:.2})",
             start.0, start.1, goal.0, goal.1
         );
-        let tmux = Tmux::start_sized(
-            &format!("loop-random-{k}"),
-            &format!(
-                "{BIN} sim --camera synthetic --tank {} --start {:.3},{:.3},{heading_deg:.1} \
-                 --goal {:.3},{:.3} --camera-video-mbps 0 --record {}",
-                tank.display(),
-                start.0,
-                start.1,
-                goal.0,
-                goal.1,
-                rrd.display()
-            ),
-            160,
-            45,
+        let flags = format!(
+            "--start {:.3},{:.3},{heading_deg:.1} --goal {:.3},{:.3}",
+            start.0, start.1, goal.0, goal.1
         );
-        tmux.wait_for("geofence 0.15 m inside the 4.00 x 3.00 m floor");
-        tmux.arm();
-        tmux.wait_until("the measured fish", LIMIT, |s| {
-            s.contains("MEASURED (green)") && s.contains("measured   0.")
-        });
-        tmux.wait_until(&format!("the camera at {WALLED_MIN_FPS} fps"), LIMIT, |s| {
-            status_number(s, "cam ", " fps").is_some_and(|fps| fps >= WALLED_MIN_FPS)
-        });
+        let (tmux, _) = walled_dry_run(&format!("loop-random-{k}"), &tank, &flags, &rrd);
         tmux.keys(&["G"]);
         let s = tmux.wait_until("the route on screen", LIMIT, |s| {
             status(s).contains("LOOP ")
@@ -699,11 +664,7 @@ fn ten_random_starts_and_goals_live_in_a_walled_tank_keep_the_nose_off_the_walls
 fn live_the_hold_keeps_headings_at_and_across_180_degrees_within_two_degrees() {
     let _one = one_at_a_time();
     let dir = temp_dir("loop-live-180");
-    let walled = common::camera_rig::tank_text(true)
-        .replace("length_m = 1.54", "length_m = 5.1")
-        .replace("width_m = 0.86", "width_m = 3.8");
-    let tank = dir.join("tank.toml");
-    std::fs::write(&tank, walled).unwrap();
+    let tank = walled_tank(&dir, 5.1, 3.8);
     let beat_s = 1.0
         / robofish::config::FishFile::prototype()
             .fish
@@ -719,25 +680,8 @@ fn live_the_hold_keeps_headings_at_and_across_180_degrees_within_two_degrees() {
     .enumerate()
     {
         let rrd = dir.join(format!("hold{k}.rrd"));
-        let tmux = Tmux::start_sized(
-            &format!("loop-180-{k}"),
-            &format!(
-                "{BIN} sim --camera synthetic --tank {} --start {start} --camera-video-mbps 0 \
-                 --record {}",
-                tank.display(),
-                rrd.display()
-            ),
-            160,
-            45,
-        );
-        tmux.wait_for("closed loop: H holds the heading");
-        tmux.arm();
-        tmux.wait_until("the measured fish", LIMIT, |s| {
-            s.contains("MEASURED (green)") && s.contains("measured   0.")
-        });
-        tmux.wait_until(&format!("the camera at {WALLED_MIN_FPS} fps"), LIMIT, |s| {
-            status_number(s, "cam ", " fps").is_some_and(|fps| fps >= WALLED_MIN_FPS)
-        });
+        let flags = format!("--start {start}");
+        let (tmux, _) = walled_dry_run(&format!("loop-180-{k}"), &tank, &flags, &rrd);
         tmux.keys(&["T"]);
         tmux.wait_for("Heading to hold, deg:");
         tmux.type_literal(&format!("{set_deg}"));
