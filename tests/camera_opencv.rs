@@ -64,13 +64,14 @@ fn errors(track: &Path, truth: &Path) -> (f64, f64, f64, f64, f64) {
     )
 }
 
-#[test]
-fn frames_rendered_by_opencv_are_tracked_within_a_millimetre_as_images_and_as_video() {
-    let dir = temp_dir("camera-opencv");
+/// tests/camera/render_with_opencv.py's frames in `dir` (with `flags`), and the tank file
+/// calibrated from the first; `camera calibrate`'s output.
+fn rendered_and_calibrated(dir: &Path, flags: &[&str]) -> String {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/camera/render_with_opencv.py");
     let o = Command::new("python3")
         .arg(&script)
-        .arg(&dir)
+        .arg(dir)
+        .args(flags)
         .output()
         .unwrap();
     assert!(
@@ -80,7 +81,7 @@ fn frames_rendered_by_opencv_are_tracked_within_a_millimetre_as_images_and_as_vi
         String::from_utf8_lossy(&o.stderr)
     );
     let o = robofish_in(
-        &dir,
+        dir,
         &[
             "camera",
             "calibrate",
@@ -91,12 +92,18 @@ fn frames_rendered_by_opencv_are_tracked_within_a_millimetre_as_images_and_as_vi
         ],
     );
     assert!(o.status.success(), "{}", output_text(&o));
+    output_text(&o)
+}
+
+#[test]
+fn frames_rendered_by_opencv_are_tracked_within_a_millimetre_as_images_and_as_video() {
+    let dir = temp_dir("camera-opencv");
+    let calibrated = rendered_and_calibrated(&dir, &[]);
     // The camera's place from the calibration: OpenCV's camera is at (0.77, 0.43) m, 1.5 m up,
     // tilted 0.02 rad.
     assert!(
-        output_text(&o).contains("1.500 m above the floor"),
-        "{}",
-        output_text(&o)
+        calibrated.contains("1.500 m above the floor"),
+        "{calibrated}"
     );
     let o = Command::new("ffmpeg")
         .args(["-loglevel", "error", "-y", "-framerate", "30", "-i"])
@@ -153,26 +160,7 @@ fn frames_rendered_by_opencv_are_tracked_within_a_millimetre_as_images_and_as_vi
 #[test]
 fn fish_tags_printed_from_opencv_unturned_are_lost_and_the_likely_cause_said() {
     let dir = temp_dir("camera-opencv-unturned");
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/camera/render_with_opencv.py");
-    let o = Command::new("python3")
-        .arg(&script)
-        .arg(&dir)
-        .arg("--fish-tags-as-opencv")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = robofish_in(
-        &dir,
-        &[
-            "camera",
-            "calibrate",
-            "--tank",
-            "tank.toml",
-            "--from",
-            "frames/frame_0000.png",
-        ],
-    );
-    assert!(o.status.success(), "{}", output_text(&o));
+    rendered_and_calibrated(&dir, &["--fish-tags-as-opencv"]);
     let o = robofish_in(
         &dir,
         &[
