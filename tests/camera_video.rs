@@ -241,3 +241,49 @@ fn a_tail_marker_hidden_for_a_while_is_found_again_while_the_head_is_followed() 
     // Back the first frame it shows again (its window kept where it was), and from then on.
     assert!(with_tail[20..].iter().all(|&b| b), "{with_tail:?}");
 }
+
+#[test]
+fn a_tail_marker_hidden_longer_than_its_window_is_found_again_within_the_tails_reach() {
+    use robofish::vision::tracker::{MAX_WINDOW_AGE_FRAMES, TAIL_SEARCH_EVERY_FRAMES};
+    let fish = FishFile::prototype().fish;
+    let mut truth = film(&fish, &scene(Manoeuvre::Turning { steering_rad: 0.25 })).unwrap();
+    assert_in_view(&truth);
+    // The tail's marker covered for longer than its window is kept where it was last seen;
+    // meanwhile the fish swims on and turns, so the tail comes back elsewhere.
+    let (from, to) = (5, 5 + MAX_WINDOW_AGE_FRAMES as usize + 5);
+    for t in &mut truth[from..to] {
+        let (centre_m, _, _) = t.truth.tag_on(2, 0.0);
+        t.disturbance = Some(Disturbance::Occlusion {
+            centre_m,
+            radius_m: 0.04,
+        });
+    }
+    let moved_m =
+        (truth[to].truth.tag_on(2, 0.0).0 - truth[from - 1].truth.tag_on(2, 0.0).0).norm();
+    assert!(
+        moved_m > 0.15,
+        "the tail moved only {moved_m} m while covered"
+    );
+    let frames = rendered(&truth, 6);
+    let size = (frames[0].width, frames[0].height);
+    let measured = track_all(&mut Rendered(frames.into_iter(), size));
+    let with_tail: Vec<bool> = measured
+        .iter()
+        .map(|(_, m)| m.pose().is_some_and(|p| p.bend_rad.is_some()))
+        .collect();
+    assert!(
+        measured.iter().all(|(_, m)| m.pose().is_some()),
+        "the head in every frame"
+    );
+    assert!(with_tail[from..to].iter().all(|&b| !b), "{with_tail:?}");
+    // Found again by the search about the head, at the latest a search's period after it shows.
+    let back = with_tail[to..]
+        .iter()
+        .position(|&b| b)
+        .expect("the tail is found again");
+    assert!(
+        back <= TAIL_SEARCH_EVERY_FRAMES as usize,
+        "the tail found {back} frames after it showed again: {with_tail:?}"
+    );
+    assert!(with_tail[to + back..].iter().all(|&b| b), "{with_tail:?}");
+}

@@ -652,10 +652,10 @@ fn ten_random_starts_and_goals_live_in_a_walled_tank_keep_the_nose_off_the_walls
 }
 
 /// The hold at and across 180 degrees, live: in the dry run of a walled 5.1 x 3.8 m tank, the
-/// fish started near one end heading 170 or 150 degrees (`--start`), and `T` set to 180, -150
-/// (a 60 degree turn through the wrap) and 179: the measured heading, averaged over each tail
-/// beat, stays within 2 degrees RMS of the set one from 6 s after the hold (the 60 degree turn
-/// settled) to the fence's first word (or 14 s).
+/// fish started near one end heading 170 or 150 degrees (`--start`, its tail inside the fence),
+/// and `T` set to 180, -150 (a 60 degree turn through the wrap) and 179: the measured heading,
+/// averaged over each tail beat, stays within 2 degrees RMS of the set one from 4 s after the
+/// hold (6 s after the 60 degree turn) to the fence's first word (or 14 s).
 #[test]
 #[cfg_attr(
     not(feature = "firmware-sim"),
@@ -671,10 +671,10 @@ fn live_the_hold_keeps_headings_at_and_across_180_degrees_within_two_degrees() {
             .default_gait
             .frequency_hz;
     let wrap = |d: f64| (d + 180.0).rem_euclid(360.0) - 180.0;
-    for (k, (start, set_deg)) in [
-        ("4.8,1.9,170", 180.0),
-        ("4.8,3.0,150", -150.0),
-        ("4.8,1.9,170", 179.0),
+    for (k, (start, set_deg, settle_s)) in [
+        ("4.3,1.9,170", 180.0, 4.0),
+        ("4.3,3.0,150", -150.0, 6.0),
+        ("4.3,1.9,170", 179.0, 4.0),
     ]
     .into_iter()
     .enumerate()
@@ -707,7 +707,7 @@ fn live_the_hold_keeps_headings_at_and_across_180_degrees_within_two_degrees() {
             .map_or(f64::INFINITY, |(t, _)| *t as f64 * 1e-9);
         let to_s = (from_s + 14.0).min(fenced_s);
         // Beat by beat, the mean error on the circle.
-        let (mut t, mut errors) = (from_s + 6.0, Vec::new());
+        let (mut t, mut errors) = (from_s + settle_s, Vec::new());
         while t + beat_s <= to_s {
             let beat: Vec<f64> = heading
                 .iter()
@@ -730,7 +730,15 @@ fn live_the_hold_keeps_headings_at_and_across_180_degrees_within_two_degrees() {
             to_s - from_s
         );
         assert!(errors.len() >= 5, "{} beats measured", errors.len());
-        assert!(rms < 2.0, "the hold of {set_deg} deg: {rms:.2} deg RMS");
+        let events: Vec<String> = data
+            .text_log(&format!("/{}", entities::EVENTS), "time")
+            .iter()
+            .map(|(t, e)| format!("{:.2} s {e}", *t as f64 * 1e-9))
+            .collect();
+        assert!(
+            rms < 2.0,
+            "the hold of {set_deg} deg: {rms:.2} deg RMS; beat errors {errors:.2?}; events {events:#?}"
+        );
     }
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -530,6 +530,20 @@ fn a_start_off_the_fence_or_badly_written_is_refused_naming_what_is_allowed() {
             "--start 1,1,720: the heading 720 degrees must be from -360 to 360",
         ),
         (&live, "3.9,2.9,0", "is outside the fence"),
+        // The head inside, the tail through the wall behind it.
+        (
+            &live,
+            "3.802,1.5,180",
+            "--start 3.802,1.5,180: the fish's tail's tip would be at (4.41, 1.50) m, outside the \
+             fence, 0.15 m inside the 4 x 3 m floor's walls (from 0.15 to 3.85 m along X and \
+             0.15 to 2.85 m along Y): the fish, 0.74 m long, lies straight behind its head's \
+             centre",
+        ),
+        (
+            &headless,
+            "1,0.4,90",
+            "the fish's tail's tip would be at (1.00, -0.",
+        ),
         (
             &live,
             "-1,1,0",

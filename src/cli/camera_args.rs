@@ -70,13 +70,16 @@ pub struct CameraArgs {
     pub start: Option<String>,
 }
 
-/// `--start X,Y,DEG` on a floor of `floor_m` whose fence is `fence`: the head's centre (m)
-/// and heading (rad), the head inside the fence (a fish started beyond it would be stopped at
-/// once), or an error naming the value and what is allowed.
+/// `--start X,Y,DEG` for `fish` on a floor of `floor_m` whose fence is `fence`: the head's
+/// centre (m) and heading (rad), the fish inside the fence from its nose to its tail's tip,
+/// straight (a nose beyond the fence would be stopped at once; a tail through the wall is out
+/// of the camera's sight and out of the water), or an error naming the value and what is
+/// allowed.
 fn parse_start(
     text: &str,
     floor_m: (f64, f64),
     fence: &Geofence,
+    fish: &crate::model::Fish,
 ) -> Result<(crate::model::Vec2, f64), UsageError> {
     let numbers: Vec<Option<f64>> = text
         .split(',')
@@ -104,6 +107,27 @@ fn parse_start(
         return Err(UsageError(format!(
             "--start {text}: the heading {deg} degrees must be from -360 to 360"
         )));
+    }
+    let [head_m, body_m, tail_m] = fish.links.each_ref().map(|l| l.length_m);
+    let along = crate::model::Vec2::new(deg.to_radians().cos(), deg.to_radians().sin());
+    let nose = head + along * (0.5 * head_m);
+    let tail_tip = head - along * (0.5 * head_m + body_m + tail_m);
+    for (end, p) in [("nose", nose), ("tail's tip", tail_tip)] {
+        if !fence.inside(p) {
+            return Err(UsageError(format!(
+                "--start {text}: the fish's {end} would be at ({:.2}, {:.2}) m, outside the \
+                 fence, {} m inside the {length} x {width} m floor's walls (from {m} to {} m \
+                 along X and {m} to {} m along Y): the fish, {:.2} m long, lies straight behind \
+                 its head's centre",
+                p.x,
+                p.y,
+                fence.margin_m,
+                length - fence.margin_m,
+                width - fence.margin_m,
+                head_m + body_m + tail_m,
+                m = fence.margin_m,
+            )));
+        }
     }
     Ok((head, deg.to_radians()))
 }
@@ -186,6 +210,7 @@ impl CameraArgs {
     pub fn headless_tank(
         &self,
         goal: Option<crate::model::Vec2>,
+        fish: &crate::model::Fish,
     ) -> Result<Option<crate::sim::run::InTank>, UsageError> {
         let Some(path) = &self.tank else {
             return Ok(None);
@@ -213,7 +238,7 @@ impl CameraArgs {
         }
         let fence = Geofence::of_floor(tank.floor_m, margin_m);
         let (start_m, start_heading_rad) = match &self.start {
-            Some(text) => parse_start(text, tank.floor_m, &fence)?,
+            Some(text) => parse_start(text, tank.floor_m, &fence, fish)?,
             None => (crate::model::Vec2::new(0.4 * length, 0.5 * width), 0.0),
         };
         Ok(Some(crate::sim::run::InTank {
@@ -277,7 +302,7 @@ impl CameraArgs {
                         .map_err(|e| UsageError(format!("--tank {}: {e}", path.display())))?;
                     let fence = Geofence::of_floor(real.floor_m, margin_m);
                     if let Some(text) = &self.start {
-                        let (head, heading) = parse_start(text, real.floor_m, &fence)?;
+                        let (head, heading) = parse_start(text, real.floor_m, &fence, &file.fish)?;
                         place = place.starting_at(head, heading);
                     }
                     let tank =

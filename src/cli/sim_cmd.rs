@@ -61,8 +61,8 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         )
         .into());
     }
-    let in_tank = args.camera.headless_tank(args.goal)?;
     let file = args.gait.fish_file()?;
+    let in_tank = args.camera.headless_tank(args.goal, &file.fish)?;
     args.record
         .refuse_inputs(super::session::session_reads(&file, &args.camera))?;
     let settings = args.gait.settings(&file)?;

@@ -44,8 +44,9 @@ pub const WINDOW_MARGIN_SIDES: f64 = 3.0;
 /// (half a second at 30 fps), its margin widened: the tail's tag hidden by a reflection for a
 /// few frames is sought where it was, not given up.
 pub const MAX_WINDOW_AGE_FRAMES: u32 = 15;
-/// While the head is followed and the tail's tag is not, the whole frame is searched for it
-/// every this many frames (twice a second at 30 fps: a few ms a frame on average).
+/// While the head is followed and the tail's tag is not, the tail's reach around the head is
+/// searched for it every this many frames (twice a second at 30 fps: a few ms a frame on
+/// average).
 pub const TAIL_SEARCH_EVERY_FRAMES: u32 = 15;
 
 /// Where a marker was last seen.
@@ -153,10 +154,15 @@ impl Tracker {
             let tail_due = !tail_window
                 && self.without_tail > 0
                 && self.without_tail.is_multiple_of(TAIL_SEARCH_EVERY_FRAMES);
-            if !near.iter().any(|s| s.id == head) || tail_due {
-                self.whole_frame(frame)
-            } else {
-                near
+            match near.iter().find(|s| s.id == head).cloned() {
+                None => self.whole_frame(frame),
+                Some(head_seen) if tail_due => {
+                    let mut sightings = near;
+                    let tail = self.within_reach_of(frame, &head_seen);
+                    sightings.extend(tail.into_iter().filter(|s| s.id != head));
+                    sightings
+                }
+                Some(_) => near,
             }
         };
         let m = pose_from(
@@ -174,6 +180,32 @@ impl Tracker {
     fn whole_frame(&mut self, frame: &Frame) -> Vec<TagSighting> {
         let decimation = decimation_for(self.expected_side_px, FULL_FRAME_DECIMATION);
         self.detector.detect(frame, (0, 0), decimation)
+    }
+
+    /// The tags found within the tail's reach of the head seen at `head`: a square about it of
+    /// the farthest the tail's tag can be from the head's (the joints bent either way), at the
+    /// scale the head's tag gives. A tail lost for longer than its window is kept is sought
+    /// there, a fifteenth of a 5.1 x 3.8 m floor's image: a whole frame of it takes the camera's
+    /// thread 0.6 s, in which the closed loop has no pose.
+    fn within_reach_of(&mut self, frame: &Frame, head: &TagSighting) -> Vec<TagSighting> {
+        let [head_link, body_link, tail_link] = self.fish.links.each_ref().map(|l| l.length_m);
+        let reach_m = 0.5 * head_link
+            + self.markers.head_tag_offset_m
+            + body_link
+            + (0.5 * tail_link - self.markers.tail_tag_offset_m).max(0.0);
+        let px_per_m = head.side_px() / self.markers.tag_size_m.max(1e-9);
+        let r = px_per_m * (reach_m + 2.0 * self.markers.tag_size_m);
+        let c = head.centre_px;
+        let left = (c.x - r).max(0.0) as usize;
+        let top = (c.y - r).max(0.0) as usize;
+        let right = ((c.x + r).max(0.0) as usize).min(frame.width);
+        let bottom = ((c.y + r).max(0.0) as usize).min(frame.height);
+        if right <= left + 8 || bottom <= top + 8 {
+            return vec![];
+        }
+        let (l, t, crop) = frame.crop(left, top, right - left, bottom - top);
+        let decimation = decimation_for(self.expected_side_px, FULL_FRAME_DECIMATION);
+        self.detector.detect(&crop, (l, t), decimation)
     }
 
     /// The markers of a pose where they were seen; those of the last frames kept a while.
