@@ -85,10 +85,12 @@ pub fn emulate(args: EmulateArgs) -> anyhow::Result<()> {
         return emulate_firmware(&args.path, elf);
     }
     let file = load_fish(args.fish.as_deref())?;
+    // Before the port is published: a signal sent as soon as it appears must stop the board
+    // and remove its link, never be lost (or kill it with the link left behind).
+    let stop = stop_on_signal()?;
     let emulator = Emulator::start(&args.path, board_limits(&file), servo_rate_us_per_s(&file))
         .map_err(|e| board_start_error("the emulator", &args.path, e))?;
     announce_port(&args.path, "a virtual robofish board");
-    let stop = stop_on_signal()?;
     let mut last = None;
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         std::thread::sleep(std::time::Duration::from_millis(200));
@@ -165,13 +167,14 @@ fn emulate_firmware(_path: &std::path::Path, elf: &std::path::Path) -> anyhow::R
 fn emulate_firmware(path: &std::path::Path, elf: &std::path::Path) -> anyhow::Result<()> {
     use crate::tank::avr::board::FirmwareBoard;
     crate::tank::avr::check_firmware_elf(elf).map_err(|e| UsageError(format!("--firmware {e}")))?;
+    // Before the port is published, as for the emulator.
+    let stop = stop_on_signal()?;
     let board = FirmwareBoard::start(path, elf, false)
         .map_err(|e| board_start_error("the simulated Uno", path, e))?;
     announce_port(
         path,
         &format!("the firmware {} on a simulated Uno", elf.display()),
     );
-    let stop = stop_on_signal()?;
     let mut last = None;
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         std::thread::sleep(std::time::Duration::from_millis(200));
