@@ -165,10 +165,14 @@ impl RunData {
     }
 
     /// The joint command stream at `t` (s), its rate and acceleration: a cubic Hermite curve
-    /// through the recorded ticks, each tick's slope the central difference of its neighbours
-    /// (Catmull-Rom at even ticks); held at the ends, never extrapolated. A sinusoid's ticks
-    /// at 50 Hz come back within 0.05 % of its amplitude at 2.4 Hz, where straight lines
-    /// between them lose 0.8 %, which a fit would read as a weaker fish.
+    /// through the recorded ticks, each tick's slope that of the quartic through it and two
+    /// ticks either side ([`tick_slope`]); held at the ends, never extrapolated. A sinusoid's
+    /// ticks at 50 Hz come back within 0.01 % of its amplitude and 0.05 % of its rate at 2.4
+    /// Hz. Straight lines between them lose 0.8 % of the amplitude, which a fit would read as
+    /// a weaker fish; the central difference's slopes (Catmull-Rom) make the rate 1.5 % slow
+    /// at the ticks, which the servo's demand (docs/model.md, section 3) turns into a joint
+    /// that lags by more than the fish's own servo, a bias of about 1 % in the water's
+    /// coefficients of a fit.
     pub fn command_curve_at(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
         let times = &self.tick_time_s;
         let q = &self.joint_command_rad;
@@ -182,12 +186,7 @@ impl RunData {
         }
         let (t0, t1) = (times[i - 1], times[i]);
         let h = (t1 - t0).max(1e-9);
-        // Each end's slope: central where it has both neighbours, one-sided at the stream's ends.
-        let slope = |k: usize| -> [f64; 2] {
-            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-            let span = (times[b] - times[a]).max(1e-9);
-            [0, 1].map(|j| (q[b][j] - q[a][j]) / span)
-        };
+        let slope = |k: usize| tick_slope(&times[..n], &q[..n], k);
         let (m0, m1) = (slope(i - 1), slope(i));
         let u = (t - t0) / h;
         let (u2, u3) = (u * u, u * u * u);
@@ -252,6 +251,56 @@ impl RunData {
             (Some(a), Some(b)) => 0.5 * (a.time_s + b.time_s),
             _ => 0.0,
         }
+    }
+}
+
+/// The command stream's slope at tick `k` (rad/s): the derivative there of the polynomial
+/// through the ticks as far either side as both sides have, up to two (a quartic, error of
+/// order `(omega h)^4`; three ticks, the central difference, `(omega h)^2 / 6`: 1 % at 2 Hz
+/// and 50 Hz), one-sided at the stream's ends. The ticks' times need not be even.
+fn tick_slope(times: &[f64], q: &[[f64; 2]], k: usize) -> [f64; 2] {
+    let n = times.len();
+    if n < 2 {
+        return [0.0; 2];
+    }
+    let reach = k.min(n - 1 - k).min(2);
+    let nodes: Vec<usize> = match reach {
+        // An end: the line to its one neighbour.
+        0 if k == 0 => vec![0, 1],
+        0 => vec![n - 2, n - 1],
+        r => (k - r..=k + r).collect(),
+    };
+    // The derivative at node k of each Lagrange basis polynomial of the nodes.
+    let x = times[k];
+    let mut out = [0.0; 2];
+    for &i in &nodes {
+        let weight = if i == k {
+            nodes
+                .iter()
+                .filter(|&&m| m != k)
+                .map(|&m| 1.0 / gap(x - times[m]))
+                .sum::<f64>()
+        } else {
+            nodes
+                .iter()
+                .filter(|&&m| m != i && m != k)
+                .fold(1.0 / gap(times[i] - x), |w, &m| {
+                    w * (x - times[m]) / gap(times[i] - times[m])
+                })
+        };
+        for j in 0..2 {
+            out[j] += weight * q[i][j];
+        }
+    }
+    out
+}
+
+/// `d`, kept away from zero with its sign (two ticks logged at one time).
+fn gap(d: f64) -> f64 {
+    if d.abs() < 1e-9 {
+        1e-9f64.copysign(d)
+    } else {
+        d
     }
 }
 
@@ -391,9 +440,10 @@ mod tests {
             }
             t += 0.0013;
         }
-        // Straight lines between the ticks would be 1.1 % off at worst here.
-        assert!(worst[0] < 1.5e-3, "value {worst:?}");
-        assert!(worst[1] < 0.02, "rate {worst:?}");
+        // Straight lines between the ticks would be 1.1 % off at worst here, and the central
+        // difference's slopes 1.5 % slow at the ticks.
+        assert!(worst[0] < 1e-4, "value {worst:?}");
+        assert!(worst[1] < 5e-4, "rate {worst:?}");
         // Held at the ends, never extrapolated.
         assert_eq!(run.command_curve_at(-5.0).0, run.joint_command_rad[0]);
         assert_eq!(run.command_curve_at(1e6).0, run.joint_command_rad[499]);
