@@ -208,6 +208,33 @@ fn glare_and_occlusion_lose_frames_and_never_misplace_the_fish() {
     assert_eq!(clean_found, truth.len() - spoilt);
 }
 
+/// Something over the tail's marker in each of `frames`.
+fn cover_tail(frames: &mut [TruthSample]) {
+    for t in frames {
+        let (centre_m, _, _) = t.truth.tag_on(2, 0.0);
+        t.disturbance = Some(Disturbance::Occlusion {
+            centre_m,
+            radius_m: 0.04,
+        });
+    }
+}
+
+/// `truth` rendered (noise from `seed`) and tracked, the head found in every frame: whether
+/// each frame's pose has its tail.
+fn tail_seen(truth: &[TruthSample], seed: u64) -> Vec<bool> {
+    let frames = rendered(truth, seed);
+    let size = (frames[0].width, frames[0].height);
+    let measured = track_all(&mut Rendered(frames.into_iter(), size));
+    assert!(
+        measured.iter().all(|(_, m)| m.pose().is_some()),
+        "the head is found in every frame"
+    );
+    measured
+        .iter()
+        .map(|(_, m)| m.pose().is_some_and(|p| p.bend_rad.is_some()))
+        .collect()
+}
+
 #[test]
 fn a_tail_marker_hidden_for_a_while_is_found_again_while_the_head_is_followed() {
     let fish = FishFile::prototype().fish;
@@ -215,24 +242,8 @@ fn a_tail_marker_hidden_for_a_while_is_found_again_while_the_head_is_followed() 
     assert_in_view(&truth);
     // Something over the tail's marker for frames 10 to 19 (a third of a second); the head is
     // seen throughout.
-    for t in &mut truth[10..20] {
-        let (centre_m, _, _) = t.truth.tag_on(2, 0.0);
-        t.disturbance = Some(Disturbance::Occlusion {
-            centre_m,
-            radius_m: 0.04,
-        });
-    }
-    let frames = rendered(&truth, 5);
-    let size = (frames[0].width, frames[0].height);
-    let measured = track_all(&mut Rendered(frames.into_iter(), size));
-    let with_tail: Vec<bool> = measured
-        .iter()
-        .map(|(_, m)| m.pose().is_some_and(|p| p.bend_rad.is_some()))
-        .collect();
-    assert!(
-        measured.iter().all(|(_, m)| m.pose().is_some()),
-        "the head is found in every frame"
-    );
+    cover_tail(&mut truth[10..20]);
+    let with_tail = tail_seen(&truth, 5);
     assert!(with_tail[..10].iter().all(|&b| b), "{with_tail:?}");
     assert!(
         with_tail[10..20].iter().all(|&b| !b),
@@ -251,30 +262,14 @@ fn a_tail_marker_hidden_longer_than_its_window_is_found_again_within_the_tails_r
     // The tail's marker covered for longer than its window is kept where it was last seen;
     // meanwhile the fish swims on and turns, so the tail comes back elsewhere.
     let (from, to) = (5, 5 + MAX_WINDOW_AGE_FRAMES as usize + 5);
-    for t in &mut truth[from..to] {
-        let (centre_m, _, _) = t.truth.tag_on(2, 0.0);
-        t.disturbance = Some(Disturbance::Occlusion {
-            centre_m,
-            radius_m: 0.04,
-        });
-    }
+    cover_tail(&mut truth[from..to]);
     let moved_m =
         (truth[to].truth.tag_on(2, 0.0).0 - truth[from - 1].truth.tag_on(2, 0.0).0).norm();
     assert!(
         moved_m > 0.15,
         "the tail moved only {moved_m} m while covered"
     );
-    let frames = rendered(&truth, 6);
-    let size = (frames[0].width, frames[0].height);
-    let measured = track_all(&mut Rendered(frames.into_iter(), size));
-    let with_tail: Vec<bool> = measured
-        .iter()
-        .map(|(_, m)| m.pose().is_some_and(|p| p.bend_rad.is_some()))
-        .collect();
-    assert!(
-        measured.iter().all(|(_, m)| m.pose().is_some()),
-        "the head in every frame"
-    );
+    let with_tail = tail_seen(&truth, 6);
     assert!(with_tail[from..to].iter().all(|&b| !b), "{with_tail:?}");
     // Found again by the search about the head, at the latest a search's period after it shows.
     let back = with_tail[to..]
