@@ -316,10 +316,15 @@ fn walled_tank(dir: &Path, length_m: f64, width_m: f64) -> std::path::PathBuf {
 /// measured, and the camera's rate proven first: at least [`WALLED_MIN_FPS`] over the last
 /// second, as the status bar shows it. Returns the session and the best rate seen.
 fn walled_dry_run(name: &str, tank: &Path, flags: &str, rrd: &Path) -> (Tmux, f64) {
+    walled_dry_run_in(name, "", tank, flags, rrd)
+}
+
+/// [`walled_dry_run`] with `env` (`NAME=value ...`) in the binary's environment.
+fn walled_dry_run_in(name: &str, env: &str, tank: &Path, flags: &str, rrd: &Path) -> (Tmux, f64) {
     let tmux = Tmux::start_sized(
         name,
         &format!(
-            "{BIN} sim --camera synthetic --tank {} {flags} --camera-video-mbps 0 --record {}",
+            "{env} {BIN} sim --camera synthetic --tank {} {flags} --camera-video-mbps 0 --record {}",
             tank.display(),
             rrd.display()
         ),
@@ -550,6 +555,102 @@ fn engaging_the_loop_twenty_times_on_a_busy_machine_never_loses_the_fish() {
         lost.iter().all(|(_, gap_s)| *gap_s >= 0.45),
         "tracking lost while poses were arriving (at, s; no pose for, s): {lost:?}"
     );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The interface's thread held up for 0.8 s after every key (longer than the loop's half
+/// second to call the fish lost), as a busy machine can hold it: the control loop and the camera
+/// go on without it, the camera filming the fish as the loop has it and stamping it with the
+/// loop's clock, and the interface, catching up on the queued ticks, takes the queued frames
+/// before judging them. No engagement loses the fish.
+#[test]
+#[cfg_attr(
+    not(feature = "firmware-sim"),
+    ignore = "minutes of live sessions: run with the README's test command (--features firmware-sim)"
+)]
+fn an_interface_held_up_after_every_key_never_loses_the_fish_the_camera_kept_filming() {
+    let _one = one_at_a_time();
+    let dir = temp_dir("loop-live-held-up");
+    let tank = walled_tank(&dir, 4.0, 3.0);
+    let rrd = dir.join("held-up.rrd");
+    let env = format!("{}=hold-up", robofish::tui::runtime::FAULT_ENV);
+    let (tmux, best_fps) = walled_dry_run_in("loop-held-up", &env, &tank, "--goal 2.0,1.5", &rrd);
+    println!("the dry-run camera reached {best_fps} frames a second");
+    for k in 0..6 {
+        let (key, mode) = if k % 2 == 0 {
+            ("H", "LOOP HOLD")
+        } else {
+            ("G", "LOOP ")
+        };
+        tmux.keys(&[key]);
+        let s = tmux.wait_until(&format!("engagement {} ({key})", k + 1), LIMIT, |s| {
+            status(s).contains(mode)
+        });
+        let from_s = status_number(&s, "| t ", " s").expect("the session's clock");
+        tmux.wait_until("a second of the loop", LIMIT, |s| {
+            status_number(s, "| t ", " s").is_some_and(|t| t >= from_s + 1.0)
+        });
+        tmux.keys(&["Left"]);
+        tmux.wait_until("the operator taking over", LIMIT, |s| {
+            !status(s).contains("LOOP")
+        });
+    }
+    tmux.keys(&["Space"]);
+    tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
+    quit(&tmux);
+    let data = RecordingData::read(&rrd).unwrap();
+    let events = events_of(&data);
+    let engaged = events
+        .iter()
+        .filter(|e| e.contains("loop: MANUAL -> "))
+        .count();
+    assert!(engaged >= 6, "{engaged} engagements in {events:#?}");
+    let lost: Vec<&String> = events
+        .iter()
+        .filter(|e| e.contains("tracking lost"))
+        .collect();
+    // The frames' stamps run on through every hold-up, from the first engagement on: the
+    // camera's clock is the loop's.
+    let log = data.text_log(&format!("/{}", entities::EVENTS), "time");
+    let first_engaged_s = log
+        .iter()
+        .find(|(_, e)| e.contains("loop: MANUAL -> "))
+        .map(|(t, _)| *t as f64 * 1e-9)
+        .expect("an engagement in the recording");
+    let frames: Vec<(f64, f64)> = data
+        .scalars(entities::MEASURED_FOUND, "time")
+        .iter()
+        .map(|(t, found)| (*t as f64 * 1e-9, *found))
+        .filter(|(t, _)| *t >= first_engaged_s)
+        .collect();
+    let frames_s: Vec<f64> = frames.iter().map(|(t, _)| *t).collect();
+    let found = frames.iter().filter(|(_, f)| *f > 0.5).count();
+    let lost_frames_s: Vec<String> = frames
+        .iter()
+        .filter(|(_, f)| *f < 0.5)
+        .map(|(t, _)| format!("{t:.2}"))
+        .collect();
+    println!("frames without the fish at (s): {lost_frames_s:?}");
+    let (widest_at_s, widest_gap_s) = frames_s
+        .windows(2)
+        .map(|w| (w[0], w[1] - w[0]))
+        .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    println!(
+        "{engaged} engagements held up 0.8 s each, {} frames ({found} found) from {:.2} to {:.2} \
+         s, the widest gap between their stamps {widest_gap_s:.3} s after {widest_at_s:.2} s; \
+         tracking lost {} times",
+        frames_s.len(),
+        frames_s.first().unwrap_or(&0.0),
+        frames_s.last().unwrap_or(&0.0),
+        lost.len()
+    );
+    // A frame whose fish is lost is searched for over the whole picture, which can take half
+    // a second of this 3200 x 2400 floor; a stamp standing still for a hold-up is 0.8 s.
+    assert!(
+        widest_gap_s < 0.7,
+        "the camera's stamps stood still for {widest_gap_s:.3} s while the interface was held up"
+    );
+    assert!(lost.is_empty(), "the fish was called lost: {lost:#?}");
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -41,9 +41,11 @@ pub const SYNTHETIC_FPS: f64 = 30.0;
 /// Measurements the interface has not taken yet, at most (the oldest are then dropped).
 const QUEUE: usize = 64;
 
-/// The predicted fish at the last control tick the interface saw: written by the interface,
-/// read by the camera thread (to place the prediction on the tank's floor, and for the synthetic
-/// camera, to film it).
+/// The predicted fish at the control loop's last tick: written by the control loop's thread as
+/// it hands the tick on ([`FeedingTheCamera`]), read by the camera thread (to place the
+/// prediction on the tank's floor, and for the synthetic camera, to film it). It is written
+/// there, not by the interface, so that an interface thread held up on a busy machine never
+/// leaves the camera filming, and stamping, a fish of half a second ago.
 #[derive(Clone, Default)]
 pub struct PredictedSlot {
     inner: Arc<Mutex<Option<PredictedFish>>>,
@@ -55,7 +57,7 @@ pub struct PredictedFish {
     pub tick: u64,
     /// On the session's clock (s).
     pub time_s: f64,
-    /// When the interface received it.
+    /// When the control loop handed it on.
     pub received: Instant,
     pub chain: Chain,
 }
@@ -79,6 +81,29 @@ impl PredictedFish {
             centre_m: self.chain.head_m + self.chain.links[0].centre_m,
             heading_rad: self.chain.links[0].angle_rad,
         }
+    }
+}
+
+/// A snapshot sink that first puts the tick's predicted fish in the camera's slot (where the
+/// session has a camera), then hands the snapshot on.
+pub struct FeedingTheCamera<S> {
+    pub sink: S,
+    pub slot: Option<PredictedSlot>,
+}
+
+impl<S: crate::live::control_loop::SnapshotSink> crate::live::control_loop::SnapshotSink
+    for FeedingTheCamera<S>
+{
+    fn offer(&mut self, snapshot: crate::live::Snapshot) {
+        if let (Some(slot), Some(p)) = (&self.slot, &snapshot.telemetry.physics) {
+            slot.set(PredictedFish {
+                tick: snapshot.tick,
+                time_s: snapshot.time_s,
+                received: Instant::now(),
+                chain: p.chain,
+            });
+        }
+        self.sink.offer(snapshot);
     }
 }
 

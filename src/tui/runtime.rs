@@ -6,7 +6,7 @@ use super::view;
 use crate::backends::Backend;
 use crate::config::FishFile;
 use crate::control::Controller;
-use crate::live::camera::{CameraHandle, CameraSetup, PredictedFish, PredictedSlot};
+use crate::live::camera::{CameraHandle, CameraSetup, FeedingTheCamera, PredictedSlot};
 use crate::live::control_loop::LoopHandle;
 use crate::live::{self, Snapshot};
 use crate::model::HydroModel;
@@ -66,8 +66,8 @@ struct Session {
     recording: RecordingSession,
     snapshots: tokio::sync::mpsc::Receiver<Snapshot>,
     signals: Signals,
-    /// The camera thread, and the slot it reads the predicted fish from.
-    camera: Option<(CameraHandle, PredictedSlot)>,
+    /// The camera thread (its slot of the predicted fish is the control loop's to fill).
+    camera: Option<CameraHandle>,
 }
 
 /// The signals that end the interface: each e-stops the fish and ends the session properly.
@@ -111,8 +111,13 @@ impl Signals {
 
 /// Set for a test to make one early step after the terminal is taken fail (`input`: the
 /// keyboard reader cannot start; `draw`: the first frame cannot be drawn; `panic`: the event loop
-/// panics), so that the test can see the terminal restored on every way out.
+/// panics), so that the test can see the terminal restored on every way out; or (`hold-up`) to
+/// hold the interface's thread for [`HOLD_UP`] after every key, as a busy machine can, so that
+/// the test can see the control loop and the camera go on without it.
 pub const FAULT_ENV: &str = "ROBOFISH_TEST_FAULT";
+
+/// How long the `hold-up` fault holds the interface's thread: longer than the loop's loss time.
+const HOLD_UP: Duration = Duration::from_millis(800);
 
 fn fault(point: &str) -> bool {
     std::env::var(FAULT_ENV).is_ok_and(|v| v == point)
@@ -199,25 +204,28 @@ impl Session {
         );
         let backend_name = config.backend.name();
         let (snap_tx, snapshots) = tokio::sync::mpsc::channel::<Snapshot>(256);
+        let slot = config.camera.as_ref().map(|_| PredictedSlot::default());
         let control = live::spawn(
             controller,
             config.backend,
             recording.handle(),
             config.control_rate_hz,
-            snap_tx,
+            FeedingTheCamera {
+                sink: snap_tx,
+                slot: slot.clone(),
+            },
         );
         let log = recording.handle();
         let mut app = App::new(backend_name, config.fish, recording.path());
-        let camera = match config.camera {
-            Some(setup) => {
-                let slot = PredictedSlot::default();
+        let camera = match (config.camera, slot) {
+            (Some(setup), Some(slot)) => {
                 app.camera = Some(super::camera_state::CameraState::new(
                     setup.describe.clone(),
                 ));
-                let handle = crate::live::camera::spawn(setup, slot.clone(), recording.handle())?;
-                Some((handle, slot))
+                let handle = crate::live::camera::spawn(setup, slot, recording.handle())?;
+                Some(handle)
             }
-            None => None,
+            _ => None,
         };
         app.pending_profile = config.profile;
         if let Some(g) = config.guidance {
@@ -260,18 +268,6 @@ impl Session {
         })
     }
 
-    /// The predicted fish of a snapshot, for the camera thread.
-    fn offer_to_camera(&self, snapshot: &Snapshot) {
-        if let (Some((_, slot)), Some(p)) = (&self.camera, &snapshot.telemetry.physics) {
-            slot.set(PredictedFish {
-                tick: snapshot.tick,
-                time_s: snapshot.time_s,
-                received: std::time::Instant::now(),
-                chain: p.chain,
-            });
-        }
-    }
-
     /// One event stream merging key presses, control-loop snapshots, redraw ticks, the
     /// recording's notices and signals, until the operator quits, a signal comes or the
     /// terminal fails.
@@ -297,7 +293,10 @@ impl Session {
                     }
                 }
                 Some(snapshot) = self.snapshots.recv() => {
-                    self.offer_to_camera(&snapshot);
+                    // The frames already filmed go in before the tick is judged, so an
+                    // interface thread that fell behind (a busy machine) and now catches up on
+                    // queued ticks never calls the fish lost for poses still queued.
+                    self.take_queued_frames();
                     let effects = self.app.on_snapshot(snapshot);
                     self.apply(effects);
                 }
@@ -322,6 +321,17 @@ impl Session {
             if self.app.should_quit {
                 return Ending::Quit;
             }
+        }
+    }
+
+    /// Every camera event already waiting, in the order filmed.
+    fn take_queued_frames(&mut self) {
+        while let Some(event) = self
+            .camera
+            .as_mut()
+            .and_then(|handle| handle.events.try_recv().ok())
+        {
+            self.app.on_camera(event);
         }
     }
 
@@ -353,6 +363,9 @@ impl Session {
         }
         let effects = self.app.on_keys(&pressed);
         self.apply(effects);
+        if fault("hold-up") && !pressed.is_empty() {
+            std::thread::sleep(HOLD_UP);
+        }
         match failure {
             Some(e) => Err(anyhow::anyhow!("the terminal's input failed: {e}")),
             None => Ok(()),
@@ -394,7 +407,7 @@ impl Session {
     /// Finishes the recording and says how the session went (to a terminal that may be gone).
     fn finish(self, summary: crate::live::control_loop::LoopSummary) {
         // The camera's last records go in before the recording closes.
-        let camera = self.camera.and_then(|(handle, _)| handle.stop());
+        let camera = self.camera.and_then(|handle| handle.stop());
         drop(self.log);
         let finished = self.recording.finish(None);
         if let Some(p) = &finished.path {
@@ -437,10 +450,10 @@ impl Session {
 
 /// The camera thread's next event; never, without a camera.
 async fn camera_event(
-    camera: &mut Option<(CameraHandle, PredictedSlot)>,
+    camera: &mut Option<CameraHandle>,
 ) -> Option<crate::live::camera::CameraEvent> {
     match camera {
-        Some((handle, _)) => handle.events.recv().await,
+        Some(handle) => handle.events.recv().await,
         None => std::future::pending().await,
     }
 }
