@@ -264,16 +264,26 @@ fn tick_slope(times: &[f64], q: &[[f64; 2]], k: usize) -> [f64; 2] {
         return [0.0; 2];
     }
     let reach = k.min(n - 1 - k).min(2);
-    let nodes: Vec<usize> = match reach {
+    // At most five nodes, on the stack: this runs twice for every command looked up.
+    let mut held = [0usize; 5];
+    let count = match reach {
         // An end: the line to its one neighbour.
-        0 if k == 0 => vec![0, 1],
-        0 => vec![n - 2, n - 1],
-        r => (k - r..=k + r).collect(),
+        0 => {
+            held[..2].copy_from_slice(&if k == 0 { [0, 1] } else { [n - 2, n - 1] });
+            2
+        }
+        r => {
+            for (slot, i) in held.iter_mut().zip(k - r..=k + r) {
+                *slot = i;
+            }
+            2 * r + 1
+        }
     };
+    let nodes = &held[..count];
     // The derivative at node k of each Lagrange basis polynomial of the nodes.
     let x = times[k];
     let mut out = [0.0; 2];
-    for &i in &nodes {
+    for &i in nodes {
         let weight = if i == k {
             nodes
                 .iter()

@@ -195,16 +195,28 @@ impl Tracker {
             + (0.5 * tail_link - self.markers.tail_tag_offset_m).max(0.0);
         let px_per_m = head.side_px() / self.markers.tag_size_m.max(1e-9);
         let r = px_per_m * (reach_m + 2.0 * self.markers.tag_size_m);
-        let c = head.centre_px;
-        let left = (c.x - r).max(0.0) as usize;
-        let top = (c.y - r).max(0.0) as usize;
-        let right = ((c.x + r).max(0.0) as usize).min(frame.width);
-        let bottom = ((c.y + r).max(0.0) as usize).min(frame.height);
+        let decimation = decimation_for(self.expected_side_px, FULL_FRAME_DECIMATION);
+        self.detect_in_square(frame, head.centre_px, r, decimation)
+    }
+
+    /// The tags in the square of half-side `half_px` about `centre_px`, cut to the frame;
+    /// none where that leaves too little to hold a tag.
+    fn detect_in_square(
+        &mut self,
+        frame: &Frame,
+        centre_px: Vector2<f64>,
+        half_px: f64,
+        decimation: f32,
+    ) -> Vec<TagSighting> {
+        let c = centre_px;
+        let left = (c.x - half_px).max(0.0) as usize;
+        let top = (c.y - half_px).max(0.0) as usize;
+        let right = ((c.x + half_px).max(0.0) as usize).min(frame.width);
+        let bottom = ((c.y + half_px).max(0.0) as usize).min(frame.height);
         if right <= left + 8 || bottom <= top + 8 {
             return vec![];
         }
         let (l, t, crop) = frame.crop(left, top, right - left, bottom - top);
-        let decimation = decimation_for(self.expected_side_px, FULL_FRAME_DECIMATION);
         self.detector.detect(&crop, (l, t), decimation)
     }
 
@@ -263,16 +275,8 @@ impl Tracker {
             let gap_frames = ((frame.time_s - t.seen_s) * MARGIN_FPS).clamp(1.0, MAX_GAP_FRAMES);
             let widen = f64::from(1 + t.age.min(2)).max(gap_frames);
             let r = side * (WINDOW_MARGIN_SIDES * widen + 0.75);
-            let left = (c.x - r).max(0.0) as usize;
-            let top = (c.y - r).max(0.0) as usize;
-            let right = ((c.x + r).max(0.0) as usize).min(frame.width);
-            let bottom = ((c.y + r).max(0.0) as usize).min(frame.height);
-            if right <= left + 8 || bottom <= top + 8 {
-                continue;
-            }
-            let (l, t, crop) = frame.crop(left, top, right - left, bottom - top);
             let decimation = decimation_for(side, WINDOW_DECIMATION);
-            found.extend(self.detector.detect(&crop, (l, t), decimation));
+            found.extend(self.detect_in_square(frame, c, r, decimation));
         }
         found
     }
