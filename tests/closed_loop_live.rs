@@ -565,8 +565,9 @@ fn engaging_the_loop_twenty_times_on_a_busy_machine_never_loses_the_fish() {
 /// before judging them. No engagement loses the fish.
 #[test]
 #[cfg_attr(
-    not(feature = "firmware-sim"),
-    ignore = "minutes of live sessions: run with the README's test command (--features firmware-sim)"
+    not(all(feature = "firmware-sim", feature = "test-hooks")),
+    ignore = "a live session through a test hook: run with the README's test command \
+              (--features firmware-sim,test-hooks)"
 )]
 fn an_interface_held_up_after_every_key_never_loses_the_fish_the_camera_kept_filming() {
     let _one = one_at_a_time();

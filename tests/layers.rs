@@ -122,3 +122,46 @@ fn commands_never_use_each_other() {
     }
     assert!(violations.is_empty(), "{}", violations.join("\n"));
 }
+
+/// The lines (from 1) of `text` that read the environment outside a function under
+/// `#[cfg(feature = "test-hooks")]` (the attribute within the few lines above the read).
+fn unguarded_env_reads(text: &str) -> Vec<usize> {
+    let lines: Vec<&str> = text.lines().collect();
+    (0..lines.len())
+        .filter(|&i| lines[i].contains("env::var") && !lines[i].trim_start().starts_with("//"))
+        .filter(|&i| {
+            !lines[i.saturating_sub(6)..i]
+                .iter()
+                .any(|l| l.contains("#[cfg(feature = \"test-hooks\")]"))
+        })
+        .map(|i| i + 1)
+        .collect()
+}
+
+/// The tests' hooks stay out of the operator's binary: the source reads an environment
+/// variable only under the `test-hooks` feature, which the README's test command enables.
+#[test]
+fn the_environment_is_read_only_by_test_hooks_behind_their_feature() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = vec![];
+    rust_files(&src, &mut files);
+    let violations: Vec<String> = files
+        .iter()
+        .flat_map(|f| {
+            let text = std::fs::read_to_string(f).unwrap();
+            unguarded_env_reads(&text)
+                .into_iter()
+                .map(move |line| format!("{}:{line}", f.display()))
+        })
+        .collect();
+    assert!(violations.is_empty(), "{}", violations.join("\n"));
+}
+
+#[test]
+fn the_checker_sees_an_environment_read_outside_the_hooks() {
+    let planted = "fn speed() -> f64 {\n    std::env::var(\"SPEED\").map_or(1.0, |_| 2.0)\n}\n";
+    assert_eq!(unguarded_env_reads(planted), [2]);
+    let hook = "#[cfg(feature = \"test-hooks\")]\nfn fault(p: &str) -> bool {\n    \
+                std::env::var(\"F\").is_ok_and(|v| v == p)\n}\n";
+    assert!(unguarded_env_reads(hook).is_empty());
+}

@@ -46,6 +46,11 @@ fn run_then_stty(name: &str, command: &str) -> Tmux {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "test-hooks"),
+    ignore = "forced through a test hook: run with the README's test command \
+              (--features firmware-sim,test-hooks)"
+)]
 fn an_early_error_after_the_terminal_is_taken_gives_it_back() {
     let dir = common::temp_dir("tui-faults");
     for (fault, says) in [

@@ -109,7 +109,7 @@ impl Signals {
     }
 }
 
-/// Set for a test to make one early step after the terminal is taken fail (`input`: the
+/// Set for a test (in a build with the `test-hooks` feature) to make one early step after the terminal is taken fail (`input`: the
 /// keyboard reader cannot start; `draw`: the first frame cannot be drawn; `panic`: the event loop
 /// panics), so that the test can see the terminal restored on every way out; or (`hold-up`) to
 /// hold the interface's thread for [`HOLD_UP`] after every key, as a busy machine can, so that
@@ -119,8 +119,16 @@ pub const FAULT_ENV: &str = "ROBOFISH_TEST_FAULT";
 /// How long the `hold-up` fault holds the interface's thread: longer than the loop's loss time.
 const HOLD_UP: Duration = Duration::from_millis(800);
 
+/// Whether the test has set `point`; only a build with the `test-hooks` feature (the tests')
+/// looks: the operator's binary reads no such variable.
+#[cfg(feature = "test-hooks")]
 fn fault(point: &str) -> bool {
     std::env::var(FAULT_ENV).is_ok_and(|v| v == point)
+}
+
+#[cfg(not(feature = "test-hooks"))]
+fn fault(_point: &str) -> bool {
+    false
 }
 
 /// The terminal in the interface's modes (raw, the alternate screen, bracketed paste) for as

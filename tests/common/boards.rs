@@ -214,7 +214,7 @@ impl Board {
 
 pub const NEEDS_FEATURE: &str = "the firmware tests run the compiled firmware in simavr: \
      apt-get install -y gcc-avr avr-libc arduino-core-avr simavr libsimavr-dev libelf-dev \
-     and run the README's test command, cargo test --release --features firmware-sim";
+     and run the README's test command, cargo test --release --features firmware-sim,test-hooks";
 
 /// Runs every check of a `fn(BoardKind)` against both boards, as two tests.
 #[macro_export]
