@@ -20,7 +20,8 @@ fn every_study_on_a_reduced_grid_has_the_expected_shape() {
         &StudyName::ALL,
         &Grid::reduced(),
         &|_| {},
-    );
+    )
+    .expect("the prototype's studies run");
 
     // Speed grows with TBF below the servos' limit, at both wavelengths.
     for lambda in ["wavelength 1 m", "wavelength 2.5 m"] {
@@ -124,4 +125,23 @@ fn unknown_study_names_are_refused() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown study 'speedy'"));
+}
+
+/// A fish whose default gait no chord fit can follow (a fish built in code, past the fish
+/// file's checks): the gaits study says which gait and which run failed, and why, rather than
+/// panic.
+#[test]
+fn a_fish_whose_gait_cannot_be_swum_is_refused_by_the_gaits_study_with_the_reason() {
+    let mut fish = Fish::prototype();
+    fish.default_gait.tail_amplitude_bl = 0.25;
+    fish.default_gait.wavelength_m = 0.3;
+    let e = run_studies(&fish, &[StudyName::Gaits], &Grid::reduced(), &|_| {})
+        .expect_err("a gait too steep to fit");
+    let text = e.to_string();
+    assert!(
+        text.starts_with("the gaits study's lighthill gait, toward the goal:")
+            || text.starts_with("the gaits study's sinusoid gait, toward the goal:"),
+        "{text}"
+    );
+    assert!(text.contains("too steep"), "{text}");
 }

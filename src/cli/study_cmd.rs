@@ -58,6 +58,14 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         bar.set_position(n as u64);
     });
     bar.finish_and_clear();
+    let results = results.map_err(|e| {
+        let fish = if file.builtin {
+            "the built-in fish file".to_string()
+        } else {
+            file.path.display().to_string()
+        };
+        anyhow::Error::new(e).context(format!("{fish}: its fish cannot be studied"))
+    })?;
     let wall = started.elapsed().as_secs_f64();
     let claims = claims::evaluate(&results);
     let written = output::write_all(&results, &claims, &out)?;

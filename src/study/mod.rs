@@ -8,4 +8,4 @@ pub mod output;
 pub mod runner;
 
 pub use grid::{Grid, StudyName};
-pub use runner::{StudyResults, run_studies, study_points};
+pub use runner::{GaitsStudyError, StudyResults, run_studies, study_points};

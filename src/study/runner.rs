@@ -3,6 +3,7 @@
 
 use super::grid::{Grid, StudyName};
 use crate::model::{Fish, GaitKind, GaitParams, Vec2};
+use crate::sim::run::RunError;
 use crate::sim::{RunOutcome, RunSpec, SwimSettings, run};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -145,7 +146,26 @@ fn lookup(
     }
 }
 
-fn gait_run(fish: &Fish, gait: GaitKind, goal: Vec2) -> GaitRun {
+/// Why the gaits study could not run: which gait, which of its two runs, and what the
+/// simulator said (a fish whose default gait one of the two kinds cannot swim, or whose
+/// constants the step cannot follow).
+#[derive(Debug, thiserror::Error)]
+#[error("the gaits study's {gait} gait, {run}: {source}")]
+pub struct GaitsStudyError {
+    pub gait: &'static str,
+    pub run: &'static str,
+    #[source]
+    pub source: RunError,
+}
+
+fn gait_run(fish: &Fish, gait: GaitKind, goal: Vec2) -> Result<GaitRun, GaitsStudyError> {
+    let failed = |run: &'static str| {
+        move |source| GaitsStudyError {
+            gait: gait.name(),
+            run,
+            source,
+        }
+    };
     let mut nav = RunSpec::new(fish.clone());
     nav.settings.gait = gait;
     nav.goal_m = Some(goal);
@@ -157,13 +177,15 @@ fn gait_run(fish: &Fish, gait: GaitKind, goal: Vec2) -> GaitRun {
         }
         step += 1;
     })
-    .expect("the default gait is valid");
+    .map_err(failed("toward the goal"))?;
     let mut straight = RunSpec::new(fish.clone());
     straight.settings.gait = gait;
     straight.duration_s = 30.0;
-    let fixed = run(&straight, &mut |_| {}).expect("the default gait is valid");
-    let nav_report = toward.navigation.expect("a navigation run reports");
-    GaitRun {
+    let fixed = run(&straight, &mut |_| {}).map_err(failed("30 s straight"))?;
+    let nav_report = toward
+        .navigation
+        .expect("a run given a goal reports its navigation");
+    Ok(GaitRun {
         gait,
         time_to_arrive_s: nav_report.time_to_arrive_s,
         path_length_m: nav_report.path_length_m,
@@ -171,7 +193,7 @@ fn gait_run(fish: &Fish, gait: GaitKind, goal: Vec2) -> GaitRun {
         displacement_30s_m: fixed.displacement_30s_m.unwrap_or(0.0),
         speed_m_s: fixed.swim.as_ref().map(|w| w.speed_m_s),
         cost_of_transport_j_m: fixed.swim.as_ref().and_then(|w| w.cost_of_transport_j_m),
-    }
+    })
 }
 
 fn curve_name(prefix: &str, v: f64, unit: &str) -> String {
@@ -471,22 +493,23 @@ const STUDY_TABLES: &[(StudyName, StudyFn)] = &[
 ];
 
 /// The gaits study: toward a goal 10 BL ahead and 3 BL aside with each gait, and 30 s straight.
-fn gaits_study(fish: &Fish) -> GaitsResult {
+fn gaits_study(fish: &Fish) -> Result<GaitsResult, GaitsStudyError> {
     let bl = fish.body_length_m();
     let goal = Vec2::new(10.0 * bl, 3.0 * bl);
     let (lighthill, sinusoid) = rayon::join(
         || gait_run(fish, GaitKind::Lighthill, goal),
         || gait_run(fish, GaitKind::Sinusoid, goal),
     );
+    let (lighthill, sinusoid) = (lighthill?, sinusoid?);
     let pi = (sinusoid.displacement_30s_m > 0.0).then(|| {
         (lighthill.displacement_30s_m - sinusoid.displacement_30s_m) / sinusoid.displacement_30s_m
     });
-    GaitsResult {
+    Ok(GaitsResult {
         goal_m: [goal.x, goal.y],
         lighthill,
         sinusoid,
         performance_index: pi,
-    }
+    })
 }
 
 /// Runs the named studies on `fish` over `grid`: every distinct parameter set once, in
@@ -509,12 +532,14 @@ pub fn study_points(fish: &Fish, grid: &Grid, wavelength_tbf_hz: f64) -> Vec<Swi
     points
 }
 
+/// Runs the studies. The grid's runs that fail are reported in their tables (as a point that
+/// could not be swum); the gaits study, a comparison of two runs, fails as a whole.
 pub fn run_studies(
     fish: &Fish,
     names: &[StudyName],
     grid: &Grid,
     progress: &(dyn Fn(usize) + Sync),
-) -> StudyResults {
+) -> Result<StudyResults, GaitsStudyError> {
     let wants = |n: StudyName| names.contains(&n);
     let plan = Plan {
         grid,
@@ -546,6 +571,7 @@ pub fn run_studies(
             })
         },
     );
+    let gaits = gaits.transpose()?;
     // The TBF of peak speed at the reference wavelength.
     let peak_tbf_hz = plan
         .tbf_curves(&[plan.lambda_ref])
@@ -592,7 +618,7 @@ pub fn run_studies(
                 })
                 .sum()
         });
-    StudyResults {
+    Ok(StudyResults {
         studies: names.iter().map(|n| n.name().to_string()).collect(),
         runs: results.len() + if gaits.is_some() { 4 } else { 0 },
         tables,
@@ -600,5 +626,5 @@ pub fn run_studies(
         gaits,
         peak_tbf_hz,
         simulated_s,
-    }
+    })
 }
