@@ -49,7 +49,8 @@ fn a_still_fish_is_measured_where_it_is() {
             let m = tracker.track(&frame);
             let pose = m.pose().unwrap_or_else(|| panic!("{m:?}"));
             let error_mm = (v(pose.head_m[0], pose.head_m[1]) - truth.centres_m[0]).norm() * 1e3;
-            let heading_deg = robofish::vision::pose::wrap(pose.heading_rad - heading).to_degrees();
+            let heading_deg =
+                robofish::model::angle::wrap_angle(pose.heading_rad - heading).to_degrees();
             eprintln!(
                 "lens {with_lens}: ({x}, {y}, {heading}): {error_mm:.3} mm, {heading_deg:.3} deg, bend {:?}",
                 pose.bend_rad

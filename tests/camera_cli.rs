@@ -118,7 +118,8 @@ fn a_still_calibrates_the_tank_and_a_video_is_tracked_to_the_truth() {
         let error_mm = (v(num(3), num(4)) - t.truth.centres_m[0]).norm() * 1e3;
         assert!(error_mm < 1.0, "{row}: {error_mm} mm off");
         let bend = num(9);
-        let true_bend = robofish::vision::pose::wrap(t.truth.angles_rad[2] - t.truth.angles_rad[0]);
+        let true_bend =
+            robofish::model::angle::wrap_angle(t.truth.angles_rad[2] - t.truth.angles_rad[0]);
         assert!(
             (bend - true_bend).abs() < 0.01,
             "{row}: bend {bend}, true {true_bend}"

@@ -68,8 +68,8 @@ fn accuracy(truth: &[TruthSample], measured: &[(Frame, Measurement)]) -> Accurac
         if let Some(p) = m.pose() {
             found += 1;
             let e = (v(p.head_m[0], p.head_m[1]) - t.truth.centres_m[0]).norm() * 1e3;
-            let h =
-                robofish::vision::pose::wrap(p.heading_rad - t.truth.angles_rad[0]).to_degrees();
+            let h = robofish::model::angle::wrap_angle(p.heading_rad - t.truth.angles_rad[0])
+                .to_degrees();
             sq += e * e;
             hsq += h * h;
             worst = worst.max(e);

@@ -5,7 +5,7 @@
 
 use rand::{Rng, SeedableRng};
 use robofish::control::geofence::{FishNow, Geofence};
-use robofish::control::navigation::wrap_angle;
+use robofish::model::angle::wrap_angle;
 use robofish::model::{Fish, HydroModel, ServoModel, SwimSettings, Vec2};
 use robofish::sim::closed_loop::{ClosedLoopSpec, LoopOutcome, Task, run};
 use robofish::sim::manoeuvre::ManoeuvreTable;

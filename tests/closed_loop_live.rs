@@ -478,26 +478,11 @@ fn at_the_tank_on_the_firmware_in_simavr_the_loop_holds_swims_to_the_goal_and_e_
     tank("loop-tank-firmware", Some(&common::boards::firmware_elf()));
 }
 
-/// Engaging the loop beside other work: in a walled 4 x 3 m tank on the simulator, with both
-/// cores kept busy by other processes (as a second build would), H and G are pressed twenty
-/// times in turn, each engagement given back by a steering key after a second of the session's
-/// clock. The fence's escapes are swum off the interface's thread, so no engagement leaves the
-/// camera without frames: the loop never calls the fish lost while its poses keep coming.
-#[test]
-#[cfg_attr(
-    not(feature = "firmware-sim"),
-    ignore = "minutes of live sessions: run with the README's test command (--features firmware-sim)"
-)]
-fn engaging_the_loop_twenty_times_on_a_busy_machine_never_loses_the_fish() {
-    let _one = one_at_a_time();
-    let dir = temp_dir("loop-live-engage");
-    let tank = walled_tank(&dir, 4.0, 3.0);
-    let rrd = dir.join("engage.rrd");
-    let _load = common::cpu_load::CpuLoad::start(2);
-    // The rate first, on this busy machine.
-    let (tmux, best_fps) = walled_dry_run("loop-engage", &tank, "--goal 2.0,1.5", &rrd);
-    println!("the busy machine's dry-run camera reached {best_fps} frames a second");
-    for k in 0..20 {
+/// Presses H and G in turn `times` times, each engagement given back by a steering key after
+/// a second of the session's clock; then Space and quit. Returns the recording and how many
+/// engagements it holds (at least `times`).
+fn engage_in_turn_then_stop(tmux: &Tmux, rrd: &Path, times: usize) -> (RecordingData, usize) {
+    for k in 0..times {
         let (key, mode) = if k % 2 == 0 {
             ("H", "LOOP HOLD")
         } else {
@@ -518,14 +503,37 @@ fn engaging_the_loop_twenty_times_on_a_busy_machine_never_loses_the_fish() {
     }
     tmux.keys(&["Space"]);
     tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
-    quit(&tmux);
-    let data = RecordingData::read(&rrd).unwrap();
+    quit(tmux);
+    let data = RecordingData::read(rrd).unwrap();
     let events = events_of(&data);
     let engaged = events
         .iter()
         .filter(|e| e.contains("loop: MANUAL -> "))
         .count();
-    assert!(engaged >= 20, "{engaged} engagements in {events:#?}");
+    assert!(engaged >= times, "{engaged} engagements in {events:#?}");
+    (data, engaged)
+}
+
+/// Engaging the loop beside other work: in a walled 4 x 3 m tank on the simulator, with both
+/// cores kept busy by other processes (as a second build would), H and G are pressed twenty
+/// times in turn, each engagement given back by a steering key after a second of the session's
+/// clock. The fence's escapes are swum off the interface's thread, so no engagement leaves the
+/// camera without frames: the loop never calls the fish lost while its poses keep coming.
+#[test]
+#[cfg_attr(
+    not(feature = "firmware-sim"),
+    ignore = "minutes of live sessions: run with the README's test command (--features firmware-sim)"
+)]
+fn engaging_the_loop_twenty_times_on_a_busy_machine_never_loses_the_fish() {
+    let _one = one_at_a_time();
+    let dir = temp_dir("loop-live-engage");
+    let tank = walled_tank(&dir, 4.0, 3.0);
+    let rrd = dir.join("engage.rrd");
+    let _load = common::cpu_load::CpuLoad::start(2);
+    // The rate first, on this busy machine.
+    let (tmux, best_fps) = walled_dry_run("loop-engage", &tank, "--goal 2.0,1.5", &rrd);
+    println!("the busy machine's dry-run camera reached {best_fps} frames a second");
+    let (data, engaged) = engage_in_turn_then_stop(&tmux, &rrd, 20);
     // A loss is right only where the poses had stopped for the loop's half second: each one
     // declared is checked against the measured frames before it (the recording's timeline is
     // in nanoseconds of the session's clock).
@@ -577,35 +585,8 @@ fn an_interface_held_up_after_every_key_never_loses_the_fish_the_camera_kept_fil
     let env = format!("{}=hold-up", robofish::tui::runtime::FAULT_ENV);
     let (tmux, best_fps) = walled_dry_run_in("loop-held-up", &env, &tank, "--goal 2.0,1.5", &rrd);
     println!("the dry-run camera reached {best_fps} frames a second");
-    for k in 0..6 {
-        let (key, mode) = if k % 2 == 0 {
-            ("H", "LOOP HOLD")
-        } else {
-            ("G", "LOOP ")
-        };
-        tmux.keys(&[key]);
-        let s = tmux.wait_until(&format!("engagement {} ({key})", k + 1), LIMIT, |s| {
-            status(s).contains(mode)
-        });
-        let from_s = status_number(&s, "| t ", " s").expect("the session's clock");
-        tmux.wait_until("a second of the loop", LIMIT, |s| {
-            status_number(s, "| t ", " s").is_some_and(|t| t >= from_s + 1.0)
-        });
-        tmux.keys(&["Left"]);
-        tmux.wait_until("the operator taking over", LIMIT, |s| {
-            !status(s).contains("LOOP")
-        });
-    }
-    tmux.keys(&["Space"]);
-    tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
-    quit(&tmux);
-    let data = RecordingData::read(&rrd).unwrap();
+    let (data, engaged) = engage_in_turn_then_stop(&tmux, &rrd, 6);
     let events = events_of(&data);
-    let engaged = events
-        .iter()
-        .filter(|e| e.contains("loop: MANUAL -> "))
-        .count();
-    assert!(engaged >= 6, "{engaged} engagements in {events:#?}");
     let lost: Vec<&String> = events
         .iter()
         .filter(|e| e.contains("tracking lost"))
@@ -725,7 +706,7 @@ fn ten_random_starts_and_goals_live_in_a_walled_tank_keep_the_nose_off_the_walls
         let (x0, y0, h0) = (x[0].1, y[0].1, heading[0].1);
         assert!(
             (x0 - start.0).hypot(y0 - start.1) < 0.05
-                && robofish::control::navigation::wrap_angle((h0 - heading_deg).to_radians()).abs()
+                && robofish::model::angle::wrap_angle((h0 - heading_deg).to_radians()).abs()
                     < 5f64.to_radians(),
             "{what}: first measured at ({x0:.3}, {y0:.3}) heading {h0:.1}"
         );

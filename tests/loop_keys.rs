@@ -9,7 +9,7 @@ use crossterm::event::{KeyCode, KeyModifiers};
 use robofish::config::FishFile;
 use robofish::config::profile::Profile;
 use robofish::control::guidance::Mode as LoopMode;
-use robofish::control::navigation::wrap_angle;
+use robofish::model::angle::wrap_angle;
 use robofish::tui::app::{Effect, Mode};
 use robofish::tui::guidance_state::LiveGuidance;
 use std::path::Path;

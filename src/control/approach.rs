@@ -9,8 +9,8 @@
 //!
 //! Pure: it is told each pose (time, head, heading) and the waypoint.
 
-use super::navigation::wrap_angle;
 use crate::model::Vec2;
+use crate::model::angle::wrap_angle;
 use std::f64::consts::TAU;
 
 /// A waypoint not reached in this long is given up (s).

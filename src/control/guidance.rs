@@ -9,8 +9,9 @@
 use super::approach::{Approach, ApproachWatch, GIVE_UP_AFTER_S};
 use super::fence_keeper::{FenceKeeper, FishSeen};
 use super::geofence::{EscapeTable, FenceAction, Geofence, MAX_LATE_S};
-use super::navigation::{PhaseAveragedHeading, wrap_angle};
+use super::navigation::PhaseAveragedHeading;
 use crate::model::Vec2;
+use crate::model::angle::wrap_angle;
 
 /// Gains and limits (the fish file's navigation gains, and the loop's own).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]

@@ -4,8 +4,9 @@
 
 use super::approach::{Approach, ApproachWatch};
 use crate::model::Vec2;
+use crate::model::angle::wrap_angle;
 use std::collections::VecDeque;
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 
 /// Navigation gains and limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,12 +29,6 @@ pub struct NavigationCommand {
     pub distance_m: f64,
     pub arrived: bool,
     pub gave_up: bool,
-}
-
-/// `angle` wrapped to `(-pi, pi]`.
-pub fn wrap_angle(angle_rad: f64) -> f64 {
-    let a = (angle_rad + PI).rem_euclid(TAU) - PI;
-    if a <= -PI { a + TAU } else { a }
 }
 
 /// The mean of the unwrapped heading over the last `2 pi` of phase: a moving average in phase,
@@ -143,14 +138,7 @@ impl Navigator {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wrap_keeps_angles_in_the_half_open_circle() {
-        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(0.3) - 0.3).abs() < 1e-15);
-        assert!((wrap_angle(-7.0) - (-7.0 + TAU)).abs() < 1e-12);
-    }
+    use std::f64::consts::PI;
 
     #[test]
     fn phase_average_removes_the_beat_and_keeps_the_trend() {

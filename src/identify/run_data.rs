@@ -316,17 +316,9 @@ fn gap(d: f64) -> f64 {
 
 /// Unwraps `heading` in place so that no step between samples exceeds half a turn.
 pub fn unwrap_headings(samples: &mut [PoseSample]) {
-    use std::f64::consts::{PI, TAU};
     for i in 1..samples.len() {
-        let prev = samples[i - 1].heading_rad;
-        let mut h = samples[i].heading_rad;
-        while h - prev > PI {
-            h -= TAU;
-        }
-        while h - prev < -PI {
-            h += TAU;
-        }
-        samples[i].heading_rad = h;
+        samples[i].heading_rad =
+            crate::model::angle::unwrap_near(samples[i].heading_rad, samples[i - 1].heading_rad);
     }
 }
 

@@ -1,6 +1,7 @@
 #![warn(missing_docs)]
 //! The pure model of the fish: no I/O, no clock. Time is always a parameter.
 
+pub mod angle;
 pub mod chord_fit;
 pub mod command;
 pub mod dynamics;

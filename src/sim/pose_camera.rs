@@ -99,7 +99,7 @@ impl PoseCamera {
                     time_s: t,
                     head_m: head_m + Vec2::new(noise[0], noise[1]) * self.spec.noise_m,
                     // Wrapped to (-180, 180] degrees, as a camera measures it.
-                    heading_rad: crate::control::navigation::wrap_angle(
+                    heading_rad: crate::model::angle::wrap_angle(
                         heading_rad + noise[2] * self.spec.heading_noise_rad,
                     ),
                 },

@@ -18,6 +18,7 @@
 //! Pure: plain numbers in and out.
 
 use super::Track;
+use crate::model::angle::{unwrap_near, wrap_angle};
 use nalgebra::{Matrix4, Vector4};
 
 /// The run's side: its ticks' times (s), the tail angle the servos were driven to (rad, joint 1
@@ -168,7 +169,7 @@ pub fn measured_tail_angle(track: &Track) -> Vec<(f64, f64)> {
         };
         let head = (a[1] - b[1]).atan2(a[0] - b[0]);
         let tail = (c[1] - d[1]).atan2(c[0] - d[0]);
-        let angle = wrap(tail - head);
+        let angle = wrap_angle(tail - head);
         out.push((f.time_s, angle));
     }
     out
@@ -183,17 +184,12 @@ pub fn measured_heading(track: &Track) -> Vec<(f64, f64)> {
         };
         let h = (a[1] - b[1]).atan2(a[0] - b[0]);
         let h = match out.last() {
-            Some(&(_, last)) => last + wrap(h - last),
+            Some(&(_, last)) => unwrap_near(h, last),
             None => h,
         };
         out.push((f.time_s, h));
     }
     out
-}
-
-fn wrap(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    a - t * ((a + std::f64::consts::PI) / t).floor()
 }
 
 /// The grid the coarse search works on (s): the run's tick at 50 Hz.
@@ -931,7 +927,7 @@ mod tests {
 
     #[test]
     fn angles_wrap_into_a_half_turn() {
-        assert!((wrap(3.5) - (3.5 - std::f64::consts::TAU)).abs() < 1e-12);
-        assert!((wrap(-0.2) + 0.2).abs() < 1e-12);
+        assert!((wrap_angle(3.5) - (3.5 - std::f64::consts::TAU)).abs() < 1e-12);
+        assert!((wrap_angle(-0.2) + 0.2).abs() < 1e-12);
     }
 }

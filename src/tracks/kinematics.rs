@@ -11,6 +11,7 @@
 //! is known rather than pretending.
 
 use super::track::Track;
+use crate::model::angle::unwrap_near;
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
@@ -532,15 +533,7 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
     }
     // Phases unwrapped from the tail forward (the tail's is the best measured).
     for k in (0..n_points - 1).rev() {
-        let next = points[k + 1].phase_rad;
-        let mut p = points[k].phase_rad;
-        while p - next > PI {
-            p -= 2.0 * PI;
-        }
-        while p - next < -PI {
-            p += 2.0 * PI;
-        }
-        points[k].phase_rad = p;
+        points[k].phase_rad = unwrap_near(points[k].phase_rad, points[k + 1].phase_rad);
     }
     // The wavelength: h = E(s) sin(k s - w t) = E sin(w t + phase) with phase = pi - k s, so the
     // phase falls along the body at k rad/m; fitted weighted by the amplitude squared (a point
@@ -623,12 +616,7 @@ pub fn analyse(track: &Track, options: &KinematicsOptions) -> Result<Kinematics,
     for (_, p) in &complete {
         let mut a = (p[0][1] - p[1][1]).atan2(p[0][0] - p[1][0]);
         if last.is_finite() {
-            while a - last > PI {
-                a -= 2.0 * PI;
-            }
-            while a - last < -PI {
-                a += 2.0 * PI;
-            }
+            a = unwrap_near(a, last);
         }
         yaw.push(a);
         last = a;
@@ -738,13 +726,7 @@ pub fn per_beat(
         let here = tail_phase(k).map(|p| (p, k));
         let frequency_hz = match (before.or(here), after.or(here)) {
             (Some((pa, ka)), Some((pb, kb))) if kb > ka => {
-                let mut d = pb - pa;
-                while d > PI {
-                    d -= 2.0 * PI;
-                }
-                while d < -PI {
-                    d += 2.0 * PI;
-                }
+                let d = unwrap_near(pb - pa, 0.0);
                 whole.frequency_hz + d / (2.0 * PI * (kb - ka) as f64 * period_s)
             }
             _ => whole.frequency_hz,

@@ -37,7 +37,7 @@ impl Anchor {
 
     /// A heading of the predicted world on the floor.
     pub fn heading_on_floor(&self, world_rad: f64) -> f64 {
-        crate::vision::pose::wrap(world_rad + self.yaw_rad)
+        crate::model::angle::wrap_angle(world_rad + self.yaw_rad)
     }
 }
 

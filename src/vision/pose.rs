@@ -9,6 +9,7 @@ use super::detect::TagSighting;
 use super::floor::FloorMap;
 use crate::config::FishMarkers;
 use crate::model::Fish;
+use crate::model::angle::wrap_angle;
 use nalgebra::Vector2;
 
 /// A tag's size seen on the floor may differ from the fish file's by this fraction (blur and
@@ -238,7 +239,7 @@ pub fn pose_from(
                 why: Lost::TailAhead,
             };
         }
-        if wrap(t.angle_rad - heading).abs() > bend_limit {
+        if wrap_angle(t.angle_rad - heading).abs() > bend_limit {
             return Measurement::Lost {
                 time_s,
                 why: Lost::BendBeyondJoints,
@@ -247,7 +248,7 @@ pub fn pose_from(
     }
     let tail = tail_tag.map(|t| {
         let centre = Vector2::from(t.centre_m) - forward(t.angle_rad) * markers.tail_tag_offset_m;
-        let bend = wrap(t.angle_rad - heading);
+        let bend = wrap_angle(t.angle_rad - heading);
         ([centre.x, centre.y], t.angle_rad, bend)
     });
     Measurement::Found(MeasuredPose {
@@ -260,14 +261,4 @@ pub fn pose_from(
         head_tag,
         tail_tag,
     })
-}
-
-/// An angle in `(-pi, pi]`.
-pub fn wrap(angle_rad: f64) -> f64 {
-    let a = angle_rad.rem_euclid(std::f64::consts::TAU);
-    if a > std::f64::consts::PI {
-        a - std::f64::consts::TAU
-    } else {
-        a
-    }
 }
