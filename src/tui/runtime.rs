@@ -109,11 +109,12 @@ impl Signals {
     }
 }
 
-/// Set for a test (in a build with the `test-hooks` feature) to make one early step after the terminal is taken fail (`input`: the
-/// keyboard reader cannot start; `draw`: the first frame cannot be drawn; `panic`: the event loop
-/// panics), so that the test can see the terminal restored on every way out; or (`hold-up`) to
-/// hold the interface's thread for [`HOLD_UP`] after every key, as a busy machine can, so that
-/// the test can see the control loop and the camera go on without it.
+/// Set for a test (in a build with the `test-hooks` feature) to make one early step after the
+/// terminal is taken fail (`input`: the keyboard reader cannot start; `draw`: the first frame
+/// cannot be drawn; `panic`: the event loop panics), so that the test can see the terminal
+/// restored on every way out; or (`hold-up`) to hold the interface's thread for [`HOLD_UP`]
+/// after every key, as a busy machine can, so that the test can see the control loop and the
+/// camera go on without it.
 pub const FAULT_ENV: &str = "ROBOFISH_TEST_FAULT";
 
 /// How long the `hold-up` fault holds the interface's thread: longer than the loop's loss time.
