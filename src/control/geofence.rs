@@ -494,18 +494,18 @@ impl Plan {
 const FIRST_TURNS_DEG: [f64; 7] = [0.0, 15.0, 30.0, 45.0, 60.0, 90.0, 120.0];
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod fixtures {
     use super::*;
 
     /// A 4 x 3 m floor: room for this fish's circle (about 1.1 m across) with some to spare.
-    fn fence() -> Geofence {
+    pub(crate) fn fence() -> Geofence {
         Geofence::of_floor((4.0, 3.0), 0.15)
     }
 
     /// Escapes of about the prototype's at 35 degrees (`src/sim/manoeuvre.rs` swims them):
     /// from rest, a circle beside and a little behind the head; at 0.4 m/s, a circle about
     /// half a metre aside, tighter from a turn its way, wider from a turn the other way.
-    fn table() -> EscapeTable {
+    pub(crate) fn table() -> EscapeTable {
         let e = |ahead: f64, aside: f64, reach: f64| Escape {
             centre_ahead_m: ahead,
             centre_aside_m: aside,
@@ -528,6 +528,12 @@ mod tests {
             glide: vec![(0.41, 4.1), (0.1, 1.6), (0.02, 0.0)],
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixtures::{fence, table};
+    use super::*;
 
     /// [`table`] for a fish that brakes hard: its glide is a twentieth as long.
     fn short_glide_table() -> EscapeTable {

@@ -214,6 +214,8 @@ pub struct Guidance {
     recent: std::collections::VecDeque<Fix>,
     /// The last few intervals between fixes (s): the camera's rate as the loop sees it.
     fix_intervals_s: std::collections::VecDeque<f64>,
+    /// How old the last few poses were when they came (s): the camera's latency.
+    arrival_ages_s: std::collections::VecDeque<f64>,
     /// When the automatic mode was engaged (s): a loss counts from the later of it and the
     /// last fix. `None` until the first tick after engaging.
     engaged_at_s: Option<f64>,
@@ -243,6 +245,7 @@ impl Guidance {
             last_fix: None,
             recent: Default::default(),
             fix_intervals_s: Default::default(),
+            arrival_ages_s: Default::default(),
             engaged_at_s: None,
             keeper: FenceKeeper::default(),
             approach: None,
@@ -276,12 +279,20 @@ impl Guidance {
 
     /// The camera's median interval between poses (s; 0 before a few have come).
     pub fn frame_interval_s(&self) -> f64 {
-        let mut intervals: Vec<f64> = self.fix_intervals_s.iter().copied().collect();
-        if intervals.len() < 3 {
-            return 0.0;
-        }
-        intervals.sort_by(f64::total_cmp);
-        intervals[intervals.len() / 2]
+        median_of_three_or_more(&self.fix_intervals_s)
+    }
+
+    /// The camera's latency: the median age of the last poses when they came (s; 0 before a
+    /// few have come). A camera two frames late at 10 fps delivers every pose 0.2 s old, and
+    /// the loss is timed from when the next was due, not from its exposure.
+    pub fn latency_s(&self) -> f64 {
+        median_of_three_or_more(&self.arrival_ages_s)
+    }
+
+    /// How long since a pose was due (s): the newest pose's age less the camera's latency.
+    fn without_pose_s(&self, time_s: f64) -> f64 {
+        self.last_fix
+            .map_or(f64::INFINITY, |f| time_s - f.time_s - self.latency_s())
     }
 
     /// Holds `heading_rad`, or the measured heading now where `None` (refused, and `false`,
@@ -317,9 +328,7 @@ impl Guidance {
     /// `false`, while the measurement is still lost).
     pub fn resume(&mut self, time_s: f64) -> bool {
         if let Mode::Lost { was, .. } = &self.mode {
-            let fresh = self
-                .last_fix
-                .is_some_and(|f| time_s - f.time_s <= self.lost_after_s());
+            let fresh = self.without_pose_s(time_s) <= self.lost_after_s();
             if !fresh {
                 return false;
             }
@@ -331,15 +340,11 @@ impl Guidance {
         false
     }
 
-    /// Whether a fix came within the loss time (or the automatic mode was engaged within it).
+    /// Whether a fix came within the loss time of when it was due (or the automatic mode was
+    /// engaged within it).
     pub fn measuring(&self, time_s: f64) -> bool {
-        let latest = self
-            .last_fix
-            .map(|f| f.time_s)
-            .into_iter()
-            .chain(self.engaged_at_s)
-            .fold(f64::NEG_INFINITY, f64::max);
-        time_s - latest <= self.lost_after_s()
+        let since_engaged = self.engaged_at_s.map_or(f64::INFINITY, |t| time_s - t);
+        self.without_pose_s(time_s).min(since_engaged) <= self.lost_after_s()
     }
 
     /// The first and last fixes of the last beat, and the time between them (s), if they are
@@ -397,6 +402,10 @@ impl Guidance {
                     self.fix_intervals_s.pop_front();
                 }
             }
+            self.arrival_ages_s.push_back((time_s - f.time_s).max(0.0));
+            if self.arrival_ages_s.len() > FIX_INTERVALS_KEPT {
+                self.arrival_ages_s.pop_front();
+            }
             self.last_fix = Some(f);
             self.recent.push_back(f);
             while self.recent.len() > 2 && self.recent[0].time_s < f.time_s - beat_s.max(0.2) {
@@ -412,9 +421,7 @@ impl Guidance {
             out.events.push(LoopEvent::new(LoopEventKind::Lost, format!(
                 "tracking lost (no pose for {:.1} s): steering centred, amplitude ramping down; \
                  the loop resumes only when asked",
-                self.last_fix
-                    .map_or(f64::INFINITY, |f| time_s - f.time_s)
-                    .min(99.0)
+                self.without_pose_s(time_s).min(99.0)
             )));
             self.mode = Mode::Lost {
                 since_s: time_s,
@@ -426,6 +433,12 @@ impl Guidance {
                 out.bias_command_rad = Some(0.0);
                 out.amplitude_scale =
                     (1.0 - (time_s - since_s) / self.gains.ramp_down_s.max(1e-3)).clamp(0.0, 1.0);
+                // Lost, the loop no longer steers; but a fish seen again (a burst of dropped
+                // frames ended) still coasts, and the fence must keep it off the walls until
+                // the operator takes it back.
+                if self.measuring(time_s) {
+                    self.guard_walls(time_s, bias_in_effect_rad, escapes, &mut out);
+                }
                 return out;
             }
             Mode::Fenced => {
@@ -544,63 +557,89 @@ impl Guidance {
         }
         // The fence, in the automatic modes: in the operator's own the operator steers, and
         // answers for the walls (the operator's keys always win).
-        if let Some(fence) = &self.fence
-            && (self.mode.automatic() || self.mode.route_ended())
-        {
-            // The fish now: the last pose's own heading (the beat's average lags a turn by half
-            // a beat), carried on over the pose's age (its own time, not the tick's) by the
-            // turn rate and the speed of the last beat, along the arc.
-            let speed = self.speed_m_s();
-            let age_s = (time_s - last.time_s).clamp(0.0, MAX_LATE_S);
-            let turned_rad = self.turn_rate_rad_s() * age_s;
-            let mid = last.heading_rad + 0.5 * turned_rad;
-            let fish = FishSeen {
-                head_m: last.head_m + Vec2::new(mid.cos(), mid.sin()) * (speed * age_s),
-                heading_rad: last.heading_rad + turned_rad,
-                speed_m_s: speed,
-                nose_ahead_m: self.nose_ahead_m,
-                // Carried on from a pose this old, and so until the next comes, a frame on.
-                late_s: age_s + self.frame_interval_s(),
-            };
-            let mode_bias = out.bias_command_rad.unwrap_or(bias_in_effect_rad);
-            let (verdict, events) =
-                self.keeper
-                    .judge(fence, &fish, mode_bias, escapes, self.gains.fence_bias_rad);
-            out.events.extend(
-                events
-                    .into_iter()
-                    .map(|e| LoopEvent::new(LoopEventKind::Fence, e)),
-            );
-            match verdict {
-                FenceAction::Clear => {}
-                FenceAction::TurnAway { bias_rad, plan, .. } => {
-                    out.bias_command_rad = Some(bias_rad);
-                    out.fence = Some(verdict);
-                    // Arrived or given up, the tail was stopped; a gliding fish cannot turn
-                    // (this one glides 4 m from its cruise), so the fence beats the tail again
-                    // for its turn and lets it stop once clear. A circling fish circles on
-                    // the way the fence turned it.
-                    if self.mode.route_ended() {
-                        out.amplitude_scale = 1.0;
-                        self.circle_side = plan.side;
-                    }
-                }
-                FenceAction::Stop { .. } => {
-                    self.mode = Mode::Fenced;
-                    out.estop = true;
-                    out.fence = Some(verdict);
-                }
-            }
+        if self.mode.automatic() || self.mode.route_ended() {
+            self.guard_walls(time_s, bias_in_effect_rad, escapes, &mut out);
         }
         out
     }
+
+    /// The fence's judgement of the fish now, applied to `out`: a turn away from a wall
+    /// ahead, or a stop when no turn is left. Judged on the last pose, carried on over its
+    /// age (its own time, not the tick's) by the turn rate and the speed of the last beat,
+    /// along the arc: the beat's average heading lags a turn by half a beat.
+    fn guard_walls(
+        &mut self,
+        time_s: f64,
+        bias_in_effect_rad: f64,
+        escapes: &EscapeTable,
+        out: &mut GuidanceOutput,
+    ) {
+        let (Some(fence), Some(last)) = (&self.fence, self.last_fix) else {
+            return;
+        };
+        let speed = self.speed_m_s();
+        let age_s = (time_s - last.time_s).clamp(0.0, MAX_LATE_S);
+        let turned_rad = self.turn_rate_rad_s() * age_s;
+        let mid = last.heading_rad + 0.5 * turned_rad;
+        let fish = FishSeen {
+            head_m: last.head_m + Vec2::new(mid.cos(), mid.sin()) * (speed * age_s),
+            heading_rad: last.heading_rad + turned_rad,
+            speed_m_s: speed,
+            nose_ahead_m: self.nose_ahead_m,
+            // Carried on from a pose this old, and so until the next comes, a frame on.
+            late_s: age_s + self.frame_interval_s(),
+        };
+        let mode_bias = out.bias_command_rad.unwrap_or(bias_in_effect_rad);
+        let (verdict, events) =
+            self.keeper
+                .judge(fence, &fish, mode_bias, escapes, self.gains.fence_bias_rad);
+        out.events.extend(
+            events
+                .into_iter()
+                .map(|e| LoopEvent::new(LoopEventKind::Fence, e)),
+        );
+        match verdict {
+            FenceAction::Clear => {}
+            FenceAction::TurnAway { bias_rad, plan, .. } => {
+                out.bias_command_rad = Some(bias_rad);
+                out.fence = Some(verdict);
+                // Arrived, given up or lost, the tail was stopped or is ramping down; a
+                // gliding fish cannot turn (this one glides 4 m from its cruise), so the fence
+                // beats the tail again for its turn and lets it stop once clear. A circling
+                // fish circles on the way the fence turned it.
+                if !self.mode.automatic() {
+                    out.amplitude_scale = 1.0;
+                }
+                if self.mode.route_ended() {
+                    self.circle_side = plan.side;
+                }
+            }
+            FenceAction::Stop { .. } => {
+                self.mode = Mode::Fenced;
+                out.estop = true;
+                out.fence = Some(verdict);
+            }
+        }
+    }
+}
+
+/// The median of `values` (0 with fewer than three: too few to judge a camera by).
+fn median_of_three_or_more(values: &std::collections::VecDeque<f64>) -> f64 {
+    let mut sorted: Vec<f64> = values.iter().copied().collect();
+    if sorted.len() < 3 {
+        return 0.0;
+    }
+    sorted.sort_by(f64::total_cmp);
+    sorted[sorted.len() / 2]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn holding(camera_period_s: f64, gap_s: f64) -> bool {
+    /// Whether a hold survives poses every `camera_period_s`, each delivered `latency_s` after
+    /// its exposure, for 5 s and then none for `gap_s`.
+    fn holding(camera_period_s: f64, latency_s: f64, gap_s: f64) -> bool {
         let gains = GuidanceGains {
             heading_gain: 1.0,
             max_bias_rad: 0.35,
@@ -626,7 +665,7 @@ mod tests {
         while t < 5.0 + gap_s {
             let f = (t >= next_fix && t < 5.0).then(|| {
                 next_fix += camera_period_s;
-                fix(t)
+                fix(t - latency_s)
             });
             g.update(t, 0.0, f, 1.0, &escapes, 0.0);
             if t > 0.5 && g.mode() == &Mode::Manual {
@@ -641,12 +680,86 @@ mod tests {
     fn a_slow_cameras_fish_is_steered_and_a_fish_gone_is_lost() {
         // At 20 fps a pose missing for 0.6 s is a loss; at 3 fps the loop waits four of the
         // camera's intervals (1.3 s) before it calls the fish lost.
-        assert!(holding(0.05, 0.4));
-        assert!(!holding(0.05, 0.6));
-        assert!(holding(1.0 / 3.0, 0.9));
-        assert!(!holding(1.0 / 3.0, 1.5));
+        assert!(holding(0.05, 0.0, 0.4));
+        assert!(!holding(0.05, 0.0, 0.6));
+        assert!(holding(1.0 / 3.0, 0.0, 0.9));
+        assert!(!holding(1.0 / 3.0, 0.0, 1.5));
         // Never longer than two seconds, however slow.
-        assert!(!holding(1.0, 2.1));
+        assert!(!holding(1.0, 0.0, 2.1));
+    }
+
+    #[test]
+    fn a_late_cameras_poses_are_missed_from_when_they_were_due_not_from_their_exposure() {
+        // Two frames late at 10 fps, each pose comes 0.2 s old: three frames dropped in a row
+        // (0.45 s since the last came) is not a loss, though the last pose is then 0.65 s old.
+        assert!(holding(0.1, 0.2, 0.35));
+        assert!(!holding(0.1, 0.2, 0.6));
+        assert!(holding(0.05, 0.1, 0.4));
+        assert!(!holding(0.05, 0.1, 0.6));
+    }
+
+    /// A fish lost in open water (a burst of dropped frames) and seen again heading for a
+    /// wall: the loop stays lost (the operator resumes it), but the fence turns the fish away,
+    /// beating the tail again for the turn, as it does for a fish that has arrived.
+    #[test]
+    fn a_lost_fish_seen_again_heading_for_a_wall_is_turned_away_by_the_fence() {
+        use super::super::geofence::fixtures::{fence, table};
+        let gains = GuidanceGains {
+            heading_gain: 1.0,
+            max_bias_rad: 0.35,
+            fence_bias_rad: 0.6,
+            arrival_radius_m: 0.37,
+            lost_after_s: GuidanceGains::DEFAULT_LOST_AFTER_S,
+            ramp_down_s: GuidanceGains::DEFAULT_RAMP_DOWN_S,
+        };
+        let mut g = Guidance::new(gains, Some(fence()), 0.12);
+        let escapes = table();
+        // Along the tank's middle at 0.4 m/s toward the wall at x = 4 m.
+        let fix = |t: f64| Fix {
+            time_s: t,
+            head_m: Vec2::new(0.8 + 0.4 * t, 1.5),
+            heading_rad: 0.0,
+        };
+        let mut t = 0.0;
+        let step = |g: &mut Guidance, t: f64, seen: bool| {
+            g.update(t, 0.0, seen.then(|| fix(t)), 1.0, &escapes, 0.0)
+        };
+        while t < 2.0 {
+            step(&mut g, t, true);
+            if t > 0.5 && g.mode() == &Mode::Manual {
+                assert!(g.hold_heading(Some(0.0)));
+            }
+            t += 0.05;
+        }
+        // Four seconds without a pose: lost, the steering centred, the tail ramping down.
+        while t < 4.0 {
+            let out = step(&mut g, t, false);
+            assert_eq!(
+                out.fence, None,
+                "no fence verdict on a fish unseen at {t:.2} s"
+            );
+            t += 0.05;
+        }
+        assert!(matches!(g.mode(), Mode::Lost { .. }), "{:?}", g.mode());
+        // Seen again at 2.4 m, still heading for the wall 1.6 m on.
+        let mut turned = None;
+        while t < 8.0 && turned.is_none() {
+            let out = step(&mut g, t, true);
+            if let Some(FenceAction::TurnAway { bias_rad, .. }) = out.fence {
+                turned = Some((t, bias_rad, out.amplitude_scale));
+            }
+            t += 0.05;
+        }
+        let (at_s, bias_rad, amplitude) =
+            turned.expect("the fence turned the lost fish away from the wall");
+        eprintln!(
+            "turned at {at_s:.2} s, the head {:.2} m from the wall",
+            4.0 - fix(at_s).head_m.x
+        );
+        assert!(fix(at_s).head_m.x < 3.5, "turned at {at_s:.2} s");
+        assert_eq!(bias_rad.abs(), 0.6);
+        assert_eq!(amplitude, 1.0);
+        assert!(matches!(g.mode(), Mode::Lost { .. }), "{:?}", g.mode());
     }
 
     #[test]
