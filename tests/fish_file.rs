@@ -167,6 +167,23 @@ fn a_servo_dead_time_out_of_range_is_refused_and_an_absent_one_is_none() {
 }
 
 #[test]
+fn a_servo_drivers_torque_limit_is_read_checked_and_none_when_absent() {
+    assert_eq!(FishFile::prototype().fish.servo.max_torque_n_m, None);
+    let commented = "# max_torque_n_m = 1.11";
+    let line = line_of(commented);
+    let text = PROTOTYPE_TOML.replacen(commented, "max_torque_n_m = 1.5", 1);
+    let file = FishFile::parse(Path::new("fish.toml"), &text).unwrap();
+    assert_eq!(file.fish.servo.max_torque_n_m, Some(1.5));
+    let e = parse_with(commented, "max_torque_n_m = 0");
+    assert_eq!(
+        e,
+        format!(
+            "fish.toml:{line}:18: servo.max_torque_n_m = 0 is not allowed: it must be from 0.001 to 1000 N m"
+        )
+    );
+}
+
+#[test]
 fn a_fence_bias_below_the_navigation_s_or_past_the_joints_is_refused() {
     let line = line_of("fence_bias_deg = 35.0");
     for (bad, why) in [

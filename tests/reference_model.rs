@@ -8,13 +8,45 @@ mod common;
 
 /// `U` from the NumPy model and from `robofish sim --headless`, the same run at the same step.
 fn speeds(servo: &str, frequency_hz: &str, duration_s: &str) -> (f64, f64, serde_json::Value) {
+    speeds_with(servo, frequency_hz, "0.1", duration_s, None)
+}
+
+/// [`speeds`] at tail amplitude `amplitude_bl`, with the servo driver's torque limit
+/// `max_torque_n_m` (none where `None`) given to both: to robofish in a fish file.
+fn speeds_with(
+    servo: &str,
+    frequency_hz: &str,
+    amplitude_bl: &str,
+    duration_s: &str,
+    max_torque_n_m: Option<f64>,
+) -> (f64, f64, serde_json::Value) {
     let root = env!("CARGO_MANIFEST_DIR");
-    let o = std::process::Command::new("python3")
+    let mut numpy = std::process::Command::new("python3");
+    numpy
         .arg(format!("{root}/benches/reference/fish_model.py"))
         .args(["--duration", duration_s, "--dt", "0.01", "--json"])
         .args(["--servo", servo, "--frequency", frequency_hz])
-        .output()
-        .expect("python3");
+        .args(["--amplitude", amplitude_bl]);
+    let dir = std::env::temp_dir().join(format!(
+        "robofish-reference-{}-{frequency_hz}-{amplitude_bl}-{max_torque_n_m:?}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fish_path = dir.join("fish.toml");
+    let mut fish_text = robofish::config::FishFile::prototype().text;
+    if let Some(limit) = max_torque_n_m {
+        numpy.args(["--max-torque", &limit.to_string()]);
+        fish_text = fish_text.replace(
+            "stall_torque_n_m = 1.11\n",
+            &format!("stall_torque_n_m = 1.11\nmax_torque_n_m = {limit}\n"),
+        );
+        assert!(
+            fish_text.contains("max_torque_n_m = "),
+            "the file's text changed"
+        );
+    }
+    std::fs::write(&fish_path, fish_text).unwrap();
+    let o = numpy.output().expect("python3");
     assert!(
         o.status.success(),
         "the NumPy model needs python3 with numpy (.ci/test-deps): {}",
@@ -22,7 +54,7 @@ fn speeds(servo: &str, frequency_hz: &str, duration_s: &str) -> (f64, f64, serde
     );
     let numpy: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let o = common::robofish_in(
-        &std::env::temp_dir(),
+        &dir,
         &[
             "sim",
             "--headless",
@@ -31,8 +63,12 @@ fn speeds(servo: &str, frequency_hz: &str, duration_s: &str) -> (f64, f64, serde
             duration_s,
             "--dt",
             "0.01",
+            "--fish",
+            fish_path.to_str().unwrap(),
             "--tbf",
             frequency_hz,
+            "--amplitude",
+            amplitude_bl,
             "--unlimited",
             "--servo",
             servo,
@@ -53,6 +89,7 @@ fn speeds(servo: &str, frequency_hz: &str, duration_s: &str) -> (f64, f64, serde
         (window[0] - theirs[0]).abs() < 1e-6 && (window[1] - theirs[1]).abs() < 1e-6,
         "the two report different windows: {window:?} and {theirs:?}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
     (
         numpy["speed_m_s"].as_f64().unwrap(),
         ours["swim"]["speed_m_s"].as_f64().unwrap(),
@@ -87,6 +124,38 @@ fn the_torque_limited_servo_written_again_from_the_page_swims_at_the_same_speed(
         relative < 1e-6,
         "robofish {u_ours} m/s, NumPy {u_numpy} m/s"
     );
+}
+
+#[test]
+fn braking_is_limited_by_the_driver_as_the_page_says_at_its_limit_and_under_it() {
+    // 3 Hz, 0.2 BL: braking, the bare speed-torque line gives 1.85 N m, 1.67 times the stall
+    // torque. Clipped at the stall torque and at 0.8 N m (a driver that caps pushing too), in
+    // parallel: NumPy takes about a minute for each.
+    let runs = [1.11, 0.8].map(|limit| {
+        std::thread::spawn(move || {
+            (
+                limit,
+                speeds_with("torque", "3.0", "0.2", "32.5", Some(limit)),
+            )
+        })
+    });
+    for run in runs {
+        let (allowed, (u_numpy, u_ours, ours)) = run.join().unwrap();
+        let peak = ours["swim"]["peak_joint_torque_n_m"].as_f64().unwrap();
+        let relative = (u_ours - u_numpy).abs() / u_numpy;
+        eprintln!(
+            "limit {allowed} N m: U robofish {u_ours:.9} m/s, NumPy {u_numpy:.9} m/s, relative \
+             {relative:.1e}; peak torque {peak:.4} N m"
+        );
+        assert!(
+            relative < 1e-6,
+            "limit {allowed}: robofish {u_ours} m/s, NumPy {u_numpy} m/s"
+        );
+        assert!(
+            peak <= allowed + 1e-9 && peak > allowed - 0.05,
+            "limit {allowed} N m, peak {peak} N m"
+        );
+    }
 }
 
 #[test]

@@ -18,7 +18,8 @@ joint rates as states, the dead time, the demand, the motor's speed-torque band,
 torques of section 4 (from their formula, link by link) with the joints held at the band's edge.
 
     python3 benches/reference/fish_model.py [--duration S] [--dt S] [--frequency HZ]
-        [--servo lag|torque] [--json]
+        [--amplitude BL] [--servo lag|torque] [--stall-torque NM] [--max-torque NM]
+        [--dead-time S] [--json]
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ FIN_SPAN = 0.20
 RHO, CT, CN = 1000.0, 0.03, 1.5
 TAU_S, W_MAX = 0.02, 5.24
 TAU_STALL, T_DEAD = 1.11, 0.0115
+TAU_MAX = None  # the driver's limit either way; None: none (the bare speed-torque line)
 Q_MAX = math.radians(60.0)
 TAU_B = 0.5
 F_HZ, A_T, LAMBDA, R_ENV = 1.0, 0.10, 1.0, 0.0868
@@ -224,6 +226,8 @@ def torque_limited(state, q, qd, demand):
     lie in the motor's bands, by trying each joint free, at its top or at its bottom."""
     w = qd / W_MAX
     lo, hi = -TAU_STALL * (1.0 + w), TAU_STALL * (1.0 - w)
+    if TAU_MAX is not None:
+        lo, hi = np.clip(lo, -TAU_MAX, TAU_MAX), np.clip(hi, -TAU_MAX, TAU_MAX)
     tau_d = joint_torques(state, q, qd, demand, head_accelerations(state, q, qd, demand))
     if np.all((tau_d >= lo) & (tau_d <= hi)):
         return demand, (False, False)
@@ -350,18 +354,24 @@ def run(duration_s: float, dt_s: float):
 
 
 def main():
-    global SERVO, F_HZ, TAU_STALL, T_DEAD
+    global SERVO, F_HZ, TAU_STALL, T_DEAD, TAU_MAX, A_T, C1, C2
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=40.0)
     ap.add_argument("--dt", type=float, default=0.01)
     ap.add_argument("--frequency", type=float, default=F_HZ)
+    ap.add_argument("--amplitude", type=float, default=A_T, help="tail amplitude, BL")
     ap.add_argument("--servo", choices=["lag", "torque"], default="lag")
     ap.add_argument("--stall-torque", type=float, default=TAU_STALL)
     ap.add_argument("--dead-time", type=float, default=T_DEAD)
+    ap.add_argument("--max-torque", type=float, default=None,
+                    help="the driver's torque limit either way, N m (default: none)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     SERVO, F_HZ = args.servo, args.frequency
-    TAU_STALL, T_DEAD = args.stall_torque, args.dead_time
+    TAU_STALL, T_DEAD, TAU_MAX = args.stall_torque, args.dead_time, args.max_torque
+    A_T = args.amplitude
+    C1 = A_T / (X_TAIL + R_ENV * X_TAIL**2)
+    C2 = R_ENV * C1
     started = time.perf_counter()
     out = run(args.duration, args.dt)
     out["wall_s"] = time.perf_counter() - started

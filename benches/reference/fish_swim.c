@@ -14,6 +14,8 @@
  *
  * Input (stdin), one item a line, in this order:
  *   fish CN CT CA CL TAU_S W_MAX TAU_STALL T_DEAD
+ *   limit TAU_MAX           (optional: the driver's torque limit either way, N m; without
+ *                            it, none: the bare speed-torque line)
  *   gait LAMBDA R
  *   start X Y PSI           (the head's centre and heading, at rest)
  *   step DT FRAME_EVERY     (the step, s; a frame every so many steps from t = 0)
@@ -40,6 +42,7 @@ static const double SEGMENT_OFFSETS[4] = {3.0 / 8.0, 1.0 / 8.0, -1.0 / 8.0, -3.0
 /* The fish being swum (the water's and the servo's coefficients). */
 static double CN = 1.5, CT = 0.03, CA = 1.0, CL = 1.0;
 static double TAU_S = 0.02, W_MAX = 5.24, TAU_STALL = 1.11, T_DEAD = 0.0115;
+static double TAU_MAX = -1.0; /* < 0: no limit */
 static double Q_MAX;
 static double LAMBDA = 1.0, R_ENV = 0.0868;
 static double BL, MU[3], JA[3], M_LH, X_TAIL;
@@ -337,6 +340,10 @@ static int torque_limited(const double *state, const double q[2], const double q
         double w = qd[j] / W_MAX;
         lo[j] = -TAU_STALL * (1.0 + w);
         hi[j] = TAU_STALL * (1.0 - w);
+        if (TAU_MAX > 0.0) {
+            lo[j] = fmin(fmax(lo[j], -TAU_MAX), TAU_MAX);
+            hi[j] = fmin(fmax(hi[j], -TAU_MAX), TAU_MAX);
+        }
     }
     joint_torques(state, q, qd, demand, tau_d);
     if (tau_d[0] >= lo[0] && tau_d[0] <= hi[0] && tau_d[1] >= lo[1] && tau_d[1] <= hi[1]) {
@@ -480,6 +487,8 @@ int main(void) {
             if (scanf("%lf %lf %lf %lf %lf %lf %lf %lf", &CN, &CT, &CA, &CL, &TAU_S, &W_MAX,
                       &TAU_STALL, &T_DEAD) != 8)
                 fail("fish needs CN CT CA CL TAU_S W_MAX TAU_STALL T_DEAD", line);
+        } else if (!strcmp(word, "limit")) {
+            if (scanf("%lf", &TAU_MAX) != 1 || TAU_MAX <= 0) fail("limit needs TAU_MAX > 0", line);
         } else if (!strcmp(word, "gait")) {
             if (scanf("%lf %lf", &LAMBDA, &R_ENV) != 2) fail("gait needs LAMBDA R", line);
         } else if (!strcmp(word, "start")) {

@@ -80,6 +80,7 @@ struct RawServo {
     time_constant_s: Num,
     max_rate_rad_s: Num,
     stall_torque_n_m: Num,
+    max_torque_n_m: Option<Num>,
     dead_time_s: Option<Num>,
 }
 
@@ -596,6 +597,16 @@ impl Checker<'_> {
                 r.stall_torque_n_m.1,
                 "N m",
             )?,
+            max_torque_n_m: match &s.max_torque_n_m {
+                None => None,
+                Some(t) => Some(c.within(
+                    "servo.max_torque_n_m",
+                    t,
+                    r.stall_torque_n_m.0,
+                    r.stall_torque_n_m.1,
+                    "N m",
+                )?),
+            },
             dead_time_s: match &s.dead_time_s {
                 None => 0.0,
                 Some(t) => c.within(

@@ -55,6 +55,11 @@ pub struct ServoSpec {
     /// Stall torque `tau_stall`: the most the motor gives at rest (the torque-limited servo's
     /// limit; the lag and ideal servos only report it as a margin).
     pub stall_torque_n_m: f64,
+    /// The most torque the servo's driver lets the motor give either way (its current limit),
+    /// where the fish file gives one: braking against the motion, the back-EMF adds to the
+    /// supply and the bare speed-torque line would give up to twice the stall torque, while a
+    /// driver limits its current, and so its torque, both ways. `None`: the bare line.
+    pub max_torque_n_m: Option<f64>,
     /// Dead time `T_d` between a command and the servo acting on it (the pulse frame's wait).
     pub dead_time_s: f64,
 }
@@ -127,6 +132,7 @@ impl Fish {
                 time_constant_s: 0.02,
                 max_rate_rad_s: 5.24,
                 stall_torque_n_m: 1.11,
+                max_torque_n_m: None,
                 dead_time_s: 0.0115,
             },
             joint_limit_rad: 60f64.to_radians(),

@@ -89,14 +89,20 @@ pub fn torque_servo_demand(
 }
 
 /// The torques the motor can give at joint rate `rate_rad_s`, `[lo, hi]`: a DC motor at full
-/// voltage either way, `tau = tau_stall (+-1 - q' / w_max)`. Pushing along its motion the torque
-/// falls from the stall torque at rest to zero at the no-load speed `w_max`; against it (braking)
-/// it grows, as the back-EMF adds to the supply.
+/// voltage either way, `tau = tau_stall (+-1 - q' / w_max)`, clipped at the driver's limit
+/// `tau_max` where the fish file gives one ([`ServoSpec::max_torque_n_m`]). Pushing along its
+/// motion the torque falls from the stall torque at rest to zero at the no-load speed `w_max`;
+/// against it (braking) the line grows toward twice the stall torque, as the back-EMF adds to
+/// the supply, unless the driver limits the current, and so the torque.
 #[inline]
 pub fn torque_band_n_m(spec: &ServoSpec, rate_rad_s: f64) -> (f64, f64) {
     let s = spec.stall_torque_n_m;
     let w = rate_rad_s / spec.max_rate_rad_s;
-    (-s * (1.0 + w), s * (1.0 - w))
+    let (lo, hi) = (-s * (1.0 + w), s * (1.0 - w));
+    match spec.max_torque_n_m {
+        Some(limit) => (lo.clamp(-limit, limit), hi.clamp(-limit, limit)),
+        None => (lo, hi),
+    }
 }
 
 /// The joint accelerations once the torque is limited: `demand` needs the torques
@@ -194,6 +200,7 @@ mod tests {
         time_constant_s: 0.02,
         max_rate_rad_s: 5.24,
         stall_torque_n_m: 1.11,
+        max_torque_n_m: None,
         dead_time_s: 0.0,
     };
 
@@ -232,6 +239,37 @@ mod tests {
         assert!(hi.abs() < 1e-12 && (lo + 2.22).abs() < 1e-12);
         let (lo, hi) = torque_band_n_m(&SPEC, -2.62);
         assert!((hi - 1.665).abs() < 1e-12 && (lo + 0.555).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_band_is_clipped_at_the_driver_s_limit_where_the_file_gives_one() {
+        // At the stall torque: along the motion, the line; braking, the stall torque at most.
+        let stall = ServoSpec {
+            max_torque_n_m: Some(1.11),
+            ..SPEC
+        };
+        assert_eq!(torque_band_n_m(&stall, 0.0), (-1.11, 1.11));
+        let (lo, hi) = torque_band_n_m(&stall, 5.24);
+        assert!(hi.abs() < 1e-12 && lo == -1.11);
+        let (lo, hi) = torque_band_n_m(&stall, -2.62);
+        assert!(hi == 1.11 && (lo + 0.555).abs() < 1e-12);
+        // A driver that allows more when braking (1.5 N m) lets the line grow to it.
+        let strong = ServoSpec {
+            max_torque_n_m: Some(1.5),
+            ..SPEC
+        };
+        let (lo, hi) = torque_band_n_m(&strong, 2.62);
+        assert!((lo + 1.5).abs() < 1e-12 && (hi - 0.555).abs() < 1e-12);
+        let (lo, _) = torque_band_n_m(&strong, 1.0);
+        assert!((lo + 1.11 * (1.0 + 1.0 / 5.24)).abs() < 1e-12);
+        // One under the stall torque (0.8 N m) caps pushing too.
+        let weak = ServoSpec {
+            max_torque_n_m: Some(0.8),
+            ..SPEC
+        };
+        assert_eq!(torque_band_n_m(&weak, 0.0), (-0.8, 0.8));
+        let (lo, hi) = torque_band_n_m(&weak, 2.62);
+        assert!(lo == -0.8 && (hi - 0.555).abs() < 1e-12);
     }
 
     #[test]
