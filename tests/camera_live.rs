@@ -231,11 +231,11 @@ fn a_camera_killed_while_armed_is_lost_then_back_and_the_control_loop_carries_on
         .unwrap();
     assert!(killed.success(), "no ffmpeg to kill");
     let s = tmux.wait_for("camera LOST");
-    assert!(s.contains("ARMED") && s.contains("link OK"), "{s}");
+    assert!(common::tmux::armed(&s) && s.contains("link OK"), "{s}");
     assert!(s.contains("measured   camera LOST"), "{s}");
     // Opened again a second later: the video plays from its start.
     let s = tmux.wait_for("camera back");
-    assert!(s.contains("ARMED"), "{s}");
+    assert!(common::tmux::armed(&s), "{s}");
     std::thread::sleep(Duration::from_secs(1));
     let end = quit_armed(tmux);
     assert!(end.contains("the source lost 1 time;"), "{end}");
@@ -364,7 +364,7 @@ fn a_v4l2_camera_streams_into_the_tank_interface_is_unplugged_and_comes_back() {
     // The cable pulled: the driver's DQBUF fails with ENODEV, and the node is gone.
     std::fs::write(&unplugged, "").unwrap();
     let s = tmux.wait_for("camera LOST");
-    assert!(s.contains("ARMED") && s.contains("link OK"), "{s}");
+    assert!(common::tmux::armed(&s) && s.contains("link OK"), "{s}");
     std::thread::sleep(Duration::from_millis(2500));
     assert!(tmux.screen().contains("camera LOST"), "{}", tmux.screen());
     // Plugged back: reopened within a second.

@@ -85,7 +85,7 @@ fn drive_the_loop(tmux: &Tmux) {
     let s = tmux.wait_until("the operator taking over", LIMIT, |s| {
         !status(s).contains("LOOP") && s.contains("-> MANUAL (the operator's key)")
     });
-    assert!(status(&s).contains("ARMED"), "{s}");
+    assert!(common::tmux::armed(status(&s)), "{s}");
     // Held again, then Space: E-STOP, and the loop is the operator's.
     tmux.keys(&["H"]);
     tmux.wait_until("the hold again", LIMIT, |s| status(s).contains("LOOP HOLD"));
@@ -194,7 +194,7 @@ fn at_80_by_24_the_loop_s_mode_keeps_its_place_in_the_status_bar() {
         status(&tmux.screen()).contains("HOLD")
     });
     let s = tmux.screen();
-    assert!(status(&s).contains("ARMED"), "{s}");
+    assert!(common::tmux::armed(status(&s)), "{s}");
     tmux.keys(&["Space"]);
     tmux.wait_until("E-STOP", LIMIT, |s| status(s).contains("E-STOP"));
     tmux.keys(&["q"]);
@@ -273,7 +273,7 @@ fn in_a_tank_too_small_to_turn_in_the_fence_stops_the_tail_and_says_why() {
     tmux.arm();
     tmux.wait_until("the video's fish", LIMIT, |s| s.contains("measured   0."));
     std::thread::sleep(Duration::from_secs(1));
-    assert!(status(&tmux.screen()).contains("ARMED"));
+    assert!(common::tmux::armed(status(&tmux.screen())));
     tmux.keys(&["H"]);
     tmux.wait_until("the fence's stop, told", LIMIT, |s| {
         status(s).contains("LOOP FENCE STOP") && s.contains("no turn keeps the nose off the wall")

@@ -112,7 +112,7 @@ impl Tmux {
         self.wait_for("Arm the fish?");
         self.keys(&["y"]);
         self.wait_until("armed", Duration::from_secs(40), |s| {
-            s.lines().next().unwrap_or("").contains("ARMED")
+            armed(s.lines().next().unwrap_or(""))
         });
     }
 
@@ -151,4 +151,10 @@ impl Drop for Tmux {
     fn drop(&mut self) {
         self.hang_up();
     }
+}
+
+/// Whether a screen's text says the fish is armed: "ARMED", and not "DISARMED" (which holds
+/// the word), so that a key sent next finds the fish armed.
+pub fn armed(text: &str) -> bool {
+    text.contains("ARMED") && !text.contains("DISARMED")
 }
