@@ -67,7 +67,7 @@ fn fish_text() -> impl Strategy<Value = String> {
             t = set(&t, "servo", "time_constant_s", servo.0);
             t = set(&t, "servo", "max_rate_rad_s", servo.1);
             // The stall torque as a share of the strongest motor the step follows on this fish
-            // (fish_file::motor_time_scale_s), a little past it at times: drawn from the whole
+            // (model::time_scales::motor_time_scale_s), a little past it at times: drawn from the whole
             // physical range, almost every motor is too strong for some light link.
             let lightest_inertia = (0..3)
                 .map(|i| {

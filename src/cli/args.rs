@@ -3,8 +3,9 @@
 use super::UsageError;
 use crate::config::FishFile;
 use crate::config::error::number;
-use crate::config::fish_file::{PHYSICAL_RANGES, max_dt_s};
+use crate::config::fish_file::PHYSICAL_RANGES;
 use crate::model::settings::Param;
+use crate::model::time_scales::max_dt_s;
 use crate::model::{GaitKind, HydroModel, ServoModel, Vec2};
 use crate::sim::SwimSettings;
 use clap::{Args, ValueEnum};

@@ -321,11 +321,7 @@ fn start_track_recording(
     let target = RecordingTarget::File {
         path: RecordingPath::Given {
             path: path.to_path_buf(),
-            existing: if a.force {
-                Existing::Replace
-            } else {
-                Existing::Refuse
-            },
+            existing: Existing::forced(a.force),
         },
         viewer_url: None,
     };
@@ -462,16 +458,7 @@ fn track_cmd(a: &TrackArgs) -> anyhow::Result<()> {
     });
     let mut text = rows.join("\n");
     text.push('\n');
-    if force {
-        crate::config::write::replace_file(out, text.as_bytes())
-    } else {
-        std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(out)
-            .and_then(|mut f| f.write_all(text.as_bytes()))
-    }
-    .map_err(|e| UsageError(format!("--out {}: {e}", out.display())))?;
+    super::output::write_out(out, force, text.as_bytes(), "--out")?;
     outln!(
         "{}: {frames_n} frames, the fish found in {found} ({:.1} %), {:.1} frames a second; \
          written to {}",

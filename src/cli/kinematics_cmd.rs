@@ -601,11 +601,7 @@ fn write_recording(
     wave: &crate::recording::wave_recording::WaveRecording,
 ) -> Result<(), UsageError> {
     use crate::recording::output_file::OwnedFile;
-    let existing = if force {
-        crate::recording::Existing::Replace
-    } else {
-        crate::recording::Existing::Refuse
-    };
+    let existing = crate::recording::Existing::forced(force);
     let mut owned =
         OwnedFile::create(path, existing).map_err(|e| UsageError(format!("--record: {e}")))?;
     if let Err(e) = crate::recording::wave_recording::write(wave, owned.file()) {

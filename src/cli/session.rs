@@ -65,11 +65,7 @@ impl RecordArgs {
         let path = match &self.record {
             Some(path) => RecordingPath::Given {
                 path: path.clone(),
-                existing: if self.force {
-                    Existing::Replace
-                } else {
-                    Existing::Refuse
-                },
+                existing: Existing::forced(self.force),
             },
             None => default_recording_path(std::path::Path::new("logs"), backend),
         };

@@ -2,6 +2,7 @@
 //! Files the operator edits: the fish description. Parsing is pure (text in, values or a precise
 //! error out); reading from disk is a thin wrapper.
 
+mod checker;
 pub mod error;
 pub mod fish_file;
 pub mod profile;

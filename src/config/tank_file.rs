@@ -3,6 +3,7 @@
 //! the calibration `robofish camera calibrate` writes (the homography from the image to the
 //! floor). Every number is located in messages, as in the fish file.
 
+use super::checker::Checker;
 use super::error::FileError;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -139,38 +140,7 @@ pub struct TankFile {
     pub calibration: Option<StoredCalibration>,
 }
 
-struct Checker<'a> {
-    path: &'a Path,
-    text: &'a str,
-}
-
 impl Checker<'_> {
-    fn within(&self, key: &str, v: &Num, lo: f64, hi: f64, unit: &str) -> Result<f64, FileError> {
-        let x = *v.get_ref();
-        if x.is_finite() && (lo..=hi).contains(&x) {
-            Ok(x)
-        } else {
-            Err(self.invalid(
-                key,
-                v.span(),
-                super::error::number(x),
-                format!("it must be from {lo} to {hi} {unit}")
-                    .trim_end()
-                    .to_string(),
-            ))
-        }
-    }
-
-    fn invalid(
-        &self,
-        key: &str,
-        span: std::ops::Range<usize>,
-        value: String,
-        allowed: String,
-    ) -> FileError {
-        FileError::invalid(self.path, self.text, span, key, value, allowed)
-    }
-
     fn lens(&self, c: &RawCamera) -> Result<Option<LensSpec>, FileError> {
         let given = [&c.fx_px, &c.fy_px, &c.cx_px, &c.cy_px];
         let n = given.iter().filter(|v| v.is_some()).count();

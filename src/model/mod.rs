@@ -16,6 +16,7 @@ pub mod scalar;
 pub mod servo;
 pub mod settings;
 pub mod state;
+pub mod time_scales;
 pub mod wave;
 
 pub use fish::{Fish, GaitParams};

@@ -27,6 +27,13 @@ pub enum Existing {
     Replace,
 }
 
+impl Existing {
+    /// What a command's `--force` asks: replace, or (without it) refuse.
+    pub fn forced(force: bool) -> Self {
+        if force { Self::Replace } else { Self::Refuse }
+    }
+}
+
 /// Why a recording cannot be written at a path, as the user is told.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum PathRefused {

@@ -38,12 +38,12 @@ pub fn batch_dt_s(fish: &Fish, settings: &SwimSettings) -> f64 {
         * settings.frequency_hz
         * settings.tail_amplitude_bl
         * fish.body_length_m();
-    let (_, drag_s) = crate::config::fish_file::drag_time_scale_s(fish, tail_speed_m_s);
+    let (_, drag_s) = crate::model::time_scales::drag_time_scale_s(fish, tail_speed_m_s);
     let fastest_s = fish
         .servo
         .time_constant_s
         .min(fish.steering.time_constant_s)
-        .min(crate::config::fish_file::motor_time_scale_s(fish))
+        .min(crate::model::time_scales::motor_time_scale_s(fish))
         .min(drag_s);
     let per_period_s = 1.0 / (settings.frequency_hz.max(1e-3) * BATCH_STEPS_PER_PERIOD);
     per_period_s.min(fastest_s * BATCH_STEP_PER_TIME_CONSTANT)
