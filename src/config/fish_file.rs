@@ -499,16 +499,19 @@ impl Checker<'_> {
                 r.stall_torque_n_m.1,
                 "N m",
             )?,
-            max_torque_n_m: match &s.max_torque_n_m {
-                None => None,
-                Some(t) => Some(c.within(
-                    "servo.max_torque_n_m",
-                    t,
-                    r.stall_torque_n_m.0,
-                    r.stall_torque_n_m.1,
-                    "N m",
-                )?),
-            },
+            max_torque_n_m: s
+                .max_torque_n_m
+                .as_ref()
+                .map(|t| {
+                    c.within(
+                        "servo.max_torque_n_m",
+                        t,
+                        r.stall_torque_n_m.0,
+                        r.stall_torque_n_m.1,
+                        "N m",
+                    )
+                })
+                .transpose()?,
             dead_time_s: match &s.dead_time_s {
                 None => 0.0,
                 Some(t) => c.within(

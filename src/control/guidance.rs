@@ -397,15 +397,9 @@ impl Guidance {
             if let Some(last) = self.last_fix
                 && f.time_s > last.time_s
             {
-                self.fix_intervals_s.push_back(f.time_s - last.time_s);
-                if self.fix_intervals_s.len() > FIX_INTERVALS_KEPT {
-                    self.fix_intervals_s.pop_front();
-                }
+                keep_last(&mut self.fix_intervals_s, f.time_s - last.time_s);
             }
-            self.arrival_ages_s.push_back((time_s - f.time_s).max(0.0));
-            if self.arrival_ages_s.len() > FIX_INTERVALS_KEPT {
-                self.arrival_ages_s.pop_front();
-            }
+            keep_last(&mut self.arrival_ages_s, (time_s - f.time_s).max(0.0));
             self.last_fix = Some(f);
             self.recent.push_back(f);
             while self.recent.len() > 2 && self.recent[0].time_s < f.time_s - beat_s.max(0.2) {
@@ -620,6 +614,14 @@ impl Guidance {
                 out.fence = Some(verdict);
             }
         }
+    }
+}
+
+/// Appends `value`, keeping the last [`FIX_INTERVALS_KEPT`]: what the camera is judged on.
+fn keep_last(values: &mut std::collections::VecDeque<f64>, value: f64) {
+    values.push_back(value);
+    if values.len() > FIX_INTERVALS_KEPT {
+        values.pop_front();
     }
 }
 
